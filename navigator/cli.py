@@ -1,0 +1,44 @@
+"""``swarm navigator --id ID``: the navigator's daemon."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+
+from navigator.config import NavigatorConfig
+from swarm.config import layer_config
+from swarm.keys import Keys, check_id
+from swarm.runtime import BadInput, configure_logging
+from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--id", required=True, help="navigator id, [A-Za-z0-9_-]{1,32}")
+    p.add_argument("--beacon-id", help="id of the beacon it projects (default: b1)")
+    p.add_argument("--config", metavar="FILE.yaml", help="navigator config file (keys of NavigatorConfig)")
+    p.add_argument("--log-level", default="INFO")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                   help="config overrides, e.g. beacon_pose=[1.5,1.5,0.5236] ceiling=2.7")
+    add_zenoh_arguments(p)
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    from navigator.daemon import NavigatorDaemon
+
+    check_id(args.id, "navigator id")
+    config = layer_config(NavigatorConfig(), file=args.config,
+                          flags={"id": args.id, "beacon_id": args.beacon_id}, overrides=args.overrides)
+    check_id(config.beacon_id, "beacon id")
+    zopts = zenoh_options_from_args(args)
+    log = configure_logging(f"navigator.{config.id}", args.log_level)
+    with open_session(zopts, "navigator") as session:
+        daemon = NavigatorDaemon(session=session, config=config, keys=Keys(zopts.prefix),
+                                 bad_input=BadInput(log), log=log)
+        try:
+            daemon.start()
+            log.info("navigator %s running: beacon %s at %s in G, ceiling %.2f m", config.id, config.beacon_id,
+                     config.beacon_pose, config.ceiling)
+            daemon.run(stop)
+        finally:
+            daemon.close()
+            log.info("navigator %s stopped", config.id)

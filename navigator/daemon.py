@@ -1,0 +1,172 @@
+"""The navigator daemon: ``beacon/{bid}`` announcements, beacon-frame -> global poses, ``state``.
+
+Callbacks only post raw events to one mailbox; ``step()`` decodes, validates and applies them
+on the daemon's own thread, so a malformed payload is counted and dropped without touching the
+state. Conversion (conventions.md): T_GR = T_GB * T_BR.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import zenoh
+
+from navigator.config import NavigatorConfig
+from navigator.swarm_state import SwarmStateTable
+from swarm.beacon import BeaconGeometry
+from swarm.config import to_dict
+from swarm.errors import KeyExprError, SchemaError
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.mailbox import Mailbox
+from swarm.messages import Beacon, PoseBeacon, PoseGlobal, Status, SwarmState
+from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.schema import decode, encode
+
+Clock = Callable[[], int]
+
+
+@dataclass(frozen=True)
+class Event:
+    kind: str  # "pose" or "alive"
+    key: str
+    payload: bytes = b""
+    present: bool = True  # for "alive": PUT (True) or DELETE (False)
+
+
+class NavigatorDaemon:
+    def __init__(
+        self, *, session: zenoh.Session, config: NavigatorConfig, keys: Keys, bad_input: BadInput,
+        log: logging.Logger, clock: Clock = time.time_ns,
+    ) -> None:
+        BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
+        self.session = session
+        self.config = config
+        self.keys = keys
+        self.bad = bad_input
+        self.log = log
+        self.clock = clock
+        self.beacon_in_global = Pose2(*config.beacon_pose)
+        self.table = SwarmStateTable(stale_after=config.stale_after)
+        self._events: Mailbox[Event] = Mailbox(4096)
+        self._lock = threading.Lock()
+        self._pub_global: dict[str, zenoh.Publisher] = {}
+        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
+        self.started = time.monotonic()
+        self.next_announce = time.monotonic()
+        self.converted = 0
+        self.ignored = 0
+
+    def start(self) -> None:
+        k, c = self.keys, self.config
+        self.pub_beacon = msgpack_publisher(self.session, k.beacon(c.beacon_id))
+        self._declared.append(self.pub_beacon)
+        self._declared.append(self.session.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query))
+        self._declared.append(self.session.declare_queryable(k.state(), self._on_state_query))
+        self._declared.append(self.session.declare_queryable(k.navigator_status(c.id), self._on_status_query))
+        self._declared.append(self.session.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose))
+        self._declared.append(self.session.liveliness().declare_subscriber(
+            k.pattern("alive", role="robot"), self._on_alive, history=True))
+        self._declared.append(self.session.liveliness().declare_token(k.alive("navigator", c.id)))
+
+    def close(self) -> None:
+        for entity in reversed(self._declared + list(self._pub_global.values())):
+            entity.undeclare()
+        self._declared.clear()
+        self._pub_global.clear()
+
+    def run(self, stop: threading.Event) -> None:
+        while not stop.is_set():
+            self.step()
+
+    # --- callbacks: post only ---------------------------------------------------------------------
+
+    def _on_pose(self, sample: zenoh.Sample) -> None:
+        self._events.put(Event("pose", str(sample.key_expr), sample.payload.to_bytes()))
+
+    def _on_alive(self, sample: zenoh.Sample) -> None:
+        self._events.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
+
+    def _on_state_query(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.state(), self.state())
+
+    def _on_beacon_query(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())
+
+    def _on_status_query(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.navigator_status(self.config.id), self.status())
+
+    # --- the work ---------------------------------------------------------------------------------
+
+    def step(self) -> None:
+        wait = max(0.0, min(self.next_announce - time.monotonic(), 0.1))
+        event = self._events.get(wait)
+        events = ([event] if event is not None else []) + self._events.drain()
+        for ev in events:
+            if ev.kind == "pose":
+                self.apply_pose(ev.key, ev.payload)
+            else:
+                self.apply_alive(ev.key, ev.present)
+        if time.monotonic() >= self.next_announce:
+            self.pub_beacon.put(encode(self.beacon_message()))
+            self.next_announce = time.monotonic() + self.config.announce_period
+
+    def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            msg = decode(PoseBeacon, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("beacon-frame pose", exc)
+            return None
+        if msg.beacon != self.config.beacon_id:
+            self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
+            return None
+        robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
+        with self._lock:
+            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon)
+        if not fresh:
+            self.ignored += 1
+            return None
+        out = PoseGlobal(
+            t=msg.t, x=robot_in_global.x, y=robot_in_global.y, theta=robot_in_global.theta,
+            beacon=msg.beacon, navigator=self.config.id, seq=msg.seq,
+        )
+        pub = self._pub_global.get(robot_id)
+        if pub is None:
+            pub = self._pub_global[robot_id] = msgpack_publisher(self.session, self.keys.robot_pose_global(robot_id))
+        pub.put(encode(out))
+        self.converted += 1
+        return out
+
+    def apply_alive(self, key: str, present: bool) -> None:
+        try:
+            robot_id = self.keys.parse(key).ids["id"]
+        except KeyExprError as exc:
+            self.bad.record("liveliness token", exc)
+            return
+        with self._lock:
+            self.table.set_alive(robot_id, present)
+        self.log.info("robot %s %s", robot_id, "alive" if present else "lost (liveliness token gone)")
+
+    # --- answers ----------------------------------------------------------------------------------
+
+    def beacon_message(self) -> Beacon:
+        c = self.config
+        return Beacon(t=self.clock(), ceiling=c.ceiling, a=c.a, b=c.b, r=c.r, pose=list(c.beacon_pose))
+
+    def state(self) -> SwarmState:
+        with self._lock:
+            return self.table.snapshot(
+                self.clock(), navigator=self.config.id, beacon=self.config.beacon_id, dropped=self.bad.snapshot()
+            )
+
+    def status(self) -> Status:
+        c = self.config
+        counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
+                    "mailbox_dropped": self._events.dropped}
+        return Status(t=self.clock(), id=c.id, role="navigator", uptime=time.monotonic() - self.started,
+                      config=to_dict(c), counters=counters, mode="serving")

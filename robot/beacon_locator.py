@@ -1,0 +1,167 @@
+"""The robot's pose in the beacon frame from one upward-camera frame (Duan et al. 2023, 3.2-3.3).
+
+Pipeline: bright blobs -> back-project each centre onto the ceiling (distortion and mounting
+corrected, at Z = H - h_cam) -> choose the triple that fits the known geometry -> apex N by
+vertex spacing (the vertex between the two equal sides) -> J and Q by handedness
+(cross(MN, QJ) > 0 in the right-handed robot frame) -> verify the angle between MN and QJ is in
+(80, 100) degrees and the sides have the known lengths -> least-squares rigid fit of N, J, Q.
+
+A frame that fails any step gives ``NoBeacon`` with the reason: a wrong pose is worse than none.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from robot.blobs import Blob, BlobParams, find_blobs, to_grey
+from swarm.beacon import BeaconGeometry
+from swarm.camera import UpwardCamera
+from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
+
+
+@dataclass(frozen=True)
+class LocatorParams:
+    blobs: BlobParams = field(default_factory=BlobParams)
+    side_tolerance: float = 0.15  # max relative error of any side vs the known geometry
+    min_base_difference: float = 0.075  # base must differ from the legs by this fraction
+    angle_range_deg: tuple[float, float] = (80.0, 100.0)  # verification of MN against QJ
+    radius_range: tuple[float, float] = (0.4, 2.5)  # blob radius / expected disk radius
+    max_candidates: int = 12
+
+
+@dataclass(frozen=True)
+class BeaconFix:
+    """A verified beacon: the robot's pose in B, the disks' pixel centres and a quality 0..1."""
+
+    robot_in_beacon: Pose2
+    points_px: dict[str, tuple[float, float]]  # "N", "J", "Q" -> (u, v)
+    quality: float
+    residual_m: float  # RMS of the rigid fit on the ceiling, metres
+    angle_deg: float  # angle between MN and QJ
+
+
+@dataclass(frozen=True)
+class NoBeacon:
+    reason: str
+
+
+class BeaconLocator:
+    """Finds and verifies the beacon in a frame; one instance per camera, geometry and ceiling."""
+
+    def __init__(
+        self,
+        *,
+        camera: UpwardCamera,
+        geometry: BeaconGeometry,
+        ceiling_height: float,
+        params: LocatorParams = LocatorParams(),
+    ) -> None:
+        self.camera = camera
+        self.geometry = geometry
+        self.ceiling_height = ceiling_height
+        self.params = params
+        self.depth = ceiling_height - camera.h_cam
+        if self.depth <= 0:
+            raise ValueError(f"ceiling {ceiling_height} m must be above the camera ({camera.h_cam} m)")
+        focal = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
+        self.footprint_m = self.depth / focal  # ceiling metres per pixel near the optical axis
+        self.expected_radius_px = geometry.r / self.footprint_m
+
+    def locate(self, image: npt.NDArray[np.uint8]) -> BeaconFix | NoBeacon:
+        blobs, note = find_blobs(to_grey(image), self.params.blobs)
+        if not blobs:
+            return NoBeacon(f"no beacon: {note}")
+        lo, hi = self.params.radius_range
+        sized = [
+            b for b in blobs
+            if lo * self.expected_radius_px <= b.radius <= hi * self.expected_radius_px
+            and (b.radius < 3.0 or (b.fill > 0.5 and b.aspect < 2.0))
+        ]
+        whole = [b for b in sized if not b.touches_border][: self.params.max_candidates]
+        cut = len(sized) - len([b for b in sized if not b.touches_border])
+        if len(whole) < 3:
+            if cut and len(whole) + cut >= 3:
+                return NoBeacon(f"no beacon: disk cut by the image border ({cut} at the border)")
+            return NoBeacon(f"no beacon: {len(whole)} candidate disk{'s' if len(whole) != 1 else ''}")
+        return self.from_blobs(whole)
+
+    def from_blobs(self, blobs: list[Blob]) -> BeaconFix | NoBeacon:
+        """Choose, order and verify the beacon among candidate blobs."""
+        uv = np.array([[b.u, b.v] for b in blobs])
+        ceiling = self.camera.pixels_to_ceiling(uv, self.ceiling_height)
+        best: tuple[float, tuple[int, int, int]] | None = None
+        for triple in itertools.combinations(range(len(blobs)), 3):
+            pts = ceiling[list(triple)]
+            if not np.all(np.isfinite(pts)):
+                continue
+            err = self._shape_error(pts)
+            if best is None or err < best[0]:
+                best = (err, triple)
+        if best is None:
+            return NoBeacon("no beacon: no candidate triple projects onto the ceiling")
+        err, triple = best
+        if err > self.params.side_tolerance:
+            return NoBeacon(f"no beacon: triangle inconsistent (sides off by {100 * err:.0f} %)")
+        return self.from_points(uv[list(triple)], ceiling[list(triple)])
+
+    def _shape_error(self, pts: FloatArray) -> float:
+        """Largest relative side error of the best vertex labelling against the known triangle."""
+        g = self.geometry
+        sides = _sides(pts)
+        errors = []
+        for apex in range(3):
+            legs = [sides[(apex + 1) % 3], sides[(apex + 2) % 3]]  # sides touching the apex
+            base = sides[apex]  # side opposite the apex
+            errors.append(max(abs(legs[0] - g.leg) / g.leg, abs(legs[1] - g.leg) / g.leg, abs(base - g.b) / g.b))
+        return min(errors)
+
+    def from_points(self, uv: FloatArray, ceiling: FloatArray) -> BeaconFix | NoBeacon:
+        """Order three disk centres (pixels (3, 2) and ceiling (3, 2) in R) and compute the pose."""
+        sides = _sides(ceiling)
+        # Vertex-spacing sort: the apex is the vertex whose two sides are the most alike.
+        apex = min(range(3), key=lambda i: abs(sides[(i + 1) % 3] - sides[(i + 2) % 3]))
+        legs = (sides[(apex + 1) % 3] + sides[(apex + 2) % 3]) / 2.0
+        base = sides[apex]
+        if abs(base - legs) < self.params.min_base_difference * legs:
+            return NoBeacon("no beacon: apex ambiguous (base as long as the legs)")
+        p, q = (apex + 1) % 3, (apex + 2) % 3
+        n_pt = ceiling[apex]
+        mid = (ceiling[p] + ceiling[q]) / 2.0
+        mn = n_pt - mid
+        # J is the base vertex with cross(MN, QJ) > 0: B's y axis runs from Q to J.
+        cross = mn[0] * (ceiling[p][1] - ceiling[q][1]) - mn[1] * (ceiling[p][0] - ceiling[q][0])
+        j, qq = (p, q) if cross > 0 else (q, p)
+        qj = ceiling[j] - ceiling[qq]
+        cos_angle = float(np.dot(mn, qj) / (np.linalg.norm(mn) * np.linalg.norm(qj)))
+        angle = math.degrees(math.acos(max(-1.0, min(1.0, cos_angle))))
+        lo, hi = self.params.angle_range_deg
+        if not lo < angle < hi:
+            return NoBeacon(f"no beacon: MN and QJ at {angle:.1f} deg, outside ({lo:.0f}, {hi:.0f})")
+        in_robot = np.array([ceiling[apex], ceiling[j], ceiling[qq]])
+        robot_in_beacon, rms = fit_rigid_2d(in_robot, self.geometry.points_in_beacon())
+        quality = math.exp(-0.5 * (rms / self.footprint_m) ** 2) * (1.0 - abs(angle - 90.0) / 10.0)
+        return BeaconFix(
+            robot_in_beacon=robot_in_beacon,
+            points_px={
+                "N": (float(uv[apex][0]), float(uv[apex][1])),
+                "J": (float(uv[j][0]), float(uv[j][1])),
+                "Q": (float(uv[qq][0]), float(uv[qq][1])),
+            },
+            quality=max(0.0, min(1.0, quality)),
+            residual_m=rms,
+            angle_deg=angle,
+        )
+
+
+def _sides(pts: FloatArray) -> list[float]:
+    """Side i is the one opposite vertex i."""
+    return [
+        float(np.linalg.norm(pts[1] - pts[2])),
+        float(np.linalg.norm(pts[2] - pts[0])),
+        float(np.linalg.norm(pts[0] - pts[1])),
+    ]

@@ -1,0 +1,80 @@
+"""``swarm robot --id ID``: one robot's daemon."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+from typing import TYPE_CHECKING
+
+from robot.config import RobotConfig
+from swarm.config import layer_config
+from swarm.errors import ConfigError
+from swarm.keys import Keys, check_id
+from swarm.runtime import BadInput, configure_logging
+from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+
+if TYPE_CHECKING:  # the daemon's modules (OpenCV, numpy) load only when the daemon runs
+    import zenoh
+
+    from robot.hardware import Camera, MotorController
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--id", required=True, help="robot id, [A-Za-z0-9_-]{1,32}")
+    p.add_argument("--config", metavar="FILE.yaml", help="robot config file (keys of robot.config.RobotConfig)")
+    p.add_argument("--camera-file", metavar="CAMERA.yaml", help="camera_info YAML (default: the packaged "
+                   "reference camera, 640x480)")
+    p.add_argument("--camera", help="camera source (default: sim, the simulator's frames)")
+    p.add_argument("--motors", help="motor controller (default: sim, the simulator's wheels)")
+    p.add_argument("--behaviour", choices=["wander", "idle"], help="what the robot does on its own (default: wander)")
+    p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING, ERROR (default: INFO)")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                   help="config overrides applied last, e.g. drive.v_max=0.1 wander.radius=0.6")
+    add_zenoh_arguments(p)
+
+
+def make_hardware(
+    config: RobotConfig, session: zenoh.Session, keys: Keys, bad: BadInput
+) -> tuple[Camera, MotorController]:
+    """The camera and motor controller the config names."""
+    from robot.sim_hardware import SimCamera, SimMotorController
+
+    if config.camera != "sim":
+        raise ConfigError(f"camera source {config.camera!r} is not supported by this build (supported: sim)")
+    if config.motors != "sim":
+        raise ConfigError(f"motor controller {config.motors!r} is not supported by this build (supported: sim)")
+    camera = SimCamera(session=session, keys=keys, robot_id=config.id, bad_input=bad)
+    motors = SimMotorController(session=session, keys=keys, robot_id=config.id, bad_input=bad)
+    return camera, motors
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    from robot.daemon import RobotDaemon
+    from swarm.camera import load_camera
+
+    check_id(args.id, "robot id")
+    config = layer_config(
+        RobotConfig(),
+        file=args.config,
+        flags={"id": args.id, "camera_file": args.camera_file, "camera": args.camera,
+               "motors": args.motors, "behaviour": args.behaviour},
+        overrides=args.overrides,
+    )
+    camera_info = load_camera(config.camera_file)
+    zopts = zenoh_options_from_args(args)
+    keys = Keys(zopts.prefix)
+    log = configure_logging(f"robot.{config.id}", args.log_level)
+    bad = BadInput(log)
+    with open_session(zopts, "robot") as session:
+        camera, motors = make_hardware(config, session, keys, bad)
+        daemon = RobotDaemon(
+            session=session, config=config, camera_info=camera_info, camera=camera, motors=motors,
+            keys=keys, bad_input=bad, log=log,
+        )
+        try:
+            daemon.start()
+            log.info("robot %s running (camera %s, motors %s)", config.id, config.camera, config.motors)
+            daemon.run(stop)
+        finally:
+            daemon.close()
+            log.info("robot %s stopped", config.id)

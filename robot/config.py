@@ -1,0 +1,44 @@
+"""The robot daemon's configuration (layered by swarm.config: defaults, file, flags, KEY=VALUE)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from robot.behaviour import GoToParams, WanderParams
+
+
+@dataclass(frozen=True)
+class BeaconConfig:
+    """The beacon to expect until a navigator announces it on ``beacon/{id}``."""
+
+    id: str = "b1"
+    a: float = 0.45
+    b: float = 0.30
+    r: float = 0.04
+    ceiling: float = 2.70  # H, metres above the floor
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    wheel_base: float = 0.048  # m (SwarmBang)
+    v_max: float = 0.12  # m/s
+    w_max: float = math.radians(86.0)  # rad/s
+    control_period: float = 0.2  # s between wheel commands (the paper's update interval)
+    cmd_timeout: float = 0.5  # s a velocity command holds unless repeated
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    id: str = "r1"
+    camera: str = "sim"  # camera source; "sim": frames rendered by `swarm sim`
+    motors: str = "sim"  # motor controller; "sim": the simulator's wheels
+    camera_file: str = ""  # camera_info YAML; empty: the packaged reference camera (640x480)
+    h_cam: float | None = None  # camera height (m); default: the camera file's, else 0.07
+    behaviour: Literal["wander", "idle"] = "wander"
+    seed: int = 0  # seeds the wander behaviour (mixed with the id)
+    beacon: BeaconConfig = field(default_factory=BeaconConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
+    wander: WanderParams = field(default_factory=WanderParams)
+    goto: GoToParams = field(default_factory=GoToParams)

@@ -1,0 +1,286 @@
+"""The robot daemon: camera -> beacon fix -> ``pose/beacon``; encoders -> ``odom``; ``cmd`` -> wheels.
+
+One thread owns the state: zenoh callbacks only post to mailboxes, ``step()`` does the work
+(tests call it directly), ``run()`` loops until stopped. Motors are commanded every
+``control_period``; a velocity command holds for ``cmd_timeout`` only, and the motor controller
+itself stops when commands stop, so a dead daemon never leaves its wheels turning.
+
+Modes: ``auto`` (the configured behaviour), ``manual`` (velocity commands), ``waypoint``
+(go-to), ``stopped`` (after ``stop``, an expired velocity command or an arrival; ``resume``
+returns to ``auto``).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+import zlib
+from collections import Counter
+from collections.abc import Callable
+
+import zenoh
+
+from robot.beacon_locator import BeaconFix, BeaconLocator
+from robot.behaviour import Drive, Wander, go_to
+from robot.config import RobotConfig
+from robot.estimator import Fix, PoseEstimator
+from robot.hardware import Camera, Frame, MotorController
+from robot.odometry import Odometry
+from swarm.beacon import BeaconGeometry
+from swarm.camera import CameraInfo, UpwardCamera
+from swarm.config import to_dict
+from swarm.errors import SchemaError
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.kinematics import DriveLimits, wheel_speeds
+from swarm.mailbox import Mailbox
+from swarm.messages import Beacon, Command, Log, Odom, PoseBeacon, Status
+from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.schema import decode, encode
+
+Clock = Callable[[], int]  # ns since the Unix epoch
+
+
+class RobotDaemon:
+    def __init__(
+        self,
+        *,
+        session: zenoh.Session,
+        config: RobotConfig,
+        camera_info: CameraInfo,
+        camera: Camera,
+        motors: MotorController,
+        keys: Keys,
+        bad_input: BadInput,
+        clock: Clock = time.time_ns,
+        log: logging.Logger | None = None,
+    ) -> None:
+        self.session = session
+        self.config = config
+        self.keys = keys
+        self.camera = camera
+        self.motors = motors
+        self.clock = clock
+        self.log = log or logging.getLogger(f"robot.{config.id}")
+        self.bad = bad_input
+        d = config.drive
+        self.limits = DriveLimits(wheel_base=d.wheel_base, v_max=d.v_max, w_max=d.w_max)
+        self.upward = UpwardCamera(camera_info, h_cam=config.h_cam)
+        b = config.beacon
+        self.beacon_id = b.id
+        self.beacon_in_global: Pose2 | None = None
+        self.locator = BeaconLocator(
+            camera=self.upward, geometry=BeaconGeometry(b.a, b.b, b.r), ceiling_height=b.ceiling
+        )
+        self.odometry = Odometry(wheel_base=d.wheel_base)
+        self.estimator = PoseEstimator()
+        seed = config.seed * 1_000_003 + zlib.crc32(config.id.encode())
+        self.wander = Wander(config.wander, seed)
+        self.mode = "auto"
+        self.manual: tuple[float, float] = (0.0, 0.0)
+        self.manual_until = 0.0
+        self.goal_in_beacon: tuple[float, float] | None = None
+        self.behaviour_state = ""
+        self.last_drive = Drive(0.0, 0.0, "")
+        self.last_reason = ""
+        self.counters: Counter[str] = Counter()
+        self.seq = 0
+        self.started = time.monotonic()
+        self.next_control = time.monotonic()
+        self._commands: Mailbox[Command] = Mailbox(32)
+        self._beacons: Mailbox[Beacon] = Mailbox(8)
+        self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.Publisher | zenoh.LivelinessToken] = []
+        self._lock = threading.Lock()
+
+    # --- lifecycle ------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        rid = self.config.id
+        k = self.keys
+        self.pub_pose = msgpack_publisher(self.session, k.robot_pose_beacon(rid))
+        self.pub_odom = msgpack_publisher(self.session, k.robot_odom(rid))
+        self.pub_log = msgpack_publisher(self.session, k.robot_log(rid))
+        self._declared += [self.pub_pose, self.pub_odom, self.pub_log]
+        self._declared.append(self.session.declare_subscriber(k.robot_cmd(rid), self._on_cmd))
+        self._declared.append(self.session.declare_subscriber(k.pattern("beacon"), self._on_beacon))
+        self._declared.append(self.session.declare_queryable(k.robot_status(rid), self._on_status))
+        self._declared.append(self.session.liveliness().declare_token(k.alive("robot", rid)))
+        for r in self.session.get(k.beacon(self.beacon_id), timeout=1.0):
+            if r.ok is not None:
+                self._on_beacon(r.ok)
+        self.publish_log("info", f"robot {rid} up: behaviour {self.config.behaviour}, beacon {self.beacon_id}")
+
+    def close(self) -> None:
+        try:
+            self.motors.stop()
+        finally:
+            for entity in reversed(self._declared):
+                entity.undeclare()
+            self._declared.clear()
+            self.camera.close()
+            self.motors.close()
+
+    def run(self, stop: threading.Event) -> None:
+        while not stop.is_set():
+            self.step()
+
+    # --- zenoh callbacks: post only ---------------------------------------------------------------
+
+    def _on_cmd(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            self._commands.put(decode(Command, sample.payload.to_bytes(), key))
+        except SchemaError as exc:
+            self.bad.record("command", exc)
+
+    def _on_beacon(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        if key != self.keys.beacon(self.beacon_id):
+            return  # another navigator's beacon: this robot localizes against its configured one
+        try:
+            self._beacons.put(decode(Beacon, sample.payload.to_bytes(), key))
+        except SchemaError as exc:
+            self.bad.record("beacon announcement", exc)
+
+    def _on_status(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.robot_status(self.config.id), self.status())
+
+    # --- the work ---------------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """Wait for a frame until the next control tick at most, then do everything that is due."""
+        wait = max(0.0, min(self.next_control - time.monotonic(), 0.05))
+        frame = self.camera.read(wait)
+        reading = self.motors.read_encoders()
+        if reading is not None:
+            self.odometry.update(reading)
+        if frame is not None:
+            self.process_frame(frame)
+        for beacon in self._beacons.drain():
+            self.apply_beacon(beacon)
+        for cmd in self._commands.drain():
+            self.apply_command(cmd)
+        now = time.monotonic()
+        if now >= self.next_control:
+            self.control(now)
+            # keep the period; after a stall, restart from now instead of bursting
+            self.next_control = max(self.next_control + self.config.drive.control_period, now)
+
+    def process_frame(self, frame: Frame) -> BeaconFix | None:
+        self.counters["frames"] += 1
+        result = self.locator.locate(frame.image)
+        if not isinstance(result, BeaconFix):
+            self.counters["no_beacon"] += 1
+            self.last_reason = result.reason
+            return None
+        self.counters["fixes"] += 1
+        odom_at = self.odometry.pose_at(frame.t_ns) or self.odometry.pose
+        pose = result.robot_in_beacon
+        self.estimator.add_fix(Fix(frame.t_ns, pose, result.quality, odom_at))
+        self.seq += 1
+        self.pub_pose.put(encode(PoseBeacon(
+            t=frame.t_ns, beacon=self.beacon_id, x=pose.x, y=pose.y, theta=pose.theta,
+            q=result.quality, seq=self.seq,
+        )))
+        self.last_reason = ""
+        return result
+
+    def apply_beacon(self, msg: Beacon) -> None:
+        self.beacon_in_global = Pose2(*msg.pose)
+        geometry = BeaconGeometry(msg.a, msg.b, msg.r)
+        if (geometry, msg.ceiling) != (self.locator.geometry, self.locator.ceiling_height):
+            self.locator = BeaconLocator(camera=self.upward, geometry=geometry, ceiling_height=msg.ceiling)
+            self.log.info("beacon %s: a=%.3f b=%.3f r=%.3f ceiling=%.2f",
+                          self.beacon_id, msg.a, msg.b, msg.r, msg.ceiling)
+
+    def apply_command(self, cmd: Command) -> None:
+        self.counters["commands"] += 1
+        now = time.monotonic()
+        if cmd.kind == "stop":
+            self.set_mode("stopped", "stop command")
+            self.motors.stop()
+        elif cmd.kind == "resume":
+            self.set_mode("auto", "resume command")
+        elif cmd.kind == "velocity":
+            self.manual = self.limits.clamp(cmd.v or 0.0, cmd.w or 0.0)  # both present: Command.check
+            self.manual_until = now + self.config.drive.cmd_timeout
+            self.set_mode("manual", "velocity command")
+        elif cmd.kind == "waypoint":
+            goal = self.goal_from_command(cmd)
+            if goal is None:
+                return
+            self.goal_in_beacon = goal
+            self.set_mode("waypoint", f"waypoint ({goal[0]:.3f}, {goal[1]:.3f}) in the beacon frame")
+
+    def goal_from_command(self, cmd: Command) -> tuple[float, float] | None:
+        if cmd.x is None or cmd.y is None:  # excluded by Command.check; narrows the types
+            return None
+        if cmd.frame == "beacon":
+            return (cmd.x, cmd.y)
+        if cmd.frame == "robot":
+            here = self.estimator.estimate(self.odometry.pose)
+            if here is None:
+                self.publish_log("warning", "waypoint in the robot frame refused: not localized yet")
+                return None
+            x, y = here.apply((cmd.x, cmd.y))
+            return (float(x), float(y))
+        if self.beacon_in_global is None:
+            self.publish_log("warning", "waypoint in the global frame refused: no navigator announced the beacon")
+            return None
+        x, y = self.beacon_in_global.inverse().apply((cmd.x, cmd.y))
+        return (float(x), float(y))
+
+    def set_mode(self, mode: str, why: str) -> None:
+        if mode != self.mode:
+            self.publish_log("info", f"mode {self.mode} -> {mode} ({why})")
+            self.mode = mode
+
+    def control(self, now: float) -> None:
+        here = self.estimator.estimate(self.odometry.pose)
+        if self.mode == "manual" and now > self.manual_until:
+            self.set_mode("stopped", "velocity commands stopped")
+        if self.mode == "auto":
+            drive = self.wander.step(here, now) if self.config.behaviour == "wander" else Drive(0.0, 0.0, "idle")
+        elif self.mode == "manual":
+            drive = Drive(*self.manual, "manual")
+        elif self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
+            drive = go_to(here, self.goal_in_beacon, self.config.goto)
+            if drive.state == "arrived":
+                self.set_mode("stopped", "waypoint reached")
+        else:
+            drive = Drive(0.0, 0.0, "stopped")
+        if drive.state != self.behaviour_state and self.mode == "auto":
+            self.publish_log("info", f"behaviour {self.behaviour_state or 'start'} -> {drive.state}")
+        self.behaviour_state = drive.state
+        v, w = self.limits.clamp(drive.v, drive.w)
+        self.last_drive = Drive(v, w, drive.state)
+        self.motors.set_wheel_speeds(*wheel_speeds(v, w, self.limits.wheel_base))
+        sample = self.odometry.latest
+        o = self.odometry.pose
+        self.pub_odom.put(encode(Odom(
+            t=sample.t_ns if sample else self.clock(), x=o.x, y=o.y, theta=o.theta,
+            v=self.odometry.v, w=self.odometry.w,
+        )))
+
+    # --- reporting --------------------------------------------------------------------------------
+
+    def publish_log(self, level: str, text: str) -> None:
+        self.log.log(logging.getLevelName(level.upper()), text)
+        self.pub_log.put(encode(Log(t=self.clock(), level=level, text=text)))  # type: ignore[arg-type]
+
+    def status(self) -> Status:
+        now = self.clock()
+        fix = self.estimator.last_fix
+        last_fix = None
+        if fix is not None:
+            p = fix.robot_in_beacon
+            last_fix = {"t": fix.t_ns, "x": p.x, "y": p.y, "theta": p.theta, "q": fix.quality,
+                        "age": (now - fix.t_ns) * 1e-9, "beacon": self.beacon_id}
+        counters = dict(self.counters)
+        counters["bad_input"] = self.bad.total
+        counters["odometry_rejected"] = self.odometry.rejected
+        return Status(
+            t=now, id=self.config.id, role="robot", uptime=time.monotonic() - self.started,
+            config=to_dict(self.config), last_fix=last_fix, counters=counters, mode=self.mode,
+        )

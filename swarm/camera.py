@@ -1,0 +1,248 @@
+"""Camera calibration files (ROS camera_info YAML) and the upward camera's projection model.
+
+The model is conventions.md's: pinhole K with OpenCV plumb_bob distortion; the camera frame C
+mounted in the robot frame R by ``R_RC = Rz(mount_yaw) Ry(mount_pitch) Rx(mount_roll)`` with its
+optical centre at (mount_dx, mount_dy, h_cam) in R. Default mount: C's axes equal R's
+(x forward, y left, z up), so image u grows towards the robot's front and v towards its left.
+
+``UpwardCamera`` maps between pixels and points on the ceiling plane, expressed in R
+(the ceiling at height H above the floor, R's origin on the floor):
+
+- ``pixels_to_ceiling(uv, H)``: undistort, rotate the ray into R, intersect z_R = H;
+- ``ceiling_to_pixels(xy, H)``: the inverse, with distortion (what the simulator renders).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+import yaml
+
+from swarm.errors import CameraFileError
+
+FloatArray = npt.NDArray[np.float64]
+DEFAULT_H_CAM = 0.07
+
+
+@dataclass(frozen=True)
+class Mount:
+    """How the camera sits on the robot (radians, metres); all zero by default."""
+
+    yaw: float = 0.0
+    pitch: float = 0.0
+    roll: float = 0.0
+    dx: float = 0.0
+    dy: float = 0.0
+
+    def rotation_camera_to_robot(self) -> FloatArray:
+        """R_RC: maps a direction in C's coordinates to R's (v_R = R_RC v_C)."""
+        cy, sy = math.cos(self.yaw), math.sin(self.yaw)
+        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+        rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+        out: FloatArray = rz @ ry @ rx
+        return out
+
+
+@dataclass(frozen=True)
+class CameraInfo:
+    """Intrinsics, distortion and mounting of one camera (a camera_info file)."""
+
+    width: int
+    height: int
+    camera_matrix: tuple[float, ...]  # K, row-major 3x3
+    distortion: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)  # plumb_bob k1 k2 p1 p2 k3
+    name: str = "camera"
+    distortion_model: str = "plumb_bob"
+    h_cam: float | None = None
+    mount: Mount = field(default_factory=Mount)
+
+    @property
+    def K(self) -> FloatArray:
+        return np.array(self.camera_matrix, dtype=np.float64).reshape(3, 3)
+
+    @property
+    def D(self) -> FloatArray:
+        return np.array(self.distortion, dtype=np.float64)
+
+    @property
+    def has_distortion(self) -> bool:
+        return any(abs(c) > 0.0 for c in self.distortion)
+
+    def scaled(self, width: int, height: int) -> CameraInfo:
+        """The same camera at another resolution (binning): K scaled, distortion unchanged."""
+        sx, sy = width / self.width, height / self.height
+        k = self.K.copy()
+        k[0, 0] *= sx
+        k[0, 2] = (k[0, 2] + 0.5) * sx - 0.5
+        k[1, 1] *= sy
+        k[1, 2] = (k[1, 2] + 0.5) * sy - 0.5
+        return replace(self, width=width, height=height, camera_matrix=tuple(float(v) for v in k.ravel()))
+
+    @staticmethod
+    def reference(width: int = 640, height: int = 480, h_cam: float = DEFAULT_H_CAM) -> CameraInfo:
+        """The source paper's camera (2592x1944, fx = fy = 2000 px) binned to width x height."""
+        full = CameraInfo(
+            width=2592, height=1944, name="reference",
+            camera_matrix=(2000.0, 0.0, 1295.5, 0.0, 2000.0, 971.5, 0.0, 0.0, 1.0), h_cam=h_cam,
+        )
+        return full.scaled(width, height)
+
+
+def _matrix(doc: dict[str, Any], name: str, rows: int, cols: int, path: Path) -> tuple[float, ...]:
+    node = doc.get(name)
+    if not isinstance(node, dict) or "data" not in node:
+        raise CameraFileError(f"{path}: {name} must be a map with rows, cols and data")
+    data = node["data"]
+    if not isinstance(data, list) or not all(isinstance(v, (int, float)) for v in data):
+        raise CameraFileError(f"{path}: {name}.data must be a list of numbers")
+    if rows and cols and len(data) != rows * cols:
+        raise CameraFileError(f"{path}: {name}.data must have {rows * cols} numbers, has {len(data)}")
+    values = tuple(float(v) for v in data)
+    if not all(math.isfinite(v) for v in values):
+        raise CameraFileError(f"{path}: {name}.data holds NaN or infinity")
+    return values
+
+
+def load_camera_info(path: str | Path) -> CameraInfo:
+    """Read a ROS camera_info YAML (plus optional h_cam and mount_* keys); CameraFileError if bad."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise CameraFileError(f"{path}: cannot read camera file ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise CameraFileError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(doc, dict):
+        raise CameraFileError(f"{path}: a camera_info file must be a YAML map")
+    for key in ("image_width", "image_height"):
+        if not isinstance(doc.get(key), int) or doc[key] <= 0:
+            raise CameraFileError(f"{path}: {key} must be a positive integer, got {doc.get(key)!r}")
+    k = _matrix(doc, "camera_matrix", 3, 3, path)
+    if k[0] <= 0 or k[4] <= 0:
+        raise CameraFileError(f"{path}: camera_matrix must have positive fx and fy, got {k[0]}, {k[4]}")
+    model = doc.get("distortion_model", "plumb_bob")
+    if model not in ("plumb_bob", "rational_polynomial", None):
+        raise CameraFileError(f"{path}: distortion_model {model!r} is not supported (plumb_bob)")
+    dist: tuple[float, ...] = (0.0,) * 5
+    if "distortion_coefficients" in doc:
+        dist = _matrix(doc, "distortion_coefficients", 0, 0, path)
+        if len(dist) not in (4, 5, 8):
+            raise CameraFileError(f"{path}: distortion_coefficients must have 5 numbers, has {len(dist)}")
+        dist = (*dist, 0.0) if len(dist) == 4 else dist
+    mount_values: dict[str, float] = {}
+    for name in ("yaw", "pitch", "roll", "dx", "dy"):
+        value = doc.get(f"mount_{name}", 0.0)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise CameraFileError(f"{path}: mount_{name} must be a finite number, got {value!r}")
+        mount_values[name] = float(value)
+    h_cam = doc.get("h_cam")
+    if h_cam is not None and (isinstance(h_cam, bool) or not isinstance(h_cam, (int, float)) or h_cam < 0):
+        raise CameraFileError(f"{path}: h_cam must be a non-negative number of metres, got {h_cam!r}")
+    return CameraInfo(
+        width=doc["image_width"], height=doc["image_height"], camera_matrix=k,
+        distortion=dist, name=str(doc.get("camera_name", "camera")), distortion_model=model or "plumb_bob",
+        h_cam=None if h_cam is None else float(h_cam), mount=Mount(**mount_values),
+    )
+
+
+def dump_camera_info(info: CameraInfo) -> str:
+    """The camera_info YAML text of ``info`` (ROS layout; extras at top level)."""
+    k = list(info.camera_matrix)
+    doc: dict[str, Any] = {
+        "image_width": info.width,
+        "image_height": info.height,
+        "camera_name": info.name,
+        "camera_matrix": {"rows": 3, "cols": 3, "data": k},
+        "distortion_model": info.distortion_model,
+        "distortion_coefficients": {"rows": 1, "cols": len(info.distortion), "data": list(info.distortion)},
+        "rectification_matrix": {"rows": 3, "cols": 3, "data": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]},
+        "projection_matrix": {"rows": 3, "cols": 4, "data": [*k[0:3], 0.0, *k[3:6], 0.0, *k[6:9], 0.0]},
+    }
+    if info.h_cam is not None:
+        doc["h_cam"] = info.h_cam
+    for name in ("yaw", "pitch", "roll", "dx", "dy"):
+        value = getattr(info.mount, name)
+        if value:
+            doc[f"mount_{name}"] = value
+    return yaml.safe_dump(doc, sort_keys=False)
+
+
+class UpwardCamera:
+    """Pixel <-> ceiling-point mapping of a camera mounted on a robot, looking up."""
+
+    def __init__(self, info: CameraInfo, *, h_cam: float | None = None) -> None:
+        self.info = info
+        self.h_cam = h_cam if h_cam is not None else (info.h_cam if info.h_cam is not None else DEFAULT_H_CAM)
+        self.K = info.K
+        self.D = info.D
+        self.R_robot_camera = info.mount.rotation_camera_to_robot()
+        self.camera_in_robot = np.array([info.mount.dx, info.mount.dy, self.h_cam])
+
+    def normalized(self, uv: npt.ArrayLike) -> FloatArray:
+        """Undistorted normalized image coordinates (x/z, y/z) of pixels (N, 2)."""
+        pts = np.asarray(uv, dtype=np.float64).reshape(-1, 1, 2)
+        if self.info.has_distortion:
+            out = cv2.undistortPoints(pts, self.K, self.D).reshape(-1, 2)
+        else:
+            k = self.K
+            flat = pts.reshape(-1, 2)
+            out = np.column_stack(((flat[:, 0] - k[0, 2]) / k[0, 0], (flat[:, 1] - k[1, 2]) / k[1, 1]))
+        result: FloatArray = out.astype(np.float64)
+        return result
+
+    def pixels_to_ceiling(self, uv: npt.ArrayLike, ceiling_height: float) -> FloatArray:
+        """Ceiling points (N, 2), in R's x-y, seen at pixels ``uv`` (N, 2); ceiling at height H."""
+        n = self.normalized(uv)
+        rays_c = np.column_stack((n, np.ones(len(n))))
+        rays_r = rays_c @ self.R_robot_camera.T
+        dz = ceiling_height - self.h_cam
+        if dz <= 0:
+            raise ValueError(f"ceiling height {ceiling_height} m must exceed h_cam {self.h_cam} m")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = dz / rays_r[:, 2]
+        s = np.where(rays_r[:, 2] > 1e-9, s, np.nan)  # rays not going up never meet the ceiling
+        pts: FloatArray = self.camera_in_robot[:2] + rays_r[:, :2] * s[:, None]
+        return pts
+
+    def ceiling_to_pixels(self, xy_robot: npt.ArrayLike, ceiling_height: float) -> FloatArray:
+        """Pixels (N, 2) where ceiling points given in R's x-y (N, 2) appear (with distortion)."""
+        xy = np.asarray(xy_robot, dtype=np.float64).reshape(-1, 2)
+        pts_r = np.column_stack((xy, np.full(len(xy), ceiling_height)))
+        pts_c = (pts_r - self.camera_in_robot) @ self.R_robot_camera  # R_CR = R_RC^T
+        z = pts_c[:, 2]
+        x, y = pts_c[:, 0] / z, pts_c[:, 1] / z
+        return self.distort_normalized(np.column_stack((x, y)))
+
+    def distort_normalized(self, xy: FloatArray) -> FloatArray:
+        """Pixels of normalized coordinates (N, 2), through plumb_bob distortion and K."""
+        x, y = xy[:, 0], xy[:, 1]
+        if self.info.has_distortion:
+            k1, k2, p1, p2, k3 = self.D[:5]
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+            yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        else:
+            xd, yd = x, y
+        k = self.K
+        out: FloatArray = np.column_stack((k[0, 0] * xd + k[0, 1] * yd + k[0, 2], k[1, 1] * yd + k[1, 2]))
+        return out
+
+
+def default_camera_file() -> Path:
+    """The packaged reference camera (640x480, the paper's optics binned 4x, h_cam 0.07 m)."""
+    return Path(__file__).with_name("data") / "reference_640x480.yaml"
+
+
+def load_camera(path: str | Path | None) -> CameraInfo:
+    """Load ``path``, or the packaged reference camera when ``path`` is empty."""
+    return load_camera_info(path if path else default_camera_file())

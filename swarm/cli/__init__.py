@@ -1,0 +1,1 @@
+"""The ``swarm`` command: one subcommand per daemon or tool (``swarm --help``)."""

@@ -1,0 +1,62 @@
+"""``swarm``: entry point and subcommand dispatch.
+
+Every subcommand module offers ``add_arguments(parser)`` and ``main(args, stop)``; ``stop`` is
+set by SIGTERM or SIGINT. A SwarmError becomes one line on stderr and exit 1; a bad flag one
+line and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from typing import NoReturn
+
+from swarm import __version__
+from swarm.runtime import run_main
+
+# name -> (module, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "up": ("swarm.cli.up", "start and supervise the simulated swarm (router, sim, navigator, robots)"),
+    "router": ("swarm.cli.router", "a zenoh router, embedded in this process"),
+    "sim": ("swarm.sim.cli", "the simulated world: robots' kinematics, beacon, rendered camera frames"),
+    "robot": ("robot.cli", "one robot's daemon: camera, beacon localization, drive, publishing"),
+    "navigator": ("navigator.cli", "the navigator's daemon: beacon, global poses, swarm state"),
+    "observer": ("observer.cli", "fixed-camera LED tracking (not available in this build)"),
+    "ls": ("swarm.cli.inspect_ls", "list the daemons alive on the zenoh network"),
+    "get": ("swarm.cli.inspect_get", "query a key (e.g. swarm/state) and print the replies as JSON"),
+    "echo": ("swarm.cli.inspect_echo", "print every sample on a key expression, one JSON line each"),
+    "send": ("swarm.cli.send", "command a robot: stop, resume, velocity V W, waypoint X Y"),
+}
+
+
+class OneLineErrorParser(argparse.ArgumentParser):
+    """argparse that reports a bad flag on one line (and where to look), exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineErrorParser(
+        prog="swarm",
+        description="Indoor swarm-robot runtime over zenoh: ceiling-beacon localization, navigator, "
+                    "simulation and inspection tools. `swarm up` starts the simulated demo.",
+    )
+    parser.add_argument("--version", action="version", version=f"swarm {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
+    sub.required = True
+    for name, (module_name, help_text) in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        sp = sub.add_parser(name, help=help_text, description=(module.__doc__ or help_text).strip(),
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+        module.add_arguments(sp)
+        sp.set_defaults(_main=module.main)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    code = run_main(lambda stop: args._main(args, stop))
+    sys.stdout.flush()
+    return code

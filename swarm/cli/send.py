@@ -1,0 +1,73 @@
+"""``swarm send ID COMMAND``: command a robot on ``robot/{id}/cmd``.
+
+    swarm send r1 stop                  stop and hold (until resume)
+    swarm send r1 resume                back to the robot's own behaviour
+    swarm send r1 velocity 0.05 0.3     v (m/s) and w (rad/s), repeated for --for seconds, then stop
+    swarm send r1 waypoint 0.2 0.1 --frame beacon    drive to a point (frame: robot, beacon, global)
+
+A robot obeys a velocity command only for its command timeout (0.5 s by default), so this
+repeats it at 10 Hz: when the sender stops, the robot stops.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import threading
+import time
+
+from swarm.errors import ConfigError
+from swarm.keys import Keys, check_id
+from swarm.messages import Command
+from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("id", metavar="ID", help="robot id")
+    p.add_argument("kind", choices=["stop", "resume", "velocity", "waypoint"], help="what to send")
+    p.add_argument("values", nargs="*", type=float, metavar="N",
+                   help="velocity: V W (m/s, rad/s); waypoint: X Y (m)")
+    p.add_argument("--for", dest="duration", type=float, default=1.0,
+                   help="velocity: seconds to keep sending it (default: 1)")
+    p.add_argument("--rate", type=float, default=10.0, help="velocity: sends per second (default: 10)")
+    p.add_argument("--frame", choices=["robot", "beacon", "global"], default="beacon",
+                   help="waypoint: frame of X Y (default: beacon)")
+    add_zenoh_arguments(p)
+
+
+def build(args: argparse.Namespace, t_ns: int) -> Command:
+    need = {"velocity": 2, "waypoint": 2}.get(args.kind, 0)
+    if len(args.values) != need:
+        what = {"velocity": "V W", "waypoint": "X Y"}.get(args.kind, "no values")
+        raise ConfigError(f"swarm send {args.kind} takes {what}, got {len(args.values)} value(s)")
+    if not all(math.isfinite(v) for v in args.values):
+        raise ConfigError(f"values must be finite numbers, got {args.values}")
+    if args.kind == "velocity":
+        return Command(t=t_ns, kind="velocity", v=args.values[0], w=args.values[1])
+    if args.kind == "waypoint":
+        return Command(t=t_ns, kind="waypoint", x=args.values[0], y=args.values[1], frame=args.frame)
+    return Command(t=t_ns, kind=args.kind)
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    from swarm.runtime import msgpack_publisher
+    from swarm.schema import encode
+
+    check_id(args.id, "robot id")
+    build(args, time.time_ns())  # validate before connecting
+    if args.rate <= 0:
+        raise ConfigError(f"--rate must be positive, got {args.rate}")
+    zopts = zenoh_options_from_args(args)
+    with open_session(zopts, "tool", retry_for=2.0) as session:
+        pub = msgpack_publisher(session, Keys(zopts.prefix).robot_cmd(args.id))
+        try:
+            if args.kind != "velocity":
+                pub.put(encode(build(args, time.time_ns())))
+                return
+            end = time.monotonic() + args.duration
+            while not stop.is_set() and time.monotonic() < end:
+                pub.put(encode(build(args, time.time_ns())))
+                stop.wait(1.0 / args.rate)
+            pub.put(encode(Command(t=time.time_ns(), kind="stop")))
+        finally:
+            pub.undeclare()

@@ -1,0 +1,116 @@
+"""``swarm up``: the simulated swarm, every device its own supervised process.
+
+Starts a zenoh router, the simulator, a navigator and N robots that wander near the beacon,
+prints how to look at them, and on Ctrl-C or SIGTERM stops them all cleanly (exit 0).
+Each daemon's log is in the log directory printed at start.
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from swarm.errors import ConfigError, SwarmError
+from swarm.session import DEFAULT_ENDPOINT
+from swarm.supervisor import ChildSpec, Supervisor
+
+
+class SupervisionError(SwarmError):
+    pass
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("deployment", nargs="?", metavar="DEPLOY.yaml",
+                   help="a deployment file (not supported by this build: without one, the simulated demo)")
+    p.add_argument("--robots", type=int, default=4, metavar="N", help="number of simulated robots (default: 4)")
+    p.add_argument("--listen", default=DEFAULT_ENDPOINT, metavar="ENDPOINT",
+                   help=f"the router's endpoint; every daemon connects there (default: {DEFAULT_ENDPOINT})")
+    p.add_argument("--prefix", default="swarm", help="key prefix (default: swarm)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated world (default: 0)")
+    p.add_argument("--log-dir", type=Path, help="where each daemon's log goes (default: a new temporary folder)")
+    p.add_argument("--quiet", action="store_true", help="do not echo the daemons' output to the console")
+    p.add_argument("--restart", choices=["on-failure", "always", "never"], default="on-failure",
+                   help="restart policy for daemons that exit (default: on-failure)")
+    p.add_argument("--sim-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override passed to the simulator, repeatable (e.g. camera_hz=5)")
+    p.add_argument("--robot-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override passed to every robot, repeatable (e.g. behaviour=idle)")
+
+
+def tcp_address(endpoint: str) -> tuple[str, int]:
+    proto, _, rest = endpoint.partition("/")
+    host, _, port = rest.rpartition(":")
+    if proto != "tcp" or not host or not port.isdigit():
+        raise ConfigError(f"--listen {endpoint!r}: swarm up needs a tcp/HOST:PORT endpoint")
+    return host.strip("[]"), int(port)
+
+
+def specs(args: argparse.Namespace) -> list[ChildSpec]:
+    base = [sys.executable, "-m", "swarm"]
+    zenoh = ["--connect", args.listen, "--prefix", args.prefix]
+    out = [ChildSpec("router", [*base, "router", "--listen", args.listen, "--prefix", args.prefix], is_router=True)]
+    out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zenoh,
+                                 *args.sim_arg]))
+    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zenoh]))
+    for i in range(1, args.robots + 1):
+        out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh,
+                                              f"seed={args.seed}", *args.robot_arg]))
+    return out
+
+
+def wait_for_port(host: str, port: int, timeout: float, sup: Supervisor) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not sup.running("router"):
+            sup.poll()
+            log = sup.children[0].log_path
+            tail = log.read_text().strip().splitlines()[-1:] if log.exists() else []
+            raise SupervisionError(f"the router exited at start: {tail[0] if tail else '(no output)'}")
+        try:
+            with socket.create_connection((host, port), timeout=0.2):
+                return
+        except OSError:
+            time.sleep(0.05)
+    raise SupervisionError(f"the router did not listen on {host}:{port} within {timeout:.0f} s")
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    if args.deployment is not None:
+        raise ConfigError("deployment files are not supported by this build yet; run `swarm up` "
+                          "without a file for the simulated demo")
+    if not 1 <= args.robots <= 64:
+        raise ConfigError(f"--robots must be between 1 and 64, got {args.robots}")
+    host, port = tcp_address(args.listen)
+    log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
+    sup = Supervisor(specs(args), log_dir=log_dir, restart=args.restart,
+                     console=None if args.quiet else sys.stdout)
+    sup.start(sup.children[0])
+    try:
+        wait_for_port(host, port, 15.0, sup)
+        for child in sup.children[1:]:
+            sup.start(child)
+        zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
+        p = args.prefix
+        names = ", ".join(c.spec.name for c in sup.children)
+        print(f"""swarm up: {len(sup.children)} daemons running ({names})
+  logs:   {log_dir}
+  look:   swarm ls {zflags}
+          swarm get {p}/state {zflags}
+          swarm echo '{p}/robot/*/pose/global' {zflags}
+          swarm send r1 stop {zflags}
+  zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
+                get --decoder json -s '{p}/state?format=json'
+  stop:   Ctrl-C""", flush=True)
+        while not stop.wait(0.2):
+            sup.poll()
+    finally:
+        print("swarm up: stopping", flush=True)
+        clean = sup.stop_all()
+        print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
+    if not clean:
+        raise SupervisionError(f"some daemons did not exit cleanly on shutdown (logs: {log_dir})")

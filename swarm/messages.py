@@ -1,0 +1,278 @@
+"""Typed message schemas of every key in contract.md, plus the runtime's additions.
+
+Every value on the wire is a msgpack map with string keys (zenoh encoding
+``application/msgpack``) carrying ``t``: the capture time of the data it describes, integer ns
+since the Unix epoch. Encode with ``swarm.schema.encode(msg)``, decode and validate with
+``swarm.schema.decode(Cls, payload, key)``; ``SCHEMA_BY_KIND`` maps a key kind (swarm.keys) to
+its schema, which is how generic tools decode whatever they receive.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+from swarm.errors import SchemaError
+from swarm.schema import INT64_MAX, Schema
+
+PI = math.pi
+MSGPACK = "application/msgpack"
+JSON = "application/json"
+
+Time = int  # ns since the Unix epoch
+
+
+# field metadata understood by swarm.schema (plain dataclasses.field, so type checkers see defaults)
+TIME = {"lo": 0, "hi": INT64_MAX}
+ANGLE = {"lo": -PI - 1e-9, "hi": PI + 1e-9}
+COUNT = {"lo": 0, "hi": INT64_MAX}
+
+
+def length(n: int) -> dict[str, int]:
+    return {"max_len": n}
+
+
+def within(lo: float, hi: float) -> dict[str, float]:
+    return {"lo": lo, "hi": hi}
+
+
+@dataclass(frozen=True)
+class PoseBeacon(Schema):
+    """``robot/{id}/pose/beacon``: the robot's pose R in the beacon frame B, from one camera frame."""
+
+    t: Time = field(metadata=TIME)
+    beacon: str = field(metadata=length(32))
+    x: float
+    y: float
+    theta: float = field(metadata=ANGLE)
+    q: float = field(metadata=within(0.0, 1.0))
+    seq: int = field(metadata=COUNT)
+    # covariance of (x, y, theta), row-major 3x3, when the producer estimates one
+    cov: list[float] | None = field(default=None, metadata=length(9))
+
+    def check(self, key: str) -> None:
+        if self.cov is not None and len(self.cov) != 9:
+            raise SchemaError(key, "cov", self.cov, "must have 9 entries (3x3 row-major)")
+
+
+@dataclass(frozen=True)
+class PoseGlobal(Schema):
+    """``robot/{id}/pose/global``: the robot's pose in the global frame G, by a navigator."""
+
+    t: Time = field(metadata=TIME)
+    x: float
+    y: float
+    theta: float = field(metadata=ANGLE)
+    beacon: str = field(default="", metadata=length(32))
+    navigator: str = field(default="", metadata=length(32))
+    seq: int = field(default=0, metadata=COUNT)
+
+
+@dataclass(frozen=True)
+class Odom(Schema):
+    """``robot/{id}/odom``: wheel odometry in the robot's odometry frame (its pose at start-up)."""
+
+    t: Time = field(metadata=TIME)
+    x: float
+    y: float
+    theta: float = field(metadata=ANGLE)
+    v: float
+    w: float
+
+
+@dataclass(frozen=True)
+class VizItem:
+    wkt: str = field(metadata=length(65536))
+    style: dict[str, Any] | None = field(default=None, metadata=length(32))
+    label: str | None = field(default=None, metadata=length(256))
+
+
+@dataclass(frozen=True)
+class Viz(Schema):
+    """``robot/{id}/viz/{layer}``: geometry (WKT) in the robot's frame or the world frame."""
+
+    MAX_BYTES: ClassVar[int] = 1024 * 1024
+    t: Time = field(metadata=TIME)
+    frame: Literal["robot", "world"] = "robot"
+    items: list[VizItem] = field(default_factory=list, metadata=length(4096))
+
+
+@dataclass(frozen=True)
+class Log(Schema):
+    """``robot/{id}/log``: one log line."""
+
+    t: Time = field(metadata=TIME)
+    level: Literal["debug", "info", "warning", "error"] = "info"
+    text: str = field(default="", metadata=length(8192))
+
+
+CommandKind = Literal["velocity", "waypoint", "stop", "resume"]
+WaypointFrame = Literal["robot", "beacon", "global", "world"]
+
+
+@dataclass(frozen=True)
+class Command(Schema):
+    """``robot/{id}/cmd``: velocity {v, w} (m/s, rad/s), waypoint {x, y, frame}, stop, resume.
+
+    ``resume`` (an addition) hands control back to the robot's own behaviour after a stop.
+    A velocity command holds only for the robot's command timeout: a teleoperator repeats it.
+    """
+
+    t: Time = field(metadata=TIME)
+    kind: CommandKind = "stop"
+    v: float | None = None
+    w: float | None = None
+    x: float | None = None
+    y: float | None = None
+    frame: WaypointFrame | None = None
+
+    def check(self, key: str) -> None:
+        needs = {"velocity": ("v", "w"), "waypoint": ("x", "y", "frame")}.get(self.kind, ())
+        for name in needs:
+            if getattr(self, name) is None:
+                raise SchemaError(key, name, None, f"missing (required by kind {self.kind!r})")
+
+
+@dataclass(frozen=True)
+class Beacon(Schema):
+    """``beacon/{bid}``: the beacon a navigator projects: geometry, ceiling height, pose of B in G."""
+
+    t: Time = field(metadata=TIME)
+    ceiling: float = field(metadata=within(0.1, 100.0))
+    a: float = field(metadata=within(1e-3, 10.0))
+    b: float = field(metadata=within(1e-3, 10.0))
+    r: float = field(metadata=within(1e-4, 1.0))
+    pose: list[float] = field(metadata=length(3))
+
+    def check(self, key: str) -> None:
+        if len(self.pose) != 3:
+            raise SchemaError(key, "pose", self.pose, "must be [X_b, Y_b, Phi_b]")
+
+
+@dataclass(frozen=True)
+class Track(Schema):
+    """``observer/{oid}/track/{id}``: an identified robot seen by the observer."""
+
+    t: Time = field(metadata=TIME)
+    u: float
+    v: float
+    x: float
+    y: float
+    theta: float | None = None
+
+
+@dataclass(frozen=True)
+class Truth(Schema):
+    """``sim/truth/{id}``: ground truth pose of a simulated robot in G."""
+
+    t: Time = field(metadata=TIME)
+    x: float
+    y: float
+    theta: float = field(metadata=ANGLE)
+
+
+# --- the simulated hardware (additions) -------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CameraFrame(Schema):
+    """``sim/camera/{id}``: one raw camera frame; ``t`` is the exposure instant."""
+
+    MAX_BYTES: ClassVar[int] = 64 * 1024 * 1024
+    t: Time = field(metadata=TIME)
+    seq: int = field(metadata=COUNT)
+    width: int = field(metadata=within(1, 16384))
+    height: int = field(metadata=within(1, 16384))
+    encoding: Literal["mono8", "bgr8"]
+    data: bytes
+
+    def check(self, key: str) -> None:
+        channels = 1 if self.encoding == "mono8" else 3
+        if len(self.data) != self.width * self.height * channels:
+            raise SchemaError(
+                key, "data", f"<{len(self.data)} bytes>",
+                f"must hold {self.width}x{self.height}x{channels} bytes for {self.encoding}",
+            )
+
+
+@dataclass(frozen=True)
+class WheelCommand(Schema):
+    """``sim/wheels/{id}``: wheel surface speeds (m/s) the motor controller should hold."""
+
+    t: Time = field(metadata=TIME)
+    left: float = field(metadata=within(-10.0, 10.0))
+    right: float = field(metadata=within(-10.0, 10.0))
+
+
+@dataclass(frozen=True)
+class Encoders(Schema):
+    """``sim/encoders/{id}``: cumulative distance rolled by each wheel (m) since power-up."""
+
+    t: Time = field(metadata=TIME)
+    left: float
+    right: float
+
+
+# --- queryable answers -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """One robot's entry in ``swarm/state``."""
+
+    x: float | None = None
+    y: float | None = None
+    theta: float | None = None
+    t: Time | None = None  # capture time of that pose
+    age: float | None = None  # seconds between t and the moment the state was served
+    lost: bool = False
+    alive: bool = False
+    beacon: str | None = None
+    seq: int | None = None
+
+
+@dataclass(frozen=True)
+class SwarmState(Schema):
+    """``swarm/state``: every known robot's latest global pose, with its age."""
+
+    MAX_BYTES: ClassVar[int] = 4 * 1024 * 1024
+    t: Time = field(metadata=TIME)
+    navigator: str = ""
+    beacon: str = ""
+    robots: dict[str, RobotState] = field(default_factory=dict, metadata=length(10000))
+    dropped: dict[str, int] = field(default_factory=dict, metadata=length(64))
+
+
+@dataclass(frozen=True)
+class Status(Schema):
+    """``robot/{id}/status`` (and ``navigator/{id}/status``): config, last fix, counters."""
+
+    MAX_BYTES: ClassVar[int] = 1024 * 1024
+    t: Time = field(metadata=TIME)
+    id: str = ""
+    role: str = ""
+    uptime: float = 0.0
+    config: dict[str, Any] = field(default_factory=dict, metadata=length(256))
+    last_fix: dict[str, Any] | None = None
+    counters: dict[str, int] = field(default_factory=dict, metadata=length(256))
+    mode: str = ""
+
+
+SCHEMA_BY_KIND: dict[str, type[Schema]] = {
+    "robot_pose_beacon": PoseBeacon,
+    "robot_pose_global": PoseGlobal,
+    "robot_odom": Odom,
+    "robot_viz": Viz,
+    "robot_log": Log,
+    "robot_cmd": Command,
+    "robot_status": Status,
+    "navigator_status": Status,
+    "beacon": Beacon,
+    "observer_track": Track,
+    "sim_truth": Truth,
+    "sim_camera": CameraFrame,
+    "sim_wheels": WheelCommand,
+    "sim_encoders": Encoders,
+    "state": SwarmState,
+}

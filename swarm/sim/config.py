@@ -1,0 +1,33 @@
+"""``swarm sim``'s configuration (layered by swarm.config)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SimBeacon:
+    """Where the navigator's projector really puts the beacon (the navigator has its own belief)."""
+
+    a: float = 0.45
+    b: float = 0.30
+    r: float = 0.04
+    pose: tuple[float, float, float] = (1.5, 1.5, 0.5236)  # B in G: X_b, Y_b, Phi_b
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    id: str = "sim"
+    robots: tuple[str, ...] = ("r1", "r2", "r3", "r4")
+    arena: tuple[float, float, float, float] = (0.0, 0.0, 3.0, 3.0)  # x_min, y_min, x_max, y_max in G
+    start_radius: float = 0.5  # robots start within this distance (m) of the beacon origin
+    seed: int = 0
+    physics_hz: float = 50.0  # integration, truth and encoder rate
+    camera_hz: float = 10.0  # frames per second per robot
+    camera_file: str = ""  # camera_info YAML of the robots' cameras (default: the packaged reference)
+    h_cam: float | None = None
+    ceiling: float = 2.70  # H, metres
+    wheel_base: float = 0.048
+    motor_timeout: float = 0.5  # s: the simulated motor controller stops when commands stop
+    noise_sigma: float = 2.0  # camera sensor noise, grey levels
+    beacon: SimBeacon = field(default_factory=SimBeacon)

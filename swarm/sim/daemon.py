@@ -1,0 +1,133 @@
+"""``swarm sim``: the simulated world on zenoh, in real time.
+
+Every physics tick it applies the wheel commands received on ``sim/wheels/{id}``, advances the
+robots, and publishes ``sim/truth/{id}`` and ``sim/encoders/{id}`` stamped with the tick's time;
+at the camera rate it renders each robot's upward frame at that same instant and publishes it on
+``sim/camera/{id}``, so a pose computed from a frame can be checked against truth at its ``t``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+
+import numpy as np
+import zenoh
+
+from swarm.beacon import BeaconGeometry
+from swarm.camera import CameraInfo, UpwardCamera
+from swarm.errors import ConfigError, SchemaError
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.mailbox import Mailbox
+from swarm.messages import CameraFrame, Encoders, Truth, WheelCommand
+from swarm.runtime import BadInput, msgpack_publisher
+from swarm.schema import decode, encode
+from swarm.sim.config import SimConfig
+from swarm.sim.render import CeilingRenderer, RenderParams
+from swarm.sim.world import Arena, World
+
+
+def initial_poses(config: SimConfig) -> dict[str, Pose2]:
+    """Seeded start poses within ``start_radius`` of the beacon origin, random headings."""
+    rng = np.random.default_rng(config.seed)
+    bx, by, _ = config.beacon.pose
+    poses = {}
+    for rid in config.robots:
+        radius = config.start_radius * math.sqrt(float(rng.uniform()))
+        angle = float(rng.uniform(-math.pi, math.pi))
+        poses[rid] = Pose2(bx + radius * math.cos(angle), by + radius * math.sin(angle),
+                           float(rng.uniform(-math.pi, math.pi)))
+    return poses
+
+
+class SimDaemon:
+    def __init__(
+        self, *, session: zenoh.Session, config: SimConfig, camera_info: CameraInfo, keys: Keys,
+        bad_input: BadInput, log: logging.Logger,
+    ) -> None:
+        if config.physics_hz <= 0 or config.camera_hz <= 0:
+            raise ConfigError("physics_hz and camera_hz must be positive")
+        if len(set(config.robots)) != len(config.robots):
+            raise ConfigError(f"robots: duplicate ids in {list(config.robots)}")
+        self.session = session
+        self.config = config
+        self.keys = keys
+        self.bad = bad_input
+        self.log = log
+        arena = Arena(*config.arena)
+        self.world = World(
+            arena=arena, robots=initial_poses(config), wheel_base=config.wheel_base,
+            motor_timeout=config.motor_timeout,
+        )
+        b = config.beacon
+        self.renderer = CeilingRenderer(
+            camera=UpwardCamera(camera_info, h_cam=config.h_cam), ceiling_height=config.ceiling,
+            geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
+            extent=config.arena, params=RenderParams(noise_sigma=config.noise_sigma), seed=config.seed,
+        )
+        self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
+        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
+        self.frames = 0
+        self.ticks = 0
+
+    def start(self) -> None:
+        k = self.keys
+        self.pub_truth = {rid: msgpack_publisher(self.session, k.sim_truth(rid)) for rid in self.world.robots}
+        self.pub_enc = {rid: msgpack_publisher(self.session, k.sim_encoders(rid)) for rid in self.world.robots}
+        self.pub_cam = {rid: msgpack_publisher(self.session, k.sim_camera(rid)) for rid in self.world.robots}
+        for pubs in (self.pub_truth, self.pub_enc, self.pub_cam):
+            self._declared += list(pubs.values())
+        self._declared.append(self.session.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels))
+        self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
+
+    def close(self) -> None:
+        for entity in reversed(self._declared):
+            entity.undeclare()
+        self._declared.clear()
+
+    def _on_wheels(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            self._wheels.put((robot_id, decode(WheelCommand, sample.payload.to_bytes(), key)))
+        except (SchemaError, KeyError) as exc:
+            self.bad.record("wheel command", exc)
+
+    def tick(self, now: float, dt: float, t_ns: int, render: bool) -> None:
+        """Apply wheel commands, advance the world by ``dt``, publish truth, encoders and frames."""
+        for robot_id, cmd in self._wheels.drain():
+            if not self.world.command(robot_id, cmd.left, cmd.right, now):
+                self.bad.record("wheel command", KeyError(f"no simulated robot {robot_id!r}"))
+        self.world.step(now, dt)
+        self.ticks += 1
+        for rid, robot in self.world.robots.items():
+            p = robot.pose
+            self.pub_truth[rid].put(encode(Truth(t=t_ns, x=p.x, y=p.y, theta=p.theta)))
+            self.pub_enc[rid].put(encode(Encoders(t=t_ns, left=robot.enc_left, right=robot.enc_right)))
+        if render:
+            for rid, robot in self.world.robots.items():
+                image = self.renderer.render(robot.pose)
+                self.pub_cam[rid].put(encode(CameraFrame(
+                    t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
+                    encoding="mono8", data=image.tobytes(),
+                )))
+            self.frames += 1
+
+    def run(self, stop: threading.Event) -> None:
+        tick_period = 1.0 / self.config.physics_hz
+        frame_period = 1.0 / self.config.camera_hz
+        last = time.monotonic()
+        next_tick = last
+        next_frame = last
+        while not stop.is_set():
+            stop.wait(max(0.0, next_tick - time.monotonic()))
+            now = time.monotonic()
+            render = now >= next_frame
+            self.tick(now, min(now - last, 0.1), time.time_ns(), render)
+            last = now
+            next_tick = max(next_tick + tick_period, now - tick_period)
+            if render:
+                next_frame = max(next_frame + frame_period, now)

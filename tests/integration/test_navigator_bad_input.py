@@ -1,0 +1,80 @@
+"""Integration test: a real navigator process, fed malformed payloads on its subscriptions over a
+real zenoh router, keeps serving correct state and counts every payload it dropped."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import msgpack
+import numpy as np
+import zenoh
+
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.messages import MSGPACK, PoseBeacon
+from swarm.schema import encode, to_map
+from tests.conftest import SwarmProcess, free_port, get_json, open_client, wait_until
+
+KEYS = Keys()
+BEACON_IN_GLOBAL = Pose2(1.5, 1.5, 0.5236)  # NavigatorConfig's default
+
+
+def pose_msg(t: int, x: float, y: float, theta: float, seq: int) -> PoseBeacon:
+    return PoseBeacon(t=t, beacon="b1", x=x, y=y, theta=theta, q=0.9, seq=seq)
+
+
+def bad_payloads(rng: np.random.Generator) -> list[bytes]:
+    good = to_map(pose_msg(time.time_ns(), 0.1, 0.2, 0.3, 1))
+    out = [rng.integers(0, 256, size=int(rng.integers(1, 64)), dtype=np.uint8).tobytes() for _ in range(20)]
+    for field, value in [("x", "a"), ("x", math.nan), ("theta", math.inf), ("y", -math.inf), ("seq", 1.5),
+                         ("t", True), ("q", 7.0), ("beacon", 42), ("_v", 99)]:
+        out.append(msgpack.packb({**good, field: value}))
+    missing = dict(good)
+    del missing["x"]
+    out.append(msgpack.packb(missing))
+    out.append(msgpack.packb([1, 2, 3]))
+    out.append(msgpack.packb({**good, "pad": b"\0" * 70_000}))  # oversized
+    return out
+
+
+def test_navigator_survives_and_counts_malformed_poses(spawn: Callable[..., SwarmProcess]) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    navigator = spawn("navigator", "--id", "n1", "--connect", endpoint)
+    try:
+        wait_until(lambda: get_json(session, f"{KEYS.navigator_status('n1')}?format=json"), 20.0, "navigator up")
+        enc = zenoh.Encoding(MSGPACK)
+        t0 = time.time_ns()
+        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0, 0.2, -0.1, 0.4, 1)), encoding=enc)
+        bad = bad_payloads(np.random.default_rng(7))
+        for payload in bad:
+            session.put(KEYS.robot_pose_beacon("ra"), payload, encoding=enc)
+        session.put("swarm/robot/not.an.id/pose/beacon", encode(pose_msg(t0, 0.0, 0.0, 0.0, 1)), encoding=enc)
+        expected_drops = len(bad) + 1
+        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0 + 1000, 0.3, 0.05, -2.0, 2)), encoding=enc)
+        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0 + 500, 9.0, 9.0, 0.0, 9)), encoding=enc)
+
+        def state() -> dict:
+            replies = get_json(session, f"{KEYS.state()}?format=json")
+            return replies[0] if replies else {}
+
+        def converged() -> bool:
+            s = state()
+            return s.get("robots", {}).get("ra", {}).get("seq") == 2 and sum(s["dropped"].values()) >= expected_drops
+
+        wait_until(converged, 10.0, "the valid pose converted and every bad payload counted")
+        s = state()
+        assert sum(s["dropped"].values()) == expected_drops, s["dropped"]
+        entry = s["robots"]["ra"]
+        want = BEACON_IN_GLOBAL.compose(Pose2(0.3, 0.05, -2.0))  # the older pose (t0 + 500) did not replace it
+        assert math.isclose(entry["x"], want.x, abs_tol=1e-9) and math.isclose(entry["y"], want.y, abs_tol=1e-9)
+        assert math.isclose(entry["theta"], want.theta, abs_tol=1e-9)
+        assert entry["t"] == t0 + 1000
+        assert navigator.proc.poll() is None
+        status = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")[0]
+        assert status["counters"]["bad_input"] == expected_drops
+    finally:
+        session.close()
