@@ -6,6 +6,7 @@ import argparse
 import threading
 
 from navigator.config import NavigatorConfig
+from swarm.beacon import BeaconGeometry
 from swarm.config import layer_config
 from swarm.keys import Keys, check_id
 from swarm.runtime import BadInput, configure_logging
@@ -29,6 +30,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     config = layer_config(NavigatorConfig(), file=args.config,
                           flags={"id": args.id, "beacon_id": args.beacon_id}, overrides=args.overrides)
     check_id(config.beacon_id, "beacon id")
+    BeaconGeometry(config.a, config.b, config.r)  # a bad geometry fails here, before connecting
     zopts = zenoh_options_from_args(args)
     log = configure_logging(f"navigator.{config.id}", args.log_level)
     with open_session(zopts, "navigator") as session:

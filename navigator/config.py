@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from swarm.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class NavigatorConfig:
@@ -16,3 +18,8 @@ class NavigatorConfig:
     beacon_pose: tuple[float, float, float] = (1.5, 1.5, 0.5236)  # B in G: X_b, Y_b, Phi_b
     announce_period: float = 1.0  # s between beacon announcements
     stale_after: float = 3.0  # s without poses before a robot with no liveliness token counts as lost
+
+    def __post_init__(self) -> None:
+        for name in ("ceiling", "announce_period", "stale_after"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from robot.behaviour import GoToParams, WanderParams
+from swarm.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,11 @@ class DriveConfig:
     w_max: float = math.radians(86.0)  # rad/s
     control_period: float = 0.2  # s between wheel commands (the paper's update interval)
     cmd_timeout: float = 0.5  # s a velocity command holds unless repeated
+
+    def __post_init__(self) -> None:
+        for name in ("wheel_base", "v_max", "w_max", "control_period", "cmd_timeout"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"drive.{name} must be positive, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)

@@ -128,9 +128,8 @@ def open_session(opts: ZenohOptions, role: str, *, retry_for: float = 10.0) -> z
         except Exception as exc:
             if mode != "client" or time.monotonic() >= deadline:
                 where = ", ".join(connect) or "(configured endpoints)"
-                raise ConnectError(
-                    f"cannot open a zenoh {mode} session to {where}: {str(exc).splitlines()[0]}"
-                    " (is `swarm router` running?)"
-                ) from None
+                reason = str(exc).splitlines()[0].split("  at ")[0].rstrip("!. ")  # drop zenoh's source location
+                hint = " (is `swarm router` running?)" if mode == "client" else ""
+                raise ConnectError(f"cannot open a zenoh {mode} session to {where}: {reason}{hint}") from None
             time.sleep(0.2)
             conf = make_config(opts, role)  # a Config is consumed by a failed open

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from swarm.errors import ConfigError
+from swarm.keys import check_id
+
 
 @dataclass(frozen=True)
 class SimBeacon:
@@ -31,3 +34,12 @@ class SimConfig:
     motor_timeout: float = 0.5  # s: the simulated motor controller stops when commands stop
     noise_sigma: float = 2.0  # camera sensor noise, grey levels
     beacon: SimBeacon = field(default_factory=SimBeacon)
+
+    def __post_init__(self) -> None:
+        for name in ("physics_hz", "camera_hz", "ceiling", "wheel_base", "motor_timeout"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
+        if len(set(self.robots)) != len(self.robots):
+            raise ConfigError(f"robots: duplicate ids in {list(self.robots)}")
+        for rid in self.robots:
+            check_id(rid, "robot id")

@@ -18,7 +18,7 @@ import zenoh
 
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import ConfigError, SchemaError
+from swarm.errors import SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
@@ -48,10 +48,6 @@ class SimDaemon:
         self, *, session: zenoh.Session, config: SimConfig, camera_info: CameraInfo, keys: Keys,
         bad_input: BadInput, log: logging.Logger,
     ) -> None:
-        if config.physics_hz <= 0 or config.camera_hz <= 0:
-            raise ConfigError("physics_hz and camera_hz must be positive")
-        if len(set(config.robots)) != len(config.robots):
-            raise ConfigError(f"robots: duplicate ids in {list(config.robots)}")
         self.session = session
         self.config = config
         self.keys = keys

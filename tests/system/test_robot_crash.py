@@ -51,3 +51,22 @@ def test_sigkilled_robot_is_lost_within_3s(spawn: Callable[..., SwarmProcess]) -
         assert state["r2"]["age"] is not None  # its last pose is still served, with its age
     finally:
         session.close()
+
+
+def test_daemons_exit_0_on_sigint(spawn: Callable[..., SwarmProcess]) -> None:
+    """Ctrl-C (SIGINT) and SIGTERM both give a clean shutdown and exit 0."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    z = ["--connect", endpoint]
+    router = spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    try:
+        navigator = spawn("navigator", "--id", "n1", *z)
+        robot = spawn("robot", "--id", "r1", *z, name="robot-r1")
+        keys = Keys()
+        wait_until(lambda: len([r for r in session.liveliness().get(f"{keys.prefix}/alive/**", timeout=1.0)
+                                if r.ok is not None]) >= 3, 20.0, "router, navigator and robot alive")
+        assert robot.stop(signal.SIGINT) == 0, robot.output()
+        assert navigator.stop(signal.SIGINT) == 0, navigator.output()
+    finally:
+        session.close()
+    assert router.stop(signal.SIGTERM) == 0, router.output()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import shlex
 import signal
@@ -190,6 +191,21 @@ def test_stop_command_halts_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]
         assert resumed.returncode == 0, resumed.stderr
     finally:
         sub.undeclare()
+
+
+def test_supervisor_restarts_a_killed_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    up, _, session = swarm
+    [victim] = [pid for pid in children_of(up.pid)
+                if "--id\0r4\0" in Path(f"/proc/{pid}/cmdline").read_text()]
+    os.kill(victim, signal.SIGKILL)
+    wait_until(lambda: state(session)["robots"]["r4"]["lost"], 3.0, "r4 marked lost")
+
+    def back() -> bool:
+        r4 = state(session)["robots"]["r4"]
+        return not r4["lost"] and r4["age"] is not None and r4["age"] < 0.5
+
+    wait_until(back, 20.0, "r4 restarted by swarm up and localizing again")
+    assert "robot r4 exited with code -9; restarting" in up.output()
 
 
 def test_sigterm_stops_everything_cleanly(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:

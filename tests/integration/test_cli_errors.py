@@ -1,0 +1,58 @@
+"""Bad flags and files: one clear line on stderr and a non-zero exit, before anything starts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import swarm_cli
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "needle"),
+    [
+        (["robot", "--id", "r1", "--bogus"], 2, "unrecognized arguments: --bogus"),
+        (["robot"], 2, "the following arguments are required: --id"),
+        (["robot", "--id", "bad id"], 1, "invalid robot id"),
+        (["robot", "--id", "r1", "--camera-file", "/nonexistent/cam.yaml"], 1, "CameraFileError"),
+        (["robot", "--id", "r1", "drive.vmax=0.1"], 1, "unknown config key 'drive.vmax'"),
+        (["robot", "--id", "r1", "drive.v_max=fast"], 1, "drive.v_max: expected a number"),
+        (["robot", "--id", "r1", "--config", "/nonexistent.yaml"], 1, "cannot read config file"),
+        (["navigator", "--id", "n1", "a=0.3", "b=0.35"], 1, "must differ from the legs"),
+        (["sim", "camera_hz=.nan"], 1, "expected a finite number"),
+        (["sim", "camera_hz=fast"], 1, "camera_hz: expected a number"),
+        (["sim", "camera_hz=0"], 1, "camera_hz must be positive"),
+        (["sim", "robots=[r1,r1]"], 1, "duplicate ids"),
+        (["robot", "--id", "r1", "drive.control_period=-1"], 1, "drive.control_period must be positive"),
+        (["send", "r1", "velocity", "0.1"], 1, "takes V W"),
+        (["up", "--robots", "0"], 1, "--robots must be between 1 and 64"),
+        (["up", "--listen", "udp/1.2.3.4"], 1, "tcp/HOST:PORT"),
+        (["router", "--zenoh-config", "/nonexistent.json5"], 1, "no such file"),
+        (["observer"], 1, "not available"),
+    ],
+)
+def test_bad_input_is_one_clear_line(args: list[str], code: int, needle: str) -> None:
+    result = swarm_cli(*args)
+    assert result.returncode == code, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_bad_camera_file_content(tmp_path: Path) -> None:
+    bad = tmp_path / "cam.yaml"
+    bad.write_text("image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 2]}\n")
+    result = swarm_cli("robot", "--id", "r1", "--camera-file", str(bad))
+    assert result.returncode == 1
+    assert result.stderr.strip().count("\n") == 0
+    assert "camera_matrix.data must have 9 numbers" in result.stderr
+
+
+def test_client_without_router_fails_clearly() -> None:
+    from tests.conftest import free_port
+
+    result = swarm_cli("ls", "--connect", f"tcp/127.0.0.1:{free_port()}", timeout=30)
+    assert result.returncode == 1
+    assert "ConnectError" in result.stderr and "swarm router" in result.stderr

@@ -1,0 +1,180 @@
+"""Integration test: the robot daemon in-process, on a real zenoh session through a real router,
+with a scripted camera (frames rendered by the simulator's renderer) and a recording motor
+controller in place of the hardware. Checks what it publishes, and how it obeys commands."""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import msgpack
+import numpy as np
+import numpy.typing as npt
+import pytest
+import zenoh
+
+from robot.config import RobotConfig
+from robot.daemon import RobotDaemon
+from robot.hardware import EncoderReading, Frame
+from swarm.beacon import BeaconGeometry
+from swarm.camera import CameraInfo, UpwardCamera
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.kinematics import wheel_speeds
+from swarm.messages import MSGPACK, Command, Log, PoseBeacon
+from swarm.runtime import BadInput
+from swarm.schema import decode, encode
+from swarm.sim.render import CeilingRenderer
+from tests.conftest import SwarmProcess, free_port, get_json, open_client, wait_until
+
+KEYS = Keys()
+BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
+
+
+class ScriptedCamera:
+    def __init__(self) -> None:
+        self.frames: list[Frame] = []
+
+    def read(self, timeout: float) -> Frame | None:
+        return self.frames.pop(0) if self.frames else None
+
+    def close(self) -> None:
+        pass
+
+
+class RecordingMotors:
+    def __init__(self) -> None:
+        self.calls: list[tuple[float, float, float]] = []  # (monotonic time, left, right)
+
+    def set_wheel_speeds(self, left: float, right: float) -> None:
+        self.calls.append((time.monotonic(), left, right))
+
+    def stop(self) -> None:
+        self.set_wheel_speeds(0.0, 0.0)
+
+    def read_encoders(self) -> EncoderReading | None:
+        return EncoderReading(time.time_ns(), 0.0, 0.0)
+
+    def close(self) -> None:
+        pass
+
+
+Rig = tuple[RobotDaemon, ScriptedCamera, RecordingMotors, zenoh.Session]
+
+
+@pytest.fixture
+def rig(spawn: Callable[..., SwarmProcess]) -> Iterator[Rig]:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    robot_session, probe = open_client(endpoint), open_client(endpoint)
+    camera, motors = ScriptedCamera(), RecordingMotors()
+    config = RobotConfig(id="rt", behaviour="idle")
+    daemon = RobotDaemon(
+        session=robot_session, config=config, camera_info=CameraInfo.reference(), camera=camera, motors=motors,
+        keys=KEYS, bad_input=BadInput(logging.getLogger("test.robot")),
+    )
+    try:
+        daemon.start()
+        yield daemon, camera, motors, probe
+    finally:
+        daemon.close()
+        probe.close()
+        robot_session.close()
+
+
+def render(robot_in_world: Pose2) -> npt.NDArray[np.uint8]:
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=BeaconGeometry(), beacon_in_world=BEACON_IN_WORLD, extent=(0, 0, 3, 3), seed=3)
+    return renderer.render(robot_in_world)
+
+
+def test_publishes_a_pose_only_for_frames_with_a_verified_beacon(rig: Rig) -> None:
+    daemon, camera, _, probe = rig
+    poses: list[PoseBeacon] = []
+    lock = threading.Lock()
+
+    def on_pose(s: zenoh.Sample) -> None:
+        with lock:
+            poses.append(decode(PoseBeacon, s.payload.to_bytes(), str(s.key_expr)))
+
+    sub = probe.declare_subscriber(KEYS.robot_pose_beacon("rt"), on_pose)
+    try:
+        here, far = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # far: the beacon is out of view
+        t1, t2, t3 = 1_000_000_000, 2_000_000_000, 3_000_000_000
+        camera.frames += [Frame(render(here), t1, 1), Frame(render(far), t2, 2), Frame(render(here), t3, 3)]
+        daemon.step()
+        daemon.step()
+        assert daemon.last_reason.startswith("no beacon: ")  # the far frame, with why
+        daemon.step()
+        wait_until(lambda: len(poses) >= 2, 5.0, "two poses")
+        assert daemon.counters["frames"] == 3 and daemon.counters["no_beacon"] == 1
+        with lock:
+            assert [p.t for p in poses] == [t1, t3] and [p.seq for p in poses] == [1, 2]
+            truth = BEACON_IN_WORLD.inverse().compose(here)
+            for p in poses:
+                assert math.hypot(p.x - truth.x, p.y - truth.y) < 0.005
+                assert abs(p.theta - truth.theta) < math.radians(0.2)
+                assert p.beacon == "b1" and 0.5 < p.q <= 1.0
+    finally:
+        sub.undeclare()
+
+
+def step_until(daemon: RobotDaemon, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+    def stepped() -> bool:
+        daemon.step()
+        return predicate()
+
+    wait_until(stepped, timeout, what, interval=0.0)
+
+
+def test_velocity_commands_hold_only_while_fresh(rig: Rig) -> None:
+    daemon, _, motors, probe = rig
+    pub = probe.declare_publisher(KEYS.robot_cmd("rt"), encoding=zenoh.Encoding(MSGPACK))
+    try:
+        pub.put(encode(Command(t=time.time_ns(), kind="velocity", v=0.05, w=0.5)))
+        want = wheel_speeds(0.05, 0.5, 0.048)
+        step_until(daemon, lambda: bool(motors.calls) and motors.calls[-1][1:] == pytest.approx(want), 5.0,
+                   "wheel speeds of the velocity command")
+        applied = next(t for t, *lr in motors.calls if tuple(lr) == pytest.approx(want))
+        step_until(daemon, lambda: motors.calls[-1][1:] == (0.0, 0.0), 3.0, "motors stopped once commands stop")
+        stopped = next(t for t, *lr in motors.calls if t > applied and tuple(lr) == (0.0, 0.0))
+        assert stopped - applied <= 0.5 + 0.25  # cmd_timeout plus one control period
+        assert daemon.mode == "stopped"
+
+        # too fast: clamped to the limits, keeping the turning radius
+        pub.put(encode(Command(t=time.time_ns(), kind="velocity", v=0.5, w=0.5)))
+        step_until(daemon, lambda: daemon.mode == "manual", 5.0, "manual mode")
+        step_until(daemon, lambda: daemon.last_drive.state == "manual", 2.0, "a manual control tick")
+        v, w = daemon.last_drive.v, daemon.last_drive.w
+        assert v == pytest.approx(0.12) and w == pytest.approx(0.12)
+
+        # malformed commands are counted, not obeyed
+        before = daemon.bad.total
+        pub.put(msgpack.packb({"t": 1, "kind": "velocity", "v": float("nan"), "w": 0.0}))
+        pub.put(b"\x93garbage")
+        step_until(daemon, lambda: daemon.bad.total == before + 2, 5.0, "two bad commands counted")
+
+        pub.put(encode(Command(t=time.time_ns(), kind="stop")))
+        step_until(daemon, lambda: daemon.mode == "stopped" and motors.calls[-1][1:] == (0.0, 0.0), 5.0, "stop")
+        pub.put(encode(Command(t=time.time_ns(), kind="resume")))
+        step_until(daemon, lambda: daemon.mode == "auto", 5.0, "resume")
+    finally:
+        pub.undeclare()
+
+
+def test_status_and_logs(rig: Rig) -> None:
+    daemon, _, _, probe = rig
+    logs: list[Log] = []
+    sub = probe.declare_subscriber(KEYS.robot_log("rt"), lambda s: logs.append(decode(Log, s.payload.to_bytes(), "k")))
+    try:
+        status = wait_until(lambda: get_json(probe, f"{KEYS.robot_status('rt')}?format=json"), 5.0, "status")[0]
+        assert status["id"] == "rt" and status["role"] == "robot" and status["mode"] == "auto"
+        assert status["config"]["drive"]["v_max"] == 0.12 and status["counters"]["bad_input"] == 0
+        probe.put(KEYS.robot_cmd("rt"), encode(Command(t=time.time_ns(), kind="stop")),
+                  encoding=zenoh.Encoding(MSGPACK))
+        step_until(daemon, lambda: any("mode auto -> stopped" in m.text for m in logs), 5.0, "a log line on stop")
+    finally:
+        sub.undeclare()
