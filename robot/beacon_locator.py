@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from robot.blobs import Blob, BlobParams, find_blobs, to_grey
+from robot.blobs import Blob, BlobParams, find_blobs, stride_for, to_grey
 from swarm.beacon import BeaconGeometry
 from swarm.camera import UpwardCamera
 from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
@@ -71,9 +71,10 @@ class BeaconLocator:
         focal = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
         self.footprint_m = self.depth / focal  # ceiling metres per pixel near the optical axis
         self.expected_radius_px = geometry.r / self.footprint_m
+        self.stride = stride_for(self.expected_radius_px)
 
     def locate(self, image: npt.NDArray[np.uint8]) -> BeaconFix | NoBeacon:
-        blobs, note = find_blobs(to_grey(image), self.params.blobs)
+        blobs, note = find_blobs(to_grey(image), self.params.blobs, self.stride)
         if not blobs:
             return NoBeacon(f"no beacon: {note}")
         lo, hi = self.params.radius_range

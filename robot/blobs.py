@@ -1,7 +1,11 @@
-"""Bright-disk candidates in one grey image: threshold, connected components, sub-pixel centres.
+"""Bright-disk candidates in one grey image: coarse threshold and components, fine sub-pixel centres.
 
-Pure: an array in, a list of ``Blob`` out. The threshold adapts to the frame (background level
-and noise from a subsample), so exposure and ceiling brightness do not need tuning.
+Pure: an array in, a list of ``Blob`` out. Coarse to fine, so the cost hardly grows with the
+resolution: components are found on a strided view of the frame (a stride that keeps the
+expected disk about 3 pixels in radius), then each candidate is measured at full resolution in
+its own window: area, bounding box, and an intensity-weighted centre that counts the
+anti-aliased rim. The threshold adapts to the frame (background level and noise from a
+subsample), so exposure and ceiling brightness need no tuning.
 """
 
 from __future__ import annotations
@@ -13,14 +17,16 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+U8 = npt.NDArray[np.uint8]
+
 
 @dataclass(frozen=True)
 class Blob:
-    """A bright connected region: intensity-weighted centre (u, v) in pixels, and its size."""
+    """A bright region: intensity-weighted centre (u, v) in full-resolution pixels, and its shape."""
 
     u: float
     v: float
-    area: int
+    area: int  # full-resolution pixels above the threshold
     radius: float  # sqrt(area / pi), pixels
     peak: float  # brightest grey level
     touches_border: bool
@@ -33,54 +39,68 @@ class BlobParams:
     min_contrast: float = 40.0  # grey levels between background and the brightest spot
     threshold_fraction: float = 0.4  # threshold at background + this fraction of the contrast
     min_radius: float = 1.5  # pixels
-    max_blobs: int = 64  # more than this many components: clutter or noise, keep the largest
+    max_blobs: int = 64  # more components than this: keep the largest
 
 
-def to_grey(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+def to_grey(image: U8) -> U8:
     if image.ndim == 3:
         return np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     return image
 
 
-def find_blobs(grey: npt.NDArray[np.uint8], params: BlobParams = BlobParams()) -> tuple[list[Blob], str]:
-    """Bright blobs of ``grey`` (H, W) uint8, largest first, and a note when there are none."""
-    sample = grey[::4, ::4]
+def stride_for(expected_radius_px: float | None) -> int:
+    """The coarse stride that keeps a disk of this radius about 3 coarse pixels wide in radius."""
+    if not expected_radius_px:
+        return 1
+    return max(1, int(expected_radius_px / 3.0))
+
+
+def find_blobs(grey: U8, params: BlobParams = BlobParams(), stride: int = 1) -> tuple[list[Blob], str]:
+    """Bright blobs of ``grey`` (H, W) uint8, largest first, and a note saying why when there are none."""
+    height, width = grey.shape
+    if stride > 1:  # nearest-neighbour decimation: a strided view, copied at C speed
+        coarse = cv2.resize(grey, (width // stride, height // stride), interpolation=cv2.INTER_NEAREST)
+    else:
+        coarse = grey
+    sample = coarse[:: max(1, coarse.shape[0] // 64), :: max(1, coarse.shape[1] // 64)]
     background = float(np.median(sample))
-    mad = float(np.median(np.abs(sample.astype(np.float32) - background)))
-    noise = 1.4826 * mad
-    peak = float(grey.max())
+    noise = 1.4826 * float(np.median(np.abs(sample.astype(np.float32) - background)))
+    peak = float(coarse.max())
     contrast = peak - background
     if contrast < params.min_contrast:
         return [], f"no bright spot (contrast {contrast:.0f} < {params.min_contrast:.0f} grey levels)"
     threshold = background + max(params.threshold_fraction * contrast, 4.0 * noise)
-    binary = (grey > threshold).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
-    height, width = grey.shape
-    order = sorted(range(1, n), key=lambda i: -int(stats[i, cv2.CC_STAT_AREA]))[: params.max_blobs]
+    _, binary = cv2.threshold(coarse, threshold, 255, cv2.THRESH_BINARY)
+    # outer contours' boxes: an order of magnitude cheaper than labelling every pixel
+    contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    boxes = sorted((cv2.boundingRect(c) for c in contours), key=lambda b: -b[2] * b[3])[: params.max_blobs]
     floor = background + max(3.0 * noise, 0.1 * contrast)
+    min_area = math.pi * params.min_radius**2
     blobs: list[Blob] = []
-    for i in order:
-        x, y, w, h, area = (int(v) for v in stats[i])
-        radius = math.sqrt(area / math.pi)
-        if radius < params.min_radius:
+    for x, y, w, h in boxes:
+        # full-resolution window around the coarse component, with a margin for the rim
+        m = stride + 2
+        x0, y0 = max(x * stride - m, 0), max(y * stride - m, 0)
+        x1, y1 = min((x + w) * stride + m, width), min((y + h) * stride + m, height)
+        window = grey[y0:y1, x0:x1]
+        above = window > threshold
+        area = int(np.count_nonzero(above))
+        if area < min_area:
             continue
-        # Weighted centre over the component grown by 2 px, so the anti-aliased rim counts.
-        x0, y0 = max(x - 2, 0), max(y - 2, 0)
-        x1, y1 = min(x + w + 2, width), min(y + h + 2, height)
-        window = grey[y0:y1, x0:x1].astype(np.float32)
-        own = labels[y0:y1, x0:x1]
-        weights = np.clip(window - floor, 0.0, None) * ((own == i) | (own == 0))
+        rows = np.flatnonzero(above.any(axis=1))
+        cols = np.flatnonzero(above.any(axis=0))
+        bw, bh = int(cols[-1] - cols[0] + 1), int(rows[-1] - rows[0] + 1)
+        weights = window.astype(np.float32) - np.float32(floor)
+        np.maximum(weights, 0.0, out=weights)
         total = float(weights.sum())
         if total <= 0.0:
             continue
-        ys, xs = np.mgrid[y0:y1, x0:x1]
-        u = float((weights * xs).sum() / total)
-        v = float((weights * ys).sum() / total)
-        blobs.append(
-            Blob(
-                u=u, v=v, area=area, radius=radius, peak=float(window.max()),
-                touches_border=x == 0 or y == 0 or x + w == width or y + h == height,
-                fill=area / float(w * h), aspect=max(w, h) / float(min(w, h)),
-            )
-        )
+        u = x0 + float(weights.sum(axis=0) @ np.arange(window.shape[1])) / total
+        v = y0 + float(weights.sum(axis=1) @ np.arange(window.shape[0])) / total
+        blobs.append(Blob(
+            u=u, v=v, area=area, radius=math.sqrt(area / math.pi), peak=float(window.max()),
+            touches_border=(x0 + cols[0] == 0 or y0 + rows[0] == 0 or x0 + cols[-1] == width - 1
+                            or y0 + rows[-1] == height - 1),
+            fill=area / float(bw * bh), aspect=max(bw, bh) / float(min(bw, bh)),
+        ))
     return blobs, "" if blobs else "no bright spot above the size limit"

@@ -28,6 +28,7 @@ from swarm.errors import CameraFileError
 
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_H_CAM = 0.07
+UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
 
 
 @dataclass(frozen=True)
@@ -191,7 +192,9 @@ class UpwardCamera:
         """Undistorted normalized image coordinates (x/z, y/z) of pixels (N, 2)."""
         pts = np.asarray(uv, dtype=np.float64).reshape(-1, 1, 2)
         if self.info.has_distortion:
-            out = cv2.undistortPoints(pts, self.K, self.D).reshape(-1, 2)
+            # more iterations than the default 5, which leave hundredths of a pixel
+            # at the corners of a strongly distorted lens
+            out = cv2.undistortPoints(pts, self.K, self.D, None, None, None, UNDISTORT_CRITERIA).reshape(-1, 2)
         else:
             k = self.K
             flat = pts.reshape(-1, 2)

@@ -97,7 +97,9 @@ class Keys:
 
     def pattern(self, kind: str, **slots: str) -> str:
         """A key expression for ``kind`` with every slot not given replaced by ``*``."""
-        template = KEY_PATTERNS[kind]
+        template = KEY_PATTERNS.get(kind)
+        if template is None:
+            raise KeyExprError(f"unknown key kind {kind!r}")
         filled = _SLOT_RE.sub(lambda m: slots.get(m.group(1), "*"), template)
         return f"{self.prefix}/{filled}"
 
