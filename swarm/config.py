@@ -80,7 +80,7 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
 def apply_mapping(cfg: C, mapping: Mapping[str, Any], source: str, path: str = "") -> C:
     """Return ``cfg`` with the values of a nested ``mapping`` applied; ConfigError if invalid."""
     if not isinstance(mapping, Mapping):
-        raise ConfigError(f"{source}: {path or 'config'} must be a map, got {mapping!r}")
+        raise ConfigError(f"{source}: {path.rstrip('.') or 'config'} must be a map, got {mapping!r}")
     hints = typing.get_type_hints(type(cfg))
     fields = {f.name: f for f in dataclasses.fields(cfg)}  # type: ignore[arg-type]
     changes: dict[str, Any] = {}
