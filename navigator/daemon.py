@@ -8,11 +8,13 @@ state. Conversion (conventions.md): T_GR = T_GB * T_BR.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import zenoh
 
 from navigator.config import NavigatorConfig
@@ -28,6 +30,14 @@ from swarm.runtime import BadInput, msgpack_publisher, reply
 from swarm.schema import decode, encode
 
 Clock = Callable[[], int]
+
+
+def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
+    """A pose covariance (3x3 row-major) of (x, y, theta) in B, expressed in G (B turned by phi in G)."""
+    c, s = math.cos(phi), math.sin(phi)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    out = rot @ np.array(cov_in_beacon).reshape(3, 3) @ rot.T
+    return [float(v) for v in out.ravel()]
 
 
 @dataclass(frozen=True)
@@ -127,13 +137,15 @@ class NavigatorDaemon:
             return None
         robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
         with self._lock:
-            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon)
+            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon, msg.age)
         if not fresh:
             self.ignored += 1
             return None
         out = PoseGlobal(
             t=msg.t, x=robot_in_global.x, y=robot_in_global.y, theta=robot_in_global.theta,
             beacon=msg.beacon, navigator=self.config.id, seq=msg.seq,
+            cov=None if msg.cov is None else rotate_covariance(msg.cov, self.beacon_in_global.theta),
+            fix=msg.fix, age=msg.age,
         )
         pub = self._pub_global.get(robot_id)
         if pub is None:

@@ -22,6 +22,7 @@ class Entry:
     beacon: str | None = None
     alive: bool = False
     token_seen: bool = False
+    fix_age: float = 0.0  # seconds since the robot's last fix, at t_ns
 
 
 class SwarmStateTable:
@@ -29,12 +30,12 @@ class SwarmStateTable:
         self.stale_after = stale_after
         self.entries: dict[str, Entry] = {}
 
-    def update_pose(self, robot_id: str, pose: Pose2, t_ns: int, seq: int, beacon: str) -> bool:
+    def update_pose(self, robot_id: str, pose: Pose2, t_ns: int, seq: int, beacon: str, fix_age: float = 0.0) -> bool:
         """Record a global pose; False (ignored) if it is not newer than the one held."""
         old = self.entries.get(robot_id, Entry())
         if old.t_ns is not None and (t_ns, seq) <= (old.t_ns, old.seq or 0):
             return False
-        self.entries[robot_id] = replace(old, pose=pose, t_ns=t_ns, seq=seq, beacon=beacon)
+        self.entries[robot_id] = replace(old, pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, fix_age=fix_age)
         return True
 
     def set_alive(self, robot_id: str, alive: bool) -> None:
@@ -59,5 +60,6 @@ class SwarmStateTable:
                 alive=e.alive,
                 beacon=e.beacon,
                 seq=e.seq,
+                fix_age=None if e.t_ns is None else e.fix_age + max(0.0, (now_ns - e.t_ns) * 1e-9),
             )
         return SwarmState(t=now_ns, navigator=navigator, beacon=beacon, robots=robots, dropped=dropped)

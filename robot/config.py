@@ -36,6 +36,20 @@ class DriveConfig:
 
 
 @dataclass(frozen=True)
+class LocalizationConfig:
+    method: Literal["disks", "paper"] = "disks"  # beacon locator (robot.locators)
+    max_fix_age: float = 1.0  # s: no pose is published once the last accepted fix is older than this
+    fix_sigma_px: float = 0.3  # centre noise of a good fix, pixels (sets the fix covariance)
+    trans_noise: float = 0.03  # odometry: sigma of distance, per metre driven
+    rot_noise: float = 0.03  # odometry: sigma of angle, per radian turned
+
+    def __post_init__(self) -> None:
+        for name in ("max_fix_age", "fix_sigma_px"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"localization.{name} must be positive, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     id: str = "r1"
     camera: str = "sim"  # camera source; "sim": frames rendered by `swarm sim`
@@ -46,5 +60,6 @@ class RobotConfig:
     seed: int = 0  # seeds the wander behaviour (mixed with the id)
     beacon: BeaconConfig = field(default_factory=BeaconConfig)
     drive: DriveConfig = field(default_factory=DriveConfig)
+    localization: LocalizationConfig = field(default_factory=LocalizationConfig)
     wander: WanderParams = field(default_factory=WanderParams)
     goto: GoToParams = field(default_factory=GoToParams)

@@ -16,17 +16,19 @@ import logging
 import threading
 import time
 import zlib
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 
+import numpy as np
 import zenoh
 
-from robot.beacon_locator import BeaconFix, BeaconLocator
+from robot.beacon_locator import BeaconFix
 from robot.behaviour import Drive, Wander, go_to
 from robot.config import RobotConfig
-from robot.estimator import Fix, PoseEstimator
 from robot.hardware import Camera, Frame, MotorController
+from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
+from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
@@ -70,11 +72,17 @@ class RobotDaemon:
         b = config.beacon
         self.beacon_id = b.id
         self.beacon_in_global: Pose2 | None = None
-        self.locator = BeaconLocator(
-            camera=self.upward, geometry=BeaconGeometry(b.a, b.b, b.r), ceiling_height=b.ceiling
-        )
+        self.geometry = BeaconGeometry(b.a, b.b, b.r)
+        self.ceiling = b.ceiling
+        self.locator: Locator = self._make_locator()
         self.odometry = Odometry(wheel_base=d.wheel_base)
-        self.estimator = PoseEstimator()
+        loc = config.localization
+        self.filter = PoseFilter(FilterParams(trans_noise=loc.trans_noise, rot_noise=loc.rot_noise))
+        self.filter_odom = Pose2()  # odometry pose the filter has been predicted up to
+        self.last_fix_t: int | None = None
+        self.last_fix_pose: Pose2 | None = None
+        self.last_quality = 0.0
+        self.fix_times: deque[int] = deque(maxlen=64)
         seed = config.seed * 1_000_003 + zlib.crc32(config.id.encode())
         self.wander = Wander(config.wander, seed)
         self.mode = "auto"
@@ -92,6 +100,10 @@ class RobotDaemon:
         self._beacons: Mailbox[Beacon] = Mailbox(8)
         self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.Publisher | zenoh.LivelinessToken] = []
         self._lock = threading.Lock()
+
+    def _make_locator(self) -> Locator:
+        return make_locator(self.config.localization.method, camera=self.upward, geometry=self.geometry,
+                            ceiling_height=self.ceiling)
 
     # --- lifecycle ------------------------------------------------------------------------------
 
@@ -167,30 +179,75 @@ class RobotDaemon:
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
 
-    def process_frame(self, frame: Frame) -> BeaconFix | None:
+    def estimate(self) -> Pose2 | None:
+        """The filter's pose of R in B now (at the latest odometry), predicted up to date."""
+        delta = self.filter_odom.inverse().compose(self.odometry.pose)
+        self.filter.predict(delta)
+        self.filter_odom = self.odometry.pose
+        return self.filter.pose
+
+    def process_frame(self, frame: Frame) -> PoseBeacon | None:
+        """Locate the beacon in ``frame``, fuse the fix, publish the pose at the frame's time."""
         self.counters["frames"] += 1
         result = self.locator.locate(frame.image)
-        if not isinstance(result, BeaconFix):
+        self.estimate()
+        # odometry from the frame's exposure to now: fixes are carried forward by it, and the
+        # published pose is carried back by it to the exposure time
+        odom_at = self.odometry.pose_at(frame.t_ns) or self.odometry.pose
+        since_frame = odom_at.inverse().compose(self.odometry.pose)
+        fixed = False
+        if isinstance(result, BeaconFix):
+            self.counters["fixes"] += 1
+            cov = fix_covariance(result.quality, self.locator_footprint(), self.geometry.a,
+                                 self.config.localization.fix_sigma_px)
+            if self.filter.update(result.robot_in_beacon.compose(since_frame), cov):
+                fixed = True
+                self.last_fix_t = frame.t_ns
+                self.last_fix_pose = result.robot_in_beacon
+                self.last_quality = result.quality
+                self.fix_times.append(frame.t_ns)
+                self.last_reason = ""
+            else:
+                self.counters["fixes_refused"] += 1
+                self.last_reason = "fix refused: too far from the filter's prediction"
+        else:
             self.counters["no_beacon"] += 1
             self.last_reason = result.reason
+        now_pose = self.filter.pose
+        if now_pose is None or self.last_fix_t is None:
             return None
-        self.counters["fixes"] += 1
-        odom_at = self.odometry.pose_at(frame.t_ns) or self.odometry.pose
-        pose = result.robot_in_beacon
-        self.estimator.add_fix(Fix(frame.t_ns, pose, result.quality, odom_at))
+        age = (frame.t_ns - self.last_fix_t) * 1e-9
+        if age > self.config.localization.max_fix_age:
+            self.counters["stale_not_published"] += 1
+            return None  # never a stale pose: the robot does not know where it is any more
+        pose = now_pose.compose(since_frame.inverse())
         self.seq += 1
-        self.pub_pose.put(encode(PoseBeacon(
-            t=frame.t_ns, beacon=self.beacon_id, x=pose.x, y=pose.y, theta=pose.theta,
-            q=result.quality, seq=self.seq,
-        )))
-        self.last_reason = ""
-        return result
+        # a predicted pose is worth less the older its last fix
+        decay = 1.0 if fixed else max(0.0, 1.0 - age / self.config.localization.max_fix_age)
+        msg = PoseBeacon(
+            t=frame.t_ns, beacon=self.beacon_id, x=pose.x, y=pose.y, theta=pose.theta, q=self.last_quality * decay,
+            seq=self.seq, cov=[float(v) for v in self.filter.P.ravel()], fix=fixed, age=age,
+            rate=self.fix_rate(frame.t_ns),
+        )
+        self.pub_pose.put(encode(msg))
+        return msg
+
+    def fix_rate(self, now_ns: int, window: float = 2.0) -> float:
+        """Accepted fixes per second over the last ``window`` seconds."""
+        recent = [t for t in self.fix_times if now_ns - t <= window * 1e9]
+        return len(recent) / window
+
+    def locator_footprint(self) -> float:
+        """Ceiling metres per pixel near the optical axis."""
+        k = self.upward.K
+        return (self.ceiling - self.upward.h_cam) / float(np.sqrt(k[0, 0] * k[1, 1]))
 
     def apply_beacon(self, msg: Beacon) -> None:
         self.beacon_in_global = Pose2(*msg.pose)
         geometry = BeaconGeometry(msg.a, msg.b, msg.r)
-        if (geometry, msg.ceiling) != (self.locator.geometry, self.locator.ceiling_height):
-            self.locator = BeaconLocator(camera=self.upward, geometry=geometry, ceiling_height=msg.ceiling)
+        if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
+            self.geometry, self.ceiling = geometry, msg.ceiling
+            self.locator = self._make_locator()
             self.log.info("beacon %s: a=%.3f b=%.3f r=%.3f ceiling=%.2f",
                           self.beacon_id, msg.a, msg.b, msg.r, msg.ceiling)
 
@@ -219,7 +276,7 @@ class RobotDaemon:
         if cmd.frame == "beacon":
             return (cmd.x, cmd.y)
         if cmd.frame == "robot":
-            here = self.estimator.estimate(self.odometry.pose)
+            here = self.estimate()
             if here is None:
                 self.publish_log("warning", "waypoint in the robot frame refused: not localized yet")
                 return None
@@ -237,7 +294,7 @@ class RobotDaemon:
             self.mode = mode
 
     def control(self, now: float) -> None:
-        here = self.estimator.estimate(self.odometry.pose)
+        here = self.estimate()
         if self.mode == "manual" and now > self.manual_until:
             self.set_mode("stopped", "velocity commands stopped")
         if self.mode == "auto":
@@ -271,12 +328,12 @@ class RobotDaemon:
 
     def status(self) -> Status:
         now = self.clock()
-        fix = self.estimator.last_fix
         last_fix = None
-        if fix is not None:
-            p = fix.robot_in_beacon
-            last_fix = {"t": fix.t_ns, "x": p.x, "y": p.y, "theta": p.theta, "q": fix.quality,
-                        "age": (now - fix.t_ns) * 1e-9, "beacon": self.beacon_id}
+        if self.last_fix_t is not None and self.last_fix_pose is not None:
+            p = self.last_fix_pose
+            last_fix = {"t": self.last_fix_t, "x": p.x, "y": p.y, "theta": p.theta, "q": self.last_quality,
+                        "age": (now - self.last_fix_t) * 1e-9, "beacon": self.beacon_id,
+                        "rate": self.fix_rate(now), "reason": self.last_reason}
         counters = dict(self.counters)
         counters["bad_input"] = self.bad.total
         counters["odometry_rejected"] = self.odometry.rejected

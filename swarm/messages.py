@@ -37,9 +37,16 @@ def within(lo: float, hi: float) -> dict[str, float]:
     return {"lo": lo, "hi": hi}
 
 
+def _check_cov(key: str, cov: list[float] | None) -> None:
+    if cov is not None and len(cov) != 9:
+        raise SchemaError(key, "cov", cov, "must have 9 entries (3x3 row-major)")
+
+
 @dataclass(frozen=True)
 class PoseBeacon(Schema):
-    """``robot/{id}/pose/beacon``: the robot's pose R in the beacon frame B, from one camera frame."""
+    """``robot/{id}/pose/beacon``: the robot's pose R in the beacon frame B at ``t``, a camera frame's
+    exposure time: the fix of that frame fused with odometry, or (``fix`` false) the odometry
+    prediction through a frame without a fix, never older than the robot's ``max_fix_age``."""
 
     t: Time = field(metadata=TIME)
     beacon: str = field(metadata=length(32))
@@ -48,12 +55,15 @@ class PoseBeacon(Schema):
     theta: float = field(metadata=ANGLE)
     q: float = field(metadata=within(0.0, 1.0))
     seq: int = field(metadata=COUNT)
-    # covariance of (x, y, theta), row-major 3x3, when the producer estimates one
+    # additions: covariance of (x, y, theta) row-major 3x3; whether this frame gave a fix; seconds
+    # since the last fix; fixes per second over the last seconds
     cov: list[float] | None = field(default=None, metadata=length(9))
+    fix: bool = True
+    age: float = field(default=0.0, metadata=within(0.0, 1e9))
+    rate: float | None = None
 
     def check(self, key: str) -> None:
-        if self.cov is not None and len(self.cov) != 9:
-            raise SchemaError(key, "cov", self.cov, "must have 9 entries (3x3 row-major)")
+        _check_cov(key, self.cov)
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,12 @@ class PoseGlobal(Schema):
     beacon: str = field(default="", metadata=length(32))
     navigator: str = field(default="", metadata=length(32))
     seq: int = field(default=0, metadata=COUNT)
+    cov: list[float] | None = field(default=None, metadata=length(9))  # of (X, Y, Theta) in G
+    fix: bool = True
+    age: float = field(default=0.0, metadata=within(0.0, 1e9))  # seconds since the last fix, at t
+
+    def check(self, key: str) -> None:
+        _check_cov(key, self.cov)
 
 
 @dataclass(frozen=True)
@@ -230,6 +246,7 @@ class RobotState:
     alive: bool = False
     beacon: str | None = None
     seq: int | None = None
+    fix_age: float | None = None  # seconds since the robot's last beacon fix, at the moment served
 
 
 @dataclass(frozen=True)

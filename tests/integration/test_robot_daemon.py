@@ -91,7 +91,9 @@ def render(robot_in_world: Pose2) -> npt.NDArray[np.uint8]:
     return renderer.render(robot_in_world)
 
 
-def test_publishes_a_pose_only_for_frames_with_a_verified_beacon(rig: Rig) -> None:
+def test_poses_fuse_fixes_and_are_never_stale(rig: Rig) -> None:
+    """A frame with a fix publishes the fused pose; a frame without one publishes the prediction
+    (fix false) while the last fix is younger than max_fix_age (1 s), and nothing after that."""
     daemon, camera, _, probe = rig
     poses: list[PoseBeacon] = []
     lock = threading.Lock()
@@ -103,21 +105,29 @@ def test_publishes_a_pose_only_for_frames_with_a_verified_beacon(rig: Rig) -> No
     sub = probe.declare_subscriber(KEYS.robot_pose_beacon("rt"), on_pose)
     try:
         here, far = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # far: the beacon is out of view
-        t1, t2, t3 = 1_000_000_000, 2_000_000_000, 3_000_000_000
-        camera.frames += [Frame(render(here), t1, 1), Frame(render(far), t2, 2), Frame(render(here), t3, 3)]
+        t1, t2, t3, t4 = 1_000_000_000, 1_800_000_000, 3_000_000_000, 4_500_000_000
+        camera.frames += [Frame(render(here), t1, 1), Frame(render(far), t2, 2), Frame(render(here), t3, 3),
+                          Frame(render(far), t4, 4)]
         daemon.step()
         daemon.step()
         assert daemon.last_reason.startswith("no beacon: ")  # the far frame, with why
         daemon.step()
-        wait_until(lambda: len(poses) >= 2, 5.0, "two poses")
-        assert daemon.counters["frames"] == 3 and daemon.counters["no_beacon"] == 1
+        daemon.step()
+        wait_until(lambda: len(poses) >= 3, 5.0, "three poses")
+        assert daemon.counters["frames"] == 4 and daemon.counters["no_beacon"] == 2
+        assert daemon.counters["stale_not_published"] == 1  # t4: 1.5 s after the last fix
         with lock:
-            assert [p.t for p in poses] == [t1, t3] and [p.seq for p in poses] == [1, 2]
+            assert [p.t for p in poses] == [t1, t2, t3] and [p.seq for p in poses] == [1, 2, 3]
+            assert [p.fix for p in poses] == [True, False, True]
+            assert poses[1].age == pytest.approx(0.8) and poses[0].age == 0.0 and poses[1].q < poses[0].q
             truth = BEACON_IN_WORLD.inverse().compose(here)
             for p in poses:
                 assert math.hypot(p.x - truth.x, p.y - truth.y) < 0.005
                 assert abs(p.theta - truth.theta) < math.radians(0.2)
-                assert p.beacon == "b1" and 0.5 < p.q <= 1.0
+                assert p.beacon == "b1" and p.cov is not None
+                cov = np.array(p.cov).reshape(3, 3)
+                assert np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > 0)
+            assert poses[1].cov[0] > poses[0].cov[0]  # type: ignore[index]  # prediction: less certain
     finally:
         sub.undeclare()
 
