@@ -27,7 +27,8 @@ from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
 @dataclass(frozen=True)
 class LocatorParams:
     blobs: BlobParams = field(default_factory=BlobParams)
-    side_tolerance: float = 0.15  # max relative error of any side vs the known geometry
+    side_tolerance: float = 0.10  # max relative error of any side vs the known geometry
+    size_ratio: float = 1.6  # max ratio between the largest and smallest of the three disks (identical disks)
     min_base_difference: float = 0.075  # base must differ from the legs by this fraction
     angle_range_deg: tuple[float, float] = (80.0, 100.0)  # verification of MN against QJ
     radius_range: tuple[float, float] = (0.4, 2.5)  # blob radius / expected disk radius
@@ -96,7 +97,11 @@ class BeaconLocator:
         uv = np.array([[b.u, b.v] for b in blobs])
         ceiling = self.camera.pixels_to_ceiling(uv, self.ceiling_height)
         best: tuple[float, tuple[int, int, int]] | None = None
+        radii = [b.radius for b in blobs]
         for triple in itertools.combinations(range(len(blobs)), 3):
+            rs = [radii[i] for i in triple]
+            if max(rs) > self.params.size_ratio * min(rs):
+                continue  # the beacon's disks are identical
             pts = ceiling[list(triple)]
             if not np.all(np.isfinite(pts)):
                 continue
@@ -104,7 +109,7 @@ class BeaconLocator:
             if best is None or err < best[0]:
                 best = (err, triple)
         if best is None:
-            return NoBeacon("no beacon: no candidate triple projects onto the ceiling")
+            return NoBeacon("no beacon: no three candidate disks of equal size")
         err, triple = best
         if err > self.params.side_tolerance:
             return NoBeacon(f"no beacon: triangle inconsistent (sides off by {100 * err:.0f} %)")

@@ -15,14 +15,13 @@ import os
 import signal
 import sys
 import threading
-import time
 from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
 import zenoh
 
-from swarm.errors import SchemaError, SwarmError
+from swarm.errors import SwarmError
 from swarm.messages import JSON, MSGPACK
 from swarm.schema import Schema, encode, to_map
 
@@ -120,20 +119,3 @@ def reply(query: zenoh.Query, key: str, msg: Schema) -> None:
 
 def msgpack_publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     return session.declare_publisher(key, encoding=zenoh.Encoding(MSGPACK))
-
-
-def monotonic() -> float:
-    return time.monotonic()
-
-
-__all__ = [
-    "BadInput",
-    "SchemaError",
-    "configure_logging",
-    "install_stop_handlers",
-    "msgpack_publisher",
-    "reply",
-    "run_main",
-    "wants_json",
-    "watch_parent",
-]
