@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from swarm.config import read_yaml_map
 from swarm.errors import CameraFileError
 
 FloatArray = npt.NDArray[np.float64]
@@ -116,14 +117,7 @@ def _matrix(doc: dict[str, Any], name: str, rows: int, cols: int, path: Path) ->
 def load_camera_info(path: str | Path) -> CameraInfo:
     """Read a ROS camera_info YAML (plus optional h_cam and mount_* keys); CameraFileError if bad."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise CameraFileError(f"{path}: cannot read camera file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise CameraFileError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if not isinstance(doc, dict):
-        raise CameraFileError(f"{path}: a camera_info file must be a YAML map")
+    doc = read_yaml_map(path, "camera_info file", error=CameraFileError)
     for key in ("image_width", "image_height"):
         if not isinstance(doc.get(key), int) or doc[key] <= 0:
             raise CameraFileError(f"{path}: {key} must be a positive integer, got {doc.get(key)!r}")

@@ -114,20 +114,27 @@ def parse_override(text: str) -> dict[str, Any]:
     return nested
 
 
-def load_config_file(path: str | Path) -> dict[str, Any]:
-    """Read a YAML config file as a map; ConfigError with the reason if it cannot be used."""
+def read_yaml_map(
+    path: str | Path, what: str, *, error: type[ConfigError] = ConfigError, empty_ok: bool = False
+) -> dict[str, Any]:
+    """Read a YAML file that must hold a map; ``error`` (naming the file and the reason) if it cannot."""
     path = Path(path)
     try:
         doc = yaml.safe_load(path.read_text())
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read config file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if doc is None:
+        raise error(f"{path}: cannot read {what} ({exc.strerror})") from None
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if doc is None and empty_ok:
         return {}
     if not isinstance(doc, dict):
-        raise ConfigError(f"{path}: a config file must be a YAML map")
+        raise error(f"{path}: a {what} must be a YAML map")
     return doc
+
+
+def load_config_file(path: str | Path) -> dict[str, Any]:
+    """Read a YAML config file as a map; ConfigError with the reason if it cannot be used."""
+    return read_yaml_map(path, "config file", empty_ok=True)
 
 
 def layer_config(
