@@ -11,7 +11,6 @@ A frame that fails any step gives ``NoBeacon`` with the reason: a wrong pose is 
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -93,29 +92,55 @@ class BeaconLocator:
         return self.from_blobs(whole)
 
     def from_blobs(self, blobs: list[Blob]) -> BeaconFix | NoBeacon:
-        """Choose, order and verify the beacon among candidate blobs."""
+        """Choose, order and verify the beacon among candidate blobs.
+
+        Pairs are sorted once by distance on the ceiling into possible bases and possible legs;
+        a candidate triangle is a base pair plus a vertex joined to both ends by legs, so clutter
+        costs O(n^2) distance checks rather than a shape test of every triple.
+        """
         uv = np.array([[b.u, b.v] for b in blobs])
         ceiling = self.camera.pixels_to_ceiling(uv, self.ceiling_height)
-        best: tuple[float, tuple[int, int, int]] | None = None
+        points = [(float(x), float(y)) for x, y in ceiling]
+        n = len(blobs)
+        ok = [math.isfinite(x) and math.isfinite(y) for x, y in points]
         radii = [b.radius for b in blobs]
-        for triple in itertools.combinations(range(len(blobs)), 3):
-            rs = [radii[i] for i in triple]
-            if max(rs) > self.params.size_ratio * min(rs):
-                continue  # the beacon's disks are identical
-            pts = ceiling[list(triple)]
-            if not np.all(np.isfinite(pts)):
-                continue
-            err = self._shape_error(pts)
-            if best is None or err < best[0]:
-                best = (err, triple)
+        g, tol = self.geometry, self.params.side_tolerance
+        is_leg: set[tuple[int, int]] = set()
+        bases: list[tuple[int, int]] = []
+        for i in range(n):
+            for j in range(i + 1, n):
+                if not (ok[i] and ok[j]):
+                    continue
+                d = math.hypot(points[i][0] - points[j][0], points[i][1] - points[j][1])
+                if abs(d - g.leg) <= tol * g.leg:
+                    is_leg.add((i, j))
+                    is_leg.add((j, i))
+                if abs(d - g.b) <= tol * g.b:
+                    bases.append((i, j))
+        best: tuple[float, tuple[int, int, int]] | None = None
+        unequal = 0
+        for i, j in bases:
+            for k in range(n):
+                if (k, i) not in is_leg or (k, j) not in is_leg:
+                    continue
+                rs = (radii[i], radii[j], radii[k])
+                if max(rs) > self.params.size_ratio * min(rs):
+                    unequal += 1  # the beacon's disks are identical
+                    continue
+                err = self._shape_error([points[k], points[i], points[j]])
+                if best is None or err < best[0]:
+                    best = (err, (k, i, j))
         if best is None:
-            return NoBeacon("no beacon: no three candidate disks of equal size")
-        err, triple = best
-        if err > self.params.side_tolerance:
-            return NoBeacon(f"no beacon: triangle inconsistent (sides off by {100 * err:.0f} %)")
-        return self.from_points(uv[list(triple)], ceiling[list(triple)])
+            if unequal:
+                return NoBeacon("no beacon: no three candidate disks of equal size")
+            if n == 3 and all(ok):
+                err = self._shape_error(points)
+                return NoBeacon(f"no beacon: triangle inconsistent (sides off by {100 * err:.0f} %)")
+            return NoBeacon(f"no beacon: no triangle of the beacon's shape among {n} candidate disks")
+        triple = list(best[1])
+        return self.from_points(uv[triple], ceiling[triple])
 
-    def _shape_error(self, pts: FloatArray) -> float:
+    def _shape_error(self, pts: FloatArray | list[tuple[float, float]]) -> float:
         """Largest relative side error of the best vertex labelling against the known triangle."""
         g = self.geometry
         sides = _sides(pts)
@@ -143,7 +168,7 @@ class BeaconLocator:
         cross = mn[0] * (ceiling[p][1] - ceiling[q][1]) - mn[1] * (ceiling[p][0] - ceiling[q][0])
         j, qq = (p, q) if cross > 0 else (q, p)
         qj = ceiling[j] - ceiling[qq]
-        cos_angle = float(np.dot(mn, qj) / (np.linalg.norm(mn) * np.linalg.norm(qj)))
+        cos_angle = float(mn[0] * qj[0] + mn[1] * qj[1]) / (math.hypot(mn[0], mn[1]) * math.hypot(qj[0], qj[1]))
         angle = math.degrees(math.acos(max(-1.0, min(1.0, cos_angle))))
         lo, hi = self.params.angle_range_deg
         if not lo < angle < hi:
@@ -164,10 +189,7 @@ class BeaconLocator:
         )
 
 
-def _sides(pts: FloatArray) -> list[float]:
+def _sides(pts: FloatArray | list[tuple[float, float]]) -> list[float]:
     """Side i is the one opposite vertex i."""
-    return [
-        float(np.linalg.norm(pts[1] - pts[2])),
-        float(np.linalg.norm(pts[2] - pts[0])),
-        float(np.linalg.norm(pts[0] - pts[1])),
-    ]
+    (x0, y0), (x1, y1), (x2, y2) = ((float(p[0]), float(p[1])) for p in pts)
+    return [math.hypot(x1 - x2, y1 - y2), math.hypot(x2 - x0, y2 - y0), math.hypot(x0 - x1, y0 - y1)]

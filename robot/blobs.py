@@ -2,7 +2,7 @@
 
 Pure: an array in, a list of ``Blob`` out. Coarse to fine, so the cost hardly grows with the
 resolution: components are found on a strided view of the frame (a stride that keeps the
-expected disk about 3 pixels in radius), then each candidate is measured at full resolution in
+expected disk at least 2.5 pixels in radius), then each candidate is measured at full resolution in
 its own window: area, bounding box, and an intensity-weighted centre that counts the
 anti-aliased rim. The threshold adapts to the frame (background level and noise from a
 subsample), so exposure and ceiling brightness need no tuning.
@@ -49,22 +49,26 @@ def to_grey(image: U8) -> U8:
 
 
 def stride_for(expected_radius_px: float | None) -> int:
-    """The coarse stride that keeps a disk of this radius about 3 coarse pixels wide in radius."""
+    """The coarse stride that keeps a disk of this radius at least 2.5 coarse pixels in radius."""
     if not expected_radius_px:
         return 1
-    return max(1, int(expected_radius_px / 3.0))
+    return max(1, int(expected_radius_px / 2.5))
+
+
+def background_and_noise(coarse: U8) -> tuple[float, float]:
+    """Median grey level and noise sigma (median minus 16th percentile) from a subsample's histogram."""
+    sample = coarse[:: max(1, coarse.shape[0] // 64), :: max(1, coarse.shape[1] // 64)]
+    cdf = np.cumsum(np.bincount(sample.ravel(), minlength=256))
+    n = float(cdf[-1])
+    p16, p50 = (int(np.searchsorted(cdf, q * n)) for q in (0.16, 0.5))
+    return float(p50), max(float(p50 - p16), 0.5)
 
 
 def find_blobs(grey: U8, params: BlobParams = BlobParams(), stride: int = 1) -> tuple[list[Blob], str]:
     """Bright blobs of ``grey`` (H, W) uint8, largest first, and a note saying why when there are none."""
     height, width = grey.shape
-    if stride > 1:  # nearest-neighbour decimation: a strided view, copied at C speed
-        coarse = cv2.resize(grey, (width // stride, height // stride), interpolation=cv2.INTER_NEAREST)
-    else:
-        coarse = grey
-    sample = coarse[:: max(1, coarse.shape[0] // 64), :: max(1, coarse.shape[1] // 64)]
-    background = float(np.median(sample))
-    noise = 1.4826 * float(np.median(np.abs(sample.astype(np.float32) - background)))
+    coarse = np.ascontiguousarray(grey[::stride, ::stride]) if stride > 1 else grey  # nearest-neighbour decimation
+    background, noise = background_and_noise(coarse)
     peak = float(coarse.max())
     contrast = peak - background
     if contrast < params.min_contrast:
@@ -74,7 +78,7 @@ def find_blobs(grey: U8, params: BlobParams = BlobParams(), stride: int = 1) -> 
     # outer contours' boxes: an order of magnitude cheaper than labelling every pixel
     contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     boxes = sorted((cv2.boundingRect(c) for c in contours), key=lambda b: -b[2] * b[3])[: params.max_blobs]
-    floor = background + max(3.0 * noise, 0.1 * contrast)
+    floor = round(background + max(3.0 * noise, 0.1 * contrast))
     min_area = math.pi * params.min_radius**2
     blobs: list[Blob] = []
     for x, y, w, h in boxes:
@@ -83,24 +87,19 @@ def find_blobs(grey: U8, params: BlobParams = BlobParams(), stride: int = 1) -> 
         x0, y0 = max(x * stride - m, 0), max(y * stride - m, 0)
         x1, y1 = min((x + w) * stride + m, width), min((y + h) * stride + m, height)
         window = grey[y0:y1, x0:x1]
-        above = window > threshold
-        area = int(np.count_nonzero(above))
+        _, above = cv2.threshold(window, threshold, 255, cv2.THRESH_BINARY)
+        area = cv2.countNonZero(above)
         if area < min_area:
             continue
-        rows = np.flatnonzero(above.any(axis=1))
-        cols = np.flatnonzero(above.any(axis=0))
-        bw, bh = int(cols[-1] - cols[0] + 1), int(rows[-1] - rows[0] + 1)
-        weights = window.astype(np.float32) - np.float32(floor)
-        np.maximum(weights, 0.0, out=weights)
-        total = float(weights.sum())
-        if total <= 0.0:
+        bx, by, bw, bh = cv2.boundingRect(above)
+        # centre weighted by the brightness above the floor: the anti-aliased rim counts
+        moments = cv2.moments(cv2.subtract(window, floor))  # type: ignore[call-overload]  # scalar operand
+        if moments["m00"] <= 0.0:
             continue
-        u = x0 + float(weights.sum(axis=0) @ np.arange(window.shape[1])) / total
-        v = y0 + float(weights.sum(axis=1) @ np.arange(window.shape[0])) / total
         blobs.append(Blob(
-            u=u, v=v, area=area, radius=math.sqrt(area / math.pi), peak=float(window.max()),
-            touches_border=(x0 + cols[0] == 0 or y0 + rows[0] == 0 or x0 + cols[-1] == width - 1
-                            or y0 + rows[-1] == height - 1),
+            u=x0 + moments["m10"] / moments["m00"], v=y0 + moments["m01"] / moments["m00"],
+            area=area, radius=math.sqrt(area / math.pi), peak=float(cv2.minMaxLoc(window)[1]),
+            touches_border=x0 + bx == 0 or y0 + by == 0 or x0 + bx + bw == width or y0 + by + bh == height,
             fill=area / float(bw * bh), aspect=max(bw, bh) / float(min(bw, bh)),
         ))
     return blobs, "" if blobs else "no bright spot above the size limit"

@@ -81,24 +81,29 @@ def fit_rigid_2d(points_in_a: npt.ArrayLike, points_in_b: npt.ArrayLike) -> tupl
     """Least-squares rigid transform A in B mapping ``points_in_a`` onto ``points_in_b``.
 
     Both arrays are (N, 2), N >= 2, row i the same physical point. Returns the pose of A in B
-    and the RMS residual (same unit as the points). Closed-form 2-D Kabsch (no scale).
+    and the RMS residual (same unit as the points). Closed-form 2-D Kabsch (no scale), in plain
+    floats: the locator calls it with three points per frame, where numpy's overhead dominates.
     """
     pa = np.asarray(points_in_a, dtype=np.float64)
     pb = np.asarray(points_in_b, dtype=np.float64)
     if pa.shape != pb.shape or pa.ndim != 2 or pa.shape[1] != 2 or pa.shape[0] < 2:
         raise ValueError(f"need two (N, 2) arrays with N >= 2, got {pa.shape} and {pb.shape}")
-    ca, cb = pa.mean(axis=0), pb.mean(axis=0)
-    da, db = pa - ca, pb - cb
-    # angle maximising sum(db . R da): atan2(sum cross, sum dot)
-    dot = float(np.sum(da[:, 0] * db[:, 0] + da[:, 1] * db[:, 1]))
-    cross = float(np.sum(da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]))
+    a, b = pa.tolist(), pb.tolist()
+    n = len(a)
+    cax, cay = sum(p[0] for p in a) / n, sum(p[1] for p in a) / n
+    cbx, cby = sum(p[0] for p in b) / n, sum(p[1] for p in b) / n
+    dot = cross = 0.0
+    for (ax, ay), (bx, by) in zip(a, b):
+        ax, ay, bx, by = ax - cax, ay - cay, bx - cbx, by - cby
+        dot += ax * bx + ay * by  # the angle maximising sum(db . R da) is atan2(sum cross, sum dot)
+        cross += ax * by - ay * bx
     theta = math.atan2(cross, dot)
     c, s = math.cos(theta), math.sin(theta)
-    t = cb - np.array([c * ca[0] - s * ca[1], s * ca[0] + c * ca[1]])
-    pose = Pose2(float(t[0]), float(t[1]), theta)
-    residual = pose.apply(pa) - pb
-    rms = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
-    return pose, rms
+    tx, ty = cbx - (c * cax - s * cay), cby - (s * cax + c * cay)
+    sq = 0.0
+    for (ax, ay), (bx, by) in zip(a, b):
+        sq += (c * ax - s * ay + tx - bx) ** 2 + (s * ax + c * ay + ty - by) ** 2
+    return Pose2(tx, ty, theta), math.sqrt(sq / n)
 
 
 def interpolate_pose(p0: Pose2, t0: float, p1: Pose2, t1: float, t: float) -> Pose2:

@@ -117,5 +117,10 @@ def reply(query: zenoh.Query, key: str, msg: Schema) -> None:
         query.reply(key, encode(msg), encoding=zenoh.Encoding(MSGPACK))
 
 
-def msgpack_publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
+def msgpack_publisher(session: zenoh.Session, key: str, *, block: bool = False) -> zenoh.Publisher:
+    """A publisher of msgpack values. Streams (poses, frames) drop samples when the link is congested,
+    zenoh's default, so the newest gets through; ``block`` is for what must not be lost (commands)."""
+    if block:
+        return session.declare_publisher(key, encoding=zenoh.Encoding(MSGPACK),
+                                         congestion_control=zenoh.CongestionControl.BLOCK)
     return session.declare_publisher(key, encoding=zenoh.Encoding(MSGPACK))

@@ -59,7 +59,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError(f"--rate must be positive, got {args.rate}")
     zopts = zenoh_options_from_args(args)
     with open_session(zopts, "tool", retry_for=2.0) as session:
-        pub = msgpack_publisher(session, Keys(zopts.prefix).robot_cmd(args.id))
+        pub = msgpack_publisher(session, Keys(zopts.prefix).robot_cmd(args.id), block=True)
         try:
             if args.kind != "velocity":
                 pub.put(encode(build(args, time.time_ns())))

@@ -46,16 +46,20 @@ def test_navigator_survives_and_counts_malformed_poses(spawn: Callable[..., Swar
     navigator = spawn("navigator", "--id", "n1", "--connect", endpoint)
     try:
         wait_until(lambda: get_json(session, f"{KEYS.navigator_status('n1')}?format=json"), 20.0, "navigator up")
-        enc = zenoh.Encoding(MSGPACK)
         t0 = time.time_ns()
-        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0, 0.2, -0.1, 0.4, 1)), encoding=enc)
+        # BLOCK: a put's default congestion control drops samples when the link is busy, and this
+        # test counts every one of them
+        pub = session.declare_publisher(KEYS.robot_pose_beacon("ra"), encoding=zenoh.Encoding(MSGPACK),
+                                        congestion_control=zenoh.CongestionControl.BLOCK)
+        pub.put(encode(pose_msg(t0, 0.2, -0.1, 0.4, 1)))
         bad = bad_payloads(np.random.default_rng(7))
         for payload in bad:
-            session.put(KEYS.robot_pose_beacon("ra"), payload, encoding=enc)
-        session.put("swarm/robot/not.an.id/pose/beacon", encode(pose_msg(t0, 0.0, 0.0, 0.0, 1)), encoding=enc)
+            pub.put(payload)
+        session.put("swarm/robot/not.an.id/pose/beacon", encode(pose_msg(t0, 0.0, 0.0, 0.0, 1)),
+                    encoding=zenoh.Encoding(MSGPACK), congestion_control=zenoh.CongestionControl.BLOCK)
         expected_drops = len(bad) + 1
-        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0 + 1000, 0.3, 0.05, -2.0, 2)), encoding=enc)
-        session.put(KEYS.robot_pose_beacon("ra"), encode(pose_msg(t0 + 500, 9.0, 9.0, 0.0, 9)), encoding=enc)
+        pub.put(encode(pose_msg(t0 + 1000, 0.3, 0.05, -2.0, 2)))
+        pub.put(encode(pose_msg(t0 + 500, 9.0, 9.0, 0.0, 9)))
 
         def state() -> dict:
             replies = get_json(session, f"{KEYS.state()}?format=json")
@@ -76,5 +80,6 @@ def test_navigator_survives_and_counts_malformed_poses(spawn: Callable[..., Swar
         assert navigator.proc.poll() is None
         status = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")[0]
         assert status["counters"]["bad_input"] == expected_drops
+        pub.undeclare()
     finally:
         session.close()
