@@ -33,9 +33,13 @@ class SimConfig:
     wheel_base: float = 0.048
     motor_timeout: float = 0.5  # s: the simulated motor controller stops when commands stop
     noise_sigma: float = 2.0  # camera sensor noise, grey levels
+    exposure: float = 0.0  # s: motion blur over the exposure (0: none; each frame then costs subframes renders)
+    subframes: int = 8  # sub-poses averaged over an exposure
     beacon: SimBeacon = field(default_factory=SimBeacon)
 
     def __post_init__(self) -> None:
+        if self.exposure < 0 or self.subframes < 1:
+            raise ConfigError(f"exposure must be >= 0 and subframes >= 1, got {self.exposure}, {self.subframes}")
         for name in ("physics_hz", "camera_hz", "ceiling", "wheel_base", "motor_timeout"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")

@@ -21,6 +21,7 @@ from swarm.camera import CameraInfo, UpwardCamera
 from swarm.errors import SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
+from swarm.kinematics import body_speeds
 from swarm.mailbox import Mailbox
 from swarm.messages import CameraFrame, Encoders, Truth, WheelCommand
 from swarm.runtime import BadInput, msgpack_publisher
@@ -104,8 +105,10 @@ class SimDaemon:
             self.pub_truth[rid].put(encode(Truth(t=t_ns, x=p.x, y=p.y, theta=p.theta)))
             self.pub_enc[rid].put(encode(Encoders(t=t_ns, left=robot.enc_left, right=robot.enc_right)))
         if render:
+            c = self.config
             for rid, robot in self.world.robots.items():
-                image = self.renderer.render(robot.pose)
+                v, w = body_speeds(robot.left, robot.right, c.wheel_base)
+                image = self.renderer.render(robot.pose, velocity=(v, w), exposure=c.exposure, subframes=c.subframes)
                 self.pub_cam[rid].put(encode(CameraFrame(
                     t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
                     encoding="mono8", data=image.tobytes(),
