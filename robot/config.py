@@ -58,6 +58,7 @@ class RobotConfig:
     h_cam: float | None = None  # camera height (m); default: the camera file's, else 0.07
     behaviour: Literal["wander", "idle"] = "wander"
     seed: int = 0  # seeds the wander behaviour (mixed with the id)
+    report_period: float = 0.5  # s between publications of its internal state (viz, symbols); 0: never
     beacon: BeaconConfig = field(default_factory=BeaconConfig)
     drive: DriveConfig = field(default_factory=DriveConfig)
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)

@@ -29,10 +29,12 @@ from robot.hardware import Camera, Frame, MotorController
 from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
+from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.viz import RobotViz
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
-from swarm.errors import SchemaError
+from swarm.errors import KeyExprError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
@@ -98,6 +100,9 @@ class RobotDaemon:
         self.next_control = time.monotonic()
         self._commands: Mailbox[Command] = Mailbox(32)
         self._beacons: Mailbox[Beacon] = Mailbox(8)
+        self._neighbours: Mailbox[tuple[str, PoseBeacon]] = Mailbox(256)
+        self.neighbours: dict[str, tuple[int, Pose2]] = {}
+        self.next_report = time.monotonic()
         self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.Publisher | zenoh.LivelinessToken] = []
         self._lock = threading.Lock()
 
@@ -116,6 +121,8 @@ class RobotDaemon:
         self._declared += [self.pub_pose, self.pub_odom, self.pub_log]
         self._declared.append(self.session.declare_subscriber(k.robot_cmd(rid), self._on_cmd))
         self._declared.append(self.session.declare_subscriber(k.pattern("beacon"), self._on_beacon))
+        self._declared.append(self.session.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour))
+        self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self._declared.append(self.session.declare_queryable(k.robot_status(rid), self._on_status))
         self._declared.append(self.session.liveliness().declare_token(k.alive("robot", rid)))
         for r in self.session.get(k.beacon(self.beacon_id), timeout=1.0):
@@ -130,6 +137,8 @@ class RobotDaemon:
             for entity in reversed(self._declared):
                 entity.undeclare()
             self._declared.clear()
+            if hasattr(self, "viz"):
+                self.viz.close()
             self.camera.close()
             self.motors.close()
 
@@ -155,6 +164,15 @@ class RobotDaemon:
         except SchemaError as exc:
             self.bad.record("beacon announcement", exc)
 
+    def _on_neighbour(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            if robot_id != self.config.id:
+                self._neighbours.put((robot_id, decode(PoseBeacon, sample.payload.to_bytes(), key)))
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("neighbour pose", exc)
+
     def _on_status(self, query: zenoh.Query) -> None:
         reply(query, self.keys.robot_status(self.config.id), self.status())
 
@@ -173,11 +191,17 @@ class RobotDaemon:
             self.apply_beacon(beacon)
         for cmd in self._commands.drain():
             self.apply_command(cmd)
+        for robot_id, msg in self._neighbours.drain():
+            if msg.beacon == self.beacon_id:
+                self.neighbours[robot_id] = (msg.t, Pose2(msg.x, msg.y, msg.theta))
         now = time.monotonic()
         if now >= self.next_control:
             self.control(now)
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
+        if self.config.report_period > 0 and now >= self.next_report:
+            self.report_state()
+            self.next_report = now + self.config.report_period
 
     def estimate(self) -> Pose2 | None:
         """The filter's pose of R in B now (at the latest odometry), predicted up to date."""
@@ -321,6 +345,23 @@ class RobotDaemon:
         )))
 
     # --- reporting --------------------------------------------------------------------------------
+
+    def report_state(self) -> None:
+        """Publish the robot's internal state for the observer's overlay (robot.self_report)."""
+        here = self.filter.pose
+        fresh_ns = self.clock() - int(2e9)
+        others = {rid: pose for rid, (t, pose) in self.neighbours.items() if t >= fresh_ns}
+        goal_in_robot = None
+        if self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
+            gx, gy = here.inverse().apply(self.goal_in_beacon)
+            goal_in_robot = (float(gx), float(gy))
+        self.viz.show("path", path_layer(self.last_drive, goal_in_robot, self.limits.wheel_base))
+        if here is not None:
+            self.viz.show("uncertainty", uncertainty_layer(here, self.filter.P))
+            self.viz.show("neighbours", neighbours_layer(here, others))
+        self.viz.symbol("mode", text=self.mode if self.mode != "auto" else self.behaviour_state or "auto")
+        rate = self.fix_rate(self.clock())
+        self.viz.symbol("fix-rate", gauge=min(rate, 10.0), lo=0.0, hi=10.0)
 
     def publish_log(self, level: str, text: str) -> None:
         self.log.log(logging.getLevelName(level.upper()), text)

@@ -30,6 +30,7 @@ KEY_PATTERNS: dict[str, str] = {
     "robot_pose_global": "robot/{robot}/pose/global",
     "robot_odom": "robot/{robot}/odom",
     "robot_viz": "robot/{robot}/viz/{layer}",
+    "robot_symbol": "robot/{robot}/symbol/{layer}",
     "robot_log": "robot/{robot}/log",
     "robot_cmd": "robot/{robot}/cmd",
     "robot_status": "robot/{robot}/status",
@@ -140,6 +141,9 @@ class Keys:
 
     def robot_viz(self, robot: str, layer: str) -> str:
         return self.build("robot_viz", robot=robot, layer=layer)
+
+    def robot_symbol(self, robot: str, name: str) -> str:
+        return self.build("robot_symbol", robot=robot, layer=name)
 
     def robot_log(self, robot: str) -> str:
         return self.build("robot_log", robot=robot)

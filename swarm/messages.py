@@ -115,6 +115,35 @@ class Viz(Schema):
 
 
 @dataclass(frozen=True)
+class Symbol(Schema):
+    """``robot/{id}/symbol/{name}`` (addition): state not tied to space, drawn next to the robot.
+
+    ``text``: a state name or short message; ``bars``: a vector (e.g. probabilities) with optional
+    ``labels``; ``gauge``: one value between ``lo`` and ``hi``.
+    """
+
+    t: Time = field(metadata=TIME)
+    kind: Literal["text", "bars", "gauge"] = "text"
+    text: str | None = field(default=None, metadata=length(256))
+    values: list[float] | None = field(default=None, metadata=length(64))
+    labels: list[str] | None = field(default=None, metadata=length(64))
+    lo: float = 0.0
+    hi: float = 1.0
+
+    def check(self, key: str) -> None:
+        if self.kind == "text" and self.text is None:
+            raise SchemaError(key, "text", None, "missing (required by kind 'text')")
+        if self.kind in ("bars", "gauge") and not self.values:
+            raise SchemaError(key, "values", self.values, f"required by kind {self.kind!r}")
+        if self.kind == "gauge" and self.values is not None and len(self.values) != 1:
+            raise SchemaError(key, "values", self.values, "a gauge has one value")
+        if self.labels is not None and self.values is not None and len(self.labels) != len(self.values):
+            raise SchemaError(key, "labels", self.labels, "must have one label per value")
+        if not self.lo < self.hi:
+            raise SchemaError(key, "hi", self.hi, f"must be greater than lo ({self.lo})")
+
+
+@dataclass(frozen=True)
 class Log(Schema):
     """``robot/{id}/log``: one log line."""
 
@@ -282,6 +311,7 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "robot_odom": Odom,
     "robot_viz": Viz,
     "robot_log": Log,
+    "robot_symbol": Symbol,
     "robot_cmd": Command,
     "robot_status": Status,
     "navigator_status": Status,

@@ -24,7 +24,7 @@ from swarm.camera import CameraInfo, UpwardCamera
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import wheel_speeds
-from swarm.messages import MSGPACK, Command, Log, PoseBeacon
+from swarm.messages import MSGPACK, Command, Log, PoseBeacon, Symbol, Viz
 from swarm.runtime import BadInput
 from swarm.schema import decode, encode
 from swarm.sim.render import CeilingRenderer
@@ -188,3 +188,34 @@ def test_status_and_logs(rig: Rig) -> None:
         step_until(daemon, lambda: any("mode auto -> stopped" in m.text for m in logs), 5.0, "a log line on stop")
     finally:
         sub.undeclare()
+
+
+def test_reports_its_internal_state_as_viz_layers_and_symbols(rig: Rig) -> None:
+    daemon, camera, _, probe = rig
+    got: dict[str, object] = {}
+    lock = threading.Lock()
+
+    def on_any(s: zenoh.Sample) -> None:
+        key = str(s.key_expr)
+        kind = KEYS.parse(key).kind
+        msg = decode(Viz if kind == "robot_viz" else Symbol, s.payload.to_bytes(), key)
+        with lock:
+            got[key] = msg
+
+    subs = [probe.declare_subscriber("swarm/robot/rt/viz/*", on_any),
+            probe.declare_subscriber("swarm/robot/rt/symbol/*", on_any)]
+    try:
+        camera.frames.append(Frame(render(Pose2(1.7, 1.2, 2.0)), 1_000_000_000, 1))
+        daemon.step()  # a fix: the filter has a pose and a covariance
+        daemon.report_state()
+        want = {"swarm/robot/rt/viz/uncertainty", "swarm/robot/rt/viz/neighbours", "swarm/robot/rt/viz/path",
+                "swarm/robot/rt/symbol/mode", "swarm/robot/rt/symbol/fix-rate"}
+        wait_until(lambda: want <= set(got), 5.0, "every state layer and symbol")
+        with lock:
+            ellipse = got["swarm/robot/rt/viz/uncertainty"]
+            assert isinstance(ellipse, Viz) and ellipse.frame == "robot" and ellipse.items[0].wkt.startswith("POLYGON")
+            mode = got["swarm/robot/rt/symbol/mode"]
+            assert isinstance(mode, Symbol) and mode.kind == "text"
+    finally:
+        for s in subs:
+            s.undeclare()
