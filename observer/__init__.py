@@ -1,3 +1,21 @@
-"""The observer: a fixed camera over the arena that identifies robots by their LED blink codes,
-tracks them and overlays their published state (issues 4 and 5). Not built yet: the spine has
-only the place where it plugs in (``swarm observer``, keys ``observer/{oid}/track/{id}``)."""
+"""The observer: a fixed camera over the arena that identifies robots by their LED blink codes and
+tracks them (issue 4); the overlay and the live daemon come next (issue 5).
+
+The offline core is pure (arrays and times in, reports out); import from its modules:
+
+- ``observer.observer``   ``Observer(keys=, H_image_to_world=, colours=, params=)``: ``process(frame, t)``
+                          -> ``TrackReport`` list, ``feed_odometry(id, t, theta, w)``, ``stats()``
+- ``observer.spots``      bright spots of a frame: threshold and components, coarse to fine, mean colour
+- ``observer.colours``    blue/green logistic regression on (B, G), its default and its file
+- ``observer.codes``      blink-code templates, circular cross-correlation, unique mapping (KeyCorrThr)
+- ``observer.tracker``    candidate and identified tracks: Kalman filters, gated optimal association,
+                          TQI, identification, continuous re-verification, re-identification
+- ``observer.heading``    heading from the instant velocity vector fused with odometry
+- ``observer.keys``       the keys file (conventions.md) and a key generator
+- ``observer.homography`` the H_image_to_world file, calibration from points, origin/direction adjustment
+- ``observer.evaluate``   quality against ground truth (simulated clips)
+- ``observer.cli``        ``swarm observer calibrate | calibrate-colors | run``
+
+``swarm observe VIDEO`` (swarm/cli/observe.py) runs it over a video file; the simulated overhead
+camera is ``swarm.sim.overhead``. Nothing here imports zenoh: the live daemon adapts it.
+"""

@@ -1,24 +1,209 @@
-"""``swarm observer``: fixed-camera LED tracking and overlay.
+"""``swarm observer``: the fixed overhead camera's tools and daemon.
 
-Not available in this build: the observer is planned (LED blink identification, Kalman tracking,
-web overlay). The command exists so scripts get a clear answer instead of an unknown command.
+    swarm observer calibrate --points u,v,x,y --points ... --out H.yaml [--origin u,v] [--direction u,v]
+    swarm observer calibrate-colors VIDEO --keys KEYS.yaml --homography H.yaml --out COLOURS.yaml [--fps FPS]
+    swarm observer run ...
+
+calibrate: H_image_to_world from four or more image points (u, v pixels) and their world points
+(x, y metres, on the LED plane), least squares; --origin makes that image point the world origin
+and --direction (with --origin) the direction from it towards that image point the world +x axis
+(the paper's click-and-drag adjustment). Writes the YAML of conventions.md and prints one JSON
+line: {"points": N, "rms_m": ..., "max_m": ..., "rms_px": ..., "out": "H.yaml"} (errors of the fit,
+before any adjustment).
+
+calibrate-colors: learns the blue/green classifier (logistic regression on B, G) from a clip of
+robots with known keys: the robots are identified with the default classifier, and every spot
+of an identified robot is labelled with the colour its key and phase say it showed. Prints one
+JSON line with the sample counts and accuracies.
+
+run: the live observer daemon. Frames from the simulator's overhead camera (``--camera sim``,
+the default) or an OpenCV source (a device index, a video file, a URL); every identified robot
+on ``observer/{id}/track/{robot}``; robots' odometry fused into the heading; a liveliness token
+and ``observer/{id}/status``.
+
+    swarm observer run --id o1 --keys KEYS.yaml --homography H.yaml [--camera sim|0|clip.mp4]
+                       [--colours COLOURS.yaml] [--connect ENDPOINT]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 import threading
 
-from swarm.errors import SwarmError
+from swarm.errors import ConfigError
+from swarm.session import add_zenoh_arguments
 
 
-class NotAvailable(SwarmError):
-    pass
+def _pair(text: str, what: str) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be two numbers u,v, got {text!r}") from None
+    return a, b
+
+
+def _point(text: str) -> tuple[float, float, float, float]:
+    try:
+        u, v, x, y = (float(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a point is u,v,x,y (pixels, metres), got {text!r}") from None
+    return u, v, x, y
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    sub = p.add_subparsers(dest="observer_command", metavar="SUBCOMMAND")
+    sub.required = True
+    cal = sub.add_parser("calibrate", help="H_image_to_world from 4+ image/world point pairs",
+                         description="H_image_to_world from four or more image points and their world points.")
+    cal.add_argument("--points", action="append", type=_point, required=True, metavar="u,v,x,y",
+                     help="an image point (pixels) and its world point (metres); give it 4 or more times")
+    cal.add_argument("--out", required=True, metavar="H.yaml", help="where to write the homography")
+    cal.add_argument("--origin", type=lambda s: _pair(s, "--origin"), metavar="u,v",
+                     help="image point that becomes the world origin")
+    cal.add_argument("--direction", type=lambda s: _pair(s, "--direction"), metavar="u,v",
+                     help="image point towards which the world +x axis points from --origin")
+    cal.set_defaults(_observer_main=_calibrate)
+    col = sub.add_parser("calibrate-colors", aliases=["calibrate-colours"],
+                         help="learn the blue/green classifier from a clip with known keys",
+                         description="Learn the blue/green LED classifier from a clip of robots with known keys.")
+    col.add_argument("video", metavar="VIDEO", help="overhead video of the robots blinking their keys")
+    col.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys")
+    col.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML")
+    col.add_argument("--out", required=True, metavar="COLOURS.yaml", help="where to write the classifier")
+    col.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing")
+    col.set_defaults(_observer_main=_calibrate_colours)
+    run = sub.add_parser("run", help="the live observer daemon: tracks on observer/{id}/track/{robot}",
+                         description="The live observer daemon: identify and track every robot, publish tracks.")
+    run.add_argument("--id", default="o1", help="observer id (default: o1)")
+    run.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys")
+    run.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world of this camera")
+    run.add_argument("--camera", default="sim",
+                     help="sim (the simulator's overhead camera, default), a device index, a video file or URL")
+    run.add_argument("--colours", "--colors", metavar="COLOURS.yaml", help="a trained colour classifier")
+    run.add_argument("--log-level", default="INFO")
+    add_zenoh_arguments(run)
+    run.set_defaults(_observer_main=_run)
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    raise NotAvailable("swarm observer is not available in this build yet (the observer is planned work)")
+    args._observer_main(args, stop)
+
+
+def _run(args: argparse.Namespace, stop: threading.Event) -> None:
+    from observer.colours import load_colours
+    from observer.daemon import ObserverConfig, ObserverDaemon, SimOverheadCamera
+    from observer.homography import load_homography
+    from observer.keys import load_keys
+    from observer.observer import Observer
+    from swarm.keys import Keys, check_id
+    from swarm.runtime import BadInput, configure_logging
+    from swarm.session import open_session, zenoh_options_from_args
+
+    check_id(args.id, "observer id")
+    keys = load_keys(args.keys)
+    H = load_homography(args.homography)
+    colours = load_colours(args.colours) if args.colours else None
+    if args.camera != "sim":
+        raise ConfigError(f"camera {args.camera!r}: only the simulator's overhead camera (sim) is supported live "
+                          "in this build; for a video file use `swarm observe`")
+    config = ObserverConfig(id=args.id, camera=args.camera, keys_file=args.keys, homography_file=args.homography,
+                            colours_file=args.colours or "")
+    zopts = zenoh_options_from_args(args)
+    log = configure_logging(f"observer.{args.id}", args.log_level)
+    bad = BadInput(log)
+    with open_session(zopts, "observer") as session:
+        kx = Keys(zopts.prefix)
+        camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
+        daemon = ObserverDaemon(session=session, config=config, camera=camera,
+                                observer=Observer(keys=keys, H_image_to_world=H, colours=colours),
+                                keys=kx, bad_input=bad, log=log)
+        try:
+            daemon.start()
+            log.info("observer %s running: %d keys, camera %s", args.id, len(keys), args.camera)
+            daemon.run(stop)
+        finally:
+            daemon.close()
+            log.info("observer %s stopped: %s", args.id, dict(daemon.counters))
+
+
+def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
+    import numpy as np
+
+    from observer.homography import (
+        adjust_world_frame,
+        apply_homography,
+        calibrate_homography,
+        reprojection_errors,
+        save_homography,
+    )
+
+    pts = np.array(args.points, dtype=np.float64)
+    if args.direction is not None and args.origin is None:
+        raise ConfigError("--direction needs --origin (the direction is from the origin point)")
+    H = calibrate_homography(pts[:, :2], pts[:, 2:])
+    err = reprojection_errors(H, pts[:, :2], pts[:, 2:])
+    back = apply_homography(np.linalg.inv(H), pts[:, 2:])
+    err_px = np.linalg.norm(back - pts[:, :2], axis=1)
+    if args.origin is not None:
+        H = adjust_world_frame(H, args.origin, args.direction)
+    save_homography(args.out, H)
+    print(json.dumps({"points": len(pts), "rms_m": round(float(np.sqrt(np.mean(err**2))), 6),
+                      "max_m": round(float(err.max()), 6), "rms_px": round(float(np.sqrt(np.mean(err_px**2))), 4),
+                      "adjusted": args.origin is not None, "out": args.out}), flush=True)
+
+
+def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:
+    import numpy as np
+
+    from observer.colours import ColourClassifier, fit_colour_classifier, save_colours
+    from observer.homography import load_homography
+    from observer.keys import load_keys
+    from observer.observer import Observer, ObserverParams
+    from swarm.cli.observe import open_video
+    from swarm.cli.progress import Progress
+
+    keys = load_keys(args.keys)
+    H = load_homography(args.homography)
+    cap, video_fps, count, _ = open_video(args.video)
+    fps = args.fps or video_fps
+    if not fps > 0:
+        cap.release()  # type: ignore[attr-defined]
+        raise ConfigError(f"{args.video}: the video gives no frame rate; pass --fps")
+    observer = Observer(keys=keys, H_image_to_world=H, colours=ColourClassifier(), params=ObserverParams(fps=fps))
+    colours: list[tuple[float, float, float]] = []
+    labels: list[bool] = []
+    robots: set[str] = set()
+    progress = Progress(count, "calibrate-colors")
+    frame_no = 0
+    try:
+        while not stop.is_set():
+            ok, frame = cap.read()  # type: ignore[attr-defined]
+            if not ok:
+                break
+            for r in observer.process(frame, frame_no / fps):
+                if r.identified and r.expected is not None:
+                    colours.append(r.bgr)
+                    labels.append(r.expected == "blue")
+                    robots.add(str(r.id))
+            frame_no += 1
+            progress.step()
+    finally:
+        progress.close()
+        cap.release()  # type: ignore[attr-defined]
+    if frame_no == 0:
+        raise ConfigError(f"{args.video}: cannot read video (no frame could be decoded)")
+    if not colours:
+        raise ConfigError(f"{args.video}: no robot was identified with the default classifier in {frame_no} "
+                          "frames; check the keys, the exposure (LEDs must be the brightest spots) and the fps")
+    model = fit_colour_classifier(colours, labels)
+    default_acc = float(np.mean((ColourClassifier().classify(colours) > 0) == np.array(labels)))
+    save_colours(args.out, model)
+    n_blue = int(sum(labels))
+    print(json.dumps({"frames": frame_no, "robots": len(robots), "samples": len(labels), "blue": n_blue,
+                      "green": len(labels) - n_blue, "accuracy": round(model.accuracy or 0.0, 6),
+                      "default_accuracy": round(default_acc, 6), "out": args.out}), flush=True)
+    if (model.accuracy or 0.0) < 0.95:
+        print(f"swarm observer calibrate-colors: warning: training accuracy {model.accuracy:.3f} is low; "
+              "the LED colours overlap in (B, G)", file=sys.stderr)

@@ -43,7 +43,9 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_camera": "sim/camera/{robot}",
     "sim_wheels": "sim/wheels/{robot}",
     "sim_encoders": "sim/encoders/{robot}",
+    "sim_overhead": "sim/overhead/{observer}",
     "navigator_status": "navigator/{navigator}/status",
+    "observer_status": "observer/{observer}/status",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -51,7 +53,7 @@ _SLOT_RE = re.compile(r"\{(\w+)\}")
 
 def check_id(value: str, what: str = "id") -> str:
     """Return ``value`` if it is a valid robot/daemon id, else raise KeyExprError."""
-    if not isinstance(value, str) or not ID_RE.match(value):
+    if not isinstance(value, str) or not ID_RE.fullmatch(value):
         raise KeyExprError(f"invalid {what} {value!r}: must match [A-Za-z0-9_-]{{1,32}}")
     return value
 
@@ -71,7 +73,7 @@ class Keys:
     prefix: str = "swarm"
 
     def __post_init__(self) -> None:
-        if not PREFIX_RE.match(self.prefix):
+        if not PREFIX_RE.fullmatch(self.prefix):
             raise KeyExprError(
                 f"invalid key prefix {self.prefix!r}: chunks of [A-Za-z0-9_-] separated by '/'"
             )
@@ -87,7 +89,7 @@ class Keys:
             raise KeyExprError(f"key {kind!r} needs slots {names}, got {sorted(slots)}")
         for name, value in slots.items():
             if name == "layer":
-                if not isinstance(value, str) or not LAYER_RE.match(value):
+                if not isinstance(value, str) or not LAYER_RE.fullmatch(value):
                     raise KeyExprError(f"invalid viz layer {value!r}: must match [A-Za-z0-9_-]{{1,64}}")
             elif name == "role":
                 if value not in ROLES:
@@ -172,11 +174,17 @@ class Keys:
     def sim_encoders(self, robot: str) -> str:
         return self.build("sim_encoders", robot=robot)
 
+    def sim_overhead(self, observer: str) -> str:
+        return self.build("sim_overhead", observer=observer)
+
     def alive(self, role: str, id: str) -> str:
         return self.build("alive", role=role, id=id)
 
     def state(self) -> str:
         return self.build("state")
+
+    def observer_status(self, observer: str) -> str:
+        return self.build("observer_status", observer=observer)
 
     def navigator_status(self, navigator: str) -> str:
         return self.build("navigator_status", navigator=navigator)

@@ -22,13 +22,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("swarm.sim.cli", "the simulated world: robots' kinematics, beacon, rendered camera frames"),
     "robot": ("robot.cli", "one robot's daemon: camera, beacon localization, drive, publishing"),
     "navigator": ("navigator.cli", "the navigator's daemon: beacon, global poses, swarm state"),
-    "observer": ("observer.cli", "fixed-camera LED tracking (not available in this build)"),
+    "observer": ("observer.cli", "fixed-camera LED tracking: run (the daemon), calibrate, calibrate-colors"),
     "ls": ("swarm.cli.inspect_ls", "list the daemons alive on the zenoh network"),
     "get": ("swarm.cli.inspect_get", "query a key (e.g. swarm/state) and print the replies as JSON"),
     "echo": ("swarm.cli.inspect_echo", "print every sample on a key expression, one JSON line each"),
     "send": ("swarm.cli.send", "command a robot: stop, resume, velocity V W, waypoint X Y"),
     "coverage": ("swarm.cli.coverage", "the effective localization area of a beacon, as numbers and a plot"),
     "locate": ("swarm.cli.locate", "offline: beacon-frame pose from upward-camera images, one JSON line each"),
+    "observe": ("swarm.cli.observe", "offline: LED tracking and identification over a video file"),
 }
 
 

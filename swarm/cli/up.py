@@ -1,6 +1,7 @@
 """``swarm up``: the simulated swarm, every device its own supervised process.
 
-Starts a zenoh router, the simulator, a navigator and N robots that wander near the beacon,
+Starts a zenoh router, the simulator, a navigator, the observer (LED tracking on the sim's
+overhead camera) and N robots that wander near the beacon,
 prints how to look at them, and on Ctrl-C or SIGTERM stops them all cleanly (exit 0).
 Each daemon's log is in the log directory printed at start.
 """
@@ -40,6 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="config override passed to the simulator, repeatable (e.g. camera_hz=5)")
     p.add_argument("--robot-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="config override passed to every robot, repeatable (e.g. behaviour=idle)")
+    p.add_argument("--no-observer", action="store_true",
+                   help="do not start the observer (and do not render the sim's overhead camera)")
 
 
 def tcp_address(endpoint: str) -> tuple[str, int]:
@@ -50,13 +53,37 @@ def tcp_address(endpoint: str) -> tuple[str, int]:
     return host.strip("[]"), int(port)
 
 
-def specs(args: argparse.Namespace) -> list[ChildSpec]:
+def observer_files(log_dir: Path, robots: int) -> tuple[Path, Path]:
+    """The LED keys of the simulated robots and the overhead camera's H_IW, written for the sim and
+    the observer to share (what a lab would calibrate with `swarm observer calibrate`)."""
+    from observer.homography import save_homography
+    from observer.keys import dump_keys, generate_keys
+    from swarm.sim.config import SimConfig
+    from swarm.sim.overhead import default_overhead_camera
+
+    o = SimConfig().overhead
+    keys_path, h_path = log_dir / "keys.yaml", log_dir / "homography.yaml"
+    keys_path.write_text(dump_keys(generate_keys(robots)))
+    camera = default_overhead_camera(SimConfig().arena, o.width, o.height, tilt_deg=o.tilt_deg)
+    save_homography(h_path, camera.H_image_to_world)
+    return keys_path, h_path
+
+
+def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
     zenoh = ["--connect", args.listen, "--prefix", args.prefix]
     out = [ChildSpec("router", [*base, "router", "--listen", args.listen, "--prefix", args.prefix], is_router=True)]
+    if args.no_observer:
+        sim_extra = ["overhead.enabled=false"]
+    else:
+        keys_path, h_path = observer_files(log_dir, args.robots)
+        sim_extra = [f"overhead.keys_file={keys_path}"]
     out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zenoh,
-                                 *args.sim_arg]))
+                                 *sim_extra, *args.sim_arg]))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zenoh]))
+    if not args.no_observer:
+        out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
+                                             "--homography", str(h_path), *zenoh]))
     for i in range(1, args.robots + 1):
         out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh,
                                               f"seed={args.seed}", *args.robot_arg]))
@@ -87,7 +114,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError(f"--robots must be between 1 and 64, got {args.robots}")
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
-    sup = Supervisor(specs(args), log_dir=log_dir, restart=args.restart,
+    log_dir.mkdir(parents=True, exist_ok=True)
+    sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout)
     sup.start(sup.children[0])
     try:

@@ -19,6 +19,26 @@ class SimBeacon:
 
 
 @dataclass(frozen=True)
+class SimOverhead:
+    """The observer's fixed camera over the arena, as the simulator renders it."""
+
+    enabled: bool = True
+    id: str = "o1"  # the observer this camera belongs to: frames on sim/overhead/{id}
+    width: int = 640
+    height: int = 480
+    fps: float = 15.0  # the LED keys count frames of this camera
+    tilt_deg: float = 25.0
+    keys_file: str = ""  # the robots' LED keys; empty: generated for the robots (observer.keys.generate_keys)
+    distractors: bool = True  # a lamp, a reflection and a light blinking an unknown code
+
+    def __post_init__(self) -> None:
+        check_id(self.id, "observer id")
+        if self.width < 16 or self.height < 16 or self.fps <= 0:
+            raise ConfigError(f"overhead: width, height must be >= 16 and fps > 0, got {self.width}x{self.height}"
+                              f" at {self.fps}")
+
+
+@dataclass(frozen=True)
 class SimConfig:
     id: str = "sim"
     robots: tuple[str, ...] = ("r1", "r2", "r3", "r4")
@@ -36,6 +56,7 @@ class SimConfig:
     exposure: float = 0.0  # s: motion blur over the exposure (0: none; each frame then costs subframes renders)
     subframes: int = 8  # sub-poses averaged over an exposure
     beacon: SimBeacon = field(default_factory=SimBeacon)
+    overhead: SimOverhead = field(default_factory=SimOverhead)
 
     def __post_init__(self) -> None:
         if self.exposure < 0 or self.subframes < 1:

@@ -14,11 +14,12 @@ import threading
 import time
 
 import numpy as np
+import numpy.typing as npt
 import zenoh
 
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import SchemaError
+from swarm.errors import ConfigError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import body_speeds
@@ -44,6 +45,40 @@ def initial_poses(config: SimConfig) -> dict[str, Pose2]:
     return poses
 
 
+class OverheadFeed:
+    """The overhead camera's frames: each robot's LED blinks its key, frame by frame."""
+
+    def __init__(self, config: SimConfig, *, seed: int) -> None:
+        from observer.keys import generate_keys, load_keys
+        from swarm.sim.overhead import OverheadRenderer, default_distractors, default_overhead_camera
+
+        o = config.overhead
+        if o.keys_file:
+            by_id = {k.id: k for k in load_keys(o.keys_file)}
+            missing = [rid for rid in config.robots if rid not in by_id]
+            if missing:
+                raise ConfigError(f"{o.keys_file}: no LED key for robot(s) {', '.join(missing)}")
+            self.keys = {rid: (by_id[rid].blue, by_id[rid].green) for rid in config.robots}
+        else:
+            generated = generate_keys(len(config.robots)) if config.robots else []
+            self.keys = {rid: (k.blue, k.green) for rid, k in zip(config.robots, generated)}
+        rng = np.random.default_rng([seed, 11])
+        self.phases = {rid: int(rng.integers(0, b + g)) for rid, (b, g) in self.keys.items()}
+        self.camera = default_overhead_camera(config.arena, o.width, o.height, tilt_deg=o.tilt_deg)
+        self.renderer = OverheadRenderer(self.camera, seed=seed, arena=config.arena)
+        self.distractors = default_distractors(config.arena, rng) if o.distractors else []
+        self.frame = 0
+
+    def render(self, positions: dict[str, tuple[float, float]]) -> npt.NDArray[np.uint8]:
+        from swarm.sim.overhead import Led, blink_colour
+
+        leds = [Led(x, y, blink_colour(*self.keys[rid], self.phases[rid], self.frame))
+                for rid, (x, y) in positions.items() if rid in self.keys]
+        image = self.renderer.render(leds, distractors=self.distractors, frame=self.frame)
+        self.frame += 1
+        return image
+
+
 class SimDaemon:
     def __init__(
         self, *, session: zenoh.Session, config: SimConfig, camera_info: CameraInfo, keys: Keys,
@@ -65,6 +100,7 @@ class SimDaemon:
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
             extent=config.arena, params=RenderParams(noise_sigma=config.noise_sigma), seed=config.seed,
         )
+        self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
         self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
         self.frames = 0
@@ -77,6 +113,9 @@ class SimDaemon:
         self.pub_cam = {rid: msgpack_publisher(self.session, k.sim_camera(rid)) for rid in self.world.robots}
         for pubs in (self.pub_truth, self.pub_enc, self.pub_cam):
             self._declared += list(pubs.values())
+        if self.overhead is not None:
+            self.pub_overhead = msgpack_publisher(self.session, k.sim_overhead(self.config.overhead.id))
+            self._declared.append(self.pub_overhead)
         self._declared.append(self.session.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels))
         self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
 
@@ -115,18 +154,33 @@ class SimDaemon:
                 )))
             self.frames += 1
 
+    def render_overhead(self, t_ns: int) -> None:
+        """One frame of the overhead camera, LEDs blinking their keys, at the world's state now."""
+        if self.overhead is None:
+            return
+        image = self.overhead.render({rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()})
+        self.pub_overhead.put(encode(CameraFrame(
+            t=t_ns, seq=self.overhead.frame - 1, width=image.shape[1], height=image.shape[0], encoding="bgr8",
+            data=image.tobytes(),
+        )))
+
     def run(self, stop: threading.Event) -> None:
         tick_period = 1.0 / self.config.physics_hz
         frame_period = 1.0 / self.config.camera_hz
+        overhead_period = 1.0 / self.config.overhead.fps
         last = time.monotonic()
-        next_tick = last
-        next_frame = last
+        next_tick = next_frame = next_overhead = last
         while not stop.is_set():
-            stop.wait(max(0.0, next_tick - time.monotonic()))
+            stop.wait(max(0.0, min(next_tick, next_overhead) - time.monotonic()))
             now = time.monotonic()
-            render = now >= next_frame
-            self.tick(now, min(now - last, 0.1), time.time_ns(), render)
-            last = now
-            next_tick = max(next_tick + tick_period, now - tick_period)
-            if render:
-                next_frame = max(next_frame + frame_period, now)
+            if now >= next_tick:
+                render = now >= next_frame
+                self.tick(now, min(now - last, 0.1), time.time_ns(), render)
+                last = now
+                next_tick = max(next_tick + tick_period, now - tick_period)
+                if render:
+                    next_frame = max(next_frame + frame_period, now)
+            if self.overhead is not None and now >= next_overhead:
+                self.render_overhead(time.time_ns())
+                # a steady frame rate: the LED keys count this camera's frames
+                next_overhead = max(next_overhead + overhead_period, now - overhead_period)

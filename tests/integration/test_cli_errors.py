@@ -29,7 +29,8 @@ from tests.conftest import swarm_cli
         (["up", "--robots", "0"], 1, "--robots must be between 1 and 64"),
         (["up", "--listen", "udp/1.2.3.4"], 1, "tcp/HOST:PORT"),
         (["router", "--zenoh-config", "/nonexistent.json5"], 1, "no such file"),
-        (["observer"], 1, "not available"),
+        (["observer", "run", "--keys", "/nonexistent.yaml", "--homography", "/x.yaml"], 1, "cannot read keys file"),
+        (["observer"], 2, "required: SUBCOMMAND"),
     ],
 )
 def test_bad_input_is_one_clear_line(args: list[str], code: int, needle: str) -> None:

@@ -23,7 +23,7 @@ import zenoh
 
 from swarm.geometry import Pose2, angle_diff, interpolate_pose
 from swarm.keys import Keys
-from swarm.messages import PoseGlobal, Truth
+from swarm.messages import PoseGlobal, Track, Truth
 from swarm.schema import decode
 from tests.conftest import ROOT, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
@@ -131,6 +131,47 @@ def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Sess
     assert checked >= 100
 
 
+def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """The observer names every robot by its LED code alone and its world position matches truth."""
+    _, _, session = swarm
+    truth: dict[str, dict[int, Pose2]] = {r: {} for r in ROBOTS}
+    tracks: list[tuple[str, Track]] = []
+    lock = threading.Lock()
+
+    def on_truth(sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        msg = decode(Truth, sample.payload.to_bytes(), key)
+        with lock:
+            truth[KEYS.parse(key).ids["robot"]][msg.t] = Pose2(msg.x, msg.y, msg.theta)
+
+    def on_track(sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        with lock:
+            tracks.append((KEYS.parse(key).ids["robot"], decode(Track, sample.payload.to_bytes(), key)))
+
+    subs = [session.declare_subscriber(KEYS.pattern("sim_truth"), on_truth),
+            session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)]
+    try:
+        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 200, 40.0,
+                   "tracks of every robot from the observer")
+    finally:
+        for sub in subs:
+            sub.undeclare()
+    errors = []
+    with lock:
+        for robot, track in tracks:
+            times = sorted(truth[robot])
+            before = [t for t in times if t <= track.t]
+            after = [t for t in times if t >= track.t]
+            if not before or not after:
+                continue
+            true = interpolate_pose(truth[robot][before[-1]], before[-1], truth[robot][after[0]], after[0], track.t)
+            errors.append(math.hypot(track.x - true.x, track.y - true.y))
+    assert len(errors) >= 150
+    assert sorted(errors)[len(errors) // 2] < 0.01  # median under 1 cm
+    assert max(errors) < 0.05
+
+
 def test_zenoh_cli_get_from_readme(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     """The README's exact `zenoh ... get` line prints swarm/state as JSON (port swapped for the test's)."""
     _, endpoint, _ = swarm
@@ -150,7 +191,8 @@ def test_inspection_commands(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> 
     ls = swarm_cli("ls", "--connect", endpoint)
     assert ls.returncode == 0, ls.stderr
     listed = {tuple(line.split()) for line in ls.stdout.splitlines()}
-    assert {("robot", r) for r in ROBOTS} | {("navigator", "n1"), ("sim", "sim"), ("router", "main")} <= listed
+    assert {("robot", r) for r in ROBOTS} | {("navigator", "n1"), ("sim", "sim"), ("router", "main"),
+                                             ("observer", "o1")} <= listed
     status = swarm_cli("get", "swarm/robot/r2/status", "--connect", endpoint)
     assert status.returncode == 0, status.stderr
     assert '"id":"r2"' in status.stdout and '"fixes"' in status.stdout
@@ -211,7 +253,7 @@ def test_supervisor_restarts_a_killed_robot(swarm: tuple[SwarmProcess, str, zeno
 def test_sigterm_stops_everything_cleanly(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     up, _, _ = swarm
     kids = children_of(up.pid)
-    assert len(kids) == 7, f"expected router, sim, navigator and 4 robots, found {len(kids)} children"
+    assert len(kids) == 8, f"expected router, sim, navigator, observer and 4 robots, found {len(kids)} children"
     start = time.monotonic()
     up.proc.send_signal(signal.SIGTERM)
     code = up.proc.wait(timeout=10)

@@ -1,0 +1,146 @@
+"""``swarm observer run``: the live observer daemon.
+
+Frames come from a camera port (the simulator's overhead camera on ``sim/overhead/{id}``, or an
+OpenCV source); each goes through ``Observer.process`` at its capture time; every identified
+robot is published on ``observer/{id}/track/{robot}`` (pixel and world position, heading or
+nil). Robots' odometry (``robot/*/odom``) feeds the heading filter so heading holds through
+turns in place. Holds ``alive/observer/{id}`` and serves ``observer/{id}/status``.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import zenoh
+
+from observer.observer import Observer, TrackReport
+from robot.hardware import Frame
+from swarm.errors import KeyExprError, SchemaError
+from swarm.keys import Keys
+from swarm.mailbox import Mailbox
+from swarm.messages import CameraFrame, Odom, Status, Track
+from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.schema import decode, encode
+
+
+@dataclass(frozen=True)
+class ObserverConfig:
+    id: str = "o1"
+    camera: str = "sim"  # "sim": the simulator's overhead camera; else an OpenCV source (device, file, URL)
+    keys_file: str = ""  # the robots' LED keys (conventions.md)
+    homography_file: str = ""  # H_image_to_world of this camera (conventions.md)
+    colours_file: str = ""  # a trained blue/green classifier (swarm observer calibrate-colors); empty: default
+
+
+class SimOverheadCamera:
+    """The simulator's overhead camera as a camera port: BGR frames from ``sim/overhead/{id}``."""
+
+    def __init__(self, *, session: zenoh.Session, keys: Keys, observer_id: str, bad_input: BadInput) -> None:
+        self._key = keys.sim_overhead(observer_id)
+        self._frames: Mailbox[Frame] = Mailbox(2)
+        self._bad = bad_input
+        self._sub = session.declare_subscriber(self._key, self._on_sample)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = decode(CameraFrame, sample.payload.to_bytes(), self._key)
+        except SchemaError as exc:
+            self._bad.record("overhead frame", exc)
+            return
+        shape = (msg.height, msg.width, 3) if msg.encoding == "bgr8" else (msg.height, msg.width)
+        image = np.frombuffer(msg.data, dtype=np.uint8).reshape(shape)
+        if image.ndim == 2:
+            image = np.repeat(image[:, :, None], 3, axis=2)
+        self._frames.put(Frame(image=image, t_ns=msg.t, seq=msg.seq))
+
+    @property
+    def skipped(self) -> int:
+        return self._frames.dropped
+
+    def read(self, timeout: float) -> Frame | None:
+        return self._frames.get(timeout)
+
+    def close(self) -> None:
+        self._sub.undeclare()
+
+
+class ObserverDaemon:
+    def __init__(self, *, session: zenoh.Session, config: ObserverConfig, camera: SimOverheadCamera,
+                 observer: Observer, keys: Keys, bad_input: BadInput, log: logging.Logger) -> None:
+        self.session = session
+        self.config = config
+        self.camera = camera
+        self.observer = observer
+        self.keys = keys
+        self.bad = bad_input
+        self.log = log
+        self.counters: Counter[str] = Counter()
+        self.identified: set[str] = set()
+        self.started = time.monotonic()
+        self._odom: Mailbox[tuple[str, Odom]] = Mailbox(1024)
+        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
+
+    def start(self) -> None:
+        k, oid = self.keys, self.config.id
+        self._declared.append(self.session.declare_subscriber(k.pattern("robot_odom"), self._on_odom))
+        self._declared.append(self.session.declare_queryable(k.observer_status(oid), self._on_status))
+        self._declared.append(self.session.liveliness().declare_token(k.alive("observer", oid)))
+
+    def close(self) -> None:
+        for entity in reversed(self._declared):
+            entity.undeclare()
+        self._declared.clear()
+        for pub in self._pubs.values():
+            pub.undeclare()
+        self._pubs.clear()
+        self.camera.close()
+
+    def run(self, stop: threading.Event) -> None:
+        while not stop.is_set():
+            self.step()
+
+    def _on_odom(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            self._odom.put((self.keys.parse(key).ids["robot"], decode(Odom, sample.payload.to_bytes(), key)))
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("odometry", exc)
+
+    def _on_status(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.observer_status(self.config.id), self.status())
+
+    def step(self) -> list[TrackReport]:
+        frame = self.camera.read(0.1)
+        for robot_id, odom in self._odom.drain():
+            self.observer.feed_odometry(robot_id, odom.t * 1e-9, odom.theta, odom.w, odom.v)
+        if frame is None:
+            return []
+        self.counters["frames"] += 1
+        reports = self.observer.process(frame.image, frame.t_ns * 1e-9)
+        for r in reports:
+            if r.id is None:
+                continue
+            if r.id not in self.identified:
+                self.identified.add(r.id)
+                self.log.info("identified %s at (%.2f, %.2f) m", r.id, r.x, r.y)
+            pub = self._pubs.get(r.id)
+            if pub is None:
+                pub = self._pubs[r.id] = msgpack_publisher(self.session, self.keys.observer_track(self.config.id, r.id))
+            pub.put(encode(Track(t=frame.t_ns, u=r.u, v=r.v, x=r.x, y=r.y, theta=r.theta)))
+            self.counters["tracks_published"] += 1
+        return reports
+
+    def status(self) -> Status:
+        stats = {k: int(v) for k, v in self.observer.stats().items() if isinstance(v, (int, float))}
+        counters = {**stats, **self.counters, "bad_input": self.bad.total}
+        return Status(t=time.time_ns(), id=self.config.id, role="observer", uptime=time.monotonic() - self.started,
+                      config={"camera": self.config.camera, "keys_file": self.config.keys_file,
+                              "homography_file": self.config.homography_file,
+                              "identified": sorted(self.identified)},
+                      counters=counters, mode="tracking")

@@ -1,0 +1,171 @@
+"""Bright spots in one overhead frame: intensity threshold and components, coarse to fine.
+
+Pure: a BGR array in, ``Spots`` out. As in the paper's beacon detection: bright objects by
+intensity thresholding and connected components, each with its centre and its mean colour in a
+small region around the centre. Spurious spots (lamps, reflections) are expected; identification
+removes them later.
+
+Coarse to fine, so the cost hardly grows with the resolution: the frame is decimated (nearest
+neighbour, a stride that keeps an LED about two coarse pixels in radius), turned grey and
+thresholded, and the components' outer contours give candidate boxes. A box much larger than
+one LED (a lamp, a glow, or two robots' LEDs whose halos touch) is split at full resolution into
+its bright cores (components at a level halfway to its peak). Each candidate is then measured at
+full resolution in a window around it, all candidates at once (one gather): the
+intensity-weighted centre of its bright core (pixels above 30 % of the way from the threshold to
+the window's peak, so a neighbour's halo pulls it less), and the mean (B, G, R) over a disk of the
+LED's radius around that centre.
+
+The threshold adapts to the frame: the background level (median of a subsample) plus the larger
+of ``min_contrast`` and a multiple of the noise, so exposure needs no tuning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from swarm.errors import ConfigError
+
+U8Image = npt.NDArray[np.uint8]
+FloatArray = npt.NDArray[np.float64]
+GREY_WEIGHTS = np.array([0.114, 0.587, 0.299], dtype=np.float32)  # B, G, R as cv2's BGR2GRAY
+
+
+@dataclass(frozen=True)
+class SpotParams:
+    led_radius_px: float = 4.0  # apparent LED radius (the renderer's default at 640 px wide)
+    min_contrast: float = 70.0  # grey levels above the background
+    noise_factor: float = 6.0  # ... or this many noise sigmas, whichever is larger
+    max_spots: int = 256  # more components than this: keep the largest
+    split_factor: float = 3.2  # a component wider than this many LED radii is split at a higher level
+
+    def __post_init__(self) -> None:
+        if not self.led_radius_px > 0.5:
+            raise ConfigError(f"led_radius_px must be > 0.5 pixels, got {self.led_radius_px}")
+        if not self.min_contrast > 0:
+            raise ConfigError(f"min_contrast must be positive, got {self.min_contrast}")
+        if self.max_spots < 1:
+            raise ConfigError(f"max_spots must be >= 1, got {self.max_spots}")
+
+    @property
+    def stride(self) -> int:
+        return max(1, int(self.led_radius_px / 2.0))
+
+
+@dataclass(frozen=True, eq=False)
+class Spots:
+    """Spots of one frame: centres ``uv`` (N, 2) in full-resolution pixels (u right, v down),
+    mean colours ``bgr`` (N, 3) in 0..255, ``peak`` grey (N,), ``area`` (N,) pixels above the
+    threshold (estimated from the coarse pass), and the ``threshold`` used."""
+
+    uv: FloatArray
+    bgr: FloatArray
+    peak: FloatArray
+    area: FloatArray
+    threshold: float
+
+    def __len__(self) -> int:
+        return len(self.uv)
+
+    @classmethod
+    def empty(cls, threshold: float = 0.0) -> Spots:
+        z = np.zeros((0,))
+        return cls(uv=np.zeros((0, 2)), bgr=np.zeros((0, 3)), peak=z, area=z.copy(), threshold=threshold)
+
+
+def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
+    """The bright spots of ``frame_bgr`` (H, W, 3) uint8, largest first."""
+    if frame_bgr.ndim != 3 or frame_bgr.shape[2] != 3 or frame_bgr.dtype != np.uint8:
+        raise ValueError(f"frame must be (H, W, 3) uint8 BGR, got {frame_bgr.shape} {frame_bgr.dtype}")
+    height, width = frame_bgr.shape[:2]
+    s = params.stride
+    coarse = cv2.resize(frame_bgr, (width // s, height // s), interpolation=cv2.INTER_NEAREST) if s > 1 \
+        else frame_bgr
+    grey = cv2.cvtColor(coarse, cv2.COLOR_BGR2GRAY)
+    # rows of the coarse frame: the median for the background, neighbours' differences for the
+    # noise (a textured floor must not count as noise)
+    sample = grey[:: max(1, grey.shape[0] // 12), :: max(1, grey.shape[1] // 160)].astype(np.int16)
+    background = _median_of_small_ints(sample.ravel())
+    noise = 1.4826 / math.sqrt(2.0) * _median_of_small_ints(np.abs(np.diff(sample[::2], axis=1)).ravel())
+    threshold = min(background + max(params.min_contrast, params.noise_factor * noise), 250.0)
+    if float(grey.max()) <= threshold:
+        return Spots.empty(threshold)
+    _, binary = cv2.threshold(grey, threshold, 255, cv2.THRESH_BINARY)
+    contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return Spots.empty(threshold)
+    boxes = np.array([cv2.boundingRect(c) for c in contours], dtype=np.float64).reshape(-1, 4)
+    if len(boxes) > params.max_spots:
+        boxes = boxes[np.argsort(-boxes[:, 2] * boxes[:, 3], kind="stable")[: params.max_spots]]
+    # coarse box centre in full-resolution pixels: a coarse pixel i covers [i*s, i*s + s)
+    centre = np.column_stack([(boxes[:, 0] + boxes[:, 2] / 2) * s - 0.5, (boxes[:, 1] + boxes[:, 3] / 2) * s - 0.5])
+    r = params.led_radius_px
+    big = np.flatnonzero(np.maximum(boxes[:, 2], boxes[:, 3]) * s > params.split_factor * r)
+    if len(big):  # a lamp, a glow, or lights so close that their halos merged: split them at a higher level
+        extra = [_split(frame_bgr, boxes[i], s, threshold) for i in big]
+        keep = np.ones(len(centre), dtype=bool)
+        keep[big] = False
+        centre = np.vstack([centre[keep], *extra])
+        boxes = np.vstack([boxes[keep], *[np.repeat(boxes[i:i + 1], len(e), axis=0) for i, e in zip(big, extra)]])
+    half = max(2, math.ceil(1.5 * r) + s // 2)  # covers the spot wherever in its coarse box the centre is
+    patch, cols, rows = _gather(frame_bgr, centre, half)
+    grey_patch = patch @ GREY_WEIGHTS  # (N, K, K)
+    peak = grey_patch.max(axis=(1, 2))
+    # the centre of the bright core: a floor part way up to the peak keeps most of a neighbour's halo out
+    floor = (threshold + 0.3 * (peak - threshold)).astype(np.float32)
+    weight = np.maximum(grey_patch - floor[:, None, None], np.float32(0.0))
+    total = weight.sum(axis=(1, 2))
+    ok = total > 0
+    safe = np.where(ok, total, 1.0)
+    cu = np.where(ok, (weight.sum(axis=1) * cols).sum(axis=1) / safe, centre[:, 0])
+    cv = np.where(ok, (weight.sum(axis=2) * rows).sum(axis=1) / safe, centre[:, 1])
+    disk = ((cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2) <= r * r
+    n_disk = np.maximum(disk.sum(axis=(1, 2)), 1)
+    n, k = disk.shape[:2]
+    bgr = np.matmul(disk.reshape(n, 1, k * k).astype(np.float32), patch.reshape(n, k * k, 3))[:, 0] / n_disk[:, None]
+    area = boxes[:, 2] * boxes[:, 3] * (s * s) * (math.pi / 4)
+    return Spots(uv=np.column_stack([cu, cv]), bgr=bgr.astype(np.float64), peak=peak.astype(np.float64),
+                 area=area, threshold=threshold)
+
+
+def _split(frame: U8Image, box: FloatArray, s: int, threshold: float) -> FloatArray:
+    """Centres (M, 2) of the bright cores inside one large coarse box, found at full resolution at
+    a level halfway between the threshold and the box's peak (at least one: the box's centre)."""
+    height, width = frame.shape[:2]
+    x0, y0 = max(int(box[0]) * s - s, 0), max(int(box[1]) * s - s, 0)
+    x1, y1 = min(int(box[0] + box[2]) * s + s, width), min(int(box[1] + box[3]) * s + s, height)
+    grey = cv2.cvtColor(np.ascontiguousarray(frame[y0:y1, x0:x1]), cv2.COLOR_BGR2GRAY)
+    level = threshold + 0.5 * (float(grey.max()) - threshold)
+    _, binary = cv2.threshold(grey, level, 255, cv2.THRESH_BINARY)
+    # contours, not connectedComponentsWithStats: several times cheaper on a small window
+    contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    found = [(x0 + x + w / 2 - 0.5, y0 + y + h / 2 - 0.5) for x, y, w, h in map(cv2.boundingRect, contours)
+             if w * h >= 2]
+    if not found:
+        return np.array([[x0 + (x1 - x0) / 2 - 0.5, y0 + (y1 - y0) / 2 - 0.5]])
+    return np.array(found, dtype=np.float64)
+
+
+def _median_of_small_ints(values: npt.NDArray[np.int16]) -> float:
+    """The median of non-negative integers below 256 (a histogram: much faster than a sort)."""
+    counts = np.bincount(values, minlength=256)
+    return float(np.searchsorted(np.cumsum(counts), (len(values) + 1) / 2))
+
+
+def _gather(frame: U8Image, centre: FloatArray, half: int
+            ) -> tuple[npt.NDArray[np.float32], FloatArray, FloatArray]:
+    """Windows of ``frame`` around each centre: (N, K, K, 3) float32 (K = 2 half + 1), and the
+    pixel columns and rows of each window (N, K), clipped to the image."""
+    height, width = frame.shape[:2]
+    offsets = np.arange(-half, half + 1)
+    # np.minimum/np.maximum: np.clip costs several times more on small arrays
+    cols = np.minimum(np.maximum(np.rint(centre[:, 0]).astype(np.int64)[:, None] + offsets, 0), width - 1)  # (N, K)
+    rows = np.minimum(np.maximum(np.rint(centre[:, 1]).astype(np.int64)[:, None] + offsets, 0), height - 1)
+    flat = (rows[:, :, None] * width + cols[:, None, :]).ravel()
+    k = len(offsets)
+    patch = np.take(frame.reshape(-1, 3), flat, axis=0).reshape(len(centre), k, k, 3).astype(np.float32)
+    return patch, cols.astype(np.float64), rows.astype(np.float64)

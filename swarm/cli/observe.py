@@ -1,0 +1,178 @@
+"""``swarm observe VIDEO``: LED tracking and identification over a video file, offline.
+
+    swarm observe clip.mp4 --keys KEYS.yaml --homography H.yaml --out TRACKS.jsonl
+                  [--annotated OUT.mp4] [--colours COLOURS.yaml] [--fps FPS]
+
+Writes one JSON object per line to TRACKS.jsonl, for each frame and each identified robot seen
+in it: {"frame": 17, "id": "r2", "u": 312.4, "v": 201.9, "x": 1.203, "y": 0.551}. frame: 0-based
+index in the video; u, v: LED centre (pixels); x, y: its position in G (metres) through
+H_image_to_world. A robot appears from the frame in which it is identified on; an unidentified
+light never appears. Frame i is taken at i / fps seconds, fps from the video (or --fps).
+At the end, one summary line on stderr: frames, fps processed (decoding included), robots
+identified. A progress bar is shown on stderr when it is a terminal. --annotated also writes
+the video with every tracked light drawn (identified ones with their id).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import IO, TYPE_CHECKING
+
+from swarm.errors import ConfigError
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+    from observer.observer import Observer, TrackReport
+    from swarm.cli.progress import Progress
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("video", metavar="VIDEO", help="video file of the overhead camera (any format OpenCV reads)")
+    p.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys (conventions.md)")
+    p.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML (conventions.md)")
+    p.add_argument("--out", required=True, metavar="TRACKS.jsonl", help="where to write the tracks, one JSON line each")
+    p.add_argument("--annotated", metavar="OUT.mp4", help="also write the video with the tracks drawn (mp4v)")
+    p.add_argument("--colours", "--colors", metavar="COLOURS.yaml",
+                   help="colour classifier from `swarm observer calibrate-colors` (default: blue when B > G)")
+    p.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing or wrong")
+
+
+@dataclass
+class ObserveSummary:
+    frames: int = 0
+    seconds: float = 0.0
+    lines: int = 0
+    identified: set[str] = field(default_factory=set)
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+
+def track_line(frame: int, r: TrackReport) -> str:
+    """The contract's JSON line for one identified robot in one frame (ids need no escaping)."""
+    return (f'{{"frame":{frame},"id":"{r.id}","u":{r.u:.3f},"v":{r.v:.3f},'
+            f'"x":{r.x:.5f},"y":{r.y:.5f}}}\n')
+
+
+def open_video(path: str) -> tuple[object, float, int, tuple[int, int]]:
+    """An opened cv2.VideoCapture with its fps, frame count and size; ConfigError if unreadable."""
+    import os
+
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # FFmpeg's own complaints: the error below says it
+    import cv2
+
+    if not os.path.isfile(path):
+        raise ConfigError(f"{path}: no such video file")
+    cap = cv2.VideoCapture(path)
+    if not cap.isOpened():
+        raise ConfigError(f"{path}: cannot read video (not a video file OpenCV can decode)")
+    width, height = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+    if width <= 0 or height <= 0:
+        cap.release()
+        raise ConfigError(f"{path}: cannot read video (no frame size)")
+    return cap, float(cap.get(cv2.CAP_PROP_FPS) or 0.0), int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0), (width, height)
+
+
+def draw(frame: npt.NDArray[np.uint8], reports: list[TrackReport]) -> None:
+    """Draw the tracks of one frame in place: identified lights circled with their id, others dotted."""
+    import cv2
+
+    for r in reports:
+        centre = (round(r.u), round(r.v))
+        if r.identified:
+            cv2.circle(frame, centre, 9, (0, 255, 255), 1, cv2.LINE_AA)
+            cv2.putText(frame, str(r.id), (centre[0] + 8, centre[1] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+                        (0, 255, 255), 1, cv2.LINE_AA)
+        else:
+            cv2.circle(frame, centre, 6, (128, 128, 128), 1, cv2.LINE_AA)
+
+
+def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, stop: threading.Event | None = None,
+                  progress: Progress | None = None, annotated: object | None = None) -> ObserveSummary:
+    """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
+
+    ``annotated``: an opened cv2.VideoWriter that gets every frame with its tracks drawn.
+    The summary's ``seconds`` include decoding, tracking and writing.
+    """
+    summary = ObserveSummary()
+    read = cap.read  # type: ignore[attr-defined]
+    write = out.write
+    start = time.perf_counter()
+    frame_no = 0
+    while stop is None or not stop.is_set():
+        ok, frame = read()
+        if not ok:
+            break
+        reports = observer.process(frame, frame_no / fps)
+        for r in reports:
+            if r.identified:
+                write(track_line(frame_no, r))
+                summary.lines += 1
+                summary.identified.add(str(r.id))
+        if annotated is not None:
+            draw(frame, reports)
+            annotated.write(frame)  # type: ignore[attr-defined]
+        frame_no += 1
+        if progress is not None:
+            progress.step()
+    summary.frames = frame_no
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    import cv2
+
+    from observer.colours import load_colours
+    from observer.homography import load_homography
+    from observer.keys import load_keys
+    from observer.observer import Observer, ObserverParams
+    from swarm.cli.progress import Progress
+
+    keys = load_keys(args.keys)
+    H = load_homography(args.homography)
+    colours = load_colours(args.colours) if args.colours else None
+    if args.fps is not None and not args.fps > 0:
+        raise ConfigError(f"--fps must be a positive frame rate, got {args.fps}")
+    cap, video_fps, count, (width, height) = open_video(args.video)
+    fps = args.fps or video_fps
+    if not fps > 0 or fps != fps:
+        raise ConfigError(f"{args.video}: the video gives no frame rate; pass --fps")
+    made_for = sorted({k.fps for k in keys if k.fps is not None and abs(k.fps - fps) > 0.01 * fps})
+    if made_for:
+        print(f"swarm observe: warning: keys made for {made_for} fps, the video runs at {fps:g} fps "
+              "(blink codes count camera frames)", file=sys.stderr)
+    writer = None
+    try:
+        try:
+            out = open(args.out, "w")  # noqa: SIM115 - closed in finally
+        except OSError as exc:
+            raise ConfigError(f"{args.out}: cannot write tracks ({exc.strerror})") from None
+        try:
+            if args.annotated:
+                writer = cv2.VideoWriter(args.annotated, cv2.VideoWriter.fourcc(*"mp4v"), fps, (width, height))
+                if not writer.isOpened():
+                    raise ConfigError(f"{args.annotated}: cannot write an mp4v video there")
+            observer = Observer(keys=keys, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps))
+            progress = Progress(count, "observe")
+            summary = observe_video(cap, observer, out, fps=fps, stop=stop, progress=progress, annotated=writer)
+            progress.close()
+        finally:
+            out.close()
+    finally:
+        cap.release()  # type: ignore[attr-defined]
+        if writer is not None:
+            writer.release()
+    if summary.frames == 0:
+        raise ConfigError(f"{args.video}: cannot read video (no frame could be decoded)")
+    named = " ".join(sorted(summary.identified, key=lambda i: [k.id for k in keys].index(i)))
+    print(f"swarm observe: {summary.frames} frames, {summary.fps:.0f} fps processed, "
+          f"{len(summary.identified)} of {len(keys)} robots identified{': ' + named if named else ''}; "
+          f"{summary.lines} lines to {args.out}", file=sys.stderr)

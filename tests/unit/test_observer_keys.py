@@ -1,0 +1,78 @@
+"""observer.keys: the keys file of conventions.md, validated entry by entry, and the key generator."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from observer.codes import pairwise_key_correlation
+from observer.keys import Key, dump_keys, generate_keys, load_keys, parse_keys
+from swarm.errors import ConfigError
+
+GOOD = """\
+robots:
+  - {id: "r1", blue: 2, green: 3}
+  - {id: "r2", blue: 3, green: 2, fps: 30}
+  - {id: 7, blue: 1, green: 1}
+"""
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "keys.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_loads_the_conventions_file(tmp_path: Path) -> None:
+    keys = load_keys(write(tmp_path, GOOD))
+    assert keys == [Key("r1", 2, 3), Key("r2", 3, 2, fps=30), Key("7", 1, 1)]
+    assert keys[0].period == 5 and keys[1].pair == (3, 2)
+
+
+def test_round_trip(tmp_path: Path) -> None:
+    keys = load_keys(write(tmp_path, GOOD))
+    assert load_keys(write(tmp_path, dump_keys(keys))) == keys
+
+
+@pytest.mark.parametrize(("entry", "needle"), [
+    ('{id: "r 1", blue: 2, green: 3}', "must match"),
+    ('{id: "' + "x" * 33 + '", blue: 2, green: 3}', "must match"),
+    ('{id: "r9", blue: 0, green: 3}', "blue must be a positive integer"),
+    ('{id: "r9", blue: 2, green: -1}', "green must be a positive integer"),
+    ('{id: "r9", blue: 2.5, green: 3}', "blue must be a positive integer"),
+    ('{id: "r9", blue: true, green: 3}', "blue must be a positive integer"),
+    ('{id: "r9", blue: 3, green: 2}', "already used by robots[1]"),
+    ('{id: "r1", blue: 4, green: 4}', "id 'r1' is already used by robots[0]"),
+    ('{id: "r9", blue: 4}', "has no 'green'"),
+    ('{id: "r9", blue: 4, green: 4, colour: red}', "unknown field"),
+    ('{id: "r9", blue: 4, green: 4, fps: -3}', "fps must be a positive number"),
+    ('"r9"', "must be a map"),
+])
+def test_bad_entries_name_the_file_and_the_entry(tmp_path: Path, entry: str, needle: str) -> None:
+    path = write(tmp_path, GOOD.replace('{id: 7, blue: 1, green: 1}', entry))
+    with pytest.raises(ConfigError) as err:
+        load_keys(path)
+    assert str(path) in str(err.value) and "robots[2]" in str(err.value) and needle in str(err.value)
+
+
+def test_bad_files(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="cannot read keys file"):
+        load_keys(tmp_path / "missing.yaml")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_keys(write(tmp_path, "robots: [\n"))
+    with pytest.raises(ConfigError, match="a list 'robots'"):
+        load_keys(write(tmp_path, "H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"))
+    with pytest.raises(ConfigError, match="empty"):
+        parse_keys({"robots": []})
+
+
+def test_generated_keys_are_valid_and_tell_each_other_apart() -> None:
+    keys = generate_keys(40)
+    assert [k.id for k in keys] == [f"r{i}" for i in range(1, 41)]
+    assert len({k.pair for k in keys}) == 40
+    corr = pairwise_key_correlation([k.pair for k in keys], 32)
+    off = corr[~(corr == corr.diagonal()[:, None]) | (corr < 1.0)]
+    assert off.max() < 0.8
+    with pytest.raises(ConfigError, match="only"):
+        generate_keys(30, max_interval=4)
