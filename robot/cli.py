@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING
 
 from robot.config import RobotConfig
 from swarm.config import layer_config
-from swarm.errors import ConfigError
 from swarm.keys import Keys, check_id
 from swarm.runtime import BadInput, configure_logging
 from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
@@ -17,6 +16,7 @@ if TYPE_CHECKING:  # the daemon's modules (OpenCV, numpy) load only when the dae
     import zenoh
 
     from robot.hardware import Camera, MotorController
+    from swarm.camera import CameraInfo
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -24,8 +24,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE.yaml", help="robot config file (keys of robot.config.RobotConfig)")
     p.add_argument("--camera-file", metavar="CAMERA.yaml", help="camera_info YAML (default: the packaged "
                    "reference camera, 640x480)")
-    p.add_argument("--camera", help="camera source (default: sim, the simulator's frames)")
-    p.add_argument("--motors", help="motor controller (default: sim, the simulator's wheels)")
+    p.add_argument("--camera", help="camera source: sim (default: the simulator's frames), a device index or "
+                   "path, a URL, a video file, folder:DIR")
+    p.add_argument("--motors", help="motor controller: sim (default: the simulator's wheels over zenoh) or a "
+                   "serial URL: /dev/ttyUSB0, socket://127.0.0.1:PORT, loop://")
     p.add_argument("--behaviour", choices=["wander", "idle"], help="what the robot does on its own (default: wander)")
     p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING, ERROR (default: INFO)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
@@ -34,17 +36,33 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def make_hardware(
-    config: RobotConfig, session: zenoh.Session, keys: Keys, bad: BadInput
+    config: RobotConfig, session: zenoh.Session, keys: Keys, bad: BadInput, camera_info: CameraInfo
 ) -> tuple[Camera, MotorController]:
-    """The camera and motor controller the config names."""
+    """The camera and motor controller the config names.
+
+    camera: ``sim`` (the simulator's frames) or an OpenCV source (robot.cameras.open_camera: a
+    device index or path, a URL, a video file, ``folder:DIR``); motors: ``sim`` (the simulator's
+    wheels over zenoh) or a serial port URL for the motor controller protocol (``/dev/ttyUSB0``,
+    ``socket://HOST:PORT`` such as the simulator's controllers, ``loop://``).
+    """
+    from robot.cameras import open_camera
+    from robot.serial_motors import SerialMotorController
     from robot.sim_hardware import SimCamera, SimMotorController
 
-    if config.camera != "sim":
-        raise ConfigError(f"camera source {config.camera!r} is not supported by this build (supported: sim)")
-    if config.motors != "sim":
-        raise ConfigError(f"motor controller {config.motors!r} is not supported by this build (supported: sim)")
-    camera = SimCamera(session=session, keys=keys, robot_id=config.id, bad_input=bad)
-    motors = SimMotorController(session=session, keys=keys, robot_id=config.id, bad_input=bad)
+    camera: Camera
+    motors: MotorController
+    if config.camera == "sim":
+        camera = SimCamera(session=session, keys=keys, robot_id=config.id, bad_input=bad)
+    else:
+        camera = open_camera(config.camera, width=camera_info.width, height=camera_info.height)
+    if config.motors == "sim":
+        motors = SimMotorController(session=session, keys=keys, robot_id=config.id, bad_input=bad)
+    else:
+        try:
+            motors = SerialMotorController(config.motors, command_timeout=config.drive.cmd_timeout)
+        except BaseException:
+            camera.close()
+            raise
     return camera, motors
 
 
@@ -66,7 +84,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     log = configure_logging(f"robot.{config.id}", args.log_level)
     bad = BadInput(log)
     with open_session(zopts, "robot") as session:
-        camera, motors = make_hardware(config, session, keys, bad)
+        camera, motors = make_hardware(config, session, keys, bad, camera_info)
         daemon = RobotDaemon(
             session=session, config=config, camera_info=camera_info, camera=camera, motors=motors,
             keys=keys, bad_input=bad, log=log,

@@ -378,6 +378,10 @@ class RobotDaemon:
         counters = dict(self.counters)
         counters["bad_input"] = self.bad.total
         counters["odometry_rejected"] = self.odometry.rejected
+        for part, name in ((self.motors, "motors"), (self.camera, "camera")):
+            more = getattr(part, "counters", None)  # the real drivers count their link events
+            if callable(more):
+                counters.update({f"{name}_{k}": int(v) for k, v in more().items()})
         return Status(
             t=now, id=self.config.id, role="robot", uptime=time.monotonic() - self.started,
             config=to_dict(self.config), last_fix=last_fix, counters=counters, mode=self.mode,

@@ -30,6 +30,7 @@ class ChildSpec:
     name: str  # e.g. "robot r1"
     argv: list[str]
     is_router: bool = False
+    stop_wave: int = 0  # stopped in waves, lowest first: devices, then the world they use, then routers
 
 
 @dataclass
@@ -125,10 +126,14 @@ class Supervisor:
         return any(c.spec.name == name and c.state == "running" for c in self.children)
 
     def stop_all(self, timeout: float = 4.0) -> bool:
-        """SIGTERM non-routers, then routers; SIGKILL what is left at the deadline. True if all exited 0."""
+        """SIGTERM wave by wave (``stop_wave``; routers last); SIGKILL what is left at the deadline.
+
+        True if every child exited 0."""
         deadline = time.monotonic() + timeout
         clean = True
-        groups = [[c for c in self.children if not c.spec.is_router], [c for c in self.children if c.spec.is_router]]
+        waves = sorted({c.spec.stop_wave if not c.spec.is_router else 1 << 30 for c in self.children})
+        groups = [[c for c in self.children if (c.spec.stop_wave if not c.spec.is_router else 1 << 30) == w]
+                  for w in waves]
         for i, group in enumerate(groups):
             live = [c for c in group if c.proc is not None and c.proc.poll() is None]
             for c in live:

@@ -41,6 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="config override passed to the simulator, repeatable (e.g. camera_hz=5)")
     p.add_argument("--robot-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="config override passed to every robot, repeatable (e.g. behaviour=idle)")
+    p.add_argument("--motors", choices=["serial", "zenoh"], default="serial",
+                   help="serial (default): each robot drives its simulated motor controller through the serial "
+                        "protocol on socket://127.0.0.1:PORT, as a real robot would; zenoh: sim/wheels keys")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -69,6 +72,20 @@ def observer_files(log_dir: Path, robots: int) -> tuple[Path, Path]:
     return keys_path, h_path
 
 
+def free_ports(n: int) -> list[int]:
+    """``n`` distinct free loopback TCP ports (held open together while chosen)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket()
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+        return [int(s.getsockname()[1]) for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
 def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
     zenoh = ["--connect", args.listen, "--prefix", args.prefix]
@@ -78,14 +95,18 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     else:
         keys_path, h_path = observer_files(log_dir, args.robots)
         sim_extra = [f"overhead.keys_file={keys_path}"]
+    ports = free_ports(args.robots) if args.motors == "serial" else []
+    if ports:
+        sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
     out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zenoh,
-                                 *sim_extra, *args.sim_arg]))
+                                 *sim_extra, *args.sim_arg], stop_wave=1))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zenoh]))
     if not args.no_observer:
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
                                              "--homography", str(h_path), *zenoh]))
     for i in range(1, args.robots + 1):
-        out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh,
+        motors = ["--motors", f"socket://127.0.0.1:{ports[i - 1]}"] if ports else []
+        out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh, *motors,
                                               f"seed={args.seed}", *args.robot_arg]))
     return out
 

@@ -53,6 +53,8 @@ class SimConfig:
     wheel_base: float = 0.048
     motor_timeout: float = 0.5  # s: the simulated motor controller stops when commands stop
     noise_sigma: float = 2.0  # camera sensor noise, grey levels
+    motor_ports: tuple[int, ...] = ()  # one per robot: its motor controller on socket://127.0.0.1:PORT
+    #   (the serial protocol of docs/motor-protocol.md); empty: wheels on sim/wheels/{id} over zenoh
     exposure: float = 0.0  # s: motion blur over the exposure (0: none; each frame then costs subframes renders)
     subframes: int = 8  # sub-poses averaged over an exposure
     beacon: SimBeacon = field(default_factory=SimBeacon)
@@ -64,6 +66,8 @@ class SimConfig:
         for name in ("physics_hz", "camera_hz", "ceiling", "wheel_base", "motor_timeout"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.motor_ports and len(self.motor_ports) != len(self.robots):
+            raise ConfigError(f"motor_ports: one port per robot ({len(self.robots)}), got {list(self.motor_ports)}")
         if len(set(self.robots)) != len(self.robots):
             raise ConfigError(f"robots: duplicate ids in {list(self.robots)}")
         for rid in self.robots:

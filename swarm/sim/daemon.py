@@ -12,11 +12,13 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 import zenoh
 
+from robot.motor_controller_sim import MotorControllerServer
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.errors import ConfigError, SchemaError
@@ -102,6 +104,7 @@ class SimDaemon:
         )
         self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
+        self.motor_server: MotorControllerServer | None = None
         self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
         self.frames = 0
         self.ticks = 0
@@ -117,9 +120,32 @@ class SimDaemon:
             self.pub_overhead = msgpack_publisher(self.session, k.sim_overhead(self.config.overhead.id))
             self._declared.append(self.pub_overhead)
         self._declared.append(self.session.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels))
+        if self.config.motor_ports:
+            self.motor_server = MotorControllerServer(log=self.log)
+            for rid, port in zip(self.config.robots, self.config.motor_ports):
+                on_wheels, read_encoders = self._controller_callbacks(rid)
+                served = self.motor_server.serve(port, name=rid, timeout=0.3, on_wheels=on_wheels,
+                                                 read_encoders=read_encoders)
+                self.log.info("robot %s: motor controller on %s", rid, served.url)
         self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
 
+    def _controller_callbacks(
+        self, robot_id: str
+    ) -> tuple[Callable[[float, float], None], Callable[[], tuple[float, float]]]:
+        """What a robot's simulated motor controller drives and reads: its wheels in the world."""
+        robot = self.world.robots[robot_id]
+
+        def on_wheels(left: float, right: float) -> None:
+            self.world.command(robot_id, left, right, time.monotonic())
+
+        def read_encoders() -> tuple[float, float]:
+            return robot.enc_left, robot.enc_right
+
+        return on_wheels, read_encoders
+
     def close(self) -> None:
+        if self.motor_server is not None:
+            self.motor_server.close()
         for entity in reversed(self._declared):
             entity.undeclare()
         self._declared.clear()
@@ -137,6 +163,8 @@ class SimDaemon:
         for robot_id, cmd in self._wheels.drain():
             if not self.world.command(robot_id, cmd.left, cmd.right, now):
                 self.bad.record("wheel command", KeyError(f"no simulated robot {robot_id!r}"))
+        if self.motor_server is not None:
+            self.motor_server.step(0.0)  # serial traffic of the robots' motor controllers, on this thread
         self.world.step(now, dt)
         self.ticks += 1
         for rid, robot in self.world.robots.items():
