@@ -27,7 +27,7 @@ class DriveConfig:
     v_max: float = 0.12  # m/s
     w_max: float = math.radians(86.0)  # rad/s
     control_period: float = 0.2  # s between wheel commands (the paper's update interval)
-    cmd_timeout: float = 0.5  # s a velocity command holds unless repeated
+    cmd_timeout: float = 0.3  # s a velocity command holds unless repeated (motors stop within 0.5 s)
 
     def __post_init__(self) -> None:
         for name in ("wheel_base", "v_max", "w_max", "control_period", "cmd_timeout"):
@@ -38,7 +38,9 @@ class DriveConfig:
 @dataclass(frozen=True)
 class LocalizationConfig:
     method: Literal["disks", "paper"] = "disks"  # beacon locator (robot.locators)
-    max_fix_age: float = 1.0  # s: no pose is published once the last accepted fix is older than this
+    max_fix_age: float = 1.0  # s: no pose is published once the last accepted fix is older than this;
+    #   a waypoint or trajectory stops then too
+    lost_after: float = 10.0  # s without a fix before the robot's own behaviour stops and waits for one
     fix_sigma_px: float = 0.3  # centre noise of a good fix, pixels (sets the fix covariance)
     trans_noise: float = 0.03  # odometry: sigma of distance, per metre driven
     rot_noise: float = 0.03  # odometry: sigma of angle, per radian turned

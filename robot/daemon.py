@@ -30,11 +30,12 @@ from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.trajectories import TrajectoryRunner, plan
 from robot.viz import RobotViz
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
-from swarm.errors import KeyExprError, SchemaError
+from swarm.errors import ConfigError, KeyExprError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
@@ -91,6 +92,8 @@ class RobotDaemon:
         self.manual: tuple[float, float] = (0.0, 0.0)
         self.manual_until = 0.0
         self.goal_in_beacon: tuple[float, float] | None = None
+        self.trajectory: TrajectoryRunner | None = None
+        self.trajectory_start: Pose2 | None = None
         self.behaviour_state = ""
         self.last_drive = Drive(0.0, 0.0, "")
         self.last_reason = ""
@@ -195,6 +198,8 @@ class RobotDaemon:
             if msg.beacon == self.beacon_id:
                 self.neighbours[robot_id] = (msg.t, Pose2(msg.x, msg.y, msg.theta))
         now = time.monotonic()
+        if self.mode == "manual" and now > self.manual_until:
+            self.next_control = now  # commands stopped coming: stop now, not at the next tick
         if now >= self.next_control:
             self.control(now)
             # keep the period; after a stall, restart from now instead of bursting
@@ -287,12 +292,37 @@ class RobotDaemon:
             self.manual = self.limits.clamp(cmd.v or 0.0, cmd.w or 0.0)  # both present: Command.check
             self.manual_until = now + self.config.drive.cmd_timeout
             self.set_mode("manual", "velocity command")
+        elif cmd.kind == "trajectory":
+            self.start_trajectory(cmd)
         elif cmd.kind == "waypoint":
             goal = self.goal_from_command(cmd)
             if goal is None:
                 return
             self.goal_in_beacon = goal
             self.set_mode("waypoint", f"waypoint ({goal[0]:.3f}, {goal[1]:.3f}) in the beacon frame")
+
+    def start_trajectory(self, cmd: Command) -> None:
+        """Plan the paper's straight, square or semicircle from the current pose, in B or G."""
+        here = self.estimate()
+        frame = "global" if cmd.frame in ("global", "world") else "beacon"
+        if here is None:
+            self.publish_log("warning", "trajectory refused: not localized")
+            return
+        if frame == "global":
+            if self.beacon_in_global is None:
+                self.publish_log("warning", "trajectory refused: no navigator announced the beacon's pose in G")
+                return
+            start = self.beacon_in_global.compose(here)
+        else:
+            start = here
+        try:
+            path = plan(cmd.shape or "square", cmd.size or 1.0, start, frame=frame, direction=cmd.direction or "left")
+        except ConfigError as exc:
+            self.publish_log("warning", f"trajectory refused: {exc}")
+            return
+        self.trajectory = TrajectoryRunner(path, limits=self.limits)
+        self.trajectory_start = start
+        self.set_mode("trajectory", f"{cmd.shape} of {cmd.size} m in the {frame} frame")
 
     def goal_from_command(self, cmd: Command) -> tuple[float, float] | None:
         if cmd.x is None or cmd.y is None:  # excluded by Command.check; narrows the types
@@ -321,10 +351,24 @@ class RobotDaemon:
         here = self.estimate()
         if self.mode == "manual" and now > self.manual_until:
             self.set_mode("stopped", "velocity commands stopped")
-        if self.mode == "auto":
+        fix_age = None if self.last_fix_t is None else (self.clock() - self.last_fix_t) * 1e-9
+        loc = self.config.localization
+        if self.mode in ("waypoint", "trajectory") and (fix_age is None or fix_age > loc.max_fix_age):
+            self.set_mode("stopped", f"localization lost (no fix for {loc.max_fix_age:.1f} s)")
+        if self.mode == "auto" and fix_age is not None and fix_age > loc.lost_after:
+            drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
+        elif self.mode == "auto":
             drive = self.wander.step(here, now) if self.config.behaviour == "wander" else Drive(0.0, 0.0, "idle")
         elif self.mode == "manual":
             drive = Drive(*self.manual, "manual")
+        elif self.mode == "trajectory" and self.trajectory is not None:
+            pose = here
+            if here is not None and self.trajectory.path.frame == "global" and self.beacon_in_global is not None:
+                pose = self.beacon_in_global.compose(here)
+            drive = self.trajectory.step(pose, now)
+            if self.trajectory.done:
+                self.set_mode("stopped", "trajectory done")
+                drive = Drive(0.0, 0.0, "stopped")
         elif self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
             drive = go_to(here, self.goal_in_beacon, self.config.goto)
             if drive.state == "arrived":

@@ -152,7 +152,7 @@ class Log(Schema):
     text: str = field(default="", metadata=length(8192))
 
 
-CommandKind = Literal["velocity", "waypoint", "stop", "resume"]
+CommandKind = Literal["velocity", "waypoint", "stop", "resume", "trajectory"]
 WaypointFrame = Literal["robot", "beacon", "global", "world"]
 
 
@@ -160,7 +160,9 @@ WaypointFrame = Literal["robot", "beacon", "global", "world"]
 class Command(Schema):
     """``robot/{id}/cmd``: velocity {v, w} (m/s, rad/s), waypoint {x, y, frame}, stop, resume.
 
-    ``resume`` (an addition) hands control back to the robot's own behaviour after a stop.
+    Additions: ``resume`` hands control back to the robot's own behaviour after a stop;
+    ``trajectory`` {shape: straight/square/semicircle, size (m), frame beacon/global, direction
+    left/right} drives one of the source paper's test trajectories from where the robot stands.
     A velocity command holds only for the robot's command timeout: a teleoperator repeats it.
     """
 
@@ -171,9 +173,13 @@ class Command(Schema):
     x: float | None = None
     y: float | None = None
     frame: WaypointFrame | None = None
+    shape: Literal["straight", "square", "semicircle"] | None = None
+    size: float | None = field(default=None, metadata=within(0.01, 20.0))
+    direction: Literal["left", "right"] | None = None
 
     def check(self, key: str) -> None:
-        needs = {"velocity": ("v", "w"), "waypoint": ("x", "y", "frame")}.get(self.kind, ())
+        needs = {"velocity": ("v", "w"), "waypoint": ("x", "y", "frame"), "trajectory": ("shape", "size")}.get(
+            self.kind, ())
         for name in needs:
             if getattr(self, name) is None:
                 raise SchemaError(key, name, None, f"missing (required by kind {self.kind!r})")

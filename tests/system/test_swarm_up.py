@@ -250,6 +250,108 @@ def test_supervisor_restarts_a_killed_robot(swarm: tuple[SwarmProcess, str, zeno
     assert "robot r4 exited with code -9; restarting" in up.output()
 
 
+class TruthLog:
+    """One robot's sim truth, recorded as it comes (t ns, pose)."""
+
+    def __init__(self, session: zenoh.Session, robot: str) -> None:
+        self.samples: list[tuple[int, Pose2]] = []
+        self.lock = threading.Lock()
+        self.key = KEYS.sim_truth(robot)
+        self.sub = session.declare_subscriber(self.key, self._on)
+
+    def _on(self, sample: zenoh.Sample) -> None:
+        m = decode(Truth, sample.payload.to_bytes(), self.key)
+        with self.lock:
+            self.samples.append((m.t, Pose2(m.x, m.y, m.theta)))
+
+    def since(self, t_ns: int) -> list[tuple[int, Pose2]]:
+        with self.lock:
+            return [(t, p) for t, p in self.samples if t >= t_ns]
+
+    def stopped_at(self, after_ns: int, still_for: float = 0.5) -> float | None:
+        """Seconds from ``after_ns`` to when the robot stopped and stayed still ``still_for`` s; None if not."""
+        seq = self.since(after_ns)
+        for i, (t0, p0) in enumerate(seq):
+            rest = [p for t, p in seq[i:] if t <= t0 + still_for * 1e9]
+            if seq[-1][0] >= t0 + still_for * 1e9 and all(
+                    math.hypot(p.x - p0.x, p.y - p0.y) < 1e-6 and abs(angle_diff(p.theta, p0.theta)) < 1e-6
+                    for p in rest):
+                return (t0 - after_ns) * 1e-9
+        return None
+
+    def close(self) -> None:
+        self.sub.undeclare()
+
+
+def robot_status(session: zenoh.Session, robot: str) -> dict:
+    replies = get_json(session, f"{KEYS.robot_status(robot)}?format=json")
+    return replies[0] if replies else {}
+
+
+def test_motors_stop_when_velocity_commands_stop(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """SIGKILL the process that commands a robot: its wheels stop within 0.5 s (sim truth)."""
+    _, endpoint, session = swarm
+    log = TruthLog(session, "r2")
+    sender = subprocess.Popen([sys.executable, "-m", "swarm", "send", "r2", "velocity", "0.05", "0.3", "--for", "30",
+                               "--connect", endpoint], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    try:
+        wait_until(lambda: robot_status(session, "r2").get("mode") == "manual", 10.0, "r2 under velocity commands")
+        killed = time.time_ns()
+        sender.kill()
+        wait_until(lambda: log.stopped_at(killed) is not None, 5.0, "r2's wheels to stop")
+        stop = log.stopped_at(killed)
+        assert stop is not None and stop < 0.5, f"stopped {stop} s after its commander died"
+        print(f"r2 stopped {stop:.3f} s after the commanding process was killed")
+        swarm_cli("send", "r2", "resume", "--connect", endpoint)
+    finally:
+        sender.kill()
+        sender.wait()
+        log.close()
+
+
+def test_motors_stop_when_the_robot_daemon_is_killed(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """SIGKILL a moving robot's daemon: its motor controller's own heartbeat timeout stops the wheels."""
+    up, _, session = swarm
+    log = TruthLog(session, "r3")
+    try:
+        before = time.time_ns()
+        wait_until(lambda: len(log.since(before)) > 10 and log.stopped_at(before, 0.2) is None, 10.0, "r3 moving")
+        [victim] = [pid for pid in children_of(up.pid) if "--id\0r3\0" in Path(f"/proc/{pid}/cmdline").read_text()]
+        killed = time.time_ns()
+        os.kill(victim, signal.SIGKILL)
+        wait_until(lambda: log.stopped_at(killed) is not None, 5.0, "r3's wheels to stop")
+        stop = log.stopped_at(killed)
+        assert stop is not None and stop < 0.5, f"stopped {stop} s after its daemon died"
+        print(f"r3 stopped {stop:.3f} s after its daemon was killed")
+    finally:
+        log.close()
+
+
+def test_square_trajectory_closes(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """The paper's square (0.5 m) driven on the fused pose closes within 5 cm of its start in sim truth."""
+    _, endpoint, session = swarm
+    log = TruthLog(session, "r4")
+    try:
+        sent = swarm_cli("send", "r4", "waypoint", "0.1", "0.0", "--frame", "beacon", "--connect", endpoint)
+        assert sent.returncode == 0, sent.stderr
+        wait_until(lambda: robot_status(session, "r4").get("mode") == "stopped", 30.0, "r4 at the beacon's origin")
+        started = time.time_ns()
+        sent = swarm_cli("send", "r4", "trajectory", "square", "--size", "0.5", "--connect", endpoint)
+        assert sent.returncode == 0, sent.stderr
+        wait_until(lambda: robot_status(session, "r4").get("mode") == "trajectory", 5.0, "r4 on its trajectory")
+        wait_until(lambda: robot_status(session, "r4").get("mode") == "stopped", 60.0, "the square driven")
+        path = log.since(started)
+        start, end = path[0][1], path[-1][1]
+        far = max(math.hypot(p.x - start.x, p.y - start.y) for _, p in path)
+        closing = math.hypot(end.x - start.x, end.y - start.y)
+        print(f"square 0.5 m: closes within {100 * closing:.2f} cm (farthest point {far:.3f} m)")
+        assert far > 0.6  # the diagonal of the square was driven
+        assert closing < 0.05
+        swarm_cli("send", "r4", "resume", "--connect", endpoint)
+    finally:
+        log.close()
+
+
 def test_sigterm_stops_everything_cleanly(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     up, _, _ = swarm
     kids = children_of(up.pid)
