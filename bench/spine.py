@@ -125,6 +125,8 @@ def main() -> int:
     ap.add_argument("--robots", type=int, default=4)
     ap.add_argument("--connect", help="measure a running swarm at this endpoint instead of starting one")
     ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
+    ap.add_argument("--up-arg", action="append", default=[], metavar="ARG",
+                    help="passed to swarm up, repeatable (e.g. --up-arg=--motors --up-arg=zenoh)")
     args = ap.parse_args()
     keys = Keys()
     up = None
@@ -133,7 +135,7 @@ def main() -> int:
         endpoint = f"tcp/127.0.0.1:{free_port()}"
         logs = tempfile.mkdtemp(prefix="bench-spine-")
         up = subprocess.Popen([sys.executable, "-m", "swarm", "up", "--listen", endpoint, "--quiet",
-                               "--robots", str(args.robots), "--log-dir", logs],
+                               "--robots", str(args.robots), "--log-dir", logs, *args.up_arg],
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, cwd=ROOT)
     rec = Recorder(keys)
     listener, sender = client(endpoint), client(endpoint)

@@ -58,13 +58,21 @@ class Odometry:
     def latest(self) -> OdomSample | None:
         return self._history[-1] if self._history else None
 
-    def pose_at(self, t_ns: int) -> Pose2 | None:
-        """The odometry pose at ``t_ns``, interpolated in the recent history (None if outside it)."""
+    def pose_at(self, t_ns: int, max_extrapolation: float = 0.25) -> Pose2 | None:
+        """The odometry pose at ``t_ns``: interpolated in the recent history, or extrapolated along
+        the last (v, w) up to ``max_extrapolation`` s past the last reading (a frame often comes
+        between two encoder readings: with a 48 mm wheel base, 50 ms of turning is degrees).
+        None when outside."""
         hist = self._history
         if not hist or t_ns < hist[0].t_ns:
             return None
         if t_ns >= hist[-1].t_ns:
-            return hist[-1].pose  # a frame newer than the last reading: the robot moved little since
+            last = hist[-1]
+            dt = (t_ns - last.t_ns) * 1e-9
+            if dt > max_extrapolation:
+                return None
+            half = last.w * self.wheel_base / 2.0
+            return integrate_arc(last.pose, (last.v - half) * dt, (last.v + half) * dt, self.wheel_base)
         for older, newer in zip(list(hist)[:-1], list(hist)[1:]):
             if older.t_ns <= t_ns <= newer.t_ns:
                 return interpolate_pose(older.pose, older.t_ns, newer.pose, newer.t_ns, t_ns)

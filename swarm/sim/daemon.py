@@ -105,6 +105,9 @@ class SimDaemon:
         self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
         self.motor_server: MotorControllerServer | None = None
+        self._world_lock = threading.Lock()  # the motor controllers' thread drives and reads the world too
+        self._positions = {rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()}
+        self.world_time = time.monotonic()
         self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
         self.frames = 0
         self.ticks = 0
@@ -127,6 +130,9 @@ class SimDaemon:
                 served = self.motor_server.serve(port, name=rid, timeout=0.3, on_wheels=on_wheels,
                                                  read_encoders=read_encoders)
                 self.log.info("robot %s: motor controller on %s", rid, served.url)
+            # its own thread: replies come at once, so the driver maps controller time to host time
+            # within a fraction of a millisecond, and the fused pose inherits that timing
+            self.motor_server.start()
         self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
 
     def _controller_callbacks(
@@ -135,13 +141,28 @@ class SimDaemon:
         """What a robot's simulated motor controller drives and reads: its wheels in the world."""
         robot = self.world.robots[robot_id]
 
+        # The world is advanced to the moment of every command and reading, so the wheels' speeds
+        # change exactly when commanded and an encoder reading is exact at its time stamp: with a
+        # 48 mm wheel base, a millimetre of inconsistency is a degree of odometry heading.
         def on_wheels(left: float, right: float) -> None:
-            self.world.command(robot_id, left, right, time.monotonic())
+            with self._world_lock:
+                now = time.monotonic()
+                self._advance(now)
+                self.world.command(robot_id, left, right, now)
 
         def read_encoders() -> tuple[float, float]:
-            return robot.enc_left, robot.enc_right
+            with self._world_lock:
+                self._advance(time.monotonic())
+                return robot.enc_left, robot.enc_right
 
         return on_wheels, read_encoders
+
+    def _advance(self, now: float, max_dt: float = 0.1) -> None:
+        """Integrate the world up to ``now`` (monotonic s); call with the world lock held."""
+        dt = now - self.world_time
+        if dt > 0:
+            self.world.step(now, min(dt, max_dt))
+            self.world_time = now
 
     def close(self) -> None:
         if self.motor_server is not None:
@@ -159,34 +180,34 @@ class SimDaemon:
             self.bad.record("wheel command", exc)
 
     def tick(self, now: float, dt: float, t_ns: int, render: bool) -> None:
-        """Apply wheel commands, advance the world by ``dt``, publish truth, encoders and frames."""
-        for robot_id, cmd in self._wheels.drain():
-            if not self.world.command(robot_id, cmd.left, cmd.right, now):
-                self.bad.record("wheel command", KeyError(f"no simulated robot {robot_id!r}"))
-        if self.motor_server is not None:
-            self.motor_server.step(0.0)  # serial traffic of the robots' motor controllers, on this thread
-        self.world.step(now, dt)
+        """Advance the world to ``now``, apply wheel commands, publish truth, encoders and frames."""
+        with self._world_lock:  # a snapshot at ``now``: the controllers' thread moves the world too
+            self._advance(now, max_dt=dt)
+            for robot_id, cmd in self._wheels.drain():
+                if not self.world.command(robot_id, cmd.left, cmd.right, now):
+                    self.bad.record("wheel command", KeyError(f"no simulated robot {robot_id!r}"))
+            state = {rid: (r.pose, r.enc_left, r.enc_right, r.left, r.right) for rid, r in self.world.robots.items()}
         self.ticks += 1
-        for rid, robot in self.world.robots.items():
-            p = robot.pose
+        for rid, (p, enc_left, enc_right, _, _) in state.items():
             self.pub_truth[rid].put(encode(Truth(t=t_ns, x=p.x, y=p.y, theta=p.theta)))
-            self.pub_enc[rid].put(encode(Encoders(t=t_ns, left=robot.enc_left, right=robot.enc_right)))
+            self.pub_enc[rid].put(encode(Encoders(t=t_ns, left=enc_left, right=enc_right)))
         if render:
             c = self.config
-            for rid, robot in self.world.robots.items():
-                v, w = body_speeds(robot.left, robot.right, c.wheel_base)
-                image = self.renderer.render(robot.pose, velocity=(v, w), exposure=c.exposure, subframes=c.subframes)
+            for rid, (p, _, _, left, right) in state.items():
+                v, w = body_speeds(left, right, c.wheel_base)
+                image = self.renderer.render(p, velocity=(v, w), exposure=c.exposure, subframes=c.subframes)
                 self.pub_cam[rid].put(encode(CameraFrame(
                     t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
                     encoding="mono8", data=image.tobytes(),
                 )))
             self.frames += 1
+        self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items()}
 
     def render_overhead(self, t_ns: int) -> None:
         """One frame of the overhead camera, LEDs blinking their keys, at the world's state now."""
         if self.overhead is None:
             return
-        image = self.overhead.render({rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()})
+        image = self.overhead.render(self._positions)
         self.pub_overhead.put(encode(CameraFrame(
             t=t_ns, seq=self.overhead.frame - 1, width=image.shape[1], height=image.shape[0], encoding="bgr8",
             data=image.tobytes(),

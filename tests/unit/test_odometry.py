@@ -106,10 +106,22 @@ def test_pose_at_interpolates_in_history() -> None:
     assert p is not None
     assert_pose_close(p, Pose2(0.15, 0.0, 0.0))
     assert odo.pose_at(T0 - 1) is None  # before the history
-    assert odo.pose_at(T0 + 10 * S) == odo.pose  # newer than the last reading: the latest pose
+    assert odo.pose_at(T0 + 10 * S) is None  # far past the last reading: unknown
+    ahead = odo.pose_at(T0 + 2 * S + S // 10)  # 0.1 s past it: extrapolated along the last (v, w)
+    assert ahead is not None
+    assert_pose_close(ahead, Pose2(0.2 + 0.1 * 0.1, 0.0, 0.0))
     exact = odo.pose_at(T0 + S)
     assert exact is not None
     assert_pose_close(exact, Pose2(0.1, 0.0, 0.0))
+
+
+def test_pose_at_extrapolates_a_turn() -> None:
+    odo = Odometry(wheel_base=L)
+    odo.update(reading(0.0, 0.0, 0.0))
+    odo.update(reading(0.1, -0.0024, 0.0024))  # turning in place at 1 rad/s
+    ahead = odo.pose_at(T0 + S // 10 + S // 20)  # 50 ms later
+    assert ahead is not None
+    assert ahead.theta == pytest.approx(0.1 + 0.05, abs=1e-9) and abs(ahead.x) < 1e-12
 
 
 def test_pose_at_interpolates_heading_across_the_wrap() -> None:
