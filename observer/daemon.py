@@ -15,15 +15,14 @@ import time
 from collections import Counter
 from dataclasses import dataclass
 
-import numpy as np
 import zenoh
 
 from observer.observer import Observer, TrackReport
-from robot.hardware import Frame
+from robot.sim_hardware import ZenohCamera
 from swarm.errors import KeyExprError, SchemaError
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Odom, Status, Track
+from swarm.messages import Odom, Status, Track
 from swarm.runtime import BadInput, msgpack_publisher, reply
 from swarm.schema import decode, encode
 
@@ -37,36 +36,12 @@ class ObserverConfig:
     colours_file: str = ""  # a trained blue/green classifier (swarm observer calibrate-colors); empty: default
 
 
-class SimOverheadCamera:
+class SimOverheadCamera(ZenohCamera):
     """The simulator's overhead camera as a camera port: BGR frames from ``sim/overhead/{id}``."""
 
     def __init__(self, *, session: zenoh.Session, keys: Keys, observer_id: str, bad_input: BadInput) -> None:
-        self._key = keys.sim_overhead(observer_id)
-        self._frames: Mailbox[Frame] = Mailbox(2)
-        self._bad = bad_input
-        self._sub = session.declare_subscriber(self._key, self._on_sample)
-
-    def _on_sample(self, sample: zenoh.Sample) -> None:
-        try:
-            msg = decode(CameraFrame, sample.payload.to_bytes(), self._key)
-        except SchemaError as exc:
-            self._bad.record("overhead frame", exc)
-            return
-        shape = (msg.height, msg.width, 3) if msg.encoding == "bgr8" else (msg.height, msg.width)
-        image = np.frombuffer(msg.data, dtype=np.uint8).reshape(shape)
-        if image.ndim == 2:
-            image = np.repeat(image[:, :, None], 3, axis=2)
-        self._frames.put(Frame(image=image, t_ns=msg.t, seq=msg.seq))
-
-    @property
-    def skipped(self) -> int:
-        return self._frames.dropped
-
-    def read(self, timeout: float) -> Frame | None:
-        return self._frames.get(timeout)
-
-    def close(self) -> None:
-        self._sub.undeclare()
+        super().__init__(session=session, key=keys.sim_overhead(observer_id), bad_input=bad_input, keep=2,
+                         colour=True, what="overhead frame")
 
 
 class ObserverDaemon:

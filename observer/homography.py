@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from swarm.config import read_yaml_map
 from swarm.errors import CameraFileError, ConfigError
 
 FloatArray = npt.NDArray[np.float64]
@@ -186,10 +187,5 @@ def parse_homography(doc: Any, where: str = "homography") -> FloatArray:
 def load_homography(path: str | Path) -> FloatArray:
     """Read an H_image_to_world YAML file; CameraFileError naming the file if it is unreadable or invalid."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise CameraFileError(f"{path}: cannot read homography file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise CameraFileError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    doc = read_yaml_map(path, "homography file", error=CameraFileError)
     return parse_homography(doc, str(path))

@@ -20,6 +20,7 @@ from typing import Any
 
 import yaml
 
+from swarm.config import read_yaml_map
 from swarm.errors import ConfigError
 
 ID_RE = re.compile(r"[A-Za-z0-9_-]{1,32}")
@@ -97,12 +98,7 @@ def parse_keys(doc: Any, where: str = "keys") -> list[Key]:
 def load_keys(path: str | Path) -> list[Key]:
     """Read and validate a keys file; ConfigError naming the file and the bad entry."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read keys file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    doc = read_yaml_map(path, "keys file", error=ConfigError)
     return parse_keys(doc, str(path))
 
 

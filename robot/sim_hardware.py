@@ -25,22 +25,31 @@ from swarm.schema import decode, encode
 log = logging.getLogger("robot.sim_hardware")
 
 
-class SimCamera:
-    def __init__(self, *, session: zenoh.Session, keys: Keys, robot_id: str, bad_input: BadInput) -> None:
-        self._key = keys.sim_camera(robot_id)
-        self._frames: Mailbox[Frame] = Mailbox(1)
+class ZenohCamera:
+    """A camera port fed by CameraFrame messages on one zenoh key; keeps the newest ``keep`` frames.
+
+    ``colour``: frames come out (H, W, 3) BGR (a mono frame is repeated), else as sent.
+    """
+
+    def __init__(self, *, session: zenoh.Session, key: str, bad_input: BadInput, keep: int = 1,
+                 colour: bool = False, what: str = "camera frame") -> None:
+        self._key = key
+        self._frames: Mailbox[Frame] = Mailbox(keep)
         self._bad = bad_input
+        self._colour = colour
+        self._what = what
         self._sub = session.declare_subscriber(self._key, self._on_sample)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
             msg = decode(CameraFrame, sample.payload.to_bytes(), self._key)
         except SchemaError as exc:
-            self._bad.record("camera frame", exc)
+            self._bad.record(self._what, exc)
             return
-        channels = 1 if msg.encoding == "mono8" else 3
-        shape = (msg.height, msg.width) if channels == 1 else (msg.height, msg.width, 3)
+        shape = (msg.height, msg.width) if msg.encoding == "mono8" else (msg.height, msg.width, 3)
         image = np.frombuffer(msg.data, dtype=np.uint8).reshape(shape)
+        if self._colour and image.ndim == 2:
+            image = np.repeat(image[:, :, None], 3, axis=2)
         self._frames.put(Frame(image=image, t_ns=msg.t, seq=msg.seq))
 
     @property
@@ -52,6 +61,13 @@ class SimCamera:
 
     def close(self) -> None:
         self._sub.undeclare()
+
+
+class SimCamera(ZenohCamera):
+    """A simulated robot's upward camera: frames rendered by the sim on ``sim/camera/{id}``."""
+
+    def __init__(self, *, session: zenoh.Session, keys: Keys, robot_id: str, bad_input: BadInput) -> None:
+        super().__init__(session=session, key=keys.sim_camera(robot_id), bad_input=bad_input)
 
 
 class SimMotorController:
