@@ -63,6 +63,8 @@ class NavigatorDaemon:
         self.beacon_in_global = Pose2(*config.beacon_pose)
         self.table = SwarmStateTable(stale_after=config.stale_after)
         self._events: Mailbox[Event] = Mailbox(4096)
+        # its own, never full in practice: a dropped DELETE would be a robot never marked lost
+        self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self._lock = threading.Lock()
         self._pub_global: dict[str, zenoh.Publisher] = {}
         self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
@@ -99,7 +101,7 @@ class NavigatorDaemon:
         self._events.put(Event("pose", str(sample.key_expr), sample.payload.to_bytes()))
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
-        self._events.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
+        self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
 
     def _on_state_query(self, query: zenoh.Query) -> None:
         reply(query, self.keys.state(), self.state())
@@ -115,7 +117,7 @@ class NavigatorDaemon:
     def step(self) -> None:
         wait = max(0.0, min(self.next_announce - time.monotonic(), 0.1))
         event = self._events.get(wait)
-        events = ([event] if event is not None else []) + self._events.drain()
+        events = self._liveliness.drain() + ([event] if event is not None else []) + self._events.drain()
         for ev in events:
             if ev.kind == "pose":
                 self.apply_pose(ev.key, ev.payload)
@@ -135,7 +137,11 @@ class NavigatorDaemon:
         if msg.beacon != self.config.beacon_id:
             self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
             return None
-        robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
+        try:
+            robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
+        except ValueError as exc:  # within the schema's bounds, but not a pose that composes
+            self.bad.record("beacon-frame pose", exc)
+            return None
         with self._lock:
             fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon, msg.age)
         if not fresh:

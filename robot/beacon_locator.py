@@ -20,6 +20,7 @@ import numpy.typing as npt
 from robot.blobs import Blob, BlobParams, find_blobs, stride_for, to_grey
 from swarm.beacon import BeaconGeometry
 from swarm.camera import UpwardCamera
+from swarm.errors import ConfigError
 from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
 
 
@@ -67,7 +68,7 @@ class BeaconLocator:
         self.params = params
         self.depth = ceiling_height - camera.h_cam
         if self.depth <= 0:
-            raise ValueError(f"ceiling {ceiling_height} m must be above the camera ({camera.h_cam} m)")
+            raise ConfigError(f"ceiling {ceiling_height} m must be above the camera ({camera.h_cam} m)")
         focal = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
         self.footprint_m = self.depth / focal  # ceiling metres per pixel near the optical axis
         self.expected_radius_px = geometry.r / self.footprint_m

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from robot.config import RobotConfig
 from swarm.config import layer_config
+from swarm.errors import ConfigError
 from swarm.keys import Keys, check_id
 from swarm.runtime import BadInput, configure_logging
 from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
@@ -79,6 +80,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         overrides=args.overrides,
     )
     camera_info = load_camera(config.camera_file)
+    h_cam = config.h_cam if config.h_cam is not None else (camera_info.h_cam if camera_info.h_cam is not None else 0.07)
+    if not config.beacon.ceiling > h_cam:
+        raise ConfigError(f"beacon.ceiling {config.beacon.ceiling} m must be above the camera (h_cam {h_cam} m)")
     zopts = zenoh_options_from_args(args)
     keys = Keys(zopts.prefix)
     log = configure_logging(f"robot.{config.id}", args.log_level)

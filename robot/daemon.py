@@ -35,7 +35,7 @@ from robot.viz import RobotViz
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
-from swarm.errors import ConfigError, KeyExprError, SchemaError
+from swarm.errors import ConfigError, KeyExprError, SchemaError, SwarmError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
@@ -272,11 +272,20 @@ class RobotDaemon:
         return (self.ceiling - self.upward.h_cam) / float(np.sqrt(k[0, 0] * k[1, 1]))
 
     def apply_beacon(self, msg: Beacon) -> None:
-        self.beacon_in_global = Pose2(*msg.pose)
-        geometry = BeaconGeometry(msg.a, msg.b, msg.r)
-        if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
-            self.geometry, self.ceiling = geometry, msg.ceiling
-            self.locator = self._make_locator()
+        """Take a navigator's announcement; one that cannot be used is counted and the old beacon kept."""
+        try:
+            beacon_in_global = Pose2(*msg.pose)
+            geometry = BeaconGeometry(msg.a, msg.b, msg.r)
+            locator = None
+            if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
+                locator = make_locator(self.config.localization.method, camera=self.upward, geometry=geometry,
+                                       ceiling_height=msg.ceiling)
+        except (ConfigError, ValueError) as exc:
+            self.bad.record("beacon announcement", exc)
+            return
+        self.beacon_in_global = beacon_in_global
+        if locator is not None:
+            self.geometry, self.ceiling, self.locator = geometry, msg.ceiling, locator
             self.log.info("beacon %s: a=%.3f b=%.3f r=%.3f ceiling=%.2f",
                           self.beacon_id, msg.a, msg.b, msg.r, msg.ceiling)
 
@@ -355,7 +364,9 @@ class RobotDaemon:
         loc = self.config.localization
         if self.mode in ("waypoint", "trajectory") and (fix_age is None or fix_age > loc.max_fix_age):
             self.set_mode("stopped", f"localization lost (no fix for {loc.max_fix_age:.1f} s)")
-        if self.mode == "auto" and fix_age is not None and fix_age > loc.lost_after:
+        never_fixed_for = time.monotonic() - self.started if fix_age is None else 0.0
+        if self.mode == "auto" and ((fix_age is not None and fix_age > loc.lost_after)
+                                    or never_fixed_for > loc.lost_after):
             drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
         elif self.mode == "auto":
             drive = self.wander.step(here, now) if self.config.behaviour == "wander" else Drive(0.0, 0.0, "idle")
@@ -392,6 +403,12 @@ class RobotDaemon:
 
     def report_state(self) -> None:
         """Publish the robot's internal state for the observer's overlay (robot.self_report)."""
+        try:
+            self._report_state()
+        except (SwarmError, ValueError) as exc:  # e.g. a neighbour's or a goal's absurd coordinates
+            self.bad.record("state report", exc)
+
+    def _report_state(self) -> None:
         here = self.filter.pose
         fresh_ns = self.clock() - int(2e9)
         others = {rid: pose for rid, (t, pose) in self.neighbours.items() if t >= fresh_ns}

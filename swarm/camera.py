@@ -125,12 +125,12 @@ def load_camera_info(path: str | Path) -> CameraInfo:
     if k[0] <= 0 or k[4] <= 0:
         raise CameraFileError(f"{path}: camera_matrix must have positive fx and fy, got {k[0]}, {k[4]}")
     model = doc.get("distortion_model", "plumb_bob")
-    if model not in ("plumb_bob", "rational_polynomial", None):
+    if model not in ("plumb_bob", None):
         raise CameraFileError(f"{path}: distortion_model {model!r} is not supported (plumb_bob)")
     dist: tuple[float, ...] = (0.0,) * 5
     if "distortion_coefficients" in doc:
         dist = _matrix(doc, "distortion_coefficients", 0, 0, path)
-        if len(dist) not in (4, 5, 8):
+        if len(dist) not in (4, 5):
             raise CameraFileError(f"{path}: distortion_coefficients must have 5 numbers, has {len(dist)}")
         dist = (*dist, 0.0) if len(dist) == 4 else dist
     mount_values: dict[str, float] = {}
@@ -140,7 +140,8 @@ def load_camera_info(path: str | Path) -> CameraInfo:
             raise CameraFileError(f"{path}: mount_{name} must be a finite number, got {value!r}")
         mount_values[name] = float(value)
     h_cam = doc.get("h_cam")
-    if h_cam is not None and (isinstance(h_cam, bool) or not isinstance(h_cam, (int, float)) or h_cam < 0):
+    if h_cam is not None and (isinstance(h_cam, bool) or not isinstance(h_cam, (int, float))
+                              or not math.isfinite(h_cam) or h_cam < 0):
         raise CameraFileError(f"{path}: h_cam must be a non-negative number of metres, got {h_cam!r}")
     return CameraInfo(
         width=doc["image_width"], height=doc["image_height"], camera_matrix=k,

@@ -27,6 +27,9 @@ Time = int  # ns since the Unix epoch
 TIME = {"lo": 0, "hi": INT64_MAX}
 ANGLE = {"lo": -PI - 1e-9, "hi": PI + 1e-9}
 COUNT = {"lo": 0, "hi": INT64_MAX}
+POS = {"lo": -1e4, "hi": 1e4}  # metres: a position farther than 10 km is a bug, not a place
+SPEED = {"lo": -100.0, "hi": 100.0}  # m/s or rad/s
+PIXEL = {"lo": -1e6, "hi": 1e6}
 
 
 def length(n: int) -> dict[str, int]:
@@ -50,8 +53,8 @@ class PoseBeacon(Schema):
 
     t: Time = field(metadata=TIME)
     beacon: str = field(metadata=length(32))
-    x: float
-    y: float
+    x: float = field(metadata=POS)
+    y: float = field(metadata=POS)
     theta: float = field(metadata=ANGLE)
     q: float = field(metadata=within(0.0, 1.0))
     seq: int = field(metadata=COUNT)
@@ -71,8 +74,8 @@ class PoseGlobal(Schema):
     """``robot/{id}/pose/global``: the robot's pose in the global frame G, by a navigator."""
 
     t: Time = field(metadata=TIME)
-    x: float
-    y: float
+    x: float = field(metadata=POS)
+    y: float = field(metadata=POS)
     theta: float = field(metadata=ANGLE)
     beacon: str = field(default="", metadata=length(32))
     navigator: str = field(default="", metadata=length(32))
@@ -90,11 +93,11 @@ class Odom(Schema):
     """``robot/{id}/odom``: wheel odometry in the robot's odometry frame (its pose at start-up)."""
 
     t: Time = field(metadata=TIME)
-    x: float
-    y: float
+    x: float = field(metadata=POS)
+    y: float = field(metadata=POS)
     theta: float = field(metadata=ANGLE)
-    v: float
-    w: float
+    v: float = field(metadata=SPEED)
+    w: float = field(metadata=SPEED)
 
 
 @dataclass(frozen=True)
@@ -168,10 +171,10 @@ class Command(Schema):
 
     t: Time = field(metadata=TIME)
     kind: CommandKind = "stop"
-    v: float | None = None
-    w: float | None = None
-    x: float | None = None
-    y: float | None = None
+    v: float | None = field(default=None, metadata=SPEED)
+    w: float | None = field(default=None, metadata=SPEED)
+    x: float | None = field(default=None, metadata=POS)
+    y: float | None = field(default=None, metadata=POS)
     frame: WaypointFrame | None = None
     shape: Literal["straight", "square", "semicircle"] | None = None
     size: float | None = field(default=None, metadata=within(0.01, 20.0))
@@ -206,10 +209,10 @@ class Track(Schema):
     """``observer/{oid}/track/{id}``: an identified robot seen by the observer."""
 
     t: Time = field(metadata=TIME)
-    u: float
-    v: float
-    x: float
-    y: float
+    u: float = field(metadata=PIXEL)
+    v: float = field(metadata=PIXEL)
+    x: float = field(metadata=POS)
+    y: float = field(metadata=POS)
     theta: float | None = None
 
 
@@ -218,8 +221,8 @@ class Truth(Schema):
     """``sim/truth/{id}``: ground truth pose of a simulated robot in G."""
 
     t: Time = field(metadata=TIME)
-    x: float
-    y: float
+    x: float = field(metadata=POS)
+    y: float = field(metadata=POS)
     theta: float = field(metadata=ANGLE)
 
 

@@ -121,6 +121,11 @@ def open_session(opts: ZenohOptions, role: str, *, retry_for: float = 10.0) -> z
     """
     conf = make_config(opts, role)
     mode, connect, _ = resolve(opts, role)
+    if opts.config_file and not opts.mode and role != "router":
+        try:  # the file decides the mode when no flag does
+            mode = json.loads(conf.get_json("mode"))
+        except Exception:
+            mode = "peer"
     deadline = time.monotonic() + retry_for
     while True:
         try:

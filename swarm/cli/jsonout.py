@@ -28,7 +28,10 @@ def decode_payload(payload: bytes, encoding: str) -> Any:
     """Decode by zenoh encoding: msgpack and JSON as data, anything else as text (or its size)."""
     enc = encoding.split(";")[0]
     if enc == MSGPACK:
-        return jsonable(msgpack.unpackb(payload, raw=False, strict_map_key=False))
+        try:
+            return jsonable(msgpack.unpackb(payload, raw=False, strict_map_key=False))
+        except Exception as exc:  # msgpack raises several unrelated types for malformed input
+            raise ValueError(f"not valid msgpack ({type(exc).__name__})") from None
     if enc in (JSON, "text/json"):
         return json.loads(payload)
     try:

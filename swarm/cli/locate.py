@@ -9,12 +9,13 @@ or {"image": ..., "ok": false, "reason": "no beacon: ..."}. ``ms`` is the locato
 image, decoding excluded. Exit 0 when every image was read; an unreadable image gets a line with
 "reason": "unreadable image" and one line on stderr, and the exit code is then 1.
 An image of another resolution than the camera file's, with the same aspect ratio, is taken as
-the same camera binned (K scaled); another aspect ratio is an error.
+the same camera binned (K scaled); one of another aspect ratio gets "ok": false and the reason.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import threading
 import time
@@ -55,9 +56,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
     geometry = BeaconGeometry.parse(args.beacon)
     info = load_camera_info(args.camera)
-    if not args.ceiling > 0:
+    if not (math.isfinite(args.ceiling) and args.ceiling > 0):
         raise ConfigError(f"--ceiling must be a positive height in metres, got {args.ceiling}")
-    if args.cam_height is not None and not 0 <= args.cam_height < args.ceiling:
+    if args.cam_height is not None and not (math.isfinite(args.cam_height) and 0 <= args.cam_height < args.ceiling):
         raise ConfigError(f"--cam-height must be in [0, ceiling), got {args.cam_height}")
     locators: dict[tuple[int, int], Locator] = {}
 
@@ -89,7 +90,12 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             print(dumps({"image": name, "ok": False, "reason": "unreadable image"}), flush=True)
             progress.step()
             continue
-        locator = locator_for(image.shape[1], image.shape[0])
+        try:
+            locator = locator_for(image.shape[1], image.shape[0])
+        except CameraFileError as exc:  # another camera: this image has no answer, the others may
+            print(dumps({"image": name, "ok": False, "reason": str(exc).split(": ", 1)[-1]}), flush=True)
+            progress.step()
+            continue
         grey = np.asarray(image, dtype=np.uint8)
         start = time.perf_counter()
         result = locator.locate(grey)

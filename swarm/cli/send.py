@@ -6,7 +6,7 @@
     swarm send r1 waypoint 0.2 0.1 --frame beacon    drive to a point (frame: robot, beacon, global)
     swarm send r1 trajectory square --size 1.0       the paper's straight, square or semicircle, from here
 
-A robot obeys a velocity command only for its command timeout (0.5 s by default), so this
+A robot obeys a velocity command only for its command timeout (0.3 s by default), so this
 repeats it at 10 Hz: when the sender stops, the robot stops.
 """
 
@@ -74,8 +74,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
     check_id(args.id, "robot id")
     build(args, time.time_ns())  # validate before connecting
-    if args.rate <= 0:
-        raise ConfigError(f"--rate must be positive, got {args.rate}")
+    if not args.rate >= 5.0:
+        raise ConfigError(f"--rate must be at least 5 per second (a robot holds a velocity command 0.3 s), "
+                          f"got {args.rate}")
     zopts = zenoh_options_from_args(args)
     with open_session(zopts, "tool", retry_for=2.0) as session:
         pub = msgpack_publisher(session, Keys(zopts.prefix).robot_cmd(args.id), block=True)

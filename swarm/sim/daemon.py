@@ -21,7 +21,7 @@ import zenoh
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import ConfigError, SchemaError
+from swarm.errors import ConfigError, KeyExprError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import body_speeds
@@ -176,7 +176,7 @@ class SimDaemon:
         try:
             robot_id = self.keys.parse(key).ids["robot"]
             self._wheels.put((robot_id, decode(WheelCommand, sample.payload.to_bytes(), key)))
-        except (SchemaError, KeyError) as exc:
+        except (SchemaError, KeyExprError) as exc:
             self.bad.record("wheel command", exc)
 
     def tick(self, now: float, dt: float, t_ns: int, render: bool) -> None:

@@ -100,8 +100,12 @@ def test_bad_arguments_are_one_line(frames: tuple[Path, list[tuple[str, Pose2 | 
     assert len(result.stderr.strip().splitlines()) == 1 and needle in result.stderr
 
 
-def test_other_aspect_ratio_is_an_error(tmp_path: Path) -> None:
+def test_other_aspect_ratio_is_refused_per_image(frames: tuple[Path, list[tuple[str, Pose2 | None]]],
+                                                 tmp_path: Path) -> None:
+    _, cases = frames
     odd = tmp_path / "odd.png"
     cv2.imwrite(str(odd), np.full((400, 400), 60, np.uint8))
-    result = swarm_cli("locate", str(odd), "--camera", CAMERA, "--ceiling", "2.7")
-    assert result.returncode == 1 and "aspect ratio" in result.stderr
+    result = swarm_cli("locate", str(odd), cases[0][0], "--camera", CAMERA, "--ceiling", "2.7")
+    assert result.returncode == 0, result.stderr  # every image was read
+    first, second = lines(result.stdout)
+    assert first["ok"] is False and "aspect ratio" in first["reason"] and second["ok"] is True

@@ -29,6 +29,7 @@ def bad_payloads(rng: np.random.Generator) -> list[bytes]:
     good = to_map(pose_msg(time.time_ns(), 0.1, 0.2, 0.3, 1))
     out = [rng.integers(0, 256, size=int(rng.integers(1, 64)), dtype=np.uint8).tobytes() for _ in range(20)]
     for field, value in [("x", "a"), ("x", math.nan), ("theta", math.inf), ("y", -math.inf), ("seq", 1.5),
+                         ("x", 1.7e308), ("y", -1e5),
                          ("t", True), ("q", 7.0), ("beacon", 42), ("_v", 99)]:
         out.append(msgpack.packb({**good, field: value}))
     missing = dict(good)

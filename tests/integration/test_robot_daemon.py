@@ -24,7 +24,7 @@ from swarm.camera import CameraInfo, UpwardCamera
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import wheel_speeds
-from swarm.messages import MSGPACK, Command, Log, PoseBeacon, Symbol, Viz
+from swarm.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Viz
 from swarm.runtime import BadInput
 from swarm.schema import decode, encode
 from swarm.sim.render import CeilingRenderer
@@ -219,3 +219,25 @@ def test_reports_its_internal_state_as_viz_layers_and_symbols(rig: Rig) -> None:
     finally:
         for s in subs:
             s.undeclare()
+
+
+def test_a_bad_beacon_announcement_is_counted_not_fatal(rig: Rig) -> None:
+    """Announcements that pass the schema but not the geometry (base as long as the legs, a ceiling
+    below the camera) are refused, and the robot keeps the beacon it had."""
+    daemon, _, _, probe = rig
+    before = daemon.bad.total
+    enc = zenoh.Encoding(MSGPACK)
+    for a, b, ceiling in ((0.26, 0.30, 2.7), (0.45, 0.30, 0.05)):
+        probe.put(KEYS.beacon("b1"), encode(Beacon(t=time.time_ns(), ceiling=ceiling, a=a, b=b, r=0.04,
+                                                  pose=[1.5, 1.5, 0.5])), encoding=enc)
+    step_until(daemon, lambda: daemon.bad.total == before + 2, 5.0, "two refused announcements")
+    assert daemon.geometry == BeaconGeometry() and daemon.ceiling == 2.70
+
+
+def test_absurd_waypoints_never_reach_the_robot(rig: Rig) -> None:
+    daemon, _, _, probe = rig
+    before = daemon.bad.total
+    probe.put(KEYS.robot_cmd("rt"), msgpack.packb({"t": 1, "kind": "waypoint", "x": 1.7e308, "y": 0.0,
+                                                   "frame": "beacon"}), encoding=zenoh.Encoding(MSGPACK))
+    step_until(daemon, lambda: daemon.bad.total == before + 1, 5.0, "the waypoint refused")
+    assert daemon.mode == "auto"

@@ -18,6 +18,7 @@ from robot.beacon_locator import BeaconFix, BeaconLocator, NoBeacon
 from robot.blobs import Blob, find_blobs
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
+from swarm.errors import ConfigError
 from swarm.geometry import FloatArray, Pose2, angle_diff
 from swarm.sim.render import CeilingRenderer
 
@@ -267,7 +268,7 @@ def test_scaled_triangle_rejected_by_locate(camera: UpwardCamera, locator: Beaco
 
 
 def test_locator_rejects_ceiling_below_camera(camera: UpwardCamera, geometry: BeaconGeometry) -> None:
-    with pytest.raises(ValueError, match="above the camera"):
+    with pytest.raises(ConfigError, match="above the camera"):
         BeaconLocator(camera=camera, geometry=geometry, ceiling_height=0.05)
 
 
