@@ -22,7 +22,11 @@ on ``observer/{id}/track/{robot}``; robots' odometry fused into the heading; a l
 and ``observer/{id}/status``.
 
     swarm observer run --id o1 --keys KEYS.yaml --homography H.yaml [--camera sim|0|clip.mp4]
-                       [--colours COLOURS.yaml] [--connect ENDPOINT]
+                       [--colours COLOURS.yaml] [--http 127.0.0.1:8080] [--connect ENDPOINT]
+
+With --http: a web page with the live video augmented with what each robot publishes (viz
+layers, symbols, logs), class toggles, click a robot to stop or resume it, drag from a robot to
+a floor point to send it a waypoint in its own frame.
 """
 
 from __future__ import annotations
@@ -82,6 +86,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     run.add_argument("--camera", default="sim",
                      help="sim (the simulator's overhead camera, default), a device index, a video file or URL")
     run.add_argument("--colours", "--colors", metavar="COLOURS.yaml", help="a trained colour classifier")
+    run.add_argument("--http", metavar="HOST:PORT",
+                     help="serve the augmented live view and commands on this address (e.g. 127.0.0.1:8080)")
     run.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(run)
     run.set_defaults(_observer_main=_run)
@@ -116,9 +122,18 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     with open_session(zopts, "observer") as session:
         kx = Keys(zopts.prefix)
         camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
+        web = None
+        if args.http:
+            from observer.web import ObserverWeb, parse_http_address
+
+            host, port = parse_http_address(args.http)
+            web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
+                              host=host, port=port, bad_input=bad, log=log)
+            web.start()
+            log.info("observer %s: live view on %s", args.id, web.url)
         daemon = ObserverDaemon(session=session, config=config, camera=camera,
                                 observer=Observer(keys=keys, H_image_to_world=H, colours=colours),
-                                keys=kx, bad_input=bad, log=log)
+                                keys=kx, bad_input=bad, log=log, web=web)
         try:
             daemon.start()
             log.info("observer %s running: %d keys, camera %s", args.id, len(keys), args.camera)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import zenoh
 
 from observer.observer import Observer, TrackReport
+from observer.web import ObserverWeb
 from robot.sim_hardware import ZenohCamera
 from swarm.errors import KeyExprError, SchemaError
 from swarm.keys import Keys
@@ -46,7 +47,9 @@ class SimOverheadCamera(ZenohCamera):
 
 class ObserverDaemon:
     def __init__(self, *, session: zenoh.Session, config: ObserverConfig, camera: SimOverheadCamera,
-                 observer: Observer, keys: Keys, bad_input: BadInput, log: logging.Logger) -> None:
+                 observer: Observer, keys: Keys, bad_input: BadInput, log: logging.Logger,
+                 web: ObserverWeb | None = None) -> None:
+        self.web = web
         self.session = session
         self.config = config
         self.camera = camera
@@ -68,6 +71,8 @@ class ObserverDaemon:
         self._declared.append(self.session.liveliness().declare_token(k.alive("observer", oid)))
 
     def close(self) -> None:
+        if self.web is not None:
+            self.web.close()
         for entity in reversed(self._declared):
             entity.undeclare()
         self._declared.clear()
@@ -98,6 +103,8 @@ class ObserverDaemon:
             return []
         self.counters["frames"] += 1
         reports = self.observer.process(frame.image, frame.t_ns * 1e-9)
+        if self.web is not None:
+            self.web.on_frame(frame.image, reports)
         for r in reports:
             if r.id is None:
                 continue

@@ -44,6 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--motors", choices=["serial", "zenoh"], default="serial",
                    help="serial (default): each robot drives its simulated motor controller through the serial "
                         "protocol on socket://127.0.0.1:PORT, as a real robot would; zenoh: sim/wheels keys")
+    p.add_argument("--http", default="127.0.0.1:8080", metavar="HOST:PORT",
+                   help="the observer's live web page (default: 127.0.0.1:8080; 'off' for none)")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -102,8 +104,9 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
                                  *sim_extra, *args.sim_arg], stop_wave=1))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zenoh]))
     if not args.no_observer:
+        http = [] if args.http == "off" else ["--http", args.http]
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
-                                             "--homography", str(h_path), *zenoh]))
+                                             "--homography", str(h_path), *http, *zenoh]))
     for i in range(1, args.robots + 1):
         motors = ["--motors", f"socket://127.0.0.1:{ports[i - 1]}"] if ports else []
         out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh, *motors,
@@ -145,6 +148,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             sup.start(child)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
+        page = "(off)" if args.http == "off" or args.no_observer else f"http://{args.http}/"
         names = ", ".join(c.spec.name for c in sup.children)
         print(f"""swarm up: {len(sup.children)} daemons running ({names})
   logs:   {log_dir}
@@ -152,6 +156,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
           swarm get {p}/state {zflags}
           swarm echo '{p}/robot/*/pose/global' {zflags}
           swarm send r1 stop {zflags}
+  page:   {page}   (the observer's live view)
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
                 get --decoder json -s '{p}/state?format=json'
   stop:   Ctrl-C""", flush=True)

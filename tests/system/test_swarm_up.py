@@ -15,9 +15,12 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 import zenoh
 
@@ -57,8 +60,10 @@ def pid_alive(pid: int) -> bool:
 def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[SwarmProcess, str, zenoh.Session]]:
     tmp = tmp_path_factory.mktemp("up")
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    up = SwarmProcess(["up", "--listen", endpoint, "--log-dir", str(tmp / "logs")], tmp / "up.log")
+    http = f"127.0.0.1:{free_port()}"
+    up = SwarmProcess(["up", "--listen", endpoint, "--log-dir", str(tmp / "logs"), "--http", http], tmp / "up.log")
     session = open_client(endpoint)
+    up.http = http  # type: ignore[attr-defined]
     try:
         yield up, endpoint, session
     finally:
@@ -170,6 +175,27 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
     assert len(errors) >= 150
     assert sorted(errors)[len(errors) // 2] < 0.01  # median under 1 cm
     assert max(errors) < 0.05
+
+
+def test_observer_page_serves_live_video(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """The observer's page in `swarm up`: HTML, then a fresh augmented JPEG, and robots in its state."""
+    up, _, _ = swarm
+    base = f"http://{up.http}"  # type: ignore[attr-defined]
+
+    def fetch(path: str) -> bytes:
+        try:
+            with urllib.request.urlopen(base + path, timeout=3) as r:
+                return bytes(r.read())
+        except OSError:
+            return b""
+
+    assert b"<html" in wait_until(lambda: fetch("/"), 20.0, "the observer's page").lower()
+    state = wait_until(lambda: (lambda d: d if len(d.get("robots", [])) == 4 else None)(
+        json.loads(fetch("/state.json") or b"{}")), 20.0, "four robots on the page")
+    assert {r["id"] for r in state["robots"]} == set(ROBOTS)
+    jpeg = wait_until(lambda: fetch("/frame.jpg"), 10.0, "a frame")
+    image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+    assert image is not None and image.shape == (480, 640, 3)
 
 
 def test_zenoh_cli_get_from_readme(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:

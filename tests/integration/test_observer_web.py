@@ -1,0 +1,182 @@
+"""ObserverWeb in-process on a real zenoh session through a real router: the page, the MJPEG stream,
+live class toggles, and stop / resume / waypoint commands received by a probe subscriber.
+
+No browser here: HTTP through urllib, the page only checked to be served."""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import urllib.error
+import urllib.request
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+import zenoh
+
+from observer.homography import calibrate_homography
+from observer.observer import TrackReport
+from observer.overlay import world_to_image, world_to_robot
+from observer.web import ObserverWeb
+from swarm.keys import Keys
+from swarm.messages import Command, Log, Viz, VizItem
+from swarm.runtime import msgpack_publisher
+from swarm.schema import decode, encode
+from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+
+H = calibrate_homography([[0.0, 0.0], [639.0, 0.0], [639.0, 479.0], [0.0, 479.0]],
+                         [[-0.4, 2.6], [2.4, 2.5], [2.0, 0.1], [0.0, 0.0]])
+POSE = (1.0, 1.2, math.pi / 2)
+TIMEOUT = 5.0
+
+
+def report(rid: str, x: float, y: float, theta: float | None, t: float = 100.0) -> TrackReport:
+    u, v = world_to_image(H, [[x, y]])[0]
+    return TrackReport(id=rid, u=float(u), v=float(v), x=x, y=y, theta=theta, identified=True, track=1, t=t,
+                       vx=0.0, vy=0.0, colour="blue", expected="blue", corr=1.0, bgr=(200.0, 50.0, 50.0))
+
+
+def frame() -> np.ndarray:
+    img = np.full((480, 640, 3), 60, np.uint8)
+    cv2.rectangle(img, (100, 100), (300, 200), (90, 90, 90), -1)
+    return img
+
+
+@pytest.fixture
+def rig(spawn: Callable[..., SwarmProcess]) -> Iterator[tuple[ObserverWeb, zenoh.Session, Keys]]:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session, probe = open_client(endpoint), open_client(endpoint)
+    keys = Keys("swarm")
+    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=free_port())
+    web.start()
+    try:
+        yield web, probe, keys
+    finally:
+        web.close()
+        probe.close()
+        session.close()
+
+
+def get(web: ObserverWeb, path: str) -> bytes:
+    with urllib.request.urlopen(web.url + path.lstrip("/"), timeout=TIMEOUT) as res:
+        return bytes(res.read())
+
+
+def post(web: ObserverWeb, path: str, body: dict[str, Any]) -> tuple[int, dict[str, Any]]:
+    req = urllib.request.Request(web.url + path.lstrip("/"), data=json.dumps(body).encode(), method="POST",
+                                 headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=TIMEOUT) as res:
+            return res.status, json.loads(res.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+def read_part(stream: Any) -> bytes:
+    """One part of the multipart stream: boundary line, headers, blank line, then Content-Length bytes."""
+    line = stream.readline()
+    while line in (b"\r\n", b"\n"):
+        line = stream.readline()
+    assert line.startswith(b"--frame"), line
+    length = None
+    while True:
+        line = stream.readline()
+        if line in (b"\r\n", b"\n", b""):
+            break
+        name, _, value = line.decode().partition(":")
+        if name.strip().lower() == "content-length":
+            length = int(value)
+    assert length is not None
+    return bytes(stream.read(length))
+
+
+def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session, Keys]) -> None:
+    web, probe, keys = rig
+    reports = [report("r1", *POSE), report("r2", 0.5, 0.6, None)]
+
+    # a robot publishes a layer, a log line; the web side stores them
+    viz_pub = msgpack_publisher(probe, keys.robot_viz("r1", "plan"))
+    log_pub = msgpack_publisher(probe, keys.robot_log("r1"))
+    bad_pub = msgpack_publisher(probe, keys.robot_viz("r1", "junk"))
+    plan = Viz(t=1, frame="robot", items=[VizItem(wkt="LINESTRING (0 0, 0.6 0.3)", style={"width": 4},
+                                                  label="plan")])
+    wait_until(lambda: (viz_pub.put(encode(plan)), "plan" in web.state()["classes"])[1], TIMEOUT, "the viz layer")
+    wait_until(lambda: (log_pub.put(encode(Log(t=2, text="hello"))), web._logs.get("r1"))[1], TIMEOUT, "the log")
+    wait_until(lambda: (bad_pub.put(b"\x93not a map"), web.bad.total > 0)[1], TIMEOUT, "bad input counted")
+
+    # the page
+    page = get(web, "/").decode()
+    assert "<img" in page and "stream.mjpg" in page and "waypoint" in page
+
+    # the stream: two JPEG parts, the second after a new frame
+    web.on_frame(frame(), reports)
+    with urllib.request.urlopen(web.url + "stream.mjpg", timeout=TIMEOUT) as stream:
+        assert stream.headers["Content-Type"].startswith("multipart/x-mixed-replace")
+        first = read_part(stream)
+        web.on_frame(frame(), reports)
+        second = read_part(stream)
+    for jpeg in (first, second):
+        img = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+        assert img is not None and img.shape == (480, 640, 3)
+
+    # state
+    state = json.loads(get(web, "/state.json"))
+    assert [r["id"] for r in state["robots"]] == ["r1", "r2"]
+    assert state["robots"][0]["log"][-1]["text"] == "hello"
+    assert state["classes"]["plan"]["visible"] is True and (state["width"], state["height"]) == (640, 480)
+
+    # toggling the class changes the next frame
+    web.on_frame(frame(), reports)
+    shown = get(web, "/frame.jpg")
+    status, doc = post(web, "/classes", {"layer": "plan", "visible": False})
+    assert status == 200 and doc["visible"] is False
+    web.on_frame(frame(), reports)
+    hidden = get(web, "/frame.jpg")
+    assert hidden != shown
+    assert json.loads(get(web, "/state.json"))["classes"]["plan"]["visible"] is False
+    assert post(web, "/classes", {"layer": "plan", "alpha": 3})[0] == 400
+
+    # commands: a probe subscriber on r1's cmd key receives them
+    got: list[Command] = []
+    lock = threading.Lock()
+
+    def on_cmd(sample: zenoh.Sample) -> None:
+        with lock:
+            got.append(decode(Command, sample.payload.to_bytes(), str(sample.key_expr)))
+
+    sub = probe.declare_subscriber(keys.robot_cmd("r1"), on_cmd)
+    try:
+        # the subscription reaches the router asynchronously: resend until one arrives
+        wait_until(lambda: post(web, "/command", {"id": "r1", "kind": "stop"})[1]["ok"] and got, TIMEOUT,
+                   "a stop command")
+        assert got[0].kind == "stop"
+        status, doc = post(web, "/command", {"id": "r1", "kind": "resume"})
+        assert status == 200 and doc == {"ok": True, "id": "r1", "kind": "resume"}
+        wait_until(lambda: any(c.kind == "resume" for c in got), TIMEOUT, "a resume command")
+
+        # waypoint: drag to the pixel of world (0.5, 1.7); r1 at (1.0, 1.2) facing +y
+        target = (0.5, 1.7)
+        u, v = world_to_image(H, [target])[0]
+        status, ack = post(web, "/waypoint", {"id": "r1", "u": float(u), "v": float(v)})
+        assert status == 200 and ack["ok"] and ack["frame"] == "robot"
+        expected = world_to_robot([target], POSE)[0]  # forward 0.5, left 0.5
+        assert np.allclose(expected, [0.5, 0.5])
+        assert abs(ack["x"] - expected[0]) < 1e-6 and abs(ack["y"] - expected[1]) < 1e-6
+        wp = wait_until(lambda: next((c for c in got if c.kind == "waypoint"), None), TIMEOUT, "a waypoint")
+        assert wp is not None and wp.frame == "robot" and wp.x is not None and wp.y is not None
+        assert abs(wp.x - expected[0]) < 1e-6 and abs(wp.y - expected[1]) < 1e-6
+        assert wp.t == int(100.0 * 1e9)  # the capture time of the pose it is relative to
+    finally:
+        sub.undeclare()
+
+    # refusals
+    assert post(web, "/waypoint", {"id": "r2", "u": 10.0, "v": 10.0})[0] == 409  # no heading yet
+    assert post(web, "/waypoint", {"id": "r9", "u": 10.0, "v": 10.0})[0] == 409  # not tracked
+    assert post(web, "/command", {"id": "r1", "kind": "dance"})[0] == 400
+    assert post(web, "/command", {"id": "../x", "kind": "stop"})[0] == 400
+    assert post(web, "/nowhere", {})[0] == 404
