@@ -190,10 +190,12 @@ def test_corrupted_and_garbage_bytes_both_ways(fake: PtyController, drivers: lis
     fake.corrupt_replies = 4
     fake.corrupt_requests = 5
     fake.garbage_every = 3
-    d = driver(drivers, fake.path, command_timeout=10.0)
+    # status asked often, at a period unlike the corruption's: a periodic corruption of every 4th
+    # reply must not keep hitting the status replies that carry the controller's own counts
+    d = driver(drivers, fake.path, command_timeout=10.0, status_period=0.13)
     d.set_wheel_speeds(0.05, 0.05)
     wait_until(lambda: (r := d.read_encoders()) is not None and r.left > 0.02, 5.0, "encoders despite the noise")
-    wait_until(lambda: d.counters().get("device_crc_errors", 0) > 0, 5.0, "the controller's own CRC count")
+    wait_until(lambda: d.counters().get("device_crc_errors", 0) > 0, 10.0, "the controller's own CRC count")
     c = d.counters()
     rejected = sum(c[f"rx_{k}"] for k in ("crc", "partial", "bad_length", "bad_version", "unknown_type"))
     assert rejected > 0 and c["rx_garbage_bytes"] > 0
