@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: up test lint venv clean
+.PHONY: up test lint venv clean browser
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -22,7 +22,13 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check swarm robot navigator observer tests bench
 	$(VENV)/bin/mypy
 
-test: lint
+# Debian's chromium for the browser test (installed where we may; the test says so if it is missing)
+browser:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+		|| echo "chromium not installed: the browser test will be skipped"; }
+
+test: lint browser
 	$(VENV)/bin/pytest -q $(ARGS)
 
 clean:

@@ -1,0 +1,218 @@
+"""The observer's page in a real headless browser (Debian's chromium, driven by Playwright) against a
+running `swarm up`: the video updates, a class toggle changes the picture, a click stops a robot (its
+sim truth stops moving), a drag sends a waypoint it drives to (sim truth within 5 cm)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import threading
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+import zenoh
+
+from observer.homography import apply_homography, load_homography
+from swarm.geometry import Pose2
+from swarm.keys import Keys
+from swarm.messages import Truth
+from swarm.schema import decode
+from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+
+pytestmark = pytest.mark.system
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync"]
+KEYS = Keys()
+
+if CHROMIUM is None:
+    if os.environ.get("CI"):
+        raise RuntimeError("chromium is not installed: .ci/run installs Debian's chromium")
+    pytest.skip("chromium is not installed (make test installs it where it can)", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
+    tmp = tmp_path_factory.mktemp("page")
+    endpoint, http = f"tcp/127.0.0.1:{free_port()}", f"127.0.0.1:{free_port()}"
+    up = SwarmProcess(["up", "--listen", endpoint, "--http", http, "--log-dir", str(tmp / "logs"), "--quiet"],
+                      tmp / "up.log")
+    session = open_client(endpoint)
+    try:
+        yield {"up": up, "session": session, "base": f"http://{http}", "endpoint": endpoint, "logs": tmp / "logs"}
+    finally:
+        session.close()
+        up.stop()
+        print(up.output()[-3000:])
+
+
+@pytest.fixture(scope="module")
+def page(swarm: dict[str, Any]) -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+        pg = browser.new_page(viewport={"width": 1400, "height": 900})
+        wait_until(lambda: fetch(swarm["base"] + "/"), 30.0, "the observer's page")
+        pg.goto(swarm["base"] + "/")
+        try:
+            yield pg
+        finally:
+            browser.close()
+
+
+def fetch(url: str) -> bytes:
+    try:
+        with urllib.request.urlopen(url, timeout=3) as r:
+            return bytes(r.read())
+    except OSError:
+        return b""
+
+
+def robots(swarm: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    doc = json.loads(fetch(swarm["base"] + "/state.json") or b"{}")
+    return {r["id"]: r for r in doc.get("robots", [])}
+
+
+def page_point(page: Any, swarm: dict[str, Any], u: float, v: float) -> tuple[float, float]:
+    """Where image pixel (u, v) is on the page."""
+    box = page.locator("#ui").bounding_box()
+    width = json.loads(fetch(swarm["base"] + "/state.json"))["width"]
+    s = width / box["width"]
+    return box["x"] + u / s, box["y"] + v / s
+
+
+class Truths:
+    def __init__(self, session: zenoh.Session) -> None:
+        self.latest: dict[str, list[tuple[int, Pose2]]] = {}
+        self.lock = threading.Lock()
+        self.sub = session.declare_subscriber(KEYS.pattern("sim_truth"), self._on)
+
+    def _on(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        m = decode(Truth, sample.payload.to_bytes(), key)
+        with self.lock:
+            self.latest.setdefault(KEYS.parse(key).ids["robot"], []).append((m.t, Pose2(m.x, m.y, m.theta)))
+
+    def still_for(self, robot: str, seconds: float) -> bool:
+        with self.lock:
+            seq = self.latest.get(robot, [])
+            if not seq or seq[-1][0] - seq[0][0] < seconds * 1e9:
+                return False
+            window = [p for t, p in seq if t >= seq[-1][0] - seconds * 1e9]
+        return all(math.hypot(p.x - window[0].x, p.y - window[0].y) < 1e-6 for p in window)
+
+    def now(self, robot: str) -> Pose2 | None:
+        with self.lock:
+            seq = self.latest.get(robot, [])
+            return seq[-1][1] if seq else None
+
+
+def video_png(page: Any) -> bytes:
+    return bytes(page.locator("#video").screenshot())
+
+
+def test_video_updates(page: Any, swarm: dict[str, Any]) -> None:
+    wait_until(lambda: page.evaluate("document.getElementById('video').naturalWidth") > 0, 30.0, "the video")
+    first = video_png(page)
+    wait_until(lambda: video_png(page) != first, 10.0, "a newer video frame on the page")
+
+
+def red_pixels(jpeg: bytes) -> int:
+    img = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+    b, g, r = (img[:, :, i].astype(int) for i in range(3))
+    return int(np.count_nonzero((r > 180) & (g < 90) & (b < 90)))
+
+
+def test_toggling_a_class_changes_the_picture(page: Any, swarm: dict[str, Any]) -> None:
+    box = page.locator('[id="c_@axes"] input[type=checkbox]')
+    box.wait_for(timeout=20000)
+    assert red_pixels(fetch(swarm["base"] + "/frame.jpg")) > 50  # the world's red x axis is drawn
+    box.click()
+    wait_until(lambda: red_pixels(fetch(swarm["base"] + "/frame.jpg")) < 10, 10.0, "the axes gone from the video")
+    box.click()
+    wait_until(lambda: red_pixels(fetch(swarm["base"] + "/frame.jpg")) > 50, 10.0, "the axes back")
+
+
+def loneliest(swarm: dict[str, Any], exclude: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The tracked robot farthest (in pixels) from any other: a click on it cannot pick another."""
+    rs = [r for r in robots(swarm).values() if r["id"] not in exclude]
+    def gap(r: dict[str, Any]) -> float:
+        others = [math.hypot(r["u"] - o["u"], r["v"] - o["v"]) for o in robots(swarm).values() if o["id"] != r["id"]]
+        return min(others, default=1e9)
+    return max(rs, key=gap)
+
+
+def test_clicking_a_robot_stops_it(page: Any, swarm: dict[str, Any]) -> None:
+    truths = Truths(swarm["session"])
+    try:
+        wait_until(lambda: len(robots(swarm)) == 4, 30.0, "four robots tracked on the page")
+        target = loneliest(swarm)
+        rid = target["id"]
+        swarm["clicked"] = rid
+        wait_until(lambda: len(truths.latest.get(rid, [])) > 30 and not truths.still_for(rid, 0.3), 10.0,
+                   f"{rid} moving")
+        def hover() -> bool:  # hover the robot where it is now: its tooltip shows its recent messages
+            r = robots(swarm)[rid]
+            page.mouse.move(*page_point(page, swarm, r["u"], r["v"]))
+            tip = page.locator("#tip")
+            return tip.is_visible() and tip.inner_text().startswith(rid) and "behaviour" in tip.inner_text()
+
+        wait_until(hover, 20.0, f"{rid}'s tooltip with its log lines on hover", interval=0.1)
+        r = robots(swarm)[rid]
+        x, y = page_point(page, swarm, r["u"], r["v"])
+        page.mouse.move(x, y)
+        page.mouse.down()
+        page.mouse.up()
+        def acked() -> bool:
+            t = page.locator("#ack").inner_text()
+            return t.startswith("command") and f'"id": "{rid}"' in t and '"kind": "stop"' in t and '"ok": true' in t
+
+        try:
+            wait_until(acked, 5.0, "the stop acknowledged")
+        except BaseException:
+            print("ack:", page.locator("#ack").inner_text(), "robot:", r, "now:", robots(swarm).get(rid),
+                  "page:", page.evaluate("JSON.stringify(state.robots.map(r => [r.id, r.u, r.v]))"), (x, y))
+            raise
+        wait_until(lambda: truths.still_for(rid, 0.5), 5.0, f"{rid}'s sim truth to stop moving")
+    finally:
+        truths.sub.undeclare()
+
+
+def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[str, Any]) -> None:
+    truths = Truths(swarm["session"])
+    H = load_homography(Path(swarm["logs"]) / "homography.yaml")
+    try:
+        wait_until(lambda: len(robots(swarm)) == 4, 30.0, "four robots tracked on the page")
+        rid = loneliest(swarm, exclude=(swarm.get("clicked", ""),))["id"]
+        wait_until(lambda: (r := robots(swarm).get(rid)) is not None and r["theta"] is not None, 30.0,
+                   f"{rid} tracked with a heading")
+        r2 = robots(swarm)[rid]
+        target = np.array([1.5, 1.5])  # near the beacon, inside the localization area
+        if math.hypot(r2["x"] - target[0], r2["y"] - target[1]) < 0.15:
+            target = np.array([1.5, 1.2])
+        u, v = apply_homography(np.linalg.inv(H), target[None, :])[0]
+        x0, y0 = page_point(page, swarm, r2["u"], r2["v"])
+        x1, y1 = page_point(page, swarm, float(u), float(v))
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        page.mouse.move((x0 + x1) / 2, (y0 + y1) / 2, steps=5)
+        page.mouse.move(x1, y1, steps=5)
+        page.mouse.up()
+        wait_until(lambda: page.locator("#ack").inner_text().startswith("waypoint"), 5.0, "the waypoint acknowledged")
+        assert '"ok": true' in page.locator("#ack").inner_text(), page.locator("#ack").inner_text()
+
+        def arrived() -> bool:
+            p = truths.now(rid)
+            return p is not None and math.hypot(p.x - target[0], p.y - target[1]) < 0.05 and truths.still_for(rid, 0.5)
+
+        wait_until(arrived, 45.0, f"{rid} at the dragged-to point (sim truth within 5 cm)")
+    finally:
+        truths.sub.undeclare()
