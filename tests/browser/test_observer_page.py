@@ -191,13 +191,23 @@ def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[st
     H = load_homography(Path(swarm["logs"]) / "homography.yaml")
     try:
         wait_until(lambda: len(robots(swarm)) == 4, 30.0, "four robots tracked on the page")
-        rid = loneliest(swarm, exclude=(swarm.get("clicked", ""),))["id"]
-        wait_until(lambda: (r := robots(swarm).get(rid)) is not None and r["theta"] is not None, 30.0,
-                   f"{rid} tracked with a heading")
+
+        def heading_settled(rid: str) -> bool:
+            # the observer's heading comes from visible motion: a drag while it is off would be
+            # turned by its error, so take a robot whose heading agrees with truth, as a user would
+            r, true = robots(swarm).get(rid), truths.now(rid)
+            return (r is not None and r["theta"] is not None and true is not None
+                    and abs(math.degrees(math.remainder(r["theta"] - true.theta, 2 * math.pi))) < 5.0)
+
+        candidates = [r for r in robots(swarm) if r != swarm.get("clicked")]
+        rid = wait_until(lambda: next((r for r in candidates if heading_settled(r)), None), 60.0,
+                         "a robot tracked with a heading within 5 deg")
         r2 = robots(swarm)[rid]
-        target = np.array([1.5, 1.5])  # near the beacon, inside the localization area
-        if math.hypot(r2["x"] - target[0], r2["y"] - target[1]) < 0.15:
-            target = np.array([1.5, 1.2])
+        # 0.3 m from the robot towards the beacon: inside the localization area, and near enough that
+        # a few degrees of the observer's heading cost a centimetre or two
+        here, centre = np.array([r2["x"], r2["y"]]), np.array([1.5, 1.5])
+        towards = centre - here
+        target = here + 0.3 * towards / max(float(np.linalg.norm(towards)), 1e-9)
         u, v = apply_homography(np.linalg.inv(H), target[None, :])[0]
         x0, y0 = page_point(page, swarm, r2["u"], r2["v"])
         x1, y1 = page_point(page, swarm, float(u), float(v))

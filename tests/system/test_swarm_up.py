@@ -92,43 +92,60 @@ def test_state_lists_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session])
     assert 0.0 <= entry["age"] < 1.0  # served with its age, and fresh
 
 
-def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
-    _, _, session = swarm
-    truth: dict[str, dict[int, Pose2]] = {r: {} for r in ROBOTS}
-    poses: list[tuple[str, PoseGlobal]] = []
-    lock = threading.Lock()
+class TruthTable:
+    """Every robot's sim truth by time, recorded as it comes; ``at`` interpolates between samples."""
 
-    def on_truth(sample: zenoh.Sample) -> None:
+    def __init__(self, session: zenoh.Session) -> None:
+        self.by_robot: dict[str, dict[int, Pose2]] = {r: {} for r in ROBOTS}
+        self.lock = threading.Lock()
+        self.sub = session.declare_subscriber(KEYS.pattern("sim_truth"), self._on)
+
+    def _on(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         msg = decode(Truth, sample.payload.to_bytes(), key)
-        with lock:
-            truth[KEYS.parse(key).ids["robot"]][msg.t] = Pose2(msg.x, msg.y, msg.theta)
+        with self.lock:
+            self.by_robot[KEYS.parse(key).ids["robot"]][msg.t] = Pose2(msg.x, msg.y, msg.theta)
+
+    def at(self, robot: str, t: int) -> Pose2 | None:
+        with self.lock:
+            samples = self.by_robot[robot]
+            if t in samples:
+                return samples[t]
+            times = sorted(samples)
+        before = [s for s in times if s < t]
+        after = [s for s in times if s > t]
+        if not before or not after:
+            return None
+        t0, t1 = before[-1], after[0]
+        return interpolate_pose(samples[t0], t0, samples[t1], t1, t)
+
+    def close(self) -> None:
+        self.sub.undeclare()
+
+
+def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    _, _, session = swarm
+    truth = TruthTable(session)
+    poses: list[tuple[str, PoseGlobal]] = []
+    lock = threading.Lock()
 
     def on_pose(sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         with lock:
             poses.append((KEYS.parse(key).ids["robot"], decode(PoseGlobal, sample.payload.to_bytes(), key)))
 
-    subs = [session.declare_subscriber(KEYS.pattern("sim_truth"), on_truth),
-            session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)]
+    sub = session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)
     try:
         wait_until(lambda: len({r for r, _ in poses}) == 4 and len(poses) >= 120, 30.0, "120 global poses")
     finally:
-        for s in subs:
-            s.undeclare()
+        sub.undeclare()
+        truth.close()
     checked = 0
     with lock:
         for robot, pose in poses:
-            times = sorted(truth[robot])
-            if pose.t in truth[robot]:
-                true = truth[robot][pose.t]
-            else:  # between two truth samples: interpolate
-                after = [t for t in times if t > pose.t]
-                before = [t for t in times if t < pose.t]
-                if not after or not before:
-                    continue
-                t0, t1 = before[-1], after[0]
-                true = interpolate_pose(truth[robot][t0], t0, truth[robot][t1], t1, pose.t)
+            true = truth.at(robot, pose.t)
+            if true is None:
+                continue
             err = math.hypot(pose.x - true.x, pose.y - true.y)
             assert err < 0.05, f"{robot} at t={pose.t}: position error {err:.3f} m"
             assert abs(math.degrees(angle_diff(pose.theta, true.theta))) < 2.0, f"{robot}: heading error"
@@ -139,39 +156,28 @@ def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Sess
 def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     """The observer names every robot by its LED code alone and its world position matches truth."""
     _, _, session = swarm
-    truth: dict[str, dict[int, Pose2]] = {r: {} for r in ROBOTS}
+    truth = TruthTable(session)
     tracks: list[tuple[str, Track]] = []
     lock = threading.Lock()
-
-    def on_truth(sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        msg = decode(Truth, sample.payload.to_bytes(), key)
-        with lock:
-            truth[KEYS.parse(key).ids["robot"]][msg.t] = Pose2(msg.x, msg.y, msg.theta)
 
     def on_track(sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         with lock:
             tracks.append((KEYS.parse(key).ids["robot"], decode(Track, sample.payload.to_bytes(), key)))
 
-    subs = [session.declare_subscriber(KEYS.pattern("sim_truth"), on_truth),
-            session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)]
+    sub = session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)
     try:
         wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 200, 40.0,
                    "tracks of every robot from the observer")
     finally:
-        for sub in subs:
-            sub.undeclare()
+        sub.undeclare()
+        truth.close()
     errors = []
     with lock:
         for robot, track in tracks:
-            times = sorted(truth[robot])
-            before = [t for t in times if t <= track.t]
-            after = [t for t in times if t >= track.t]
-            if not before or not after:
-                continue
-            true = interpolate_pose(truth[robot][before[-1]], before[-1], truth[robot][after[0]], after[0], track.t)
-            errors.append(math.hypot(track.x - true.x, track.y - true.y))
+            true = truth.at(robot, track.t)
+            if true is not None:
+                errors.append(math.hypot(track.x - true.x, track.y - true.y))
     assert len(errors) >= 150
     assert sorted(errors)[len(errors) // 2] < 0.01  # median under 1 cm
     assert max(errors) < 0.05
