@@ -207,13 +207,19 @@ class _Canvas:
         return img
 
     def finish(self) -> U8Image:
+        """Blend each group onto the frame where it was drawn on, within its bounding box only."""
         base = self.out
+        height, width = base.shape[:2]
         for a, img in sorted(self._groups.items()):
-            diff = np.any(img != self.orig, axis=2)
-            if diff.any():
-                w = a / 20.0
-                blended = cv2.addWeighted(img, w, base, 1.0 - w, 0.0)
-                base[diff] = blended[diff]
+            diff = cv2.absdiff(img, self.orig)
+            x, y, w3, h = cv2.boundingRect(diff.reshape(height, width * 3))  # over bytes: 3 per pixel
+            if w3 == 0 or h == 0:
+                continue
+            box = (slice(y, y + h), slice(x // 3, (x + w3 + 2) // 3))
+            drawn = cv2.transform(diff[box], np.ones((1, 3))) > 0  # any channel changed (saturating sum)
+            w = a / 20.0
+            blended = cv2.addWeighted(img[box], w, base[box], 1.0 - w, 0.0)
+            np.copyto(base[box], blended, where=drawn[:, :, None])
         return base
 
 
@@ -223,8 +229,7 @@ def _fixed(points: FloatArray) -> npt.NDArray[np.int32]:
 
 def _text(img: U8Image, text: str, org: tuple[float, float], colour: BGR, scale: float = 0.42) -> None:
     p = (round(org[0]), round(org[1]))
-    for dx, dy in ((1, 1), (-1, -1), (1, -1), (-1, 1)):  # a dark rim (a thicker pass would widen the glyphs)
-        cv2.putText(img, text, (p[0] + dx, p[1] + dy), FONT, scale, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(img, text, p, FONT, scale, (0, 0, 0), 3, cv2.LINE_AA)  # a dark rim: readable on any floor
     cv2.putText(img, text, p, FONT, scale, colour, 1, cv2.LINE_AA)
 
 
