@@ -10,7 +10,9 @@ H_image_to_world. A robot appears from the frame in which it is identified on; a
 light never appears. Frame i is taken at i / fps seconds, fps from the video (or --fps).
 At the end, one summary line on stderr: frames, fps processed (decoding included), robots
 identified. A progress bar is shown on stderr when it is a terminal. --annotated also writes
-the video with every tracked light drawn (identified ones with their id).
+the augmented video: the observer's overlay (each robot's id label, its heading once known, its
+track history, the world frame's axes through the inverse of H) and a grey ring on every light
+not identified (yet).
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys (conventions.md)")
     p.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML (conventions.md)")
     p.add_argument("--out", required=True, metavar="TRACKS.jsonl", help="where to write the tracks, one JSON line each")
-    p.add_argument("--annotated", metavar="OUT.mp4", help="also write the video with the tracks drawn (mp4v)")
+    p.add_argument("--annotated", metavar="OUT.mp4",
+                   help="also write the augmented video: ids, headings, track history, world axes (mp4v)")
     p.add_argument("--colours", "--colors", metavar="COLOURS.yaml",
                    help="colour classifier from `swarm observer calibrate-colors` (default: blue when B > G)")
     p.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing or wrong")
@@ -80,25 +83,43 @@ def open_video(path: str) -> tuple[object, float, int, tuple[int, int]]:
     return cap, float(cap.get(cv2.CAP_PROP_FPS) or 0.0), int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0), (width, height)
 
 
-def draw(frame: npt.NDArray[np.uint8], reports: list[TrackReport]) -> None:
-    """Draw the tracks of one frame in place: identified lights circled with their id, others dotted."""
-    import cv2
+class Annotator:
+    """Draws each frame of ``--annotated``: the observer's overlay (id labels, headings, the world
+    frame's axes, each robot's track history) plus a grey ring on every unidentified light."""
 
-    for r in reports:
-        centre = (round(r.u), round(r.v))
-        if r.identified:
-            cv2.circle(frame, centre, 9, (0, 255, 255), 1, cv2.LINE_AA)
-            cv2.putText(frame, str(r.id), (centre[0] + 8, centre[1] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
-                        (0, 255, 255), 1, cv2.LINE_AA)
-        else:
-            cv2.circle(frame, centre, 6, (128, 128, 128), 1, cv2.LINE_AA)
+    def __init__(self, H_image_to_world: npt.ArrayLike, history_length: int = 60) -> None:
+        from collections import deque
+
+        from observer.overlay import OverlaySettings
+
+        self.H = H_image_to_world
+        self.settings = OverlaySettings(history_length=history_length)
+        self._history: dict[str, deque[tuple[float, float]]] = {}
+        self._deque = deque
+
+    def __call__(self, frame: npt.NDArray[np.uint8], reports: list[TrackReport]) -> npt.NDArray[np.uint8]:
+        import cv2
+
+        from observer.overlay import draw_overlay
+
+        for r in reports:
+            if r.id is not None:
+                self._history.setdefault(r.id, self._deque(maxlen=self.settings.history_length)).append((r.u, r.v))
+        shown = [r for r in reports if r.id is not None]
+        out = draw_overlay(frame, H_image_to_world=self.H, robots=shown, settings=self.settings,
+                           history={rid: list(h) for rid, h in self._history.items()})
+        for r in reports:
+            if r.id is None:
+                cv2.circle(out, (round(r.u), round(r.v)), 6, (128, 128, 128), 1, cv2.LINE_AA)
+        return out
 
 
 def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, stop: threading.Event | None = None,
-                  progress: Progress | None = None, annotated: object | None = None) -> ObserveSummary:
+                  progress: Progress | None = None, annotated: object | None = None,
+                  annotate: Annotator | None = None) -> ObserveSummary:
     """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
 
-    ``annotated``: an opened cv2.VideoWriter that gets every frame with its tracks drawn.
+    ``annotated``: an opened cv2.VideoWriter that gets every frame as drawn by ``annotate``.
     The summary's ``seconds`` include decoding, tracking and writing.
     """
     summary = ObserveSummary()
@@ -117,8 +138,8 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
                 summary.lines += 1
                 summary.identified.add(str(r.id))
         if annotated is not None:
-            draw(frame, reports)
-            annotated.write(frame)  # type: ignore[attr-defined]
+            drawn = annotate(frame, reports) if annotate is not None else frame
+            annotated.write(drawn)  # type: ignore[attr-defined]
         frame_no += 1
         if progress is not None:
             progress.step()
@@ -162,7 +183,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
                     raise ConfigError(f"{args.annotated}: cannot write an mp4v video there")
             observer = Observer(keys=keys, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps))
             progress = Progress(count, "observe")
-            summary = observe_video(cap, observer, out, fps=fps, stop=stop, progress=progress, annotated=writer)
+            summary = observe_video(cap, observer, out, fps=fps, stop=stop, progress=progress, annotated=writer,
+                                    annotate=Annotator(H) if writer is not None else None)
             progress.close()
         finally:
             out.close()

@@ -91,7 +91,30 @@ def test_annotated_video_and_trained_colours(scene: tuple[Path, Clip]) -> None:
     assert "6 of 6 robots identified" in result.stderr
     cap = cv2.VideoCapture(str(folder / "ann.mp4"))
     assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == FRAMES
+    frames = [cap.read()[1] for _ in range(FRAMES)]
     cap.release()
+    src = cv2.VideoCapture(video(folder))
+    plain = [src.read()[1] for _ in range(FRAMES)]
+    src.release()
+    # the overlay is drawn where it belongs: around each identified robot (its id label and ring),
+    # not far from every robot; and the world origin's axes
+    last = FRAMES - 1
+    tracks = [json.loads(line) for line in (folder / "tracks2.jsonl").read_text().splitlines()]
+    at_last = [d for d in tracks if d["frame"] == last]
+    assert len(at_last) >= 5
+    diff = cv2.absdiff(frames[last], plain[last]).max(axis=2) > 60
+    for d in at_last:
+        u, v = round(d["u"]), round(d["v"])
+        assert diff[max(0, v - 30):v + 30, max(0, u - 30):u + 40].sum() > 20, d["id"]
+    H = load_homography(folder / "H.yaml")
+    ou, ov = (round(c) for c in apply_homography(np.linalg.inv(H), np.array([[0.0, 0.0]]))[0])
+    if 0 <= ou < diff.shape[1] and 0 <= ov < diff.shape[0]:
+        assert diff[max(0, ov - 15):ov + 15, max(0, ou - 15):ou + 15].sum() > 10
+    near = np.zeros_like(diff)
+    for d in at_last:
+        cv2.circle(near.view(np.uint8), (round(d["u"]), round(d["v"])), 120, 1, -1)
+    cv2.circle(near.view(np.uint8), (ou, ov), 200, 1, -1)
+    assert diff[~near].mean() < 0.01  # away from robots and axes the video is the input's
 
 
 def test_clear_errors(scene: tuple[Path, Clip], tmp_path: Path) -> None:
