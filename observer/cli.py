@@ -26,7 +26,9 @@ and ``observer/{id}/status``.
 
 With --http: a web page with the live video augmented with what each robot publishes (viz
 layers, symbols, logs), class toggles, click a robot to stop or resume it, drag from a robot to
-a floor point to send it a waypoint in its own frame.
+a floor point to send it a waypoint in its own frame, and H_image_to_world calibrated from points
+clicked in the page (or the world origin and +x axis set by a click and drag); a calibration is
+used at once and saved to the --homography file (the previous one kept as FILE.bak).
 """
 
 from __future__ import annotations
@@ -123,16 +125,18 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
         kx = Keys(zopts.prefix)
         camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
         web = None
+        observer = Observer(keys=keys, H_image_to_world=H, colours=colours)
         if args.http:
             from observer.web import ObserverWeb, parse_http_address
 
             host, port = parse_http_address(args.http)
+            # a calibration clicked in the page is used at once and saved to the --homography file
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
-                              host=host, port=port, bad_input=bad, log=log)
+                              host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
+                              on_homography=observer.set_homography)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
-        daemon = ObserverDaemon(session=session, config=config, camera=camera,
-                                observer=Observer(keys=keys, H_image_to_world=H, colours=colours),
+        daemon = ObserverDaemon(session=session, config=config, camera=camera, observer=observer,
                                 keys=kx, bad_input=bad, log=log, web=web)
         try:
             daemon.start()

@@ -104,7 +104,7 @@ class ObserverDaemon:
         self.counters["frames"] += 1
         reports = self.observer.process(frame.image, frame.t_ns * 1e-9)
         if self.web is not None:
-            self.web.on_frame(frame.image, reports)
+            self.web.on_frame(frame.image, reports, frame.t_ns)
         for r in reports:
             if r.id is None:
                 continue

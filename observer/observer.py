@@ -133,6 +133,21 @@ class Observer:
         self._tracker = IdentityTracker(keys=self.keys, H_image_to_world=self.H, px_per_m=scale, params=tp)
         self._size = (width, height)
 
+    def set_homography(self, H_image_to_world: npt.ArrayLike) -> None:
+        """Use a new H_image_to_world from the next frame on (a recalibration, e.g. from the page).
+
+        Tracks live in pixels, so they and their identities carry over; world positions, the
+        image scale and the headings (which live in the world frame, now another one) are redone.
+        Safe to call from another thread than ``process``.
+        """
+        H = check_homography(H_image_to_world, "H_image_to_world")
+        with self._lock:
+            self.H = H
+            self._headings.clear()
+            if self._tracker is not None and self._size is not None:
+                width, height = self._size
+                self._tracker.set_homography(H, pixels_per_metre(H, (width / 2.0, height / 2.0)))
+
     def _gap(self, t: float) -> int:
         if self._last_t is None:
             self._last_t = t

@@ -179,6 +179,14 @@ class IdentityTracker:
             "releases": 0, "robots_lost": 0, "candidates_dropped": 0,
         }
 
+    def set_homography(self, H_image_to_world: npt.ArrayLike, px_per_m: float) -> None:
+        """A new H_image_to_world and image scale (recalibration); tracks, in pixels, carry over."""
+        if not px_per_m > 0:
+            raise ConfigError(f"px_per_m must be positive, got {px_per_m}")
+        self.H = np.asarray(H_image_to_world, dtype=np.float64)
+        self.px_per_m = px_per_m
+        self.q = (self.params.accel_sigma_mps2 * px_per_m) ** 2
+
     # --- the step -------------------------------------------------------------------------------
 
     def step(self, t: float, gap: int, uv: npt.ArrayLike, labels: npt.ArrayLike, bgr: npt.ArrayLike) -> None:

@@ -17,6 +17,16 @@ HTTP (loopback by default; ``port=0`` picks a free port, see ``web.port``):
 - ``POST /waypoint`` {id, u, v}: the pixel goes to the world through H, then into the robot's own
   frame through its tracked pose and heading; a Command waypoint (frame "robot") is published and
   the answer is the acknowledgement {ok, x, y, frame}.
+- ``POST /calibrate`` {points: [{u, v, x, y}, ...]}: H_image_to_world from N >= 4 clicked pixels
+  and the world points (m) the user typed for them; used at once (tracks and identities carry
+  over) and saved to the observer's homography file (the previous one kept as ``FILE.bak``).
+  Answer: {ok, points, rms_m, max_m, rms_px, H, saved}.
+- ``POST /adjust`` {origin: {u, v}, direction?: {u, v}}: the paper's click-and-drag adjustment: the
+  clicked floor point becomes the world origin and the drag direction the world +x axis (a rigid
+  change of the world frame). Answer and saving as for /calibrate.
+
+Each MJPEG part carries ``X-Frame-Time`` (capture time of the frame, ns since the epoch) so a
+client can measure the page's end-to-end video delay (bench/page_delay.py).
 
 Errors are JSON {ok: false, error} with status 400 (bad request), 404 (unknown path) or 409
 (the robot is not tracked, or has no heading yet).
@@ -26,10 +36,11 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -40,7 +51,14 @@ import numpy as np
 import numpy.typing as npt
 import zenoh
 
-from observer.homography import apply_homography, check_homography
+from observer.homography import (
+    adjust_world_frame,
+    apply_homography,
+    calibrate_homography,
+    check_homography,
+    dump_homography,
+    reprojection_errors,
+)
 from observer.observer import TrackReport
 from observer.overlay import OverlaySettings, class_names, draw_overlay, world_to_robot
 from swarm.errors import ConfigError, KeyExprError, SchemaError
@@ -52,6 +70,7 @@ from swarm.schema import decode, encode
 IDLE_AFTER_S = 3.0  # no viewer for this long: stop drawing the overlay (the poses are still kept)
 
 U8Image = npt.NDArray[np.uint8]
+FloatArray = npt.NDArray[np.float64]
 MAX_BODY = 64 * 1024
 LOG_LINES = 20
 BOUNDARY = "frame"
@@ -74,11 +93,14 @@ class ObserverWeb:
     def __init__(self, *, session: zenoh.Session, keys: Keys, observer_id: str, H_image_to_world: npt.ArrayLike,
                  host: str = "127.0.0.1", port: int = 8080, settings: OverlaySettings | None = None,
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
-                 jpeg_quality: int = 80) -> None:
+                 jpeg_quality: int = 80, homography_file: str | None = None,
+                 on_homography: Callable[[FloatArray], None] | None = None) -> None:
         self.session = session
         self.keys = keys
         self.observer_id = check_id(observer_id, "observer id")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
+        self.homography_file = homography_file  # where a calibration from the page is saved
+        self.on_homography = on_homography  # the tracker's setter: a calibration from the page is used at once
         self.host = host
         self._port = port
         self.settings = settings or OverlaySettings()
@@ -95,6 +117,7 @@ class ObserverWeb:
         self._jpeg: bytes | None = None
         self._last_view = 0.0  # when a page last asked for video: the overlay is drawn only while watched
         self._seq = 0
+        self._frame_t_ns = 0  # capture time of the latest JPEG's frame
         self._size = (0, 0)
         self._closing = False
         self._pubs: dict[str, zenoh.Publisher] = {}
@@ -102,7 +125,7 @@ class ObserverWeb:
         self._declared: list[zenoh.Subscriber[Any]] = []
         self._server: ThreadingHTTPServer | None = None
         self._thread: threading.Thread | None = None
-        self.counters = {"frames": 0, "commands": 0, "waypoints": 0}
+        self.counters = {"frames": 0, "commands": 0, "waypoints": 0, "calibrations": 0}
 
     # --- lifecycle ------------------------------------------------------------------------------
 
@@ -187,8 +210,11 @@ class ObserverWeb:
 
     # --- frames ---------------------------------------------------------------------------------
 
-    def on_frame(self, frame_bgr: U8Image, reports: Sequence[TrackReport]) -> None:
-        """Draw the overlay on this frame with these reports and keep it as the latest JPEG."""
+    def on_frame(self, frame_bgr: U8Image, reports: Sequence[TrackReport], t_ns: int | None = None) -> None:
+        """Draw the overlay on this frame with these reports and keep it as the latest JPEG.
+
+        ``t_ns``: the frame's capture time (ns since the epoch); default: now."""
+        t_ns = time.time_ns() if t_ns is None else t_ns
         with self._lock:
             for r in reports:
                 if r.id is None:
@@ -202,7 +228,9 @@ class ObserverWeb:
         if self._jpeg is not None and time.monotonic() - self._last_view > IDLE_AFTER_S:
             return  # nobody is watching: keep the poses, skip the drawing and the JPEG
         shown = [r for r in reports if r.id is not None]
-        out = draw_overlay(frame_bgr, H_image_to_world=self.H, robots=shown, viz=viz, symbols=symbols, logs=logs,
+        with self._lock:
+            H = self.H
+        out = draw_overlay(frame_bgr, H_image_to_world=H, robots=shown, viz=viz, symbols=symbols, logs=logs,
                            settings=self.settings, history=history)
         ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         if not ok:
@@ -210,22 +238,24 @@ class ObserverWeb:
             return
         with self._frame_cv:
             self._jpeg = buf.tobytes()
+            self._frame_t_ns = t_ns
             self._seq += 1
             self._size = (int(out.shape[1]), int(out.shape[0]))
             self.counters["frames"] += 1
             self._frame_cv.notify_all()
 
-    def latest_jpeg(self) -> tuple[int, bytes | None]:
+    def latest_jpeg(self) -> tuple[int, bytes | None, int]:
+        """(sequence number, JPEG or None, capture time in ns) of the latest augmented frame."""
         self._last_view = time.monotonic()
         with self._lock:
-            return self._seq, self._jpeg
+            return self._seq, self._jpeg, self._frame_t_ns
 
-    def wait_frame(self, after: int, timeout: float) -> tuple[int, bytes | None]:
+    def wait_frame(self, after: int, timeout: float) -> tuple[int, bytes | None, int]:
         """The first frame newer than sequence number ``after`` (or the latest, at timeout or close)."""
         self._last_view = time.monotonic()
         with self._frame_cv:
             self._frame_cv.wait_for(lambda: self._seq != after or self._closing, timeout)
-            return self._seq, self._jpeg
+            return self._seq, self._jpeg, self._frame_t_ns
 
     @property
     def closing(self) -> bool:
@@ -241,10 +271,11 @@ class ObserverWeb:
             names = class_names(self._viz, self._symbols)
             width, height = self._size
             frames = self.counters["frames"]
+            H = self.H
         styles = self.settings.snapshot()
         classes = {n: styles[n].as_map() if n in styles else self.settings.get(n).as_map() for n in names}
         return {"robots": robots, "classes": classes, "width": width, "height": height, "frames": frames,
-                "bad_input": self.bad.total}
+                "bad_input": self.bad.total, "H": H.tolist()}
 
     def set_class(self, body: dict[str, Any]) -> dict[str, Any]:
         layer = body.get("layer")
@@ -281,11 +312,12 @@ class ObserverWeb:
         u, v = _number(body, "u"), _number(body, "v")
         with self._lock:
             pose = self._poses.get(robot)
+            H = self.H
         if pose is None:
             raise LookupError(f"robot {robot} is not tracked")
         if pose.theta is None:
             raise LookupError(f"robot {robot} has no heading yet: move it a little first")
-        world = apply_homography(self.H, np.array([[u, v]]))
+        world = apply_homography(H, np.array([[u, v]]))
         if not np.all(np.isfinite(world)):
             raise ConfigError(f"pixel ({u}, {v}) is on the horizon of the floor plane")
         local = world_to_robot(world, (pose.x, pose.y, pose.theta))[0]
@@ -302,6 +334,68 @@ class ObserverWeb:
         self.log.info("sent waypoint (%.3f, %.3f) m in %s's frame", x, y, robot)
         return {"ok": True, "id": robot, "x": x, "y": y, "frame": "robot",
                 "world": [float(world[0, 0]), float(world[0, 1])]}
+
+
+    # --- H_image_to_world from the page ---------------------------------------------------------
+
+    def calibrate(self, body: dict[str, Any]) -> dict[str, Any]:
+        """H from >= 4 clicked pixels and their typed world points; used at once and saved."""
+        points = body.get("points")
+        if not isinstance(points, list) or not all(isinstance(p, dict) for p in points):
+            raise ConfigError("points must be a list of {u, v, x, y} (pixels and metres)")
+        if len(points) > 1000:
+            raise ConfigError(f"at most 1000 points, got {len(points)}")
+        img = np.array([[_number(p, "u"), _number(p, "v")] for p in points]).reshape(-1, 2)
+        wld = np.array([[_number(p, "x"), _number(p, "y")] for p in points]).reshape(-1, 2)
+        H = calibrate_homography(img, wld)
+        err_m = reprojection_errors(H, img, wld)
+        err_px = np.linalg.norm(apply_homography(np.linalg.inv(H), wld) - img, axis=1)
+        saved = self._use_homography(H)
+        self.log.info("H_image_to_world calibrated from %d points on the page: rms %.4f m", len(img),
+                      float(np.sqrt(np.mean(err_m**2))))
+        return {"ok": True, "points": len(img), "rms_m": float(np.sqrt(np.mean(err_m**2))),
+                "max_m": float(err_m.max()), "rms_px": float(np.sqrt(np.mean(err_px**2))), "H": H.tolist(),
+                "saved": saved}
+
+    def adjust(self, body: dict[str, Any]) -> dict[str, Any]:
+        """The clicked floor point becomes the world origin, the drag direction +x; used and saved."""
+        origin, direction = body.get("origin"), body.get("direction")
+        if not isinstance(origin, dict):
+            raise ConfigError("origin must be {u, v} (pixels)")
+        if direction is not None and not isinstance(direction, dict):
+            raise ConfigError("direction must be {u, v} (pixels) or absent")
+        o = (_number(origin, "u"), _number(origin, "v"))
+        d = None if direction is None else (_number(direction, "u"), _number(direction, "v"))
+        with self._lock:
+            H_old = self.H
+        if not np.all(np.isfinite(apply_homography(H_old, np.array([o, d or o])))):
+            raise ConfigError("the clicked point is on the horizon of the floor plane")
+        H = adjust_world_frame(H_old, o, d)
+        saved = self._use_homography(H)
+        self.log.info("world frame adjusted from the page: origin at pixel (%.0f, %.0f)", *o)
+        return {"ok": True, "H": H.tolist(), "saved": saved}
+
+    def _use_homography(self, H: FloatArray) -> str | None:
+        H = check_homography(H, "H_image_to_world")
+        with self._lock:
+            self.H = H
+            self._history.clear()  # pixels stay right, but the world frame of old positions changed
+            self.counters["calibrations"] += 1
+        if self.on_homography is not None:
+            self.on_homography(H)
+        if not self.homography_file:
+            return None
+        path = self.homography_file
+        try:
+            if os.path.exists(path):
+                os.replace(path, path + ".bak")
+            tmp = f"{path}.tmp{os.getpid()}"
+            with open(tmp, "w") as f:
+                f.write(dump_homography(H))
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise ConfigError(f"{path}: the calibration is in use but could not be saved ({exc.strerror})") from None
+        return path
 
 
 def parse_http_address(text: str) -> tuple[str, int]:
@@ -356,7 +450,7 @@ def _handler_class(web: ObserverWeb) -> type[BaseHTTPRequestHandler]:
             elif path == "/state.json":
                 self._json(HTTPStatus.OK, web.state())
             elif path == "/frame.jpg":
-                _, jpeg = web.latest_jpeg()
+                _, jpeg, _ = web.latest_jpeg()
                 if jpeg is None:
                     self._json(HTTPStatus.SERVICE_UNAVAILABLE, {"ok": False, "error": "no frame yet"})
                 else:
@@ -373,14 +467,15 @@ def _handler_class(web: ObserverWeb) -> type[BaseHTTPRequestHandler]:
             self.send_header("Connection", "close")
             self.end_headers()
             self.close_connection = True
-            seq, jpeg = web.latest_jpeg()
+            seq, jpeg, t_ns = web.latest_jpeg()
             sent = -1 if jpeg is not None else seq
             try:
                 while not web.closing:
                     if seq == sent or jpeg is None:
-                        seq, jpeg = web.wait_frame(sent, 0.5)
+                        seq, jpeg, t_ns = web.wait_frame(sent, 0.5)
                         continue
-                    head = (f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {len(jpeg)}\r\n\r\n")
+                    head = (f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {len(jpeg)}\r\n"
+                            f"X-Frame-Time: {t_ns}\r\n\r\n")
                     self.wfile.write(head.encode() + jpeg + b"\r\n")
                     self.wfile.flush()
                     sent = seq
@@ -389,7 +484,8 @@ def _handler_class(web: ObserverWeb) -> type[BaseHTTPRequestHandler]:
 
         def do_POST(self) -> None:
             path = self.path.split("?", 1)[0]
-            actions = {"/classes": web.set_class, "/command": web.command, "/waypoint": web.waypoint}
+            actions = {"/classes": web.set_class, "/command": web.command, "/waypoint": web.waypoint,
+                       "/calibrate": web.calibrate, "/adjust": web.adjust}
             action = actions.get(path)
             if action is None:
                 self._json(HTTPStatus.NOT_FOUND, {"ok": False, "error": f"no such action {path}"})
@@ -433,12 +529,23 @@ h2{font-size:15px;margin:4px 0 8px}
 #ack{margin-top:10px;font:12px monospace;white-space:pre-wrap;color:#9f9}
 .err{color:#f99!important}
 small{color:#888}
+button{background:#333;color:#ddd;border:1px solid #666;padding:3px 8px;margin:2px 2px 2px 0}
+button.on{background:#664;border-color:#cc6}
+#calTable input{width:56px}
+#calTable td{padding:1px 3px;font:12px monospace}
 </style></head><body>
 <div id="view"><img id="video" src="stream.mjpg" alt="augmented video"><canvas id="ui"></canvas></div>
 <div id="side">
 <h2>Classes</h2><div id="classes"></div>
 <p><small>Hover a robot: its recent messages. Click a robot: stop / resume.
 Drag from a robot to a floor point: send it a waypoint (in its own frame).</small></p>
+<h2>Calibrate H (image to world)</h2>
+<div><button id="calPick">Pick points</button><button id="calFit" disabled>Fit H</button>
+<button id="calClear">Clear</button>
+<button id="calOrigin">Set origin</button></div>
+<table id="calTable"></table>
+<p><small>Pick points: click 4 or more floor points whose world position you know, type their x, y (m),
+then Fit H. Set origin: click the new world origin and drag towards +x. Used at once and saved.</small></p>
 <div id="ack"></div>
 </div>
 <div id="tip"></div>
@@ -448,6 +555,20 @@ const video=document.getElementById("video"),ui=document.getElementById("ui"),ct
 const tip=document.getElementById("tip"),ack=document.getElementById("ack");
 const classesDiv=document.getElementById("classes");
 let state={robots:[],classes:{},width:0,height:0};const stopped=new Set();let drag=null;const PICK=18;
+let calMode=null;const calPts=[];const calTable=document.getElementById("calTable");
+const calPick=document.getElementById("calPick"),calFit=document.getElementById("calFit");
+const calOrigin=document.getElementById("calOrigin");
+function setCalMode(m){calMode=calMode===m?null:m;calPick.classList.toggle("on",calMode==="points");
+ calOrigin.classList.toggle("on",calMode==="origin")}
+function renderCal(){calTable.innerHTML="";calPts.forEach((c,i)=>{const tr=document.createElement("tr");
+ tr.innerHTML="<td>"+(i+1)+"</td><td>("+c.u.toFixed(0)+", "+c.v.toFixed(0)+") px</td>"+
+  '<td>x <input class="calx" type="number" step="0.01"></td><td>y <input class="caly" type="number" step="0.01"></td>';
+ const[x,y]=tr.querySelectorAll("input");x.value=c.x;y.value=c.y;x.oninput=()=>{c.x=x.value};y.oninput=()=>{c.y=y.value};
+ calTable.appendChild(tr)});calFit.disabled=calPts.length<4}
+calPick.onclick=()=>setCalMode("points");calOrigin.onclick=()=>setCalMode("origin");
+document.getElementById("calClear").onclick=()=>{calPts.length=0;renderCal()};
+calFit.onclick=async()=>{const pts=calPts.map(c=>({u:c.u,v:c.v,x:parseFloat(c.x),y:parseFloat(c.y)}));
+ const doc=await post("calibrate",{points:pts});if(doc.ok){calPts.length=0;renderCal();if(calMode)setCalMode(calMode)}};
 function scale(){return state.width&&video.clientWidth?state.width/video.clientWidth:1}
 function toPx(ev){const r=ui.getBoundingClientRect(),s=scale();return{u:(ev.clientX-r.left)*s,v:(ev.clientY-r.top)*s}}
 function pick(p){let best=null,bd=PICK*scale();for(const r of state.robots){const d=Math.hypot(r.u-p.u,r.v-p.v);
@@ -470,7 +591,10 @@ function renderClasses(){for(const[name,c]of Object.entries(state.classes)){let 
 async function poll(){try{const res=await fetch("state.json",{cache:"no-store"});state=await res.json();renderClasses()}
  catch(e){}setTimeout(poll,250)}
 function drawUi(){ui.width=video.clientWidth;ui.height=video.clientHeight;ctx.clearRect(0,0,ui.width,ui.height);
- const s=scale();for(const r of state.robots){if(stopped.has(r.id)){ctx.strokeStyle="#f44";ctx.lineWidth=2;
+ const s=scale();ctx.fillStyle="#0ff";ctx.strokeStyle="#0ff";ctx.lineWidth=1;ctx.font="12px monospace";
+ calPts.forEach((c,i)=>{const x=c.u/s,y=c.v/s;ctx.beginPath();ctx.moveTo(x-6,y);ctx.lineTo(x+6,y);ctx.moveTo(x,y-6);
+  ctx.lineTo(x,y+6);ctx.stroke();ctx.fillText(String(i+1),x+5,y-5)});
+ for(const r of state.robots){if(stopped.has(r.id)){ctx.strokeStyle="#f44";ctx.lineWidth=2;
   ctx.strokeRect(r.u/s-14,r.v/s-14,28,28)}}
  if(drag&&drag.to){ctx.strokeStyle="#ff0";ctx.lineWidth=2;ctx.setLineDash([6,4]);ctx.beginPath();
   ctx.moveTo(drag.robot.u/s,drag.robot.v/s);ctx.lineTo(drag.to.u/s,drag.to.v/s);ctx.stroke();ctx.setLineDash([])}
@@ -483,9 +607,15 @@ ui.addEventListener("mousemove",ev=>{const p=toPx(ev);if(drag){drag.to=p;tip.sty
   (r.log.slice(-10).map(l=>l.level+": "+l.text).join("\\n")||"(no messages)");
  tip.style.left=(ev.clientX+16)+"px";tip.style.top=(ev.clientY+16)+"px";tip.style.display="block"});
 ui.addEventListener("mouseleave",()=>{tip.style.display="none"});
-ui.addEventListener("mousedown",ev=>{const r=pick(toPx(ev));
- if(r){drag={robot:r,from:toPx(ev),to:null};ev.preventDefault()}});
+ui.addEventListener("mousedown",ev=>{const p=toPx(ev);
+ if(calMode==="points"){calPts.push({u:p.u,v:p.v,x:"",y:""});renderCal();ev.preventDefault();return}
+ if(calMode==="origin"){drag={origin:true,robot:{u:p.u,v:p.v},from:p,to:null};ev.preventDefault();return}
+ const r=pick(p);if(r){drag={robot:r,from:p,to:null};ev.preventDefault()}});
 window.addEventListener("mouseup",async ev=>{if(!drag)return;const d=drag;drag=null;const p=toPx(ev);
+ if(d.origin){const moved=Math.hypot(p.u-d.from.u,p.v-d.from.v)>=6*scale();
+  const o={u:d.from.u,v:d.from.v};
+  const doc=await post("adjust",moved?{origin:o,direction:{u:p.u,v:p.v}}:{origin:o});
+  if(doc.ok)setCalMode("origin");return}
  if(Math.hypot(p.u-d.from.u,p.v-d.from.v)<6*scale()){const kind=stopped.has(d.robot.id)?"resume":"stop";
   const doc=await post("command",{id:d.robot.id,kind});
   if(doc.ok){if(kind==="stop")stopped.add(d.robot.id);else stopped.delete(d.robot.id)}}

@@ -226,3 +226,54 @@ def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[st
         wait_until(arrived, 45.0, f"{rid} at the dragged-to point (sim truth within 5 cm)")
     finally:
         truths.sub.undeclare()
+
+
+def test_calibrating_from_clicked_points_and_setting_the_origin(page: Any, swarm: dict[str, Any]) -> None:
+    """Pick 4 floor points in the page and type their positions in a world frame moved by (+1, +0.5) m:
+    the robots' served positions follow (against sim truth); then a click at the old origin and a
+    drag along the old +x axis put the world frame back. Runs last: it changes H and the file."""
+    truths = Truths(swarm["session"])
+    H_file = Path(swarm["logs"]) / "homography.yaml"
+    H = load_homography(H_file)
+    H_inv = np.linalg.inv(H)
+    shift = np.array([1.0, 0.5])
+    try:
+        page.locator("#calPick").click()
+        world = np.array([[0.3, 0.3], [2.7, 0.3], [2.7, 2.7], [0.3, 2.7]])
+        for i, (u, v) in enumerate(apply_homography(H_inv, world)):
+            page.mouse.click(*page_point(page, swarm, float(u), float(v)))
+            row = page.locator("#calTable tr").nth(i)
+            row.locator("input.calx").fill(f"{world[i, 0] + shift[0]:.3f}")
+            row.locator("input.caly").fill(f"{world[i, 1] + shift[1]:.3f}")
+        page.locator("#calFit").click()
+        wait_until(lambda: page.locator("#ack").inner_text().startswith("calibrate"), 5.0, "the calibration acked")
+        ack = page.locator("#ack").inner_text()
+        assert '"ok": true' in ack and '"points": 4' in ack, ack
+        assert Path(str(H_file) + ".bak").exists() and not np.allclose(load_homography(H_file), H)
+
+        def served_offset(expected: np.ndarray) -> bool:  # every tracked robot's served world position
+            rs = robots(swarm)
+            if len(rs) < 4:
+                return False
+            for rid, r in rs.items():
+                true = truths.now(rid)
+                if true is None or math.hypot(r["x"] - true.x - expected[0], r["y"] - true.y - expected[1]) > 0.03:
+                    return False
+            return True
+
+        wait_until(lambda: served_offset(shift), 10.0, "robots served in the moved world frame")
+
+        # put the frame back: the old origin is at (1, 0.5) in the new frame; drag along the old +x
+        o_px, x_px = apply_homography(H_inv, np.array([[0.0, 0.0], [1.5, 0.0]]))
+        page.locator("#calOrigin").click()
+        x0, y0 = page_point(page, swarm, *map(float, o_px))
+        x1, y1 = page_point(page, swarm, *map(float, x_px))
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        page.mouse.move(x1, y1, steps=5)
+        page.mouse.up()
+        wait_until(lambda: page.locator("#ack").inner_text().startswith("adjust"), 5.0, "the adjustment acked")
+        assert '"ok": true' in page.locator("#ack").inner_text()
+        wait_until(lambda: served_offset(np.zeros(2)), 10.0, "robots served in the original world frame")
+    finally:
+        truths.sub.undeclare()

@@ -180,3 +180,102 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     assert post(web, "/command", {"id": "r1", "kind": "dance"})[0] == 400
     assert post(web, "/command", {"id": "../x", "kind": "stop"})[0] == 400
     assert post(web, "/nowhere", {})[0] == 404
+
+
+def read_part_headers(stream: Any) -> tuple[dict[str, str], bytes]:
+    """One part of the multipart stream with its headers (lower-case names)."""
+    line = stream.readline()
+    while line in (b"\r\n", b"\n"):
+        line = stream.readline()
+    assert line.startswith(b"--frame"), line
+    headers: dict[str, str] = {}
+    while True:
+        line = stream.readline()
+        if line in (b"\r\n", b"\n", b""):
+            break
+        name, _, value = line.decode().partition(":")
+        headers[name.strip().lower()] = value.strip()
+    return headers, bytes(stream.read(int(headers["content-length"])))
+
+
+def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., SwarmProcess],
+                                                         tmp_path: Any) -> None:
+    """POST /calibrate with clicked pixels and typed world points: the new H is served, handed to
+    the tracker's setter and saved (the previous file kept); /adjust moves the origin; bad point
+    sets are refused with a 400 and counted."""
+    from observer.homography import apply_homography, load_homography, save_homography
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    path = tmp_path / "H.yaml"
+    save_homography(path, H)
+    handed: list[np.ndarray] = []
+    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=free_port(),
+                      homography_file=str(path), on_homography=handed.append)
+    web.start()
+    try:
+        # the true world is the old one shifted by (+1, -0.5) m: click 5 pixels, type their true positions
+        rng = np.random.default_rng(3)
+        pixels = rng.uniform([40, 40], [600, 440], size=(5, 2))
+        truth = apply_homography(H, pixels) + np.array([1.0, -0.5])
+        points = [{"u": float(u), "v": float(v), "x": float(x), "y": float(y)}
+                  for (u, v), (x, y) in zip(pixels, truth)]
+        status, doc = post(web, "/calibrate", {"points": points})
+        assert status == 200 and doc["ok"] and doc["points"] == 5, doc
+        assert doc["rms_m"] < 1e-6 and doc["rms_px"] < 1e-4 and doc["saved"] == str(path)
+        new_H = np.array(doc["H"])
+        probe_px = np.array([[320.0, 240.0]])
+        assert np.allclose(apply_homography(new_H, probe_px), apply_homography(H, probe_px) + np.array([1.0, -0.5]),
+                           atol=1e-6)
+        assert len(handed) == 1 and np.allclose(handed[0], new_H)
+        assert np.allclose(load_homography(path), new_H)
+        assert np.allclose(load_homography(str(path) + ".bak"), H)
+        assert np.allclose(json.loads(get(web, "/state.json"))["H"], new_H)
+
+        # a waypoint now goes through the new H: r1 tracked at world (1, 1.2) facing +y (new frame)
+        u, v = world_to_image(new_H, [[1.0, 1.2]])[0]
+        tu, tv = world_to_image(new_H, [[1.0, 1.7]])[0]
+        web.on_frame(frame(), [TrackReport(id="r1", u=float(u), v=float(v), x=1.0, y=1.2, theta=math.pi / 2,
+                                           identified=True, track=1, t=1.0, vx=0.0, vy=0.0, colour="blue",
+                                           expected="blue", corr=1.0, bgr=(200.0, 50.0, 50.0))])
+        status, ack = post(web, "/waypoint", {"id": "r1", "u": float(tu), "v": float(tv)})
+        assert status == 200 and abs(ack["x"] - 0.5) < 1e-6 and abs(ack["y"]) < 1e-6
+
+        # origin and +x from a click and a drag
+        o_px = world_to_image(new_H, [[2.0, 1.0]])[0]
+        d_px = world_to_image(new_H, [[2.0, 2.0]])[0]  # +y of the old frame becomes +x
+        status, doc = post(web, "/adjust", {"origin": {"u": float(o_px[0]), "v": float(o_px[1])},
+                                            "direction": {"u": float(d_px[0]), "v": float(d_px[1])}})
+        assert status == 200 and doc["ok"]
+        moved = apply_homography(np.array(doc["H"]), world_to_image(new_H, [[2.0, 1.5]]))[0]
+        assert np.allclose(moved, [0.5, 0.0], atol=1e-6)
+        assert len(handed) == 2
+
+        # refusals: too few points, points on a line, not numbers, a bad origin; counted, H unchanged
+        before = web.bad.total
+        three = points[:3]
+        line = [{"u": 10.0 * i, "v": 10.0 * i, "x": 0.1 * i, "y": 0.2 * i} for i in range(5)]
+        nan = [dict(p, x="nan") for p in points]
+        for body in ({"points": three}, {"points": line}, {"points": nan}, {"points": "all"},
+                     {"origin": [1, 2]}):
+            target = "/adjust" if "origin" in body else "/calibrate"
+            status, doc = post(web, target, body)
+            assert status == 400 and not doc["ok"] and doc["error"], (body, doc)
+        assert web.bad.total == before + 5
+        assert len(handed) == 2 and np.allclose(load_homography(path), np.array(json.loads(
+            get(web, "/state.json"))["H"]))
+    finally:
+        web.close()
+        session.close()
+
+
+def test_stream_parts_carry_the_frame_capture_time(rig: tuple[ObserverWeb, zenoh.Session, Keys]) -> None:
+    web, _, _ = rig
+    web.on_frame(frame(), [], t_ns=123_456_789)
+    with urllib.request.urlopen(web.url + "stream.mjpg", timeout=TIMEOUT) as stream:
+        headers, jpeg = read_part_headers(stream)
+        assert headers["x-frame-time"] == "123456789" and jpeg[:2] == b"\xff\xd8"
+        web.on_frame(frame(), [], t_ns=987_654_321)
+        headers, _ = read_part_headers(stream)
+        assert headers["x-frame-time"] == "987654321"

@@ -83,3 +83,25 @@ def test_evaluation_counts_wrong_lines_and_distractors(clip: Clip) -> None:
     assert q.lines == 2 and q.wrong == 1 and q.at_distractors == 1 and q.identified == 1
     assert q.world_err_median_m == pytest.approx(0.0)
     assert q.frames_to_id[truth[0][2].id] is None
+
+
+def test_a_new_homography_keeps_identities_and_moves_world_positions(clip: Clip) -> None:
+    """Recalibrating mid-stream (the page's /calibrate): the same tracks keep their ids, world
+    positions follow the new H from the next frame on, and a bad H is refused."""
+    H = np.asarray(clip.camera.H_image_to_world, dtype=np.float64)
+    observer = Observer(keys=clip.keys, H_image_to_world=H)
+    frames = list(clip.frames())
+    before = [observer.process(frame, 100.0 + f / clip.fps) for f, frame in enumerate(frames[:100])][-1]
+    shift = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, -1.0], [0.0, 0.0, 1.0]])  # world moved by (+2, -1) m
+    observer.set_homography(shift @ H)
+    after = observer.process(frames[100], 100.0 + 100 / clip.fps)
+    old = {r.id: (r.track, r.x, r.y) for r in before if r.id is not None}
+    new = {r.id: (r.track, r.x, r.y) for r in after if r.id is not None}
+    common = set(old) & set(new)
+    assert len(common) >= 4
+    for rid in common:
+        track, x, y = new[rid]
+        assert track == old[rid][0]
+        assert abs(x - old[rid][1] - 2.0) < 0.05 and abs(y - old[rid][2] + 1.0) < 0.05
+    with pytest.raises(ConfigError):
+        observer.set_homography(np.zeros((3, 3)))
