@@ -1,0 +1,166 @@
+"""Benchmark of the observer page's end-to-end video delay, beside the raw camera feed's delay.
+
+Starts its own ``swarm up`` with the page on a free port (or measures a running one with
+``--connect`` and ``--http``), then for ``--seconds`` at the same time:
+
+- reads the page's MJPEG stream (``/stream.mjpg``) as a browser does; each part carries
+  ``X-Frame-Time``, the capture time of the overhead frame it was drawn on, so the delay of a part
+  is its arrival here (after its last byte) minus that capture time: simulator render, zenoh,
+  tracking, overlay, JPEG encoding and HTTP together;
+- subscribes to the overhead camera's own frames (``sim/overhead/{observer}``) through the same
+  router: the raw feed's delay from capture to arrival here, the baseline measured in the same run.
+
+It prints the median and p95 of both, their ratio, the stream's frame rate beside the camera's,
+and the p95 gap between parts (smoothness). A browser adds its JPEG decode and paint (a few ms)
+on top; that is not measured here.
+
+    .venv/bin/python bench/page_delay.py --seconds 15 [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zenoh
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from bench.spine import client, free_port, pct  # noqa: E402
+from swarm.keys import Keys  # noqa: E402
+from swarm.messages import CameraFrame  # noqa: E402
+from swarm.schema import decode  # noqa: E402
+
+
+def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threading.Event) -> None:
+    """(capture ns, arrival ns) of every part of the MJPEG stream until ``until`` (monotonic)."""
+    with urllib.request.urlopen(url, timeout=10) as stream:
+        while time.monotonic() < until and not stop.is_set():
+            line = stream.readline()
+            if not line:
+                return
+            if not line.startswith(b"--"):
+                continue
+            headers: dict[str, str] = {}
+            while True:
+                line = stream.readline()
+                if line in (b"\r\n", b"\n", b""):
+                    break
+                name, _, value = line.decode().partition(":")
+                headers[name.strip().lower()] = value.strip()
+            stream.read(int(headers["content-length"]))
+            out.append((int(headers["x-frame-time"]), time.time_ns()))
+
+
+def wait_page(base: str, deadline: float) -> None:
+    while time.monotonic() < deadline:
+        try:
+            with urllib.request.urlopen(base + "/state.json", timeout=2) as r:
+                doc = json.loads(r.read())
+            if doc.get("frames", 0) > 0 and len(doc.get("robots", [])) > 0:
+                return
+        except OSError:
+            pass
+        time.sleep(0.2)  # polling a process we started, with a deadline
+    raise SystemExit("page_delay: the observer page did not come up within 60 s")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=15.0)
+    ap.add_argument("--robots", type=int, default=4)
+    ap.add_argument("--observer", default="o1", help="the observer whose page and camera are measured")
+    ap.add_argument("--connect", help="measure a running swarm at this zenoh endpoint (with --http)")
+    ap.add_argument("--http", help="HOST:PORT of the running observer's page (with --connect)")
+    ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
+    args = ap.parse_args()
+    if (args.connect is None) != (args.http is None):
+        ap.error("--connect and --http go together (measure a running swarm) or not at all")
+    keys = Keys()
+    up = None
+    endpoint, http = args.connect, args.http
+    if endpoint is None:
+        endpoint, http = f"tcp/127.0.0.1:{free_port()}", f"127.0.0.1:{free_port()}"
+        logs = tempfile.mkdtemp(prefix="bench-page-")
+        up = subprocess.Popen([sys.executable, "-m", "swarm", "up", "--listen", endpoint, "--http", http, "--quiet",
+                               "--robots", str(args.robots), "--log-dir", logs],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, cwd=ROOT)
+    base = f"http://{http}"
+    raw: list[tuple[int, int]] = []
+    parts: list[tuple[int, int]] = []
+    lock = threading.Lock()
+
+    def on_frame(sample: zenoh.Sample) -> None:
+        now = time.time_ns()
+        key = str(sample.key_expr)
+        m = decode(CameraFrame, sample.payload.to_bytes(), key)
+        with lock:
+            raw.append((m.t, now))
+
+    session = client(endpoint)
+    stop = threading.Event()
+    try:
+        wait_page(base, time.monotonic() + 60)
+        sub = session.declare_subscriber(keys.sim_overhead(args.observer), on_frame)
+        until = time.monotonic() + args.seconds
+        reader = threading.Thread(target=read_parts, args=(base + "/stream.mjpg", until, parts, stop), daemon=True)
+        reader.start()
+        reader.join(args.seconds + 15)
+        stop.set()
+        sub.undeclare()
+    finally:
+        session.close()
+        if up is not None:
+            up.send_signal(signal.SIGTERM)
+            up.wait(15)
+    figures = summarise(raw, parts)
+    f = figures
+    print(f"observer page delay: {f['parts']} MJPEG parts and {f['camera_frames']} camera frames in "
+          f"{args.seconds:.0f} s, {args.robots} robots")
+    print(f"  page (capture -> MJPEG part received)  median {f['page_ms_median']:.1f} ms, "
+          f"p95 {f['page_ms_p95']:.1f} ms")
+    print(f"  baseline, same run: raw camera frame over zenoh  median {f['raw_ms_median']:.1f} ms, "
+          f"p95 {f['raw_ms_p95']:.1f} ms")
+    print(f"  ratio page / raw (medians) {f['ratio']:.1f}x; page adds {f['added_ms_median']:.1f} ms")
+    print(f"  rate: stream {f['stream_fps']:.1f} fps, camera {f['camera_fps']:.1f} fps "
+          f"({100 * f['rate_share']:.0f} % of frames reach the page); gap between parts p95 "
+          f"{f['gap_ms_p95']:.0f} ms")
+    if args.json:
+        print(json.dumps(figures))
+    return 0
+
+
+def summarise(raw: list[tuple[int, int]], parts: list[tuple[int, int]]) -> dict[str, Any]:
+    parts = parts[1:]  # the first part is whatever frame was latest at connect time (the page draws while watched)
+    page = [(arr - cap) * 1e-6 for cap, arr in parts]
+    cam = [(arr - cap) * 1e-6 for cap, arr in raw]
+    gaps = np.diff([arr for _, arr in parts]) * 1e-6 if len(parts) > 1 else np.array([])
+    span = lambda xs: (xs[-1][0] - xs[0][0]) * 1e-9 if len(xs) > 1 else float("nan")  # noqa: E731
+    stream_fps = (len(parts) - 1) / span(parts) if len(parts) > 1 else float("nan")
+    camera_fps = (len(raw) - 1) / span(raw) if len(raw) > 1 else float("nan")
+    out = {
+        "parts": len(parts), "camera_frames": len(raw),
+        "page_ms_median": pct(page, 50), "page_ms_p95": pct(page, 95),
+        "raw_ms_median": pct(cam, 50), "raw_ms_p95": pct(cam, 95),
+        "stream_fps": stream_fps, "camera_fps": camera_fps,
+        "gap_ms_p95": float(np.percentile(gaps, 95)) if len(gaps) else float("nan"),
+    }
+    out["ratio"] = out["page_ms_median"] / out["raw_ms_median"]
+    out["added_ms_median"] = out["page_ms_median"] - out["raw_ms_median"]
+    out["rate_share"] = stream_fps / camera_fps
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())
