@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -26,7 +27,7 @@ from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
 from swarm.messages import Beacon, PoseBeacon, PoseGlobal, Status, SwarmState
-from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
 
 Clock = Callable[[], int]
@@ -187,4 +188,4 @@ class NavigatorDaemon:
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped}
         return Status(t=self.clock(), id=c.id, role="navigator", uptime=time.monotonic() - self.started,
-                      config=to_dict(c), counters=counters, mode="serving")
+                      config=to_dict(c), counters=counters, mode="serving", host=host_name(), pid=os.getpid())

@@ -10,6 +10,7 @@ turns in place. Holds ``alive/observer/{id}`` and serves ``observer/{id}/status`
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 from collections import Counter
@@ -24,7 +25,7 @@ from swarm.errors import KeyExprError, SchemaError
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
 from swarm.messages import Odom, Status, Track
-from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
 
 
@@ -125,4 +126,4 @@ class ObserverDaemon:
                       config={"camera": self.config.camera, "keys_file": self.config.keys_file,
                               "homography_file": self.config.homography_file,
                               "identified": sorted(self.identified)},
-                      counters=counters, mode="tracking")
+                      counters=counters, mode="tracking", host=host_name(), pid=os.getpid())

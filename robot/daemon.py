@@ -13,6 +13,7 @@ returns to ``auto``).
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 import zlib
@@ -41,7 +42,7 @@ from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
 from swarm.mailbox import Mailbox
 from swarm.messages import Beacon, Command, Log, Odom, PoseBeacon, Status
-from swarm.runtime import BadInput, msgpack_publisher, reply
+from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
 
 Clock = Callable[[], int]  # ns since the Unix epoch
@@ -446,4 +447,5 @@ class RobotDaemon:
         return Status(
             t=now, id=self.config.id, role="robot", uptime=time.monotonic() - self.started,
             config=to_dict(self.config), last_fix=last_fix, counters=counters, mode=self.mode,
+            host=host_name(), pid=os.getpid(),
         )

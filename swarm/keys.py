@@ -21,7 +21,7 @@ from swarm.errors import KeyExprError
 ID_RE = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 LAYER_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 PREFIX_RE = re.compile(r"^[A-Za-z0-9_-]+(/[A-Za-z0-9_-]+)*$")
-ROLES = ("robot", "navigator", "observer", "sim", "router")
+ROLES = ("robot", "navigator", "observer", "sim", "router", "host")  # host: a supervisor (swarm up)
 
 # kind -> template below the prefix. Slots: {robot} {layer} {beacon} {observer} {role} {id} {navigator}.
 KEY_PATTERNS: dict[str, str] = {
@@ -46,6 +46,9 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_overhead": "sim/overhead/{observer}",
     "navigator_status": "navigator/{navigator}/status",
     "observer_status": "observer/{observer}/status",
+    "sim_status": "sim/{id}/status",
+    "router_status": "router/{id}/status",
+    "host_status": "host/{id}/status",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -188,3 +191,17 @@ class Keys:
 
     def navigator_status(self, navigator: str) -> str:
         return self.build("navigator_status", navigator=navigator)
+
+    def sim_status(self, sim: str) -> str:
+        return self.build("sim_status", id=sim)
+
+    def router_status(self, router: str) -> str:
+        return self.build("router_status", id=router)
+
+    def host_status(self, host: str) -> str:
+        return self.build("host_status", id=host)
+
+    def status(self, role: str, id: str) -> str:
+        """The status queryable of a daemon of ``role`` (robot, navigator, observer, sim, router, host)."""
+        return {"robot": self.robot_status, "navigator": self.navigator_status, "observer": self.observer_status,
+                "sim": self.sim_status, "router": self.router_status, "host": self.host_status}[role](id)

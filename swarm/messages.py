@@ -312,6 +312,37 @@ class Status(Schema):
     last_fix: dict[str, Any] | None = None
     counters: dict[str, int] = field(default_factory=dict, metadata=length(256))
     mode: str = ""
+    host: str = field(default="", metadata=length(64))  # where it runs: the deployment's host name, or hostname
+    pid: int = field(default=0, metadata=COUNT)
+
+
+@dataclass(frozen=True)
+class ChildStatus:
+    """One daemon as its supervisor sees it (an entry of ``host/{host}/status``)."""
+
+    name: str = field(metadata=length(64))  # e.g. "robot r1"
+    role: str = field(default="", metadata=length(32))
+    id: str = field(default="", metadata=length(32))
+    state: str = field(default="", metadata=length(32))  # running, backoff, failed (crash loop), exited, stopped
+    pid: int = field(default=0, metadata=COUNT)
+    uptime: float = 0.0  # seconds since its latest start (0 when not running)
+    restarts: int = field(default=0, metadata=COUNT)
+    last_exit: int | None = None
+    alive: bool = False  # its liveliness token is seen by the supervisor
+    frozen: bool = False  # its process runs but its token went away (lease expired): stopped or hung
+    log: str = field(default="", metadata=length(4096))
+
+
+@dataclass(frozen=True)
+class HostStatus(Schema):
+    """``host/{host}/status``: a supervisor (``swarm up``) and the daemons it runs on its host."""
+
+    MAX_BYTES: ClassVar[int] = 1024 * 1024
+    t: Time = field(metadata=TIME)
+    host: str = field(metadata=length(64))
+    pid: int = field(default=0, metadata=COUNT)
+    uptime: float = 0.0
+    children: list[ChildStatus] = field(default_factory=list, metadata=length(1024))
 
 
 SCHEMA_BY_KIND: dict[str, type[Schema]] = {

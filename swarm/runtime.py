@@ -27,6 +27,14 @@ from swarm.schema import Schema, encode, to_map
 
 PR_SET_PDEATHSIG = 1
 SUPERVISOR_ENV = "SWARM_SUPERVISOR_PID"
+HOST_ENV = "SWARM_HOST"  # the deployment's name for this host, set by the supervisor for its daemons
+
+
+def host_name() -> str:
+    """This process's host as daemons report it: ``$SWARM_HOST`` (set by ``swarm up``), else the hostname."""
+    import socket
+
+    return os.environ.get(HOST_ENV) or socket.gethostname()
 
 
 def configure_logging(name: str, level: str = "INFO") -> logging.Logger:

@@ -72,7 +72,7 @@ def _is_optional(tp: Any) -> tuple[bool, Any]:
 def _convert(key: str, path: str, value: Any, tp: Any, meta: Any) -> Any:
     optional, inner = _is_optional(tp)
     if value is None:
-        if optional:
+        if optional or tp is Any:  # Any (free-form maps such as a status's config) takes nil too
             return None
         raise SchemaError(key, path, value, "must not be nil")
     tp = inner

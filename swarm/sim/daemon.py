@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -26,8 +27,8 @@ from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import body_speeds
 from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Encoders, Truth, WheelCommand
-from swarm.runtime import BadInput, msgpack_publisher
+from swarm.messages import CameraFrame, Encoders, Status, Truth, WheelCommand
+from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
 from swarm.sim.config import SimConfig
 from swarm.sim.render import CeilingRenderer, RenderParams
@@ -108,9 +109,10 @@ class SimDaemon:
         self._world_lock = threading.Lock()  # the motor controllers' thread drives and reads the world too
         self._positions = {rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()}
         self.world_time = time.monotonic()
-        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
+        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
         self.frames = 0
         self.ticks = 0
+        self.started = time.monotonic()
 
     def start(self) -> None:
         k = self.keys
@@ -133,7 +135,18 @@ class SimDaemon:
             # its own thread: replies come at once, so the driver maps controller time to host time
             # within a fraction of a millisecond, and the fused pose inherits that timing
             self.motor_server.start()
+        self._declared.append(self.session.declare_queryable(k.sim_status(self.config.id), self._on_status))
         self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
+
+    def _on_status(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.sim_status(self.config.id), self.status())
+
+    def status(self) -> Status:
+        return Status(t=time.time_ns(), id=self.config.id, role="sim", uptime=time.monotonic() - self.started,
+                      config={"robots": list(self.config.robots), "seed": self.config.seed,
+                              "camera_hz": self.config.camera_hz},
+                      counters={"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total},
+                      mode="running", host=host_name(), pid=os.getpid())
 
     def _controller_callbacks(
         self, robot_id: str
