@@ -20,6 +20,8 @@ import zenoh
 from swarm.errors import ConfigError, ConnectError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+RECONNECT = {"period_init_ms": 100, "period_max_ms": 400, "period_increase_factor": 2}
+DEFAULT_LEASE_MS = 3000  # zenoh's is 10 s; keep-alives every lease / 4 (they run on zenoh's own threads)
 Mode = Literal["peer", "client", "router"]
 
 
@@ -103,9 +105,12 @@ def make_config(opts: ZenohOptions, role: str) -> zenoh.Config:
         return conf
     doc = {
         "mode": mode,
-        "connect": {"endpoints": connect},
+        # after a router restart, clients are back within ~0.5 s (zenoh's default retries after 1, 2, 4 s)
+        "connect": {"endpoints": connect, "retry": RECONNECT},
         "listen": {"endpoints": listen},
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
+        # a frozen process (SIGSTOP, hung) loses its session and liveliness tokens after this lease
+        "transport": {"link": {"tx": {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}}},
     }
     try:
         return zenoh.Config.from_json5(json.dumps(doc))

@@ -96,8 +96,10 @@ def spawn(tmp_path: Path) -> Iterator[Callable[..., SwarmProcess]]:
 
 
 def client_config(endpoint: str) -> zenoh.Config:
+    from swarm.session import RECONNECT
+
     return zenoh.Config.from_json5(json.dumps({
-        "mode": "client", "connect": {"endpoints": [endpoint]}, "listen": {"endpoints": []},
+        "mode": "client", "connect": {"endpoints": [endpoint], "retry": RECONNECT}, "listen": {"endpoints": []},
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
     }))
 
