@@ -3,7 +3,8 @@
 Children are separate processes started with ``subprocess`` (never ``fork`` after zenoh is
 open: shared/notes), each in its own session so a terminal's Ctrl-C reaches only the
 supervisor, which then stops them in order: everything but the routers first, then the routers.
-Each child's output goes to its own log file and, prefixed with its name, to the console. A
+Each child's output goes to its own log file and, prefixed with its name, to the console; the
+supervisor's own reports (exits, restarts, crash loops, frozen children) go to ``supervisor.log``. A
 child that exits on its own is restarted after 1, 2, 4 ... 30 s; one that fails ``crash_limit``
 times within ``crash_window`` s is reported as a crash loop and left down.
 """
@@ -20,9 +21,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Literal
 
-from swarm.runtime import SUPERVISOR_ENV
+from swarm.runtime import HOST_ENV, SUPERVISOR_ENV
 
 Restart = Literal["on-failure", "always", "never"]
+
+
+DEFAULT_IDS = {"router": "main", "sim": "sim"}  # the ids these daemons take when none is given
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,15 @@ class ChildSpec:
     argv: list[str]
     is_router: bool = False
     stop_wave: int = 0  # stopped in waves, lowest first: devices, then the world they use, then routers
+    role: str = ""  # its liveliness role (robot, navigator, observer, sim, router); default: from the name
+    id: str = ""  # its id; default: from the name ("robot r1" -> r1), or the role's default id
+
+    @property
+    def identity(self) -> tuple[str, str]:
+        """(role, id) of the daemon, as in its liveliness token ``alive/{role}/{id}``."""
+        role, _, rest = self.name.partition(" ")
+        role = self.role or role
+        return role, self.id or rest or DEFAULT_IDS.get(role, role)
 
 
 @dataclass
@@ -51,7 +64,9 @@ class Supervisor:
     def __init__(
         self, specs: list[ChildSpec], *, log_dir: Path, restart: Restart = "on-failure",
         console: IO[str] | None = sys.stdout, crash_limit: int = 5, crash_window: float = 60.0,
+        host: str | None = None,
     ) -> None:
+        self.host = host  # given to the children as $SWARM_HOST: where they say they run
         self.log_dir = log_dir
         self.restart = restart
         self.console = console
@@ -62,12 +77,20 @@ class Supervisor:
         self.children = [Child(s, log_dir / (s.name.replace(" ", "-") + ".log")) for s in specs]
 
     def say(self, text: str) -> None:
-        if self.console is not None:
-            with self._console_lock:
+        """Report an event: on the console, and always in the log folder's supervisor.log."""
+        with self._console_lock:
+            try:
+                with open(self.log_dir / "supervisor.log", "a") as log:
+                    log.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {text}\n")
+            except OSError:
+                pass  # the console still gets it
+            if self.console is not None:
                 print(f"{'swarm up':>14} | {text}", file=self.console, flush=True)
 
     def start(self, child: Child) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1", **{SUPERVISOR_ENV: str(os.getpid())})
+        if self.host:
+            env[HOST_ENV] = self.host
         log = open(child.log_path, "a", buffering=1)  # noqa: SIM115 - owned by the reader thread
         proc = subprocess.Popen(
             child.spec.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,

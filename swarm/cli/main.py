@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "navigator": ("navigator.cli", "the navigator's daemon: beacon, global poses, swarm state"),
     "observer": ("observer.cli", "fixed-camera LED tracking: run (the daemon), calibrate, calibrate-colors"),
     "ls": ("swarm.cli.inspect_ls", "list the daemons alive on the zenoh network"),
+    "ps": ("swarm.cli.ps", "what runs where: every daemon's host, pid, uptime, restarts and health"),
     "get": ("swarm.cli.inspect_get", "query a key (e.g. swarm/state) and print the replies as JSON"),
     "echo": ("swarm.cli.inspect_echo", "print every sample on a key expression, one JSON line each"),
     "send": ("swarm.cli.send", "command a robot: stop, resume, velocity V W, waypoint X Y"),

@@ -16,8 +16,12 @@ import threading
 import time
 from pathlib import Path
 
+import zenoh
+
 from swarm.errors import ConfigError, SwarmError
-from swarm.session import DEFAULT_ENDPOINT
+from swarm.host_status import HostReporter
+from swarm.keys import Keys
+from swarm.session import DEFAULT_ENDPOINT, ZenohOptions, open_session
 from swarm.supervisor import ChildSpec, Supervisor
 
 
@@ -90,7 +94,7 @@ def free_ports(n: int) -> list[int]:
 
 def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
-    zenoh = ["--connect", args.listen, "--prefix", args.prefix]
+    zargs = ["--connect", args.listen, "--prefix", args.prefix]
     out = [ChildSpec("router", [*base, "router", "--listen", args.listen, "--prefix", args.prefix], is_router=True)]
     if args.no_observer:
         sim_extra = ["overhead.enabled=false"]
@@ -100,16 +104,16 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     ports = free_ports(args.robots) if args.motors == "serial" else []
     if ports:
         sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
-    out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zenoh,
+    out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zargs,
                                  *sim_extra, *args.sim_arg], stop_wave=1))
-    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zenoh]))
+    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs]))
     if not args.no_observer:
         http = [] if args.http == "off" else ["--http", args.http]
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
-                                             "--homography", str(h_path), *http, *zenoh]))
+                                             "--homography", str(h_path), *http, *zargs]))
     for i in range(1, args.robots + 1):
         motors = ["--motors", f"socket://127.0.0.1:{ports[i - 1]}"] if ports else []
-        out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh, *motors,
+        out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zargs, *motors,
                                               f"seed={args.seed}", *args.robot_arg]))
     return out
 
@@ -130,6 +134,36 @@ def wait_for_port(host: str, port: int, timeout: float, sup: Supervisor) -> None
     raise SupervisionError(f"the router did not listen on {host}:{port} within {timeout:.0f} s")
 
 
+def host_label() -> str:
+    """This host's name as daemons report it: a valid id made from the hostname."""
+    import re
+
+    name = re.sub(r"[^A-Za-z0-9_-]", "-", socket.gethostname().split(".")[0])[:32]
+    return name or "localhost"
+
+
+class _Reporter:
+    """The supervisor's HostReporter with the zenoh session it owns."""
+
+    def __init__(self, session: zenoh.Session, reporter: HostReporter) -> None:
+        self.session, self.reporter = session, reporter
+
+    def poll(self) -> None:
+        self.reporter.poll()
+
+    def close(self) -> None:
+        self.reporter.close()
+        self.session.close()
+
+
+def report_on_zenoh(sup: Supervisor, zopts: ZenohOptions, host_id: str) -> _Reporter:
+    """``host/{host}/status`` and frozen-child detection for ``sup`` (see swarm.host_status)."""
+    session = open_session(zopts, "supervisor")
+    reporter = HostReporter(session=session, keys=Keys(zopts.prefix), supervisor=sup, host=host_id)
+    reporter.start()
+    return _Reporter(session, reporter)
+
+
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
     if args.deployment is not None:
         raise ConfigError("deployment files are not supported by this build yet; run `swarm up` "
@@ -139,13 +173,16 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
     log_dir.mkdir(parents=True, exist_ok=True)
+    host_id = host_label()
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
-                     console=None if args.quiet else sys.stdout)
+                     console=None if args.quiet else sys.stdout, host=host_id)
     sup.start(sup.children[0])
+    reporter = None
     try:
         wait_for_port(host, port, 15.0, sup)
         for child in sup.children[1:]:
             sup.start(child)
+        reporter = report_on_zenoh(sup, ZenohOptions(connect=(args.listen,), prefix=args.prefix), host_id)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
         page = "(off)" if args.http == "off" or args.no_observer else f"http://{args.http}/"
@@ -162,8 +199,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
   stop:   Ctrl-C""", flush=True)
         while not stop.wait(0.2):
             sup.poll()
+            reporter.poll()
     finally:
         print("swarm up: stopping", flush=True)
+        if reporter is not None:
+            reporter.close()
         clean = sup.stop_all()
         print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
     if not clean:
