@@ -17,7 +17,9 @@ from swarm.runtime import run_main
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "up": ("swarm.cli.up", "start and supervise the simulated swarm (router, sim, navigator, robots)"),
+    "up": ("swarm.cli.up", "start and supervise a deployment's daemons on this host, or the simulated swarm"),
+    "deploy": ("swarm.cli.deploy", "check a deployment file and render the zenoh configs of a host's processes"),
+    "certs": ("swarm.cli.certs", "a CA and a certificate per principal of a deployment (mutual TLS)"),
     "router": ("swarm.cli.router", "a zenoh router, embedded in this process"),
     "sim": ("swarm.sim.cli", "the simulated world: robots' kinematics, beacon, rendered camera frames"),
     "robot": ("robot.cli", "one robot's daemon: camera, beacon localization, drive, publishing"),

@@ -1,6 +1,12 @@
-"""``swarm up``: the simulated swarm, every device its own supervised process.
+"""``swarm up``: start and supervise daemons, each its own process.
 
-Starts a zenoh router, the simulator, a navigator, the observer (LED tracking on the sim's
+    swarm up FILE --host NAME     what a deployment file puts on host NAME: its routers, the sim, navigators,
+                                  observers and robots, each with the zenoh config `swarm deploy render` writes
+    swarm up                      the simulated demo, all on this machine
+
+With a deployment file: the rendered configs are in LOG_DIR/config, a log per daemon in LOG_DIR, and
+a daemon that exits is restarted with backoff (a crash loop is reported and left down). Without one,
+it starts a zenoh router, the simulator, a navigator, the observer (LED tracking on the sim's
 overhead camera) and N robots that wander near the beacon,
 prints how to look at them, and on Ctrl-C or SIGTERM stops them all cleanly (exit 0).
 Each daemon's log is in the log directory printed at start.
@@ -27,7 +33,9 @@ class SupervisionError(SwarmError):
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("deployment", nargs="?", metavar="DEPLOY.yaml",
-                   help="a deployment file (not supported by this build: without one, the simulated demo)")
+                   help="a deployment file (docs/deployment.md): start what it puts on --host; "
+                        "without one, the simulated demo")
+    p.add_argument("--host", metavar="NAME", help="with a deployment file: which of its hosts this machine is")
     p.add_argument("--robots", type=int, default=4, metavar="N", help="number of simulated robots (default: 4)")
     p.add_argument("--listen", default=DEFAULT_ENDPOINT, metavar="ENDPOINT",
                    help=f"the router's endpoint; every daemon connects there (default: {DEFAULT_ENDPOINT})")
@@ -132,8 +140,14 @@ def wait_for_port(host: str, port: int, timeout: float, sup: Supervisor) -> None
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
     if args.deployment is not None:
-        raise ConfigError("deployment files are not supported by this build yet; run `swarm up` "
-                          "without a file for the simulated demo")
+        from swarm.cli.up_deployment import run_deployment
+
+        if not args.host:
+            raise ConfigError("swarm up FILE needs --host NAME (one of the file's hosts)")
+        run_deployment(args, stop)
+        return
+    if args.host:
+        raise ConfigError("--host goes with a deployment file: swarm up FILE --host NAME")
     if not 1 <= args.robots <= 64:
         raise ConfigError(f"--robots must be between 1 and 64, got {args.robots}")
     host, port = tcp_address(args.listen)

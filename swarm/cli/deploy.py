@@ -1,0 +1,129 @@
+"""``swarm deploy``: check a deployment file and render what runs on each host.
+
+    swarm deploy check FILE                       validate the file; one line per host and what runs there
+    swarm deploy render FILE --host NAME [--out DIR]
+                                                  write the zenoh JSON5 config of every process of that host
+                                                  (routers: listen, links, authentication, access control;
+                                                  clients: their router, credentials or certificates), and
+                                                  print the command lines `swarm up FILE --host NAME` runs
+    swarm deploy passwords FILE [--out PATH]      write a random password for every principal (mode password)
+
+The schema of the file is in docs/deployment.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+import threading
+from pathlib import Path
+
+import yaml
+
+from swarm.deploy.render import HostPlan, render_host
+from swarm.deploy.schema import Deployment, DeploymentError, load_deployment
+from swarm.deploy.secrets import generate_passwords, parse_passwords
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="deploy_command", metavar="SUBCOMMAND")
+    sub.required = True
+    check = sub.add_parser("check", help="validate a deployment file")
+    check.add_argument("file", metavar="DEPLOY.yaml")
+    check.set_defaults(_deploy_main=_check)
+    render = sub.add_parser("render", help="write the zenoh configs of one host's processes")
+    render.add_argument("file", metavar="DEPLOY.yaml")
+    render.add_argument("--host", required=True, help="the host, a name from the file's hosts")
+    render.add_argument("--out", type=Path, default=None, help="output folder (default: ./rendered-HOST)")
+    render.set_defaults(_deploy_main=_render)
+    pw = sub.add_parser("passwords", help="write random passwords for every principal")
+    pw.add_argument("file", metavar="DEPLOY.yaml")
+    pw.add_argument("--out", type=Path, default=None,
+                    help="passwords file (default: the file's security.passwords)")
+    pw.set_defaults(_deploy_main=_passwords)
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    args._deploy_main(args)
+
+
+def load_passwords(dep: Deployment) -> dict[str, str] | None:
+    """The principals' passwords (mode password), read from security.passwords; None otherwise."""
+    if dep.security.mode != "password":
+        return None
+    path = dep.security.passwords
+    assert path is not None  # the schema requires it in mode password
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise DeploymentError(f"{dep.source}: security.passwords {path}: cannot read ({exc.strerror}); "
+                              f"`swarm deploy passwords {dep.source}` writes one") from None
+    except yaml.YAMLError as exc:
+        raise DeploymentError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    return parse_passwords(doc, path.name, dep.principals())
+
+
+def check_certs(dep: Deployment) -> None:
+    """In mode mtls, every principal's certificate is there (else: run swarm certs)."""
+    if dep.security.mode != "mtls":
+        return
+    assert dep.security.certs is not None
+    missing = [n for n in ["ca", *dep.principals()] if not (dep.security.certs / f"{n}.pem").is_file()]
+    if missing:
+        raise DeploymentError(f"{dep.source}: security.certs {dep.security.certs}: no certificate for "
+                              f"{', '.join(missing)}; run `swarm certs {dep.source} --out {dep.security.certs}`")
+
+
+def write_plan(plan: HostPlan, out: Path) -> None:
+    """Write a host plan's files in ``out`` (secrets readable by their owner only)."""
+    out.mkdir(parents=True, exist_ok=True)
+    for f in plan.files:
+        path = out / f.name
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600 if f.secret else 0o644)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f.text)
+        if f.secret:
+            os.chmod(path, 0o600)
+
+
+def plan_for(path: str, host: str, out: Path) -> tuple[Deployment, HostPlan]:
+    dep = load_deployment(path)
+    check_certs(dep)
+    return dep, render_host(dep, host, out=out, passwords=load_passwords(dep))
+
+
+def _check(args: argparse.Namespace) -> None:
+    dep = load_deployment(args.file)
+    for h in dep.hosts:
+        plan = render_host(dep, h.name, out=Path("."), passwords={n: "x" * 8 for n in dep.principals()})
+        print(f"{h.name:<12} {', '.join(p.name for p in plan.processes) or '(nothing)'}")
+    print(f"{args.file}: ok ({len(dep.principals())} principals, security {dep.security.mode})")
+
+
+def _render(args: argparse.Namespace) -> None:
+    out = args.out or Path(f"rendered-{args.host}")
+    _, plan = plan_for(args.file, args.host, out)
+    write_plan(plan, out)
+    for f in plan.files:
+        print(f"wrote {out / f.name}")
+    for p in plan.processes:
+        print(f"{p.name}: swarm {' '.join(shlex.quote(a) for a in p.args)}")
+
+
+def _passwords(args: argparse.Namespace) -> None:
+    dep = load_deployment(args.file)
+    out = args.out or dep.security.passwords
+    if out is None:
+        raise DeploymentError(f"{args.file}: no security.passwords in the file; give --out")
+    existing: dict[str, str] = {}
+    if out.exists():
+        doc = yaml.safe_load(out.read_text()) or {}
+        existing = {k: v for k, v in doc.items() if isinstance(v, str)} if isinstance(doc, dict) else {}
+    pw = generate_passwords(dep.principals(), existing)
+    fd = os.open(out, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(f"# passwords of the principals of {dep.source}: keep this file secret\n")
+        yaml.safe_dump(pw, fh, sort_keys=False)
+    print(f"wrote {out}: {len(pw) - len(existing)} new, {len(existing)} kept", file=sys.stderr)

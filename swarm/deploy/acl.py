@@ -1,0 +1,127 @@
+"""Who may do what: the routers' zenoh ``access_control`` section, built from a deployment.
+
+Pure. The model is default-deny, enforced on every router for the sessions connected to it:
+
+- every principal may *read*: declare subscribers and liveliness subscribers, send queries and
+  liveliness queries, anywhere under the prefix (ingress), and be *delivered* anything under the
+  prefix (egress: samples, replies, queries for its queryables, tokens, declarations);
+- each principal may *write* (ingress ``put``/``delete``), *serve* (``declare_queryable``/``reply``)
+  and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
+  ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and ``beacon/*`` and serve
+  ``state``; each robot on its own ``robot/{id}/...`` and ``sim/wheels/{id}``; each observer on
+  ``observer/{id}/...`` (and on ``cmd`` only when the deployment says ``command: true``);
+- linked routers may do everything: each router enforces the rules on its own sessions.
+
+Liveliness message types are listed explicitly in every rule (shared/notes: an upstream report
+had a token pass a deny-all rule). Zenoh matches a rule only when its key expression *includes*
+the message's, so the wildcards below are chosen to include what the daemons declare.
+
+Principals are matched by username (password mode) or certificate common name (mtls), and linked
+routers also by their zenoh id. usrpwd authenticates only the connecting side, so the router that
+*opens* a link knows its peer by zenoh id alone (see docs/deployment.md, "limits").
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from typing import Any
+
+from swarm.deploy.schema import Deployment, Observer, principal
+
+READ = ["declare_subscriber", "query", "declare_liveliness_subscriber", "liveliness_query"]
+ALL = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
+       "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
+
+
+@dataclass(frozen=True)
+class Grants:
+    """Key expressions (below the prefix) one principal may write, serve and hold tokens on."""
+
+    put: tuple[str, ...] = ()
+    serve: tuple[str, ...] = ()
+    token: tuple[str, ...] = ()
+
+
+def grants(dep: Deployment, role: str, id_: str) -> Grants:
+    """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
+    if role == "robot":
+        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log",
+                           f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
+                      serve=(f"robot/{id_}/status",), token=(f"alive/robot/{id_}",))
+    if role == "navigator":
+        return Grants(put=("robot/*/pose/global", "beacon/*"),
+                      serve=("state", "beacon/*", f"navigator/{id_}/status"), token=(f"alive/navigator/{id_}",))
+    if role == "observer":
+        obs = next(o for o in dep.observers if o.id == id_)
+        cmd = ("robot/*/cmd",) if isinstance(obs, Observer) and obs.command else ()
+        return Grants(put=(f"observer/{id_}/track/*", *cmd), serve=(f"observer/{id_}/status",),
+                      token=(f"alive/observer/{id_}",))
+    if role == "sim":
+        return Grants(put=("sim/truth/*", "sim/camera/*", "sim/encoders/*", "sim/overhead/*"),
+                      token=(f"alive/sim/{id_}",))
+    if role == "operator":
+        return Grants(put=("robot/*/cmd",))
+    raise ValueError(f"no grants for role {role!r}")
+
+
+def router_zid(router_id: str) -> str:
+    """A fixed zenoh id for router ``router_id`` (16 hex digits, never starting with 0)."""
+    digest = hashlib.sha256(f"swarm-router/{router_id}".encode()).hexdigest()[:16]
+    return ("1" + digest[1:]) if digest[0] == "0" else digest
+
+
+def linked(dep: Deployment, router_id: str) -> tuple[list[str], list[str]]:
+    """(routers ``router_id`` connects to, routers that connect to it)."""
+    out = list(dep.router(router_id).links)
+    into = [r.id for r in dep.routers if router_id in r.links]
+    return out, into
+
+
+def _subject(dep: Deployment, sid: str, name: str, zid: str | None = None, *, knows_name: bool = True
+             ) -> dict[str, Any]:
+    s: dict[str, Any] = {"id": sid}
+    if knows_name:
+        s["cert_common_names" if dep.security.mode == "mtls" else "usernames"] = [name]
+    if zid is not None:
+        s["zids"] = [zid]
+    return s
+
+
+def access_control(dep: Deployment, router_id: str) -> dict[str, Any]:
+    """The ``access_control`` config section of router ``router_id``."""
+    p = dep.prefix
+    rules: list[dict[str, Any]] = [
+        {"id": "read", "permission": "allow", "flows": ["ingress"], "messages": READ, "key_exprs": [f"{p}/**"]},
+        {"id": "deliver", "permission": "allow", "flows": ["egress"], "messages": ALL, "key_exprs": [f"{p}/**"]},
+        {"id": "link", "permission": "allow", "flows": ["ingress", "egress"], "messages": ALL,
+         "key_exprs": [f"{p}/**"]},
+    ]
+    subjects: list[dict[str, Any]] = []
+    policies: list[dict[str, Any]] = []
+    for role, device in dep.devices():
+        name = principal(role, device.id)
+        g = grants(dep, role, device.id)
+        own = []
+        for kind, messages, keys in (("put", ["put", "delete"], g.put),
+                                     ("serve", ["declare_queryable", "reply"], g.serve),
+                                     ("token", ["liveliness_token"], g.token)):
+            if keys:
+                rid = f"{kind}:{name}"
+                rules.append({"id": rid, "permission": "allow", "flows": ["ingress"], "messages": messages,
+                              "key_exprs": [f"{p}/{k}" for k in keys]})
+                own.append(rid)
+        subjects.append(_subject(dep, name, name))
+        policies.append({"rules": ["read", "deliver", *own], "subjects": [name]})
+    out, into = linked(dep, router_id)
+    link_subjects = []
+    for rid in sorted(set(out) | set(into)):
+        name = principal("router", rid)
+        # the side that opens a link with usrpwd learns no username of its peer: zenoh id only
+        knows = dep.security.mode == "mtls" or rid in into
+        subjects.append(_subject(dep, name, name, router_zid(rid), knows_name=knows))
+        link_subjects.append(name)
+    if link_subjects:
+        policies.append({"rules": ["link"], "subjects": link_subjects})
+    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
+            "policies": policies}

@@ -1,0 +1,130 @@
+"""Rendering a deployment: each host's processes, zenoh configs zenoh accepts, and access rules."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+import zenoh
+
+from swarm.deploy.acl import ALL, READ, access_control, grants, router_zid
+from swarm.deploy.render import HostPlan, render_host
+from swarm.deploy.schema import Deployment, parse_deployment
+from tests.conftest import ROOT
+
+LAB = ROOT / "deploy" / "examples" / "lab.yaml"
+
+
+def lab(mode: str = "mtls") -> Deployment:
+    doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
+    if mode != "mtls":
+        doc["security"] = {"mode": mode, "passwords": "pw.yaml"} if mode == "password" else {"mode": "off"}
+        for r in doc["routers"]:
+            r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]]
+    return parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+
+
+def passwords(dep: Deployment) -> dict[str, str]:
+    return {n: f"pw-of-{n}" for n in dep.principals()}
+
+
+def configs(plan: HostPlan) -> dict[str, dict[str, Any]]:
+    out = {}
+    for f in plan.files:
+        if f.name.endswith(".json5"):
+            out[f.name] = json.loads(f.text.split("\n", 1)[1])
+    return out
+
+
+def test_each_host_runs_its_own_processes(tmp_path: Path) -> None:
+    dep = lab()
+    room1 = render_host(dep, "room1", out=tmp_path)
+    room2 = render_host(dep, "room2", out=tmp_path)
+    assert [p.name for p in room1.processes] == ["router room1", "sim sim", "observer o1", "robot r1", "robot r2"]
+    assert [p.name for p in room2.processes] == ["router room2", "navigator n1", "robot r3", "robot r4"]
+    sim = next(p for p in room1.processes if p.role == "sim")
+    assert 'robots=["r1","r2","r3","r4"]' in sim.args and "overhead.id=o1" in sim.args
+    r1 = next(p for p in room1.processes if p.id == "r1")
+    assert r1.args[:3] == ("robot", "--id", "r1") and "drive.v_max=0.12" in r1.args
+    assert str(tmp_path.resolve() / "robot-r1.json5") in r1.args
+    assert "operator-op.json5" in configs(room1) and "operator-op.json5" not in configs(room2)
+
+
+def test_routers_link_and_clients_dial_their_room(tmp_path: Path) -> None:
+    dep = lab()
+    c1, c2 = configs(render_host(dep, "room1", out=tmp_path)), configs(render_host(dep, "room2", out=tmp_path))
+    assert c1["router-room1.json5"]["listen"]["endpoints"] == ["tls/127.0.0.1:7611"]
+    assert c1["router-room1.json5"]["connect"]["endpoints"] == []
+    assert c2["router-room2.json5"]["connect"]["endpoints"] == ["tls/127.0.0.1:7611"]
+    assert c2["router-room2.json5"]["id"] == router_zid("room2")
+    assert c2["robot-r3.json5"]["mode"] == "client"
+    assert c2["robot-r3.json5"]["connect"]["endpoints"] == ["tls/127.0.0.1:7612"]
+    tls = c2["robot-r3.json5"]["transport"]["link"]["tls"]
+    assert tls["enable_mtls"] is True and tls["connect_certificate"] == "/etc/swarm/lab-certs/robot-r3.pem"
+    for conf in (*c1.values(), *c2.values()):
+        assert conf["scouting"]["multicast"]["enabled"] is False
+
+
+def test_every_rendered_config_is_accepted_by_zenoh(tmp_path: Path) -> None:
+    for mode in ("off", "password", "mtls"):
+        dep = lab(mode)
+        for host in ("room1", "room2"):
+            for name, conf in configs(render_host(dep, host, out=tmp_path, passwords=passwords(dep))).items():
+                assert zenoh.Config.from_json5(json.dumps(conf)) is not None, name  # raises on a bad field
+
+
+def test_password_mode_files(tmp_path: Path) -> None:
+    dep = lab("password")
+    plan = render_host(dep, "room1", out=tmp_path, passwords=passwords(dep))
+    users = next(f for f in plan.files if f.name == "users.txt")
+    assert users.secret and "robot-r3:pw-of-robot-r3\n" in users.text
+    c = configs(plan)
+    assert c["router-room1.json5"]["transport"]["auth"]["usrpwd"]["dictionary_file"] == str(tmp_path.resolve() /
+                                                                                             "users.txt")
+    assert c["robot-r1.json5"]["transport"]["auth"]["usrpwd"] == {"user": "robot-r1", "password": "pw-of-robot-r1"}
+    assert all(f.secret for f in plan.files if f.name.endswith(".json5"))
+
+
+def test_mount_gives_a_camera_file(tmp_path: Path) -> None:
+    plan = render_host(lab(), "room2", out=tmp_path)
+    cam = next(f for f in plan.files if f.name == "robot-r3-camera.yaml")
+    doc = yaml.safe_load(cam.text)
+    assert doc["mount_yaw"] == 0.0 and "camera_matrix" in doc
+
+
+def test_access_rules_default_deny_and_own_keys_only() -> None:
+    dep = lab("password")
+    acl = access_control(dep, "room2")
+    assert acl["enabled"] is True and acl["default_permission"] == "deny"
+    rules = {r["id"]: r for r in acl["rules"]}
+    assert all(r["permission"] == "allow" for r in rules.values())
+    # the liveliness message types are named explicitly, never left to a default
+    liveliness = {"liveliness_token", "declare_liveliness_subscriber", "liveliness_query"}
+    assert liveliness <= set(rules["deliver"]["messages"])
+    assert set(READ) <= set(ALL) and "put" not in rules["read"]["messages"]
+    assert rules["put:robot-r3"]["key_exprs"] == [f"swarm/{k}" for k in grants(dep, "robot", "r3").put]
+    assert not any("cmd" in k for k in rules["put:robot-r3"]["key_exprs"])
+    assert rules["put:operator-op"]["key_exprs"] == ["swarm/robot/*/cmd"]
+    assert rules["put:navigator-n1"]["key_exprs"] == ["swarm/robot/*/pose/global", "swarm/beacon/*"]
+    assert "swarm/state" in rules["serve:navigator-n1"]["key_exprs"]
+    assert rules["token:robot-r3"]["key_exprs"] == ["swarm/alive/robot/r3"]
+    assert "swarm/robot/*/cmd" in rules["put:observer-o1"]["key_exprs"]  # the lab's observer has command: true
+    writers_of_global = [rid for rid, r in rules.items() if "swarm/robot/*/pose/global" in r["key_exprs"]]
+    assert writers_of_global == ["put:navigator-n1"]
+    subjects = {s["id"]: s for s in acl["subjects"]}
+    assert subjects["robot-r3"] == {"id": "robot-r3", "usernames": ["robot-r3"]}
+    # room2 opened the link to room1: with usrpwd it learns no username of room1, only its zenoh id
+    assert subjects["router-room1"] == {"id": "router-room1", "zids": [router_zid("room1")]}
+    # room1 accepted it: it knows room2 by username and zenoh id
+    assert {s["id"]: s for s in access_control(dep, "room1")["subjects"]}["router-room2"] == {
+        "id": "router-room2", "usernames": ["router-room2"], "zids": [router_zid("room2")]}
+    mtls = {s["id"]: s for s in access_control(lab("mtls"), "room2")["subjects"]}
+    assert mtls["robot-r3"] == {"id": "robot-r3", "cert_common_names": ["robot-r3"]}
+
+
+def test_router_zids_are_fixed_and_distinct() -> None:
+    assert router_zid("room1") == router_zid("room1") != router_zid("room2")
+    assert len(router_zid("room1")) == 16 and router_zid("room1")[0] != "0"
