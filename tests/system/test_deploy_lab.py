@@ -1,0 +1,77 @@
+"""The README's example lab on one machine: `swarm up deploy/examples/lab.yaml --host room1` and
+`--host room2` side by side (ports swapped for free ones) form one swarm through the linked routers,
+with mutual TLS and access control on: every daemon of both rooms answers `swarm ls`, and the
+navigator (in room2) serves fresh poses of the robots of both rooms."""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+import zenoh
+
+from tests.conftest import ROOT, SwarmProcess, free_port, get_json, swarm_cli, wait_until
+
+pytestmark = pytest.mark.system
+ROBOTS = ("r1", "r2", "r3", "r4")
+
+
+def lab_on_free_ports(tmp: Path) -> Path:
+    doc: dict[str, Any] = yaml.safe_load((ROOT / "deploy" / "examples" / "lab.yaml").read_text())
+    for router in doc["routers"]:
+        router["listen"] = [f"tls/127.0.0.1:{free_port()}" for _ in router["listen"]]
+    for obs in doc["observers"]:
+        obs["http"] = f"127.0.0.1:{free_port()}"
+    path = tmp / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path) -> None:
+    path = lab_on_free_ports(tmp_path)
+    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs"))
+    assert made.returncode == 0, made.stderr
+    started = time.monotonic()
+    rooms = [SwarmProcess(["up", str(path), "--host", h, "--log-dir", str(tmp_path / h)], tmp_path / f"{h}.log")
+             for h in ("room1", "room2")]
+    operator_conf = tmp_path / "room1" / "config" / "operator-op.json5"
+    session: zenoh.Session | None = None
+    try:
+        wait_until(operator_conf.is_file, 20.0, "room1's rendered configs")
+
+        def everyone_listed() -> bool:
+            out = swarm_cli("ls", "--zenoh-config", str(operator_conf), "--timeout", "0.5")
+            listed = {tuple(line.split()) for line in out.stdout.splitlines()}
+            return {("robot", r) for r in ROBOTS} | {("router", "room1"), ("router", "room2"), ("navigator", "n1"),
+                                                     ("sim", "sim"), ("observer", "o1")} <= listed
+
+        wait_until(everyone_listed, 60.0, "every daemon of both rooms in `swarm ls`")
+        conf = operator_conf.read_text().split("\n", 1)[1]
+        session = zenoh.open(zenoh.Config.from_json5(conf))
+
+        def all_fresh() -> bool:
+            replies = get_json(session, "swarm/state?format=json")
+            robots = replies[0].get("robots", {}) if replies else {}
+            return all(r in robots and robots[r]["x"] is not None and not robots[r]["lost"]
+                       and robots[r]["age"] < 1.0 for r in ROBOTS)
+
+        wait_until(all_fresh, 40.0, "the navigator in room2 serving fresh poses of r1..r4")
+        print(f"two-room lab: one swarm, every robot localized, {time.monotonic() - started:.1f} s after start")
+        assert json.loads(operator_conf.read_text().split("\n", 1)[1])["transport"]["link"]["tls"]["enable_mtls"]
+    finally:
+        if session is not None:
+            session.close()
+        codes = []
+        for room in rooms:
+            room.proc.send_signal(signal.SIGTERM)
+        for room in rooms:
+            codes.append(room.stop())
+            print(f"===== swarm up {room.args[2:]}\n{room.output()[-4000:]}")
+        for log in sorted(tmp_path.glob("room*/*.log")):
+            print(f"===== {log}\n{log.read_text()[-1500:]}")
+    assert codes == [0, 0]
