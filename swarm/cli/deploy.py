@@ -65,15 +65,16 @@ def load_passwords(dep: Deployment) -> dict[str, str] | None:
     return parse_passwords(doc, path.name, dep.principals())
 
 
-def check_certs(dep: Deployment) -> None:
-    """In mode mtls, every principal's certificate is there (else: run swarm certs)."""
+def missing_certs(dep: Deployment, path: str) -> str | None:
+    """In mode mtls, what is missing of the principals' certificates (and how to make them); else None."""
     if dep.security.mode != "mtls":
-        return
+        return None
     assert dep.security.certs is not None
     missing = [n for n in ["ca", *dep.principals()] if not (dep.security.certs / f"{n}.pem").is_file()]
-    if missing:
-        raise DeploymentError(f"{dep.source}: security.certs {dep.security.certs}: no certificate for "
-                              f"{', '.join(missing)}; run `swarm certs {dep.source} --out {dep.security.certs}`")
+    if not missing:
+        return None
+    return (f"{dep.source}: security.certs {dep.security.certs}: no certificate for {', '.join(missing)}; "
+            f"run `swarm certs {path} --out {dep.security.certs}`")
 
 
 def write_plan(plan: HostPlan, out: Path) -> None:
@@ -88,9 +89,13 @@ def write_plan(plan: HostPlan, out: Path) -> None:
             os.chmod(path, 0o600)
 
 
-def plan_for(path: str, host: str, out: Path) -> tuple[Deployment, HostPlan]:
+def plan_for(path: str, host: str, out: Path, *, need_certs: bool = True) -> tuple[Deployment, HostPlan]:
     dep = load_deployment(path)
-    check_certs(dep)
+    problem = missing_certs(dep, path)
+    if problem and need_certs:
+        raise DeploymentError(problem)
+    if problem:
+        print(f"swarm deploy: warning: {problem}", file=sys.stderr)
     return dep, render_host(dep, host, out=out, passwords=load_passwords(dep))
 
 
@@ -104,7 +109,7 @@ def _check(args: argparse.Namespace) -> None:
 
 def _render(args: argparse.Namespace) -> None:
     out = args.out or Path(f"rendered-{args.host}")
-    _, plan = plan_for(args.file, args.host, out)
+    _, plan = plan_for(args.file, args.host, out, need_certs=False)
     write_plan(plan, out)
     for f in plan.files:
         print(f"wrote {out / f.name}")

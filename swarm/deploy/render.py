@@ -253,4 +253,24 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
                                                                  *_override_args(rb.config))))
     for op in (x for x in dep.operators if x.host == host):
         zconf("operator", op.id, client_config(dep, "operator", op, passwords=passwords))
+    files += _unit_environments(procs, dep.source)
     return HostPlan(host, tuple(procs), tuple(files))
+
+
+def _unit_environments(procs: list[Process], source: str) -> list[File]:
+    """``ROLE-ID.env`` per process for the systemd units (``ExecStart=swarm $SWARM_ARGS``, which
+    splits the value at whitespace); a host with one router also gets ``router.env`` for the
+    non-template ``swarm-router.service``. An argument with whitespace, a quote or a backslash
+    cannot be carried so: its file says why instead (``swarm up`` is not affected)."""
+    out = []
+    for p in procs:
+        bad = [a for a in p.args if any(c.isspace() or c in "'\\" for c in a)]
+        head = f"# {p.name}: rendered from {source}\n"
+        if bad:
+            text = head + f"# not expressible for systemd: argument {bad[0]!r} has whitespace, a quote or a backslash\n"
+        else:
+            text = head + f"SWARM_ARGS='{' '.join(p.args)}'\n"
+        out.append(File(f"{p.role}-{p.id}.env", text))
+        if p.is_router and sum(q.is_router for q in procs) == 1:
+            out.append(File("router.env", text))
+    return out

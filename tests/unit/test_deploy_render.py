@@ -128,3 +128,24 @@ def test_access_rules_default_deny_and_own_keys_only() -> None:
 def test_router_zids_are_fixed_and_distinct() -> None:
     assert router_zid("room1") == router_zid("room1") != router_zid("room2")
     assert len(router_zid("room1")) == 16 and router_zid("room1")[0] != "0"
+
+
+def test_systemd_environment_files(tmp_path: Path) -> None:
+    plan = render_host(lab(), "room2", out=tmp_path)
+    files = {f.name: f.text for f in plan.files}
+    assert "SWARM_ARGS='robot --id r4 --camera sim" in files["robot-r4.env"]
+    assert files["router.env"] == files["router-room2.env"]
+    assert "SWARM_ARGS='navigator --id n1" in files["navigator-n1.env"]
+
+
+def test_systemd_units_read_the_rendered_environment_files(tmp_path: Path) -> None:
+    names = {f.name for f in render_host(lab(), "room1", out=tmp_path).files}
+    units = ROOT / "deploy" / "systemd"
+    for unit, env in (("swarm-router.service", "router.env"), ("swarm-robot@.service", "robot-r1.env"),
+                      ("swarm-observer@.service", "observer-o1.env")):
+        text = (units / unit).read_text()
+        assert "ExecStart=/opt/swarm/.venv/bin/swarm $SWARM_ARGS" in text
+        line = next(x for x in text.splitlines() if x.startswith("EnvironmentFile="))
+        assert line.rsplit("/", 1)[1].replace("%i", env.split("-")[-1].removesuffix(".env")) == env
+        assert env in names
+    assert (units / "swarm-navigator@.service").is_file()

@@ -1,0 +1,86 @@
+"""swarm deploy / swarm certs / swarm up FILE at the command line: files written, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import stat
+from pathlib import Path
+
+import yaml
+
+from tests.conftest import ROOT, swarm_cli
+
+LAB = ROOT / "deploy" / "examples" / "lab.yaml"
+
+
+def copy_lab(tmp: Path, **changes: object) -> Path:
+    doc = yaml.safe_load(LAB.read_text())
+    doc.update(changes)
+    path = tmp / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def test_render_writes_every_config_of_the_host(tmp_path: Path) -> None:
+    path = copy_lab(tmp_path)
+    missing = swarm_cli("deploy", "render", str(path), "--host", "room2", "--out", str(tmp_path / "out"))
+    assert missing.returncode == 0 and missing.stderr.count("\n") == 1  # rendered for inspection, with a warning
+    assert "no certificate for" in missing.stderr and f"swarm certs {path}" in missing.stderr
+    refused = swarm_cli("up", str(path), "--host", "room2")  # but not run
+    assert refused.returncode == 1 and "no certificate for" in refused.stderr
+    assert swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs")).returncode == 0
+    key = tmp_path / "lab-certs" / "robot-r3.key"
+    assert stat.S_IMODE(key.stat().st_mode) == 0o600
+    out = swarm_cli("deploy", "render", str(path), "--host", "room2", "--out", str(tmp_path / "out"))
+    assert out.returncode == 0, out.stderr
+    assert "robot r3: swarm robot --id r3" in out.stdout
+    router = json.loads((tmp_path / "out" / "router-room2.json5").read_text().split("\n", 1)[1])
+    assert router["mode"] == "router" and router["access_control"]["default_permission"] == "deny"
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.json5")) == [
+        "navigator-n1.json5", "robot-r3.json5", "robot-r4.json5", "router-room2.json5"]
+
+
+def test_password_mode_passwords_and_render(tmp_path: Path) -> None:
+    doc = yaml.safe_load(LAB.read_text())
+    doc["security"] = {"mode": "password", "passwords": "pw.yaml"}
+    for r in doc["routers"]:
+        r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]]
+    path = tmp_path / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    assert "passwords" in swarm_cli("deploy", "render", str(path), "--host", "room1").stderr
+    made = swarm_cli("deploy", "passwords", str(path))
+    assert made.returncode == 0, made.stderr
+    assert stat.S_IMODE((tmp_path / "pw.yaml").stat().st_mode) == 0o600
+    first = yaml.safe_load((tmp_path / "pw.yaml").read_text())
+    assert swarm_cli("deploy", "passwords", str(path)).returncode == 0
+    assert yaml.safe_load((tmp_path / "pw.yaml").read_text()) == first  # kept, not regenerated
+    out = swarm_cli("deploy", "render", str(path), "--host", "room1", "--out", str(tmp_path / "out"))
+    assert out.returncode == 0, out.stderr
+    users = (tmp_path / "out" / "users.txt").read_text()
+    assert f"robot-r1:{first['robot-r1']}\n" in users
+    assert stat.S_IMODE((tmp_path / "out" / "users.txt").stat().st_mode) == 0o600
+
+
+def test_bad_deployment_is_one_line_naming_the_field(tmp_path: Path) -> None:
+    doc = yaml.safe_load(LAB.read_text())
+    doc["robots"][2]["serial"] = 5
+    path = tmp_path / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    for argv in (["deploy", "check", str(path)], ["deploy", "render", str(path), "--host", "room1"],
+                 ["certs", str(path), "--out", str(tmp_path / "c")], ["up", str(path), "--host", "room1"]):
+        out = swarm_cli(*argv)
+        assert out.returncode == 1, argv
+        assert out.stderr == "DeploymentError: lab.yaml: robots[2].serial: expected a string, got 5\n", out.stderr
+
+
+def test_check_lists_each_hosts_processes() -> None:
+    out = swarm_cli("deploy", "check", str(LAB))
+    assert out.returncode == 0, out.stderr
+    assert "room2        router room2, navigator n1, robot r3, robot r4" in out.stdout
+
+
+def test_up_with_a_file_needs_a_host() -> None:
+    out = swarm_cli("up", str(LAB))
+    assert out.returncode == 1 and "--host NAME" in out.stderr
+    out = swarm_cli("up", "--host", "room1")
+    assert out.returncode == 1 and "--host goes with a deployment file" in out.stderr
