@@ -21,10 +21,14 @@ pytestmark = pytest.mark.system
 ROBOTS = ("r1", "r2", "r3", "r4")
 
 
-def lab_on_free_ports(tmp: Path) -> Path:
+def lab_on_free_ports(tmp: Path, mode: str) -> Path:
+    """The example lab on free ports; in password mode, with tcp endpoints and a passwords file."""
     doc: dict[str, Any] = yaml.safe_load((ROOT / "deploy" / "examples" / "lab.yaml").read_text())
+    proto = "tls" if mode == "mtls" else "tcp"
+    if mode == "password":
+        doc["security"] = {"mode": "password", "passwords": "lab-passwords.yaml"}
     for router in doc["routers"]:
-        router["listen"] = [f"tls/127.0.0.1:{free_port()}" for _ in router["listen"]]
+        router["listen"] = [f"{proto}/127.0.0.1:{free_port()}" for _ in router["listen"]]
     for obs in doc["observers"]:
         obs["http"] = f"127.0.0.1:{free_port()}"
     path = tmp / "lab.yaml"
@@ -32,9 +36,11 @@ def lab_on_free_ports(tmp: Path) -> Path:
     return path
 
 
-def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path) -> None:
-    path = lab_on_free_ports(tmp_path)
-    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs"))
+@pytest.mark.parametrize("mode", ["mtls", "password"])
+def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path, mode: str) -> None:
+    path = lab_on_free_ports(tmp_path, mode)
+    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs")) if mode == "mtls" else \
+        swarm_cli("deploy", "passwords", str(path))
     assert made.returncode == 0, made.stderr
     started = time.monotonic()
     rooms = [SwarmProcess(["up", str(path), "--host", h, "--log-dir", str(tmp_path / h)], tmp_path / f"{h}.log")
@@ -61,8 +67,10 @@ def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path) -> None:
                        and robots[r]["age"] < 1.0 for r in ROBOTS)
 
         wait_until(all_fresh, 40.0, "the navigator in room2 serving fresh poses of r1..r4")
-        print(f"two-room lab: one swarm, every robot localized, {time.monotonic() - started:.1f} s after start")
-        assert json.loads(operator_conf.read_text().split("\n", 1)[1])["transport"]["link"]["tls"]["enable_mtls"]
+        print(f"two-room lab ({mode}): one swarm, every robot localized, {time.monotonic() - started:.1f} s "
+              "after start")
+        transport = json.loads(operator_conf.read_text().split("\n", 1)[1])["transport"]
+        assert transport["link"]["tls"]["enable_mtls"] if mode == "mtls" else transport["auth"]["usrpwd"]["user"]
     finally:
         if session is not None:
             session.close()
