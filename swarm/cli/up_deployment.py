@@ -20,6 +20,7 @@ from swarm.cli.deploy import plan_for, write_plan
 from swarm.deploy.render import HostPlan
 from swarm.deploy.schema import Deployment, principal
 from swarm.errors import SwarmError
+from swarm.session import ZenohOptions
 from swarm.supervisor import ChildSpec, Supervisor
 
 
@@ -29,7 +30,7 @@ class SupervisionError(SwarmError):
 
 def child_specs(plan: HostPlan) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
-    return [ChildSpec(p.name, [*base, *p.args], is_router=p.is_router, stop_wave=p.stop_wave)
+    return [ChildSpec(p.name, [*base, *p.args], is_router=p.is_router, stop_wave=p.stop_wave, role=p.role, id=p.id)
             for p in plan.processes]
 
 
@@ -55,6 +56,8 @@ def wait_listening(dep: Deployment, plan: HostPlan, sup: Supervisor, timeout: fl
 
 
 def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
+    from swarm.cli.up import report_on_zenoh
+
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime(f"swarm-{args.host}-%Y%m%d-%H%M%S-")))
     config_dir = log_dir / "config"
     dep, plan = plan_for(args.deployment, args.host, config_dir)
@@ -62,7 +65,8 @@ def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
     if not plan.processes:
         raise SupervisionError(f"{dep.source}: nothing runs on host {args.host}")
     sup = Supervisor(child_specs(plan), log_dir=log_dir, restart=args.restart,
-                     console=None if args.quiet else sys.stdout)
+                     console=None if args.quiet else sys.stdout, host=args.host)
+    reporter = None
     try:
         for child in sup.children:
             if child.spec.is_router:
@@ -71,6 +75,9 @@ def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
         for child in sup.children:
             if not child.spec.is_router:
                 sup.start(child)
+        host_conf = config_dir / f"{principal('host', args.host)}.json5"
+        if host_conf.is_file():  # host/{host}/status and frozen-child reports, for swarm ps
+            reporter = report_on_zenoh(sup, ZenohOptions(config_file=str(host_conf), prefix=dep.prefix), args.host)
         ops = [o for o in dep.operators if o.host == args.host]
         look = (f"swarm ls --zenoh-config {config_dir / (principal('operator', ops[0].id) + '.json5')}"
                 if ops else "(no operator on this host: see `swarm deploy render`)")
@@ -82,8 +89,12 @@ def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
   stop:    Ctrl-C""", flush=True)
         while not stop.wait(0.2):
             sup.poll()
+            if reporter is not None:
+                reporter.poll()
     finally:
         print("swarm up: stopping", flush=True)
+        if reporter is not None:
+            reporter.close()
         clean = sup.stop_all()
         print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
     if not clean:

@@ -9,7 +9,8 @@ Pure. The model is default-deny, enforced on every router for the sessions conne
   and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
   ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and ``beacon/*`` and serve
   ``state``; each robot on its own ``robot/{id}/...`` and ``sim/wheels/{id}``; each observer on
-  ``observer/{id}/...`` (and on ``cmd`` only when the deployment says ``command: true``);
+  ``observer/{id}/...`` (and on ``cmd`` only when the deployment says ``command: true``); each
+  host's ``swarm up`` serves ``host/{name}/status`` and holds ``alive/host/{name}``;
 - linked routers may do everything: each router enforces the rules on its own sessions.
 
 Liveliness message types are listed explicitly in every rule (shared/notes: an upstream report
@@ -59,9 +60,11 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
                       token=(f"alive/observer/{id_}",))
     if role == "sim":
         return Grants(put=("sim/truth/*", "sim/camera/*", "sim/encoders/*", "sim/overhead/*"),
-                      token=(f"alive/sim/{id_}",))
+                      serve=(f"sim/{id_}/status",), token=(f"alive/sim/{id_}",))
     if role == "operator":
         return Grants(put=("robot/*/cmd",))
+    if role == "host":  # a host's swarm up, for swarm ps
+        return Grants(serve=(f"host/{id_}/status",), token=(f"alive/host/{id_}",))
     raise ValueError(f"no grants for role {role!r}")
 
 

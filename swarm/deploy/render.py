@@ -253,6 +253,8 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
                                                                  *_override_args(rb.config))))
     for op in (x for x in dep.operators if x.host == host):
         zconf("operator", op.id, client_config(dep, "operator", op, passwords=passwords))
+    for sup in (x for x in dep.supervisors() if x.host == host):  # swarm up's own session, for swarm ps
+        zconf("host", sup.id, client_config(dep, "host", sup, passwords=passwords))
     files += _unit_environments(procs, dep.source)
     return HostPlan(host, tuple(procs), tuple(files))
 

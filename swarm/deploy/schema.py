@@ -139,6 +139,14 @@ class Operator(Device):
 
 
 @dataclass(frozen=True)
+class HostSupervisor(Device):
+    """A host's ``swarm up``: serves ``host/{host}/status`` for ``swarm ps`` (id = the host's name).
+
+    Not written in the file: every host that runs something has one, a client of a router on the
+    host, else of its first device's router."""
+
+
+@dataclass(frozen=True)
 class Deployment:
     source: str  # the file's name, for messages
     base: Path  # relative paths in the file are relative to this folder
@@ -169,6 +177,18 @@ class Deployment:
         out += [("observer", d) for d in self.observers]
         out += [("robot", d) for d in self.robots]
         out += [("operator", d) for d in self.operators]
+        out += [("host", d) for d in self.supervisors()]
+        return out
+
+    def supervisors(self) -> list[HostSupervisor]:
+        """The ``swarm up`` of every host that runs a router or a daemon (operators are not daemons)."""
+        out = []
+        daemons = [*self.sims, *self.navigators, *self.observers, *self.robots]
+        for h in self.hosts:
+            router = next((r.id for r in self.routers if r.host == h.name), None)
+            router = router or next((d.router for d in daemons if d.host == h.name), None)
+            if router is not None:
+                out.append(HostSupervisor(id=h.name, host=h.name, router=router))
         return out
 
     def principals(self) -> list[str]:

@@ -37,7 +37,7 @@ def test_render_writes_every_config_of_the_host(tmp_path: Path) -> None:
     router = json.loads((tmp_path / "out" / "router-room2.json5").read_text().split("\n", 1)[1])
     assert router["mode"] == "router" and router["access_control"]["default_permission"] == "deny"
     assert sorted(p.name for p in (tmp_path / "out").glob("*.json5")) == [
-        "navigator-n1.json5", "robot-r3.json5", "robot-r4.json5", "router-room2.json5"]
+        "host-room2.json5", "navigator-n1.json5", "robot-r3.json5", "robot-r4.json5", "router-room2.json5"]
 
 
 def test_password_mode_passwords_and_render(tmp_path: Path) -> None:

@@ -67,6 +67,22 @@ def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path, mode: str) -> N
                        and robots[r]["age"] < 1.0 for r in ROBOTS)
 
         wait_until(all_fresh, 40.0, "the navigator in room2 serving fresh poses of r1..r4")
+
+        # swarm ps over the linked routers: each daemon on its own host, every one healthy
+        lab = yaml.safe_load(path.read_text())
+        where = {("robot", r["id"]): r["host"] for r in lab["robots"]}
+        where |= {("router", r["id"]): r["host"] for r in lab["routers"]}
+        where |= {("navigator", n["id"]): n["host"] for n in lab["navigators"]}
+        where |= {("host", "room1"): "room1", ("host", "room2"): "room2"}
+
+        def ps_whole() -> dict[tuple[str, str], dict[str, Any]] | None:
+            out = swarm_cli("ps", "--zenoh-config", str(operator_conf), "--json", "--timeout", "0.7")
+            rows = {(r["role"], r["id"]): r for r in map(json.loads, out.stdout.splitlines())}
+            ok = all(k in rows and rows[k]["health"] == "ok" and rows[k]["host"] == h for k, h in where.items())
+            return rows if ok else None
+
+        rows = wait_until(ps_whole, 20.0, "swarm ps: every daemon healthy on its own host")
+        assert all(r["health"] == "ok" for r in rows.values()), rows
         print(f"two-room lab ({mode}): one swarm, every robot localized, {time.monotonic() - started:.1f} s "
               "after start")
         transport = json.loads(operator_conf.read_text().split("\n", 1)[1])["transport"]
