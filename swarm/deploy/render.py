@@ -22,6 +22,7 @@ from swarm.config import apply_mapping
 from swarm.deploy.acl import access_control, router_zid
 from swarm.deploy.schema import Deployment, DeploymentError, Device, Endpoint, Navigator, Robot, Sim, principal
 from swarm.errors import ConfigError
+from swarm.session import DEFAULT_LEASE_MS, RECONNECT
 
 PACKAGED_CAMERA = Path(__file__).resolve().parent.parent / "data" / "reference_640x480.yaml"
 SCOUTING_OFF = {"multicast": {"enabled": False}, "gossip": {"enabled": False}}
@@ -92,7 +93,7 @@ def router_config(dep: Deployment, router_id: str, *, passwords: Mapping[str, st
         conf["transport"] = _tls(dep, name, listen=True)
     if dep.security.mode != "off":
         conf["access_control"] = access_control(dep, router_id)
-    return conf
+    return _liveness(conf)
 
 
 def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapping[str, str] | None
@@ -106,6 +107,14 @@ def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapp
         conf["transport"] = {"auth": {"usrpwd": {"user": name, "password": passwords[name]}}}
     elif dep.security.mode == "mtls":
         conf["transport"] = _tls(dep, name, listen=False)
+    return _liveness(conf)
+
+
+def _liveness(conf: dict[str, Any]) -> dict[str, Any]:
+    """The lease and reconnect settings of swarm.session's defaults: a frozen process or a cut link is
+    noticed within 3 s (zenoh's default: 10 s), and a session is back ~0.1 s after its router is."""
+    conf.setdefault("transport", {}).setdefault("link", {})["tx"] = {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}
+    conf["connect"]["retry"] = dict(RECONNECT)
     return conf
 
 

@@ -1,0 +1,193 @@
+"""Two hosts in network namespaces made by the test (`ip netns`, a veth pair), each running its
+room of a deployment with `swarm up FILE --host NAME`; the link between them is cut and restored.
+
+room1 (namespace A): its router, the sim, the navigator, robots r1 and r2. room2 (namespace B): its
+router, linked to room1's, and robots r3 and r4 (whose camera frames and wheels come from the sim
+over the link). Cut: the far robots are marked lost in the navigator's state while the near ones
+stay fresh; restored: the far robots are back with fresh poses. Over the whole run, no pose is
+served twice or out of order (per robot, `pose/global` capture times strictly increase, and each
+robot's entry in `swarm/state` never goes back in time).
+
+Needs root and `ip` (CI runs as root); elsewhere it is skipped and says why."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from tests.conftest import ROOT, wait_until
+
+pytestmark = pytest.mark.system
+TAG = f"{os.getpid() % 100000}"
+NS = {"room1": f"swa{TAG}", "room2": f"swb{TAG}"}
+VETH = {"room1": f"va{TAG}", "room2": f"vb{TAG}"}
+ADDR = {"room1": "10.213.0.1", "room2": "10.213.0.2"}
+NEAR, FAR = ("r1", "r2"), ("r3", "r4")
+
+
+def sh(*cmd: str) -> None:
+    subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=10)
+
+
+def can_make_namespaces() -> str | None:
+    """None if this machine lets the test make network namespaces, else why not."""
+    if shutil.which("ip") is None:
+        return "no `ip` command (iproute2)"
+    if os.geteuid() != 0:
+        return "needs root to make network namespaces (CI runs as root)"
+    probe = f"swp{TAG}"
+    try:
+        sh("ip", "netns", "add", probe)
+        sh("ip", "netns", "del", probe)
+    except (subprocess.CalledProcessError, OSError) as exc:
+        return f"`ip netns add` failed: {getattr(exc, 'stderr', '') or exc}".strip()
+    return None
+
+
+WHY_NOT = can_make_namespaces()
+if WHY_NOT is not None:
+    pytest.skip(f"network-namespace partition test not run: {WHY_NOT}", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def namespaces() -> Iterator[None]:
+    try:
+        for room in ("room1", "room2"):
+            sh("ip", "netns", "add", NS[room])
+            sh("ip", "-n", NS[room], "link", "set", "lo", "up")
+        sh("ip", "link", "add", VETH["room1"], "netns", NS["room1"], "type", "veth", "peer", "name", VETH["room2"],
+           "netns", NS["room2"])
+        for room in ("room1", "room2"):
+            sh("ip", "-n", NS[room], "addr", "add", f"{ADDR[room]}/24", "dev", VETH[room])
+            sh("ip", "-n", NS[room], "link", "set", VETH[room], "up")
+        yield
+    finally:
+        for room in ("room1", "room2"):
+            subprocess.run(["ip", "netns", "del", NS[room]], capture_output=True, timeout=10)
+
+
+def deployment(tmp: Path) -> Path:
+    doc: dict[str, Any] = {
+        "prefix": "swarm", "security": {"mode": "off"},
+        "hosts": [{"name": r, "address": ADDR[r]} for r in ("room1", "room2")],
+        "routers": [{"id": "room1", "host": "room1", "listen": [f"tcp/{ADDR['room1']}:7447"]},
+                    {"id": "room2", "host": "room2", "listen": [f"tcp/{ADDR['room2']}:7447"], "links": ["room1"]}],
+        "sims": [{"id": "sim", "host": "room1", "router": "room1"}],
+        "navigators": [{"id": "n1", "host": "room1", "router": "room1", "beacon_id": "b1"}],
+        "robots": [{"id": r, "host": "room1" if r in NEAR else "room2", "router": "room1" if r in NEAR else "room2",
+                    "camera": "sim", "serial": "sim"} for r in (*NEAR, *FAR)],
+        "operators": [{"id": "op", "host": "room1", "router": "room1"}],
+    }
+    path = tmp / "netns-lab.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+class InNs:
+    """`swarm ...` run inside a namespace, its output in a file."""
+
+    def __init__(self, room: str, args: list[str], log: Path) -> None:
+        self.log = log
+        self._f = open(log, "w")  # noqa: SIM115 - closed in stop()
+        self.proc = subprocess.Popen(["ip", "netns", "exec", NS[room], sys.executable, "-m", "swarm", *args],
+                                     stdout=self._f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, cwd=ROOT,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+    def stop(self, timeout: float = 20.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._f.close()
+        return self.proc.returncode
+
+
+def state(room: str) -> dict[str, Any]:
+    out = subprocess.run(["ip", "netns", "exec", NS[room], sys.executable, "-m", "swarm", "get", "swarm/state",
+                          "--connect", f"tcp/{ADDR[room]}:7447", "--timeout", "1"],
+                         capture_output=True, text=True, timeout=20, cwd=ROOT)
+    lines = [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
+    if not lines:
+        return {}
+    doc = lines[0].get("value", lines[0])
+    return doc.get("robots", {}) if isinstance(doc, dict) else {}
+
+
+def fresh(robots: dict[str, Any], ids: tuple[str, ...]) -> bool:
+    return all(r in robots and robots[r]["alive"] and not robots[r]["lost"] and robots[r]["age"] is not None
+               and robots[r]["age"] < 1.0 for r in ids)
+
+
+def set_link(up: bool) -> None:
+    sh("ip", "-n", NS["room2"], "link", "set", VETH["room2"], "up" if up else "down")
+
+
+def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespaces: None, tmp_path: Path) -> None:
+    lab = deployment(tmp_path)
+    rooms = {r: InNs(r, ["up", str(lab), "--host", r, "--log-dir", str(tmp_path / r), "--quiet"],
+                     tmp_path / f"{r}.log") for r in ("room1", "room2")}
+    echo = None
+    history: list[dict[str, Any]] = []
+    try:
+        wait_until(lambda: fresh(state("room1"), (*NEAR, *FAR)), 90.0, "all four robots fresh in room1's state",
+                   interval=0.5)
+        echo = InNs("room1", ["echo", "swarm/robot/*/pose/global", "--connect", f"tcp/{ADDR['room1']}:7447"],
+                    tmp_path / "echo.log")
+
+        def watch(pred: Any) -> Any:
+            robots = state("room1")
+            history.append(robots)
+            return pred(robots)
+
+        wait_until(lambda: watch(lambda r: fresh(r, (*NEAR, *FAR))), 20.0, "echo running, state whole", interval=0.3)
+        set_link(False)
+        cut_at = time.monotonic()
+        wait_until(lambda: watch(lambda r: all(r.get(f, {}).get("lost") or not r.get(f, {}).get("alive")
+                                               for f in FAR) and fresh(r, NEAR)),
+                   20.0, "the far robots marked lost, the near ones fresh", interval=0.3)
+        lost_after = time.monotonic() - cut_at
+        set_link(True)
+        restored_at = time.monotonic()
+        wait_until(lambda: watch(lambda r: fresh(r, (*NEAR, *FAR))), 40.0, "the far robots back", interval=0.3)
+        back_after = time.monotonic() - restored_at
+        print(f"link cut: far robots lost after {lost_after:.1f} s; restored: back after {back_after:.1f} s")
+    finally:
+        if echo is not None:
+            echo.stop()
+        codes = {r: p.stop() for r, p in rooms.items()}
+        for r in rooms:
+            print(f"===== {r}\n{(tmp_path / f'{r}.log').read_text()[-3000:]}")
+    assert codes == {"room1": 0, "room2": 0}, codes
+    # no pose served twice or out of order
+    last: dict[str, int] = {}
+    count = 0
+    for line in (tmp_path / "echo.log").read_text().splitlines():
+        if not line.startswith("{"):
+            continue
+        doc = json.loads(line)
+        rid = doc["key"].split("/")[2]
+        t = int(doc["value"]["t"])
+        assert t > last.get(rid, 0), f"{rid}: pose at t={t} after t={last.get(rid)} (duplicate or reordered)"
+        last[rid] = t
+        count += 1
+    assert count > 30 and set(last) == {*NEAR, *FAR}
+    seen: dict[str, int] = {}
+    for robots in history:
+        for rid, r in robots.items():
+            if r.get("t") is not None:
+                assert r["t"] >= seen.get(rid, 0), f"{rid}: swarm/state went back in time"
+                seen[rid] = r["t"]
