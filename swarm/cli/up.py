@@ -172,6 +172,25 @@ def report_on_zenoh(sup: Supervisor, zopts: ZenohOptions, host_id: str) -> _Repo
     return _Reporter(session, reporter)
 
 
+def supervise(sup: Supervisor, reporter: _Reporter | None, stop: threading.Event) -> None:
+    """Restart what exits and report frozen children until ``stop``."""
+    while not stop.wait(0.2):
+        sup.poll()
+        if reporter is not None:
+            reporter.poll()
+
+
+def shut_down(sup: Supervisor, reporter: _Reporter | None, log_dir: Path) -> None:
+    """Stop every child in waves (routers last); SupervisionError if one did not exit cleanly."""
+    print("swarm up: stopping", flush=True)
+    if reporter is not None:
+        reporter.close()
+    clean = sup.stop_all()
+    print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
+    if not clean:
+        raise SupervisionError(f"some daemons did not exit cleanly on shutdown (logs: {log_dir})")
+
+
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
     if args.deployment is not None:
         from swarm.cli.up_deployment import run_deployment
@@ -211,14 +230,6 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
                 get --decoder json -s '{p}/state?format=json'
   stop:   Ctrl-C""", flush=True)
-        while not stop.wait(0.2):
-            sup.poll()
-            reporter.poll()
+        supervise(sup, reporter, stop)
     finally:
-        print("swarm up: stopping", flush=True)
-        if reporter is not None:
-            reporter.close()
-        clean = sup.stop_all()
-        print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
-    if not clean:
-        raise SupervisionError(f"some daemons did not exit cleanly on shutdown (logs: {log_dir})")
+        shut_down(sup, reporter, log_dir)

@@ -17,15 +17,11 @@ import time
 from pathlib import Path
 
 from swarm.cli.deploy import plan_for, write_plan
+from swarm.cli.up import SupervisionError, report_on_zenoh, shut_down, supervise
 from swarm.deploy.render import HostPlan
 from swarm.deploy.schema import Deployment, principal
-from swarm.errors import SwarmError
 from swarm.session import ZenohOptions
 from swarm.supervisor import ChildSpec, Supervisor
-
-
-class SupervisionError(SwarmError):
-    pass
 
 
 def child_specs(plan: HostPlan) -> list[ChildSpec]:
@@ -56,7 +52,6 @@ def wait_listening(dep: Deployment, plan: HostPlan, sup: Supervisor, timeout: fl
 
 
 def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
-    from swarm.cli.up import report_on_zenoh
 
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime(f"swarm-{args.host}-%Y%m%d-%H%M%S-")))
     config_dir = log_dir / "config"
@@ -87,15 +82,6 @@ def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
   configs: {config_dir}
   look:    {look}
   stop:    Ctrl-C""", flush=True)
-        while not stop.wait(0.2):
-            sup.poll()
-            if reporter is not None:
-                reporter.poll()
+        supervise(sup, reporter, stop)
     finally:
-        print("swarm up: stopping", flush=True)
-        if reporter is not None:
-            reporter.close()
-        clean = sup.stop_all()
-        print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
-    if not clean:
-        raise SupervisionError(f"some daemons did not exit cleanly on shutdown (logs: {log_dir})")
+        shut_down(sup, reporter, log_dir)
