@@ -344,6 +344,11 @@ class RobotDaemon:
             if here is None:
                 self.publish_log("warning", "waypoint in the robot frame refused: not localized yet")
                 return None
+            # relative to the robot's pose at the command's t (an observer's click refers to the frame
+            # it saw): carried back from now by odometry while its history covers t, else now
+            then = self.odometry.pose_at(cmd.t)
+            if then is not None:
+                here = here.compose(self.odometry.pose.inverse().compose(then))
             x, y = here.apply((cmd.x, cmd.y))
             return (float(x), float(y))
         if self.beacon_in_global is None:

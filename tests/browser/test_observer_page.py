@@ -114,6 +114,15 @@ class Truths:
             seq = self.latest.get(robot, [])
             return seq[-1][1] if seq else None
 
+    def at(self, robot: str, t_s: float) -> Pose2 | None:
+        """The truth sample nearest to time ``t_s`` (s since the epoch), within 0.1 s."""
+        with self.lock:
+            seq = list(self.latest.get(robot, []))
+        if not seq:
+            return None
+        t, p = min(seq, key=lambda tp: abs(tp[0] - t_s * 1e9))
+        return p if abs(t - t_s * 1e9) < 0.1e9 else None
+
 
 def video_png(page: Any) -> bytes:
     return bytes(page.locator("#video").screenshot())
@@ -256,7 +265,7 @@ def test_calibrating_from_clicked_points_and_setting_the_origin(page: Any, swarm
             if len(rs) < 4:
                 return False
             for rid, r in rs.items():
-                true = truths.now(rid)
+                true = truths.at(rid, r["t"])  # truth when the observer's frame was taken (it lags under load)
                 if true is None or math.hypot(r["x"] - true.x - expected[0], r["y"] - true.y - expected[1]) > 0.03:
                     return False
             return True
