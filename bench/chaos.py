@@ -298,13 +298,20 @@ def observer_kill(sw: Swarm, window: float) -> dict[str, float]:
     pid = sw.pid("observer", "o1")
     os.kill(pid, signal.SIGKILL)
     t0, t0_ns = time.monotonic(), time.time_ns()
+    restarted: float | None = None
 
     def tracked() -> bool:
+        nonlocal restarted
+        if restarted is None:
+            c = sw.child("observer", "o1")
+            if c is not None and c[0] not in (0, pid) and c[1] == "running":
+                restarted = time.monotonic()
         with sw.lock:
             return all(any(t > t0_ns for t in sw.tracks[r][-50:]) for r in sw.ids)
 
-    wait_for(tracked, 30.0, "every robot tracked by the restarted observer")
-    return {"tracked_s": time.monotonic() - t0}
+    wait_for(tracked, 40.0, "every robot tracked by the restarted observer", interval=0.05)
+    t1 = time.monotonic()
+    return {"restart_s": (restarted or t1) - t0, "tracked_s": t1 - t0}
 
 
 def router_kill(sw: Swarm, window: float) -> dict[str, float]:
@@ -402,6 +409,7 @@ def netns_deployment(tmp: Path) -> Path:
         "robots": [{"id": r, "host": "room1" if r in NEAR else "room2", "router": "room1" if r in NEAR else "room2",
                     "camera": "sim", "serial": "sim"} for r in (*NEAR, *FAR)],
     }
+    tmp.mkdir(parents=True, exist_ok=True)
     path = tmp / "netns-lab.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
@@ -744,8 +752,8 @@ def main() -> int:
         if why is None:
             try:
                 netns = link_cut(args.runs, window, tmp / "netns")
-            except BenchError as exc:
-                failures.append(f"link cut: {exc}")
+            except Exception as exc:  # the other sections still run and report
+                failures.append(f"link cut: {type(exc).__name__}: {exc}")
                 say(f"link cut FAILED: {exc}")
         else:
             netns = {"skipped": why}
@@ -754,7 +762,11 @@ def main() -> int:
     sec: dict[str, Any] = {}
     if "security" not in args.skip:
         rounds = 1 if args.quick else max(2, args.runs)
-        sec = security_cost(rounds, 1.0 if args.quick else 1.5, 1.5 if args.quick else 2.5, tmp / "security")
+        try:
+            sec = security_cost(rounds, 1.0 if args.quick else 1.5, 1.5 if args.quick else 2.5, tmp / "security")
+        except Exception as exc:  # the figures so far are still reported
+            failures.append(f"security: {type(exc).__name__}: {exc}")
+            say(f"security FAILED: {exc}")
     res["security"] = sec
     res["failures"] = failures
     res["elapsed_s"] = time.monotonic() - started
@@ -773,7 +785,8 @@ FIGURES: dict[str, list[tuple[str, str, str, str]]] = {  # fault: (key, what, un
                           ("kill_to_answer_s", "kill -> restarted navigator answers", "s", ""),
                           ("answer_to_whole_s", "first answer -> state whole", "s", "< 1 s"),
                           ("poses_lost", "global poses lost (all robots)", "", "")],
-    "observer SIGKILL": [("tracked_s", "kill -> every robot tracked again", "s", "")],
+    "observer SIGKILL": [("restart_s", "kill -> restarted (new pid running)", "s", ""),
+                         ("tracked_s", "kill -> every robot tracked again", "s", "")],
     "router SIGKILL": [("listen_s", "kill -> listening again", "s", ""),
                        ("clients_back_s", "listening -> every robot's pose back", "s", "< 1 s"),
                        ("kill_to_back_s", "kill -> every robot's pose back", "s", ""),
