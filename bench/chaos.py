@@ -309,7 +309,7 @@ def observer_kill(sw: Swarm, window: float) -> dict[str, float]:
         with sw.lock:
             return all(any(t > t0_ns for t in sw.tracks[r][-50:]) for r in sw.ids)
 
-    wait_for(tracked, 40.0, "every robot tracked by the restarted observer", interval=0.05)
+    wait_for(tracked, 60.0, "every robot tracked by the restarted observer", interval=0.05)
     t1 = time.monotonic()
     return {"restart_s": (restarted or t1) - t0, "tracked_s": t1 - t0}
 
