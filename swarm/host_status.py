@@ -29,6 +29,7 @@ from swarm.runtime import reply
 from swarm.supervisor import Child, Supervisor
 
 FROZEN_AFTER_S = 1.0  # the token gone this long while the process runs: frozen (the lease already elapsed)
+RECONNECT_GRACE_S = 2.0  # after this supervisor's own router comes back, time for the daemons to reconnect
 
 
 class HostReporter:
@@ -43,6 +44,8 @@ class HostReporter:
         self._seen: set[tuple[str, str]] = set()  # tokens seen at least once (a daemon still starting is not frozen)
         self._lost_at: dict[tuple[str, str], float] = {}
         self._frozen: dict[str, int] = {}  # child name -> pid reported frozen
+        self._connected = True  # this supervisor's session has a router: only then is a missing token news
+        self._connected_at = time.monotonic()
         self._declared: list[zenoh.Queryable | zenoh.Subscriber | zenoh.LivelinessToken] = []
 
     def start(self) -> None:
@@ -75,20 +78,38 @@ class HostReporter:
     def _on_status(self, query: zenoh.Query) -> None:
         reply(query, self.keys.host_status(self.host), self.snapshot())
 
+    def check_connected(self, now: float | None = None) -> bool:
+        """Whether this supervisor's own session reaches a router (when its router restarts, every
+        token vanishes from its view: that is not every daemon freezing)."""
+        now = time.monotonic() if now is None else now
+        try:
+            connected = bool(list(self.session.info.routers_zid()))
+        except Exception:  # a closed session
+            connected = False
+        with self._lock:
+            if connected and not self._connected:
+                self._connected_at = now
+            self._connected = connected
+        return connected
+
     def frozen(self, child: Child, now: float | None = None) -> bool:
-        """True when ``child``'s process runs but its liveliness token has been gone a while."""
+        """True when ``child``'s process runs but its liveliness token has been gone a while, while
+        this supervisor's own session is connected (and has been long enough for daemons to reconnect)."""
         if child.state != "running" or child.proc is None or child.proc.poll() is not None:
             return False
         who = child.spec.identity
         now = time.monotonic() if now is None else now
         with self._lock:
+            if not self._connected or now - self._connected_at < RECONNECT_GRACE_S:
+                return False
             lost = self._lost_at.get(who)
             return (who in self._seen and who not in self._alive and lost is not None
-                    and lost >= child.started_at and now - lost >= FROZEN_AFTER_S)
+                    and lost >= child.started_at and now - max(lost, self._connected_at) >= FROZEN_AFTER_S)
 
     def poll(self) -> None:
         """Report children that froze (their token expired while their process runs) or came back."""
         now = time.monotonic()
+        self.check_connected(now)
         for child in self.sup.children:
             name, pid = child.spec.name, child.proc.pid if child.proc is not None else 0
             if self.frozen(child, now):

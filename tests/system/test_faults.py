@@ -172,6 +172,8 @@ def test_sigkilled_router_under_load_every_client_back_within_1s(lab: dict[str, 
     sub = session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)
     try:
         wait_until(lambda: set(ROBOTS) <= set(last), 10.0, "global poses flowing")
+        log = Path(lab["logs"]) / "supervisor.log"
+        frozen_before = log.read_text().count("is frozen") if log.exists() else 0
         os.kill(old["pid"], signal.SIGKILL)
         killed_at = time.monotonic()
 
@@ -197,5 +199,7 @@ def test_sigkilled_router_under_load_every_client_back_within_1s(lab: dict[str, 
     row = wait_until(lambda: ps(lab).get(("router", "main")), 5.0, "the router in swarm ps")
     assert row["pid"] != old["pid"] and row["restarts"] == 1
     st = wait_until(lambda: (lambda s: s if all_fresh(s) else None)(state(session)), 10.0, "the state whole")
+    # every token vanished with the router: that is not every daemon freezing
+    assert log.read_text().count("is frozen") == frozen_before, log.read_text()
     check_ages(st)
     assert not math.isnan(st.robots["r1"].x or 0.0)
