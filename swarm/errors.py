@@ -5,6 +5,7 @@
     │   └── CameraFileError     an unreadable or invalid camera_info YAML
     ├── KeyExprError            a key that is not one of contract.md's keys
     ├── SchemaError             a message that fails validation (names key, field, value)
+    ├── SitesError              a sites map or image that place recognition cannot use
     └── ConnectError            no zenoh router/peer reachable
 
 Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, exit 1.
@@ -29,6 +30,11 @@ class CameraFileError(ConfigError):
 
 class KeyExprError(SwarmError):
     """A key expression does not match any key of the contract."""
+
+
+class SitesError(SwarmError):
+    """A sites map (``swarm sites``) is missing, empty, corrupt or of another image size, or an image
+    cannot be used with it; the message names the file or site and what is expected."""
 
 
 class ConnectError(SwarmError):

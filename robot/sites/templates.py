@@ -1,0 +1,110 @@
+"""Automatic choice of a reference's templates. Pure.
+
+The paper chose its templates by hand, on the neon tubes "because of the better contrast", and
+lost its sites when the tubes were off. Here candidates are K x K windows on a grid (stride K/4)
+and each gets
+
+- **structure**: the standard deviation of a band-pass (difference of Gaussians) of the window,
+  i.e. edges and fixtures; a smooth illumination gradient scores nothing;
+- **no light sources**: a window within K/2 of a near-saturated pixel (a lit lamp, a projected
+  beacon disk, a sunlit patch) is excluded while any other window is left: what a light source
+  and its glow look like is decided by the lighting, not by the ceiling;
+- **survives uneven light**: the window's correlation with itself under a light falling off by
+  half across it (four directions; the worst counts): structure made of strong edges keeps
+  rho near 1, faint or shading-made structure does not;
+- **distinctiveness**: 1 - the highest correlation of the window elsewhere in its own reference
+  (outside its main lobe, |dx| or |dy| > K/4): a window on the bare tile grid matches itself one
+  tile away and is worth nothing; and 1 - its best correlation, within +-D of the same place, in
+  the map's other references (``others``): a window that another site shows too (above T) cannot
+  tell them apart, and is taken only when nothing else is left.
+
+The score is structure x distinctiveness^2 x survival^4; templates are taken greedily by score without
+overlapping each other.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from robot.sites.correlation import U8Image, correlation, correlation_map, window_match
+from robot.sites.model import Template
+
+BRIGHT = 225  # grey at or above which a pixel is taken for a light source (lamps render at 250, disks 235)
+
+
+def structure_map(image: U8Image, k: int) -> np.ndarray:
+    """Band-pass energy: the std of a difference of Gaussians over every k x k window, (h-k+1, w-k+1)."""
+    f = image.astype(np.float32)
+    dog = cv2.GaussianBlur(f, (0, 0), 1.0) - cv2.GaussianBlur(f, (0, 0), 4.0)
+    mean = cv2.boxFilter(dog, -1, (k, k), normalize=True, borderType=cv2.BORDER_CONSTANT)
+    sq = cv2.boxFilter(dog * dog, -1, (k, k), normalize=True, borderType=cv2.BORDER_CONSTANT)
+    var = np.maximum(sq - mean * mean, 0.0)
+    h, w = image.shape
+    o = k // 2  # boxFilter centres its window: shift to top-left indexing
+    out: np.ndarray = np.sqrt(var)[o:o + h - k + 1, o:o + w - k + 1]
+    return out
+
+
+def choose_templates(
+    image: U8Image, n: int, k: int, shift: int, *, others: tuple[U8Image, ...] = (), threshold: float = 0.6
+) -> list[Template]:
+    """Up to ``n`` templates of ``k`` x ``k`` pixels for the grey reference ``image`` (h, w).
+
+    ``shift`` is D (the search half-width); ``others`` are the map's other references (same size);
+    a window found in one of them with rho above ``threshold`` (T) is taken only when nothing else is left.
+    """
+    h, w = image.shape
+    if not (2 <= k <= min(w, h)):
+        raise ValueError(f"template size {k} must be between 2 and the image's smaller side {min(w, h)}")
+    stride = max(1, k // 4)
+    margin = min(shift // 4, (w - k) // 2, (h - k) // 2)
+    xs = list(range(margin, w - k - margin + 1, stride)) or [(w - k) // 2]
+    ys = list(range(margin, h - k - margin + 1, stride)) or [(h - k) // 2]
+    struct = structure_map(image, k)
+    bright = cv2.dilate((image >= BRIGHT).astype(np.uint8), np.ones((5, 5), np.uint8))
+    bright_count = cv2.integral(bright)
+    # distinctiveness is judged at about 320 pixels wide: as telling, and 16x cheaper at 640
+    step = max(1, w // 320)
+    small: U8Image = image if step == 1 else np.asarray(
+        cv2.resize(image, (w // step, h // step), interpolation=cv2.INTER_AREA), dtype=np.uint8)
+    ks = max(2, k // step)
+    lobe = max(1, ks // 4)
+    ramp = np.linspace(1.0, 0.5, k, dtype=np.float32)
+    ramps = (ramp[None, :], ramp[::-1][None, :], ramp[:, None], ramp[::-1][:, None])
+    scored: list[tuple[float, bool, int, int]] = []
+    for y in ys:
+        for x in xs:
+            patch = np.ascontiguousarray(image[y:y + k, x:x + k])
+            s = float(struct[y, x])
+            if s <= 0.0:
+                continue
+            xs_, ys_ = x // step, y // step
+            rho = correlation_map(small, np.ascontiguousarray(small[ys_:ys_ + ks, xs_:xs_ + ks]))
+            rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
+            worst = float(rho.max()) if rho.size else 0.0
+            elsewhere = 0.0
+            for other in others:
+                m = window_match(other, patch, x, y, shift)
+                if m is not None:
+                    elsewhere = max(elsewhere, m.rho)
+            distinct = 1.0 - max(worst, elsewhere, 0.0)
+            f = patch.astype(np.float32)
+            survival = min(max(correlation(f, f * g), 0.0) for g in ramps)
+            lit = bool(bright_count[y + k, x + k] - bright_count[y, x + k] - bright_count[y + k, x]
+                       + bright_count[y, x] > 0)
+            scored.append((s * distinct**2 * survival**4, lit or elsewhere > threshold, x, y))
+    # windows free of light sources and not found in other sites first, then by score
+    scored.sort(key=lambda c: (c[1], -c[0]))
+    chosen: list[Template] = []
+    for _, _, x, y in scored:
+        if len(chosen) == n:
+            break
+        if all(abs(x - t.x) >= k or abs(y - t.y) >= k for t in chosen):
+            chosen.append(Template(x, y, k))
+    for _, _, x, y in scored:  # too few disjoint windows: allow half overlaps
+        if len(chosen) == n:
+            break
+        if all(abs(x - t.x) >= k // 2 or abs(y - t.y) >= k // 2 for t in chosen):
+            chosen.append(Template(x, y, k))
+    return chosen
