@@ -249,6 +249,13 @@ class CeilingRenderer:
             # a ring of "not paper" cells around the sheet: value 0, coverage 0
             self._sheet = (marker, np.pad(sheet, 1), np.pad(np.ones_like(sheet), 1))
 
+    def set_texture(self, texture: U8Image) -> None:
+        """Replace the ceiling texture by another of the same shape over the same extent (e.g. a lit
+        ceiling of ``swarm.sim.ceilings``); the next frames show it."""
+        if texture.shape != self.texture.shape or texture.dtype != np.uint8:
+            raise ValueError(f"texture must be uint8 {self.texture.shape}, got {texture.dtype} {texture.shape}")
+        self.texture = texture
+
     def _normalized_to_world(self, robot_in_world: Pose2) -> FloatArray:
         out: FloatArray = robot_in_world.as_matrix() @ self.normalized_to_robot
         return out

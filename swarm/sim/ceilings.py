@@ -1,0 +1,281 @@
+"""Ceilings with fixtures at self-positioning sites, and their lighting. Pure: arrays in and out.
+
+The simulated ceiling is an albedo map (the renderer's tile texture divided by its mean level,
+with fixtures painted in) times an illumination field, plus the lamps' own light:
+
+- fixtures (``Fixture``): lamps (a diffuser in a dark housing; lit, it saturates; off, it is a
+  grey panel), ventilation grilles, access panels, smoke detectors, ducts and exit signs;
+- sites (``SPOTS``): robot poses in G near the arena's walls, outside the beacon's area, each with
+  its own group of fixtures; s1/s4 and s2/s3 are look-alikes (the same fixtures, one detail
+  differs) and ``DECOYS`` are unknown places with the look-alikes' common fixtures;
+- lighting (``LIGHTINGS``), the paper's five configurations: C1 every lamp on, curtains closed;
+  C2 every lamp on plus daylight; C3 only the eastern lamps (x > 1.5 m); C4 only the western
+  ones; C5 every lamp off, daylight only. Daylight comes through windows along the y = -0.3 m
+  wall and falls off away from it; each lamp lights the ceiling around it.
+
+``CeilingScene.texture(lighting)`` gives the renderer's texture under one configuration.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from swarm.errors import ConfigError
+from swarm.geometry import Pose2
+from swarm.sim.render import CeilingRenderer
+
+U8Image = npt.NDArray[np.uint8]
+F32Image = npt.NDArray[np.float32]
+LAMP_ON_LEVEL = 250.0
+FixtureKind = Literal["lamp", "grille", "panel", "detector", "duct", "sign"]
+
+
+@dataclass(frozen=True)
+class Fixture:
+    """A fixture on the ceiling: centre (x, y) in G, ``length`` along ``theta``, ``width`` across (m)."""
+
+    kind: FixtureKind
+    x: float
+    y: float
+    length: float = 0.6
+    width: float = 0.3
+    theta: float = 0.0
+
+
+@dataclass(frozen=True)
+class Lighting:
+    name: str
+    description: str
+    east: bool  # lamps with x > 1.5 m on
+    west: bool  # lamps with x <= 1.5 m on
+    daylight: float  # brightness of the daylight through the windows, relative to the lamps' at C1
+
+
+LIGHTINGS: tuple[Lighting, ...] = (
+    Lighting("C1", "all lamps on, curtains closed", True, True, 0.0),
+    Lighting("C2", "all lamps on, curtains open (daylight)", True, True, 0.9),
+    Lighting("C3", "eastern lamps only, curtains closed", True, False, 0.0),
+    Lighting("C4", "western lamps only, curtains closed", False, True, 0.0),
+    Lighting("C5", "all lamps off, daylight only", False, False, 0.9),
+)
+
+
+def lighting(name: str) -> Lighting:
+    for item in LIGHTINGS:
+        if item.name == name:
+            return item
+    raise ConfigError(f"lighting {name!r} is not one of {', '.join(x.name for x in LIGHTINGS)}")
+
+
+def _group(base: Pose2, items: list[tuple[FixtureKind, float, float, float, float, float]]) -> list[Fixture]:
+    """Fixtures given in a site's own frame (x forward, y left of the robot there), placed in G."""
+    out = []
+    for kind, x, y, length, width, theta in items:
+        gx, gy = base.apply(np.array([[x, y]]))[0]
+        out.append(Fixture(kind, float(gx), float(gy), length, width, base.theta + theta))
+    return out
+
+
+# the look-alikes' common fixtures, in the site's frame
+_COMMON_A: list[tuple[FixtureKind, float, float, float, float, float]] = [
+    ("lamp", 0.55, 0.45, 1.2, 0.3, 0.0), ("grille", -0.45, -0.35, 0.5, 0.5, 0.0),
+    ("detector", 0.15, -0.55, 0.1, 0.1, 0.0), ("panel", -0.9, 0.55, 0.6, 0.6, 0.0),
+]
+_COMMON_B: list[tuple[FixtureKind, float, float, float, float, float]] = [
+    ("lamp", -0.5, -0.5, 1.2, 0.3, math.pi / 2), ("duct", 0.3, 0.1, 1.8, 0.25, 0.0),
+    ("grille", 0.75, -0.6, 0.4, 0.4, 0.0), ("detector", -0.8, 0.6, 0.1, 0.1, 0.0),
+]
+
+# name -> robot pose in G at the site
+SPOTS: dict[str, Pose2] = {
+    "s1": Pose2(0.40, 0.40, 0.0), "s2": Pose2(2.60, 0.40, math.pi / 2), "s3": Pose2(0.40, 2.60, -math.pi / 2),
+    "s4": Pose2(2.60, 2.60, math.pi), "s5": Pose2(1.50, 0.30, 0.0), "s6": Pose2(1.50, 2.70, math.pi),
+    "s7": Pose2(0.30, 1.50, math.pi / 2), "s8": Pose2(2.70, 1.50, -math.pi / 2),
+}
+# unknown places: decoys carry the look-alikes' common fixtures; the others are plain spots
+DECOYS: dict[str, Pose2] = {"u1": Pose2(-1.2, 1.5, 0.0), "u2": Pose2(4.2, 1.5, 0.0)}
+UNKNOWN: dict[str, Pose2] = {
+    **DECOYS,
+    "u3": Pose2(0.40, 0.90, 0.0),  # 0.5 m from s1
+    "u4": Pose2(2.10, 0.40, math.pi / 2),  # 0.5 m from s2
+    "u5": Pose2(0.40, 0.40, math.pi / 2),  # s1's place, another heading
+    "u6": Pose2(1.50, 1.50, 0.0),  # under the beacon
+    "u7": Pose2(2.60, 2.10, math.pi),  # 0.5 m from s4
+    "u8": Pose2(1.50, 2.70, 0.0),  # s6's place, the opposite heading
+}
+
+
+def default_fixtures() -> list[Fixture]:
+    """Every fixture of the default ceiling (all sites, the decoys), in G."""
+    f: list[Fixture] = []
+    f += _group(SPOTS["s1"], [*_COMMON_A, ("sign", -0.2, 0.75, 0.3, 0.15, 0.0)])
+    f += _group(SPOTS["s4"], [*_COMMON_A, ("detector", -0.55, -0.9, 0.1, 0.1, 0.0)])
+    f += _group(SPOTS["s2"], [*_COMMON_B, ("panel", -0.2, -1.0, 0.5, 0.5, 0.3)])
+    f += _group(SPOTS["s3"], [*_COMMON_B, ("sign", 1.0, 0.75, 0.3, 0.15, 0.0)])
+    f += _group(SPOTS["s5"], [("lamp", 0.0, -0.6, 1.2, 0.3, 0.0), ("grille", 0.8, 0.2, 0.6, 0.3, 0.0),
+                              ("detector", -0.7, 0.3, 0.1, 0.1, 0.0), ("panel", 0.2, 0.75, 0.4, 0.8, 0.0)])
+    f += _group(SPOTS["s6"], [("lamp", 0.7, 0.0, 1.2, 0.3, math.pi / 2), ("duct", -0.4, 0.5, 1.4, 0.2, 0.4),
+                              ("sign", -0.6, -0.5, 0.3, 0.15, math.pi / 2), ("grille", 0.1, -0.8, 0.3, 0.3, 0.0)])
+    f += _group(SPOTS["s7"], [("lamp", 0.6, -0.7, 1.2, 0.3, 0.0), ("lamp", 0.6, 0.7, 1.2, 0.3, 0.0),
+                              ("panel", -0.6, 0.0, 0.6, 0.6, 0.0), ("detector", 0.1, 0.05, 0.1, 0.1, 0.0)])
+    f += _group(SPOTS["s8"], [("grille", 0.5, 0.5, 0.8, 0.2, 0.0), ("grille", 0.5, -0.5, 0.8, 0.2, 0.0),
+                              ("lamp", -0.6, 0.0, 1.2, 0.3, math.pi / 2), ("detector", 0.9, 0.0, 0.1, 0.1, 0.0)])
+    f += _group(DECOYS["u1"], _COMMON_A)
+    f += _group(DECOYS["u2"], _COMMON_B)
+    return f
+
+
+def _polygon(fx: Fixture, length: float, width: float) -> npt.NDArray[np.float64]:
+    c, s = math.cos(fx.theta), math.sin(fx.theta)
+    half = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=np.float64) * [length / 2, width / 2]
+    return np.column_stack((fx.x + c * half[:, 0] - s * half[:, 1], fx.y + s * half[:, 0] + c * half[:, 1]))
+
+
+class CeilingScene:
+    """Fixtures painted on a tile texture, lit by one lighting configuration at a time.
+
+    ``base`` is the renderer's texture (h, w) uint8 over ``extent`` = (x_min, y_min, x_max, y_max)
+    in G at ``m_per_px``; ``level`` its mean grey under C1.
+    """
+
+    def __init__(self, *, base: U8Image, extent: tuple[float, float, float, float], m_per_px: float,
+                 level: float, fixtures: list[Fixture]) -> None:
+        self.extent = extent
+        self.mpp = m_per_px
+        self.level = level
+        self.fixtures = list(fixtures)
+        h, w = base.shape
+        self.shape = (h, w)
+        albedo = base.astype(np.float32) / np.float32(level)
+        for fx in self.fixtures:
+            self._paint(albedo, fx)
+        self.albedo = albedo
+        self._cache: dict[str, U8Image] = {}
+
+    def _px(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
+        """G points (n, 2) to texture pixels, fixed point with 4 fractional bits (cv2's ``shift``)."""
+        x0, y0 = self.extent[0], self.extent[1]
+        px = np.column_stack(((points[:, 0] - x0) / self.mpp - 0.5, (points[:, 1] - y0) / self.mpp - 0.5))
+        out: npt.NDArray[np.int32] = np.round(px * 16).astype(np.int32)
+        return out
+
+    def _rect(self, img: npt.NDArray[np.float32] | npt.NDArray[np.uint8], fx: Fixture, length: float, width: float,
+              value: float) -> None:
+        cv2.fillConvexPoly(img, self._px(_polygon(fx, length, width)), value, cv2.LINE_8, 4)
+
+    def _paint(self, a: F32Image, fx: Fixture) -> None:
+        if fx.kind == "lamp":
+            self._rect(a, fx, fx.length, fx.width, 0.45)  # housing
+            self._rect(a, fx, fx.length - 0.04, fx.width - 0.04, 1.25)  # diffuser, unlit
+        elif fx.kind == "grille":
+            self._rect(a, fx, fx.length, fx.width, 0.5)
+            slots = max(2, int(fx.width / 0.05))
+            for i in range(slots):
+                off = (i + 0.5) / slots - 0.5
+                c, s = math.cos(fx.theta), math.sin(fx.theta)
+                bar = Fixture("panel", fx.x - s * off * fx.width, fx.y + c * off * fx.width, theta=fx.theta)
+                self._rect(a, bar, fx.length - 0.04, 0.015, 0.15)
+        elif fx.kind == "panel":
+            self._rect(a, fx, fx.length, fx.width, 0.4)
+            self._rect(a, fx, fx.length - 0.03, fx.width - 0.03, 0.9)
+        elif fx.kind == "duct":
+            self._rect(a, fx, fx.length, fx.width, 0.45)
+            self._rect(a, fx, fx.length, fx.width - 0.06, 0.7)
+        elif fx.kind == "sign":
+            self._rect(a, fx, fx.length, fx.width, 1.6)
+            tip = Fixture("panel", fx.x, fx.y, theta=fx.theta)
+            self._rect(a, tip, fx.length * 0.5, fx.width * 0.35, 0.25)
+        elif fx.kind == "detector":
+            centre = self._px(np.array([[fx.x, fx.y]]))[0]
+            r = round(fx.length / 2 / self.mpp * 16)
+            cv2.circle(a, (int(centre[0]), int(centre[1])), r, 1.6, -1, cv2.LINE_8, 4)
+            cv2.circle(a, (int(centre[0]), int(centre[1])), r // 3, 0.6, -1, cv2.LINE_8, 4)
+
+    def illumination(self, light: Lighting) -> F32Image:
+        """The light falling on the ceiling (1 = the mean of C1 over the arena), (h, w) float32."""
+        h, w = self.shape
+        step = 8  # smooth: computed coarse, then resized
+        xs = self.extent[0] + (np.arange(0, w, step) + 0.5) * self.mpp
+        ys = self.extent[1] + (np.arange(0, h, step) + 0.5) * self.mpp
+        gx, gy = np.meshgrid(xs, ys)
+        lamps = np.zeros_like(gx)
+        all_lamps = np.zeros_like(gx)
+        for fx in self.fixtures:
+            if fx.kind != "lamp":
+                continue
+            d2 = (gx - fx.x) ** 2 + (gy - fx.y) ** 2
+            glow = 1.0 / (1.0 + d2 / 1.5**2) + 0.6 * np.exp(-d2 / (2 * 0.35**2))
+            all_lamps += glow
+            if (fx.x > 1.5 and light.east) or (fx.x <= 1.5 and light.west):
+                lamps += glow
+        ax = (gx >= 0) & (gx <= 3) & (gy >= 0) & (gy <= 3)
+        norm = float(all_lamps[ax].mean()) if ax.any() else 1.0
+        on_share = float(lamps[ax].mean()) / norm if norm > 0 else 0.0
+        field = 0.85 * lamps / norm + 0.15 * on_share  # direct light plus the room's reflections
+        field += light.daylight * (0.25 + 0.75 * np.exp(-np.maximum(gy + 0.3, 0.0) / 1.5))
+        field = np.maximum(field, 0.03)  # never pitch black: the camera's auto-exposure floor
+        out: F32Image = cv2.resize(field.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+        return out
+
+    def texture(self, name: str) -> U8Image:
+        """The lit ceiling texture (h, w) uint8 under lighting ``name`` (C1..C5), cached."""
+        if name not in self._cache:
+            light = lighting(name)
+            lit = self.level * self.albedo * self.illumination(light)
+            for fx in self.fixtures:  # a lit diffuser saturates, whatever else lights it
+                if fx.kind == "lamp" and ((fx.x > 1.5 and light.east) or (fx.x <= 1.5 and light.west)):
+                    mask = np.zeros(self.shape, np.uint8)
+                    self._rect(mask, fx, fx.length - 0.04, fx.width - 0.04, 1)
+                    lit[mask > 0] = LAMP_ON_LEVEL
+            self._cache[name] = np.clip(lit + 0.5, 0, 255).astype(np.uint8)
+        return self._cache[name]
+
+
+def scene_for(renderer: CeilingRenderer, fixtures: list[Fixture] | None = None) -> CeilingScene:
+    """The lit-ceiling scene over ``renderer``'s own tile texture (the default fixtures if none given)."""
+    p = renderer.params
+    return CeilingScene(base=renderer.texture, extent=renderer.extent, m_per_px=p.texture_m_per_px,
+                        level=p.ceiling_level, fixtures=default_fixtures() if fixtures is None else fixtures)
+
+
+class SiteViews:
+    """Upward-camera frames of the lit ceiling at given poses, as a robot would take them at a site.
+
+    Frames are rendered at the camera's own size and, when ``size`` is given, reduced to it by
+    area averaging (what the robot daemon does to frames before recognition).
+    """
+
+    def __init__(self, renderer: CeilingRenderer, scene: CeilingScene | None = None) -> None:
+        self.renderer = renderer
+        self.scene = scene or scene_for(renderer)
+        self.lighting = ""
+
+    def render(self, robot_in_world: Pose2, lighting_name: str = "C1", size: tuple[int, int] | None = (320, 240)
+               ) -> U8Image:
+        if lighting_name != self.lighting:
+            self.renderer.set_texture(self.scene.texture(lighting_name))
+            self.lighting = lighting_name
+        frame = self.renderer.render(robot_in_world)
+        if size is None or (frame.shape[1], frame.shape[0]) == size:
+            return frame
+        out: U8Image = np.asarray(cv2.resize(frame, size, interpolation=cv2.INTER_AREA), dtype=np.uint8)
+        return out
+
+
+def default_site_views(seed: int = 0) -> SiteViews:
+    """The default sim's robot camera (reference 640x480), ceiling, beacon and fixtures."""
+    from swarm.beacon import BeaconGeometry
+    from swarm.camera import CameraInfo, UpwardCamera
+    from swarm.sim.config import SimConfig
+
+    b = SimConfig().beacon
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=SimConfig().ceiling,
+                               geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
+                               extent=SimConfig().arena, seed=seed)
+    return SiteViews(renderer)
