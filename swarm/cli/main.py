@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "send": ("swarm.cli.send", "command a robot: stop, resume, velocity V W, waypoint X Y"),
     "coverage": ("swarm.cli.coverage", "the effective localization area of a beacon, as numbers and a plot"),
     "locate": ("swarm.cli.locate", "offline: beacon-frame pose from upward-camera images, one JSON line each"),
+    "sites": ("swarm.cli.sites", "offline: place recognition from ceiling images (learn, recognize)"),
     "observe": ("swarm.cli.observe", "offline: LED tracking and identification over a video file"),
     "calibrate": ("swarm.cli.calibrate", "chessboard camera calibration to a camera_info YAML"),
 }
