@@ -38,10 +38,11 @@ def correlation_map(image: U8Image | F32Image, template: U8Image | F32Image) -> 
     """
     h, w = image.shape[:2]
     k_h, k_w = template.shape[:2]
-    if float(np.std(template)) < 1e-3:  # OpenCV answers 1 everywhere for a flat template
+    if float(cv2.meanStdDev(template)[1][0, 0]) < 1e-3:  # OpenCV answers 1 everywhere for a flat template
         return np.zeros((max(h - k_h + 1, 0), max(w - k_w + 1, 0)), np.float32)
-    out = cv2.matchTemplate(image, template, cv2.TM_CCOEFF_NORMED)
-    result: F32Image = np.nan_to_num(np.clip(out, -1.0, 1.0), nan=0.0, posinf=0.0, neginf=0.0)
+    out: F32Image = np.asarray(cv2.matchTemplate(image, template, cv2.TM_CCOEFF_NORMED), dtype=np.float32)
+    cv2.patchNaNs(out, 0.0)
+    result: F32Image = np.clip(out, -1.0, 1.0, out=out)
     return result
 
 
@@ -88,3 +89,23 @@ def shifted_match(image: U8Image, reference: U8Image, shift: int) -> Match:
     rho_map = correlation_map(image, core)
     _, rho, _, (bx, by) = cv2.minMaxLoc(rho_map)
     return Match(float(rho), int(bx) - d, int(by) - d)
+
+
+def half(image: U8Image) -> U8Image:
+    """The image at half resolution (area averaging): the coarse level of S2's search."""
+    h, w = image.shape[:2]
+    out: U8Image = np.asarray(cv2.resize(image, (w // 2, h // 2), interpolation=cv2.INTER_AREA), dtype=np.uint8)
+    return out
+
+
+def coarse_to_fine_match(
+    image: U8Image, image_half: U8Image, template: U8Image, template_half: U8Image, x: int, y: int, shift: int
+) -> Match | None:
+    """S2's search, coarse to fine: the half-resolution template over the half-resolution window of
+    +-shift/2 around (x/2, y/2), then the template itself within +-2 pixels of the coarse peak, at
+    full resolution. Its rho is the full-resolution correlation there: never above what the
+    exhaustive ``window_match`` finds, so it can only make a template NIL, never accept more."""
+    coarse = window_match(image_half, template_half, x // 2, y // 2, max(1, shift // 2))
+    if coarse is None:
+        return window_match(image, template, x, y, shift)
+    return window_match(image, template, 2 * coarse.x, 2 * coarse.y, 2)

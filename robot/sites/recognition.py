@@ -31,7 +31,7 @@ from typing import Literal
 
 import numpy as np
 
-from robot.sites.correlation import U8Image, best_match, shifted_match, window_match
+from robot.sites.correlation import U8Image, best_match, coarse_to_fine_match, half, shifted_match, window_match
 from robot.sites.model import SitesMap, Template
 
 Method = Literal["F", "S", "S2"]
@@ -48,6 +48,7 @@ class Params:
     min_share: float = 2 / 3  # strict: share of a reference's templates that must match
     margin: float = 0.05  # strict: best site's lead over the runner-up
     distinct_margin: float = 0.0  # strict: a distinct template correlates at most T - this elsewhere
+    pyramid: bool = True  # S2: search coarse to fine (half resolution, then +-2 px), else exhaustively
     agree: int = 8  # strict: pixels within which matched templates' shifts must agree (a 1.3 deg
     #   heading error moves templates 100 px apart by 4.5 px relative to each other)
 
@@ -69,7 +70,7 @@ class TemplateScore:
     dx: int  # best match minus learned position, pixels
     dy: int
     score: float | None  # the template's score, None = NIL
-    why: str = ""  # why NIL: "low", "far", "outside", "inconsistent"
+    why: str = ""  # why NIL: "low", "far", "outside", "inconsistent", "skipped"
     distinct: bool = True  # not found in another site's reference (strict rule 3)
 
 
@@ -89,13 +90,18 @@ class Recognition:
     details: tuple[SiteScore, ...] = field(default=(), repr=False)
 
 
-def template_score(image: U8Image, patch: U8Image, t: Template, params: Params) -> TemplateScore:
-    """One template's score under ``params.method`` (S or S2)."""
+def template_score(
+    image: U8Image, patch: U8Image, t: Template, params: Params,
+    halves: tuple[U8Image, U8Image] | None = None,
+) -> TemplateScore:
+    """One template's score under ``params.method`` (S or S2); ``halves`` = (image, template) at half
+    resolution, for S2's coarse-to-fine search."""
     d, thr = params.shift, params.threshold
     if params.method == "S":
         m = best_match(image, patch)
     else:
-        found = window_match(image, patch, t.x, t.y, d)
+        found = (coarse_to_fine_match(image, halves[0], patch, halves[1], t.x, t.y, d) if halves is not None
+                 else window_match(image, patch, t.x, t.y, d))
         if found is None:
             return TemplateScore(0.0, 0, 0, None, "outside")
         m = found
@@ -134,6 +140,15 @@ class Recognizer:
             name: [[ref.patch(t) for t in ref.templates] for ref in site.references]
             for name, site in sites_map.sites.items()
         }
+        self.halves: dict[str, list[list[U8Image]]] = {}
+        if params.method == "S2" and params.pyramid:
+            for name, site in sites_map.sites.items():
+                self.halves[name] = []
+                for ref in site.references:
+                    small = half(ref.image)
+                    self.halves[name].append([np.ascontiguousarray(small[t.y // 2:t.y // 2 + t.k // 2,
+                                                                         t.x // 2:t.x // 2 + t.k // 2])
+                                              for t in ref.templates])
         self.shared: dict[str, list[list[bool]]] = {
             name: [[False] * len(ref.templates) for ref in site.references] for name, site in sites_map.sites.items()
         }
@@ -153,7 +168,9 @@ class Recognizer:
                             self.shared[name][i][j] = True
                             break
 
-    def site_score(self, image: U8Image, name: str) -> SiteScore:
+    def site_score(self, image: U8Image, name: str, image_half: U8Image | None = None) -> SiteScore:
+        """Site ``name``'s score in ``image``; under the strict rule a reference's last templates are
+        not searched once too few could match (they show as NIL, ``why`` "skipped")."""
         p = self.params
         site = self.map.sites[name]
         best = SiteScore(name, None)
@@ -164,8 +181,19 @@ class Recognizer:
                                    "" if m.rho > p.threshold else "low")
                 scores = [ts]
             else:
-                scores = [replace(template_score(image, patch, t, p), distinct=not shared)
-                          for patch, t, shared in zip(self.patches[name][i], ref.templates, self.shared[name][i])]
+                need = max(1, math.ceil(p.min_share * len(ref.templates) - 1e-9)) if p.rule == "strict" else 1
+                scores = []
+                found = 0
+                for j, (patch, t) in enumerate(zip(self.patches[name][i], ref.templates)):
+                    if found + len(ref.templates) - j < need:
+                        scores.append(TemplateScore(0.0, 0, 0, None, "skipped"))
+                        continue
+                    halves = None
+                    if name in self.halves and image_half is not None:
+                        halves = (image_half, self.halves[name][i][j])
+                    ts = replace(template_score(image, patch, t, p, halves), distinct=not self.shared[name][i][j])
+                    found += ts.score is not None
+                    scores.append(ts)
                 if p.rule == "strict":
                     scores = consistent(scores, p.agree)
             live = [s.score for s in scores if s.score is not None]
@@ -182,7 +210,8 @@ class Recognizer:
         """The answer for a grey image of the map's size."""
         h, w = image.shape[:2]
         self.map.check_size(w, h, "the image")
-        details = tuple(self.site_score(image, name) for name in self.map.sites)
+        image_half = half(image) if self.halves else None
+        details = tuple(self.site_score(image, name, image_half) for name in self.map.sites)
         scores = {d.name: (None if d.score is None else round(d.score, 4)) for d in details}
         ranked = sorted((d for d in details if d.score is not None), key=lambda d: -(d.score or 0.0))
         if not ranked:

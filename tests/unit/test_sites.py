@@ -241,3 +241,22 @@ def test_several_references_the_best_counts(big: U8) -> None:
         m.learned("a", Reference(image=view(big, 0, 0), templates=()))
     with pytest.raises(SitesError, match="invalid site name"):
         m.learned("a b", Reference(image=view(big, 0, 0), templates=()))
+
+
+def test_coarse_to_fine_search_never_beats_the_exhaustive_one(big: U8) -> None:
+    from robot.sites.correlation import coarse_to_fine_match, half
+
+    rng = np.random.default_rng(4)
+    ref_img = view(big, 200, 200)
+    for _ in range(10):
+        dx, dy = (int(v) for v in rng.integers(-30, 31, 2))
+        q = view(big, 200 - dx, 200 - dy, noise=3.0, seed=int(rng.integers(1000)))
+        # a template whose content stays in view after the shift
+        x, y = int(rng.integers(max(0, -dx), min(256, 256 - dx))), int(rng.integers(max(0, -dy), min(176, 176 - dy)))
+        patch = np.ascontiguousarray(ref_img[y:y + 64, x:x + 64])
+        small = np.ascontiguousarray(half(ref_img)[y // 2:y // 2 + 32, x // 2:x // 2 + 32])
+        fine = coarse_to_fine_match(q, half(q), patch, small, x, y, 32)
+        full = window_match(q, patch, x, y, 32)
+        assert fine is not None and full is not None
+        assert fine.rho <= full.rho + 1e-5  # float32 sums over windows of other sizes
+        assert (fine.x - x, fine.y - y) == (full.x - x, full.y - y) == (dx, dy)  # easy case: the same peak
