@@ -52,6 +52,26 @@ class LocalizationConfig:
 
 
 @dataclass(frozen=True)
+class SitesConfig:
+    """Place recognition from the upward camera (docs/sites.md) while the beacon is lost."""
+
+    map: str = ""  # the sites folder (swarm sites); empty: no place recognition, no learning
+    method: Literal["F", "S", "S2"] = "S2"
+    threshold: float = 0.6  # T
+    shift: int = 0  # D in the map's pixels; 0: 32 at 320 px wide, scaled with the map's width
+    period: float = 1.0  # s between recognitions published while the beacon is lost
+    width: int = 320  # frames are reduced to this width (keeping their aspect) for a new map
+    templates: int = 3  # per reference, when learning
+    size: int = 0  # template side in the map's pixels; 0: 64 at 320 px wide, scaled
+
+    def __post_init__(self) -> None:
+        if not (self.period > 0 and self.width >= 16 and self.templates >= 1 and self.shift >= 0 and self.size >= 0
+                and -1.0 <= self.threshold < 1.0):
+            raise ConfigError(f"sites: period > 0, width >= 16, templates >= 1, shift and size >= 0 and threshold "
+                              f"in [-1, 1) required, got {self}")
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     id: str = "r1"
     camera: str = "sim"  # camera source; "sim": frames rendered by `swarm sim`
@@ -66,3 +86,4 @@ class RobotConfig:
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)
     wander: WanderParams = field(default_factory=WanderParams)
     goto: GoToParams = field(default_factory=GoToParams)
+    sites: SitesConfig = field(default_factory=SitesConfig)

@@ -5,6 +5,11 @@ One thread owns the state: zenoh callbacks only post to mailboxes, ``step()`` do
 ``control_period``; a velocity command holds for ``cmd_timeout`` only, and the motor controller
 itself stops when commands stop, so a dead daemon never leaves its wheels turning.
 
+While the beacon is lost (no fix for ``localization.max_fix_age``), and a sites map is configured
+(``sites.map``), the robot recognizes the place it is at from its upward camera and publishes it
+on ``robot/{id}/site`` every ``sites.period``; ``robot/{id}/site`` answers a query at any time and
+``robot/{id}/site/learn?name=NAME`` stores the current view as site NAME (robot.site_service).
+
 Modes: ``auto`` (the configured behaviour), ``manual`` (velocity commands), ``waypoint``
 (go-to), ``stopped`` (after ``stop``, an expired velocity command or an arrival; ``resume``
 returns to ``auto``).
@@ -30,12 +35,13 @@ from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.site_service import SiteService
 from robot.trajectories import TrajectoryRunner, plan
 from robot.viz import RobotViz
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
-from swarm.errors import ConfigError, KeyExprError, SchemaError, SwarmError
+from swarm.errors import ConfigError, KeyExprError, SchemaError, SitesError, SwarmError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
@@ -106,6 +112,9 @@ class RobotDaemon:
         self._neighbours: Mailbox[tuple[str, PoseBeacon]] = Mailbox(256)
         self.neighbours: dict[str, tuple[int, Pose2]] = {}
         self.next_report = time.monotonic()
+        self.sites = SiteService(config.sites, camera_name=config.id) if config.sites.map else None
+        self.next_site = time.monotonic()
+        self.last_site_reason = ""
         self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.Publisher | zenoh.LivelinessToken] = []
         self._lock = threading.Lock()
 
@@ -127,6 +136,10 @@ class RobotDaemon:
         self._declared.append(self.session.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour))
         self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self._declared.append(self.session.declare_queryable(k.robot_status(rid), self._on_status))
+        self.pub_site = msgpack_publisher(self.session, k.robot_site(rid))
+        self._declared.append(self.pub_site)
+        self._declared.append(self.session.declare_queryable(k.robot_site(rid), self._on_site_query))
+        self._declared.append(self.session.declare_queryable(k.robot_site_learn(rid), self._on_learn))
         self._declared.append(self.session.liveliness().declare_token(k.alive("robot", rid)))
         for r in self.session.get(k.beacon(self.beacon_id), timeout=1.0):
             if r.ok is not None:
@@ -179,6 +192,36 @@ class RobotDaemon:
     def _on_status(self, query: zenoh.Query) -> None:
         reply(query, self.keys.robot_status(self.config.id), self.status())
 
+    def _on_site_query(self, query: zenoh.Query) -> None:
+        if self.sites is None:
+            query.reply_err("place recognition is off: no sites map configured (sites.map=DIR)")
+            return
+        try:
+            msg = self.sites.recognize(lost=self.beacon_lost())
+        except SitesError as exc:
+            query.reply_err(str(exc))
+            return
+        reply(query, self.keys.robot_site(self.config.id), msg)
+
+    def _on_learn(self, query: zenoh.Query) -> None:
+        """``robot/{id}/site/learn?name=NAME[;force=true|;add=true]``: the newest view becomes a site."""
+        if self.sites is None:
+            query.reply_err("place recognition is off: no sites map configured (sites.map=DIR)")
+            return
+        params = query.parameters
+        name = params.get("name") or ""
+        truthy = ("true", "1", "yes")
+        try:
+            msg = self.sites.learn(name, force=(params.get("force") or "").lower() in truthy,
+                                   add=(params.get("add") or "").lower() in truthy)
+        except SitesError as exc:
+            query.reply_err(str(exc))
+            return
+        self.counters["sites_learned"] += 1
+        self.publish_log("info", f"learned site {name} ({len(msg.templates)} templates, "
+                                 f"{msg.references} reference(s))")
+        reply(query, self.keys.robot_site_learn(self.config.id), msg)
+
     # --- the work ---------------------------------------------------------------------------------
 
     def step(self) -> None:
@@ -204,9 +247,28 @@ class RobotDaemon:
             self.control(now)
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
+        if self.sites is not None and now >= self.next_site and self.beacon_lost():
+            self.publish_site()
+            self.next_site = now + self.config.sites.period
         if self.config.report_period > 0 and now >= self.next_report:
             self.report_state()
             self.next_report = now + self.config.report_period
+
+    def beacon_lost(self) -> bool:
+        """No accepted fix for longer than ``localization.max_fix_age`` (or never)."""
+        return self.last_fix_t is None or (self.clock() - self.last_fix_t) * 1e-9 > self.config.localization.max_fix_age
+
+    def publish_site(self) -> None:
+        """Recognize the place from the newest frame and publish it on ``robot/{id}/site``."""
+        if self.sites is None:
+            return
+        try:
+            msg = self.sites.recognize(lost=True)
+        except SitesError as exc:
+            self.last_site_reason = str(exc)
+            return
+        self.counters["sites_published"] += 1
+        self.pub_site.put(encode(msg))
 
     def estimate(self) -> Pose2 | None:
         """The filter's pose of R in B now (at the latest odometry), predicted up to date."""
@@ -218,6 +280,8 @@ class RobotDaemon:
     def process_frame(self, frame: Frame) -> PoseBeacon | None:
         """Locate the beacon in ``frame``, fuse the fix, publish the pose at the frame's time."""
         self.counters["frames"] += 1
+        if self.sites is not None:
+            self.sites.keep(frame)
         result = self.locator.locate(frame.image)
         self.estimate()
         # odometry from the frame's exposure to now: fixes are carried forward by it, and the

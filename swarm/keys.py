@@ -46,6 +46,10 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_overhead": "sim/overhead/{observer}",
     "navigator_status": "navigator/{navigator}/status",
     "observer_status": "observer/{observer}/status",
+    # additions: place recognition (docs/sites.md) and the simulated lighting
+    "robot_site": "robot/{robot}/site",
+    "robot_site_learn": "robot/{robot}/site/learn",
+    "sim_lighting": "sim/lighting",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -188,3 +192,12 @@ class Keys:
 
     def navigator_status(self, navigator: str) -> str:
         return self.build("navigator_status", navigator=navigator)
+
+    def robot_site(self, robot: str) -> str:
+        return self.build("robot_site", robot=robot)
+
+    def robot_site_learn(self, robot: str) -> str:
+        return self.build("robot_site_learn", robot=robot)
+
+    def sim_lighting(self) -> str:
+        return self.build("sim_lighting")

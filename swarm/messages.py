@@ -268,6 +268,48 @@ class Encoders(Schema):
     right: float
 
 
+# --- place recognition (additions, docs/sites.md) ---------------------------------------------
+
+
+@dataclass(frozen=True)
+class SiteRecognition(Schema):
+    """``robot/{id}/site``: which learned site the robot's upward camera shows; ``t`` is the frame's
+    exposure time. ``site`` None: no site (every score NIL, or ambiguous: ``reason``); ``scores``
+    by site, None for NIL; ``lost``: the beacon was lost then (published every ``sites.period``
+    while it is; a query answers at any time)."""
+
+    MAX_BYTES: ClassVar[int] = 256 * 1024
+    t: Time = field(metadata=TIME)
+    site: str | None = field(default=None, metadata=length(64))
+    scores: dict[str, float | None] = field(default_factory=dict, metadata=length(4096))
+    method: Literal["F", "S", "S2"] = "S2"
+    ms: float = field(default=0.0, metadata=within(0.0, 1e7))
+    reason: str = field(default="", metadata=length(512))
+    lost: bool = False
+
+
+@dataclass(frozen=True)
+class SiteLearned(Schema):
+    """The answer of ``robot/{id}/site/learn?name=NAME``: the newest frame stored as site NAME's
+    reference, its templates [[x, y, K], ...] (pixels of the map's images), how many references the
+    site has now, and the other sites whose automatic templates were chosen again."""
+
+    t: Time = field(metadata=TIME)
+    site: str = field(metadata=length(64))
+    templates: list[list[int]] = field(default_factory=list, metadata=length(64))
+    references: int = field(default=1, metadata=COUNT)
+    rechosen: list[str] = field(default_factory=list, metadata=length(4096))
+
+
+@dataclass(frozen=True)
+class SimLighting(Schema):
+    """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C5, swarm.sim.ceilings)."""
+
+    t: Time = field(metadata=TIME)
+    lighting: str = field(metadata=length(8))
+    description: str = field(default="", metadata=length(256))
+
+
 # --- queryable answers -------------------------------------------------------------------------
 
 
@@ -333,4 +375,7 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "sim_wheels": WheelCommand,
     "sim_encoders": Encoders,
     "state": SwarmState,
+    "robot_site": SiteRecognition,
+    "robot_site_learn": SiteLearned,
+    "sim_lighting": SimLighting,
 }

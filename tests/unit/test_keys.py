@@ -63,6 +63,9 @@ def test_named_builders_match_build() -> None:
     assert k.sim_wheels("r1") == "lab/a/sim/wheels/r1"
     assert k.sim_encoders("r1") == "lab/a/sim/encoders/r1"
     assert k.navigator_status("n1") == "lab/a/navigator/n1/status"
+    assert k.robot_site("r1") == "lab/a/robot/r1/site"
+    assert k.robot_site_learn("r1") == "lab/a/robot/r1/site/learn"
+    assert k.sim_lighting() == "lab/a/sim/lighting"
 
 
 def test_custom_prefix_keys_are_not_parsed_under_another_prefix() -> None:

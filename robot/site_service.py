@@ -1,0 +1,110 @@
+"""A robot's place recognition: its sites map, the newest frame, recognition and learning.
+
+The daemon's edge around the pure ``robot.sites`` core: it reads and writes the map's folder,
+reduces camera frames to the map's size (area averaging, same aspect ratio), and is called from
+the daemon's loop (recognition while the beacon is lost) and from zenoh queryables (recognition on
+request, learning), hence the lock.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+from typing import Literal
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from robot.config import SitesConfig
+from robot.hardware import Frame
+from robot.sites import store
+from robot.sites.learning import learn
+from robot.sites.model import DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
+from robot.sites.recognition import Params, Recognizer
+from swarm.errors import SitesError
+from swarm.messages import SiteLearned, SiteRecognition
+
+U8Image = npt.NDArray[np.uint8]
+
+
+class SiteService:
+    def __init__(self, config: SitesConfig, *, camera_name: str = "") -> None:
+        self.config = config
+        self.folder = Path(config.map)
+        self.camera_name = camera_name
+        self._lock = threading.Lock()
+        self.map = store.load(self.folder) if store.exists(self.folder) else SitesMap()
+        self._recognizer: Recognizer | None = None
+        self._frame: tuple[int, U8Image] | None = None  # (t_ns, grey at the map's size)
+        self._recognizer = self._recognizer_for(self.map)
+
+    def _shift(self, width: int) -> int:
+        return self.config.shift or scaled_default(DEFAULT_SHIFT, width)
+
+    def _recognizer_for(self, m: SitesMap) -> Recognizer | None:
+        return None if m.empty else Recognizer(
+            m, Params(method=self.config.method, threshold=self.config.threshold, shift=self._shift(m.width)))
+
+    def _size(self, image: U8Image) -> tuple[int, int]:
+        h, w = image.shape[:2]
+        if not self.map.empty:
+            return self.map.width, self.map.height
+        width = min(self.config.width, w)
+        return width, max(1, round(h * width / w))
+
+    def keep(self, frame: Frame) -> None:
+        """Remember ``frame`` (grey, at the map's size) as the newest view."""
+        image: U8Image = frame.image if frame.image.ndim == 2 else np.asarray(
+            cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+        with self._lock:
+            size = self._size(image)
+            h, w = image.shape[:2]
+            if abs(w / h - size[0] / size[1]) > 0.01:
+                self._frame = None  # another camera than the map's: nothing to compare
+                return
+            grey = image if (w, h) == size else cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+            self._frame = (frame.t_ns, np.ascontiguousarray(grey, dtype=np.uint8))
+
+    def recognize(self, *, lost: bool) -> SiteRecognition:
+        """The newest view's answer; SitesError when there is no map or no frame yet."""
+        with self._lock:
+            if self._recognizer is None:
+                raise SitesError(f"no site learned yet (map {self.folder})")
+            if self._frame is None:
+                raise SitesError("no camera frame of the map's size and aspect yet")
+            t_ns, image = self._frame
+            start = time.perf_counter()
+            result = self._recognizer.recognize(image)
+            ms = (time.perf_counter() - start) * 1e3
+        return SiteRecognition(t=t_ns, site=result.site, scores=result.scores, method=self.config.method,
+                               ms=ms, reason=result.reason, lost=lost)
+
+    def learn(self, name: str, *, force: bool = False, add: bool = False) -> SiteLearned:
+        """Store the newest view as site ``name``'s reference (written to the map's folder).
+
+        The templates are chosen outside the lock (a fraction of a second), so the daemon's loop
+        never waits for a learning."""
+        check_name(name)
+        if not self.config.map:
+            raise SitesError("no sites map configured (sites.map=DIR)")
+        with self._lock:
+            frame, base = self._frame, self.map
+        if frame is None:
+            raise SitesError("no camera frame yet")
+        t_ns, image = frame
+        w = image.shape[1]
+        mode: Literal["new", "force", "add"] = "force" if force else "add" if add else "new"
+        k = self.config.size or scaled_default(DEFAULT_SIZE, w)
+        result = learn(base, name, image, n=self.config.templates, k=k,
+                       shift=self._shift(w), threshold=self.config.threshold, mode=mode, camera=self.camera_name,
+                       source=f"frame {t_ns}")
+        recognizer = self._recognizer_for(result.map)
+        with self._lock:
+            if self.map is not base:
+                raise SitesError("the map changed while learning (another learn request): try again")
+            store.save(self.folder, result.map)
+            self.map, self._recognizer = result.map, recognizer
+        return SiteLearned(t=t_ns, site=name, templates=[t.as_list() for t in result.templates],
+                           references=len(result.map.sites[name].references), rechosen=list(result.rechosen))
