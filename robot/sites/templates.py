@@ -18,8 +18,9 @@ and each gets
   the map's other references (``others``): a window that another site shows too (above T) cannot
   tell them apart, and is taken only when nothing else is left.
 
-The score is structure x distinctiveness^2 x survival^4; templates are taken greedily by score without
-overlapping each other.
+The score is structure x survival^4 x distinctiveness^2; templates are taken greedily by score
+without overlapping each other. (Measuring distinctiveness only for the windows best by the other
+two terms was tried: it let decoys through.)
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from robot.sites.correlation import U8Image, correlation, correlation_map, window_match
+from robot.sites.correlation import U8Image, correlation_map, window_match
 from robot.sites.model import Template
 
 BRIGHT = 225  # grey at or above which a pixel is taken for a light source (lamps render at 250, disks 235)
@@ -44,6 +45,17 @@ def structure_map(image: U8Image, k: int) -> np.ndarray:
     o = k // 2  # boxFilter centres its window: shift to top-left indexing
     out: np.ndarray = np.sqrt(var)[o:o + h - k + 1, o:o + w - k + 1]
     return out
+
+
+def _survival(patch: np.ndarray, ramps: np.ndarray) -> float:
+    """The worst correlation coefficient of ``patch`` (k, k) with itself under each light fall-off
+    of ``ramps`` (m, k, k): near 1 for strong structure, low for faint or shading-made structure."""
+    a = patch - patch.mean()
+    lit = patch[None] * ramps
+    b = lit - lit.mean(axis=(1, 2), keepdims=True)
+    den = np.sqrt(float(np.sum(a * a)) * np.sum(b * b, axis=(1, 2)))
+    rho = np.where(den > 0, np.sum(a[None] * b, axis=(1, 2)) / np.maximum(den, 1e-12), 0.0)
+    return float(max(0.0, rho.min()))
 
 
 def choose_templates(
@@ -70,30 +82,35 @@ def choose_templates(
         cv2.resize(image, (w // step, h // step), interpolation=cv2.INTER_AREA), dtype=np.uint8)
     ks = max(2, k // step)
     lobe = max(1, ks // 4)
-    ramp = np.linspace(1.0, 0.5, k, dtype=np.float32)
-    ramps = (ramp[None, :], ramp[::-1][None, :], ramp[:, None], ramp[::-1][:, None])
-    scored: list[tuple[float, bool, int, int]] = []
+    ramp = np.linspace(1.0, 0.5, k)
+    ramps = np.stack([np.broadcast_to(r, (k, k)) for r in (ramp[None, :], ramp[::-1][None, :], ramp[:, None],
+                                                             ramp[::-1][:, None])])
+    # the cheap terms first, then distinctiveness
+    first: list[tuple[bool, float, int, int]] = []
     for y in ys:
         for x in xs:
-            patch = np.ascontiguousarray(image[y:y + k, x:x + k])
             s = float(struct[y, x])
             if s <= 0.0:
                 continue
-            xs_, ys_ = x // step, y // step
-            rho = correlation_map(small, np.ascontiguousarray(small[ys_:ys_ + ks, xs_:xs_ + ks]))
-            rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
-            worst = float(rho.max()) if rho.size else 0.0
-            elsewhere = 0.0
-            for other in others:
-                m = window_match(other, patch, x, y, shift)
-                if m is not None:
-                    elsewhere = max(elsewhere, m.rho)
-            distinct = 1.0 - max(worst, elsewhere, 0.0)
-            f = patch.astype(np.float32)
-            survival = min(max(correlation(f, f * g), 0.0) for g in ramps)
+            survival = _survival(image[y:y + k, x:x + k].astype(np.float64), ramps)
             lit = bool(bright_count[y + k, x + k] - bright_count[y, x + k] - bright_count[y + k, x]
                        + bright_count[y, x] > 0)
-            scored.append((s * distinct**2 * survival**4, lit or elsewhere > threshold, x, y))
+            first.append((lit, s * survival**4, x, y))
+    first.sort(key=lambda c: (c[0], -c[1]))
+    scored: list[tuple[float, bool, int, int]] = []
+    for lit, pre, x, y in first:
+        patch = np.ascontiguousarray(image[y:y + k, x:x + k])
+        xs_, ys_ = x // step, y // step
+        rho = correlation_map(small, np.ascontiguousarray(small[ys_:ys_ + ks, xs_:xs_ + ks]))
+        rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
+        worst = float(rho.max()) if rho.size else 0.0
+        elsewhere = 0.0
+        for other in others:
+            m = window_match(other, patch, x, y, shift)
+            if m is not None:
+                elsewhere = max(elsewhere, m.rho)
+        distinct = 1.0 - max(worst, elsewhere, 0.0)
+        scored.append((pre * distinct**2, lit or elsewhere > threshold, x, y))
     # windows free of light sources and not found in other sites first, then by score
     scored.sort(key=lambda c: (c[1], -c[0]))
     chosen: list[Template] = []
