@@ -39,6 +39,19 @@ class SimOverhead:
 
 
 @dataclass(frozen=True)
+class SimScene:
+    """What is on the ceiling besides the tiles and the beacon (swarm.sim.ceilings)."""
+
+    fixtures: bool = False  # lamps, grilles, panels, detectors... at the default sites
+    lighting: str = "C1"  # the paper's C1..C5; switch live: swarm get 'swarm/sim/lighting?set=C3'
+
+    def __post_init__(self) -> None:
+        from swarm.sim.ceilings import lighting
+
+        lighting(self.lighting)  # ConfigError naming the allowed ones
+
+
+@dataclass(frozen=True)
 class SimConfig:
     id: str = "sim"
     robots: tuple[str, ...] = ("r1", "r2", "r3", "r4")
@@ -59,6 +72,7 @@ class SimConfig:
     subframes: int = 8  # sub-poses averaged over an exposure
     beacon: SimBeacon = field(default_factory=SimBeacon)
     overhead: SimOverhead = field(default_factory=SimOverhead)
+    scene: SimScene = field(default_factory=SimScene)
 
     def __post_init__(self) -> None:
         if self.exposure < 0 or self.subframes < 1:

@@ -4,6 +4,8 @@ Every physics tick it applies the wheel commands received on ``sim/wheels/{id}``
 robots, and publishes ``sim/truth/{id}`` and ``sim/encoders/{id}`` stamped with the tick's time;
 at the camera rate it renders each robot's upward frame at that same instant and publishes it on
 ``sim/camera/{id}``, so a pose computed from a frame can be checked against truth at its ``t``.
+With ``scene.fixtures`` the ceiling has the sites' fixtures (swarm.sim.ceilings), lit by
+``scene.lighting``; ``sim/lighting?set=C3`` switches the lighting live (answers the lighting).
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import body_speeds
 from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Encoders, Truth, WheelCommand
-from swarm.runtime import BadInput, msgpack_publisher
+from swarm.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
+from swarm.runtime import BadInput, msgpack_publisher, reply
 from swarm.schema import decode, encode
+from swarm.sim.ceilings import CeilingScene, lighting, scene_for
 from swarm.sim.config import SimConfig
 from swarm.sim.render import CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
@@ -102,13 +105,19 @@ class SimDaemon:
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
             extent=config.arena, params=RenderParams(noise_sigma=config.noise_sigma), seed=config.seed,
         )
+        self.scene: CeilingScene | None = None
+        self.lighting = config.scene.lighting
+        if config.scene.fixtures:
+            self.scene = scene_for(self.renderer)
+            self.renderer.set_texture(self.scene.texture(self.lighting))
+        self._lightings: Mailbox[str] = Mailbox(4)
         self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
         self.motor_server: MotorControllerServer | None = None
         self._world_lock = threading.Lock()  # the motor controllers' thread drives and reads the world too
         self._positions = {rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()}
         self.world_time = time.monotonic()
-        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.LivelinessToken] = []
+        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
         self.frames = 0
         self.ticks = 0
 
@@ -123,6 +132,7 @@ class SimDaemon:
             self.pub_overhead = msgpack_publisher(self.session, k.sim_overhead(self.config.overhead.id))
             self._declared.append(self.pub_overhead)
         self._declared.append(self.session.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels))
+        self._declared.append(self.session.declare_queryable(k.sim_lighting(), self._on_lighting))
         if self.config.motor_ports:
             self.motor_server = MotorControllerServer(log=self.log)
             for rid, port in zip(self.config.robots, self.config.motor_ports):
@@ -171,6 +181,31 @@ class SimDaemon:
             entity.undeclare()
         self._declared.clear()
 
+    def _on_lighting(self, query: zenoh.Query) -> None:
+        """``sim/lighting`` answers the lighting; ``?set=C3`` switches to C3 from the next frame on."""
+        wanted = query.parameters.get("set")
+        name = self.lighting
+        if wanted:
+            if self.scene is None:
+                query.reply_err("the sim's ceiling has no fixtures to light (scene.fixtures=true)")
+                return
+            try:
+                light = lighting(wanted)
+            except ConfigError as exc:
+                query.reply_err(str(exc))
+                return
+            self._lightings.put(light.name)
+            name = light.name
+        reply(query, self.keys.sim_lighting(), SimLighting(t=time.time_ns(), lighting=name,
+                                                          description=lighting(name).description))
+
+    def set_lighting(self, name: str) -> None:
+        """Light the ceiling with ``name`` (C1..C5) from the next frame on (in the render thread)."""
+        if self.scene is not None and name != self.lighting:
+            self.renderer.set_texture(self.scene.texture(name))
+            self.lighting = name
+            self.log.info("lighting %s: %s", name, lighting(name).description)
+
     def _on_wheels(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         try:
@@ -191,6 +226,8 @@ class SimDaemon:
         for rid, (p, enc_left, enc_right, _, _) in state.items():
             self.pub_truth[rid].put(encode(Truth(t=t_ns, x=p.x, y=p.y, theta=p.theta)))
             self.pub_enc[rid].put(encode(Encoders(t=t_ns, left=enc_left, right=enc_right)))
+        for name in self._lightings.drain():
+            self.set_lighting(name)
         if render:
             c = self.config
             for rid, (p, _, _, left, right) in state.items():
