@@ -78,3 +78,42 @@ def go_to(robot_in_beacon: Pose2, goal_in_beacon: tuple[float, float], params: G
     error = angle_diff(math.atan2(dy, dx), robot_in_beacon.theta)
     v = min(params.speed, 1.5 * distance) * max(0.0, math.cos(error))
     return Drive(v, params.heading_gain * error, "goto")
+
+
+@dataclass(frozen=True)
+class TourParams:
+    """Stops (x, y, theta) in the beacon frame, visited in turn, forever: drive there (on odometry
+    when the beacon is out of view), turn to theta, hold ``dwell`` seconds. An explorer that
+    self-positions at a place beyond the beacon's area, as the site-localization paper's robot
+    homes on a corner, recognizes the site there."""
+
+    stops: tuple[tuple[float, float, float], ...] = ()
+    dwell: float = 20.0  # s at each stop
+    heading_tolerance: float = 0.01  # rad: aligned
+
+
+class Tour:
+    def __init__(self, params: TourParams, goto: GoToParams) -> None:
+        self.params = params
+        self.goto = goto
+        self.index = 0
+        self.hold_until: float | None = None
+
+    def step(self, robot_in_beacon: Pose2 | None, now: float) -> Drive:
+        p = self.params
+        if not p.stops or robot_in_beacon is None:
+            return Drive(0.0, 0.0, "idle" if not p.stops else "search")
+        if self.hold_until is not None:
+            if now < self.hold_until:
+                return Drive(0.0, 0.0, f"at stop {self.index + 1}")
+            self.hold_until = None
+            self.index = (self.index + 1) % len(p.stops)
+        x, y, theta = p.stops[self.index]
+        drive = go_to(robot_in_beacon, (x, y), self.goto)
+        if drive.state != "arrived":
+            return Drive(drive.v, drive.w, f"to stop {self.index + 1}")
+        error = angle_diff(theta, robot_in_beacon.theta)
+        if abs(error) > p.heading_tolerance:
+            return Drive(0.0, self.goto.heading_gain * error, f"to stop {self.index + 1}")
+        self.hold_until = now + p.dwell
+        return Drive(0.0, 0.0, f"at stop {self.index + 1}")

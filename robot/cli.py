@@ -29,7 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "path, a URL, a video file, folder:DIR")
     p.add_argument("--motors", help="motor controller: sim (default: the simulator's wheels over zenoh) or a "
                    "serial URL: /dev/ttyUSB0, socket://127.0.0.1:PORT, loop://")
-    p.add_argument("--behaviour", choices=["wander", "idle"], help="what the robot does on its own (default: wander)")
+    p.add_argument("--behaviour", choices=["wander", "idle", "tour"],
+                   help="what the robot does on its own (default: wander; tour: visits tour.stops)")
     p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING, ERROR (default: INFO)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
                    help="config overrides applied last, e.g. drive.v_max=0.1 wander.radius=0.6")

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from robot.behaviour import GoToParams, WanderParams
+from robot.behaviour import GoToParams, TourParams, WanderParams
 from swarm.errors import ConfigError
 
 
@@ -78,7 +78,7 @@ class RobotConfig:
     motors: str = "sim"  # motor controller; "sim": the simulator's wheels
     camera_file: str = ""  # camera_info YAML; empty: the packaged reference camera (640x480)
     h_cam: float | None = None  # camera height (m); default: the camera file's, else 0.07
-    behaviour: Literal["wander", "idle"] = "wander"
+    behaviour: Literal["wander", "idle", "tour"] = "wander"
     seed: int = 0  # seeds the wander behaviour (mixed with the id)
     report_period: float = 0.5  # s between publications of its internal state (viz, symbols); 0: never
     beacon: BeaconConfig = field(default_factory=BeaconConfig)
@@ -86,4 +86,5 @@ class RobotConfig:
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)
     wander: WanderParams = field(default_factory=WanderParams)
     goto: GoToParams = field(default_factory=GoToParams)
+    tour: TourParams = field(default_factory=TourParams)
     sites: SitesConfig = field(default_factory=SitesConfig)

@@ -28,7 +28,7 @@ import numpy as np
 import zenoh
 
 from robot.beacon_locator import BeaconFix
-from robot.behaviour import Drive, Wander, go_to
+from robot.behaviour import Drive, Tour, Wander, go_to
 from robot.config import RobotConfig
 from robot.hardware import Camera, Frame, MotorController
 from robot.locators import Locator, make_locator
@@ -94,6 +94,7 @@ class RobotDaemon:
         self.fix_times: deque[int] = deque(maxlen=64)
         seed = config.seed * 1_000_003 + zlib.crc32(config.id.encode())
         self.wander = Wander(config.wander, seed)
+        self.tour = Tour(config.tour, config.goto)
         self.mode = "auto"
         self.manual: tuple[float, float] = (0.0, 0.0)
         self.manual_until = 0.0
@@ -433,7 +434,12 @@ class RobotDaemon:
                                     or never_fixed_for > loc.lost_after):
             drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
         elif self.mode == "auto":
-            drive = self.wander.step(here, now) if self.config.behaviour == "wander" else Drive(0.0, 0.0, "idle")
+            if self.config.behaviour == "wander":
+                drive = self.wander.step(here, now)
+            elif self.config.behaviour == "tour":
+                drive = self.tour.step(here, now)
+            else:
+                drive = Drive(0.0, 0.0, "idle")
         elif self.mode == "manual":
             drive = Drive(*self.manual, "manual")
         elif self.mode == "trajectory" and self.trajectory is not None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from robot.behaviour import Drive, GoToParams, Wander, WanderParams, go_to
-from swarm.geometry import Pose2
+from swarm.geometry import Pose2, angle_diff
 from swarm.kinematics import DriveLimits, integrate_arc, wheel_speeds
 
 LIMITS = DriveLimits()
@@ -115,3 +115,23 @@ def test_go_to_turns_towards_goal() -> None:
     assert behind.v == 0.0 and abs(behind.w) == pytest.approx(params.heading_gain * math.pi)
     near = go_to(Pose2(0.0, 0.0, 0.0), (0.03, 0.0), params)
     assert near.v == pytest.approx(1.5 * 0.03)  # slows down near the goal
+
+
+def test_tour_visits_its_stops_in_turn_aligned_and_dwells() -> None:
+    from robot.behaviour import Tour, TourParams
+
+    stops = ((0.6, -0.4, 1.2), (0.0, 0.0, -2.0))
+    tour = Tour(TourParams(stops=stops, dwell=2.0), GoToParams())
+    pose, now, reached = Pose2(0.0, 0.0, 0.0), 0.0, []
+    for _ in range(2000):
+        drive = tour.step(pose, now)
+        if drive.state.startswith("at stop") and (not reached or reached[-1][0] != drive.state):
+            reached.append((drive.state, pose))
+        pose = advance(pose, drive)
+        now += DT
+        if len(reached) == 3:
+            break
+    assert [s for s, _ in reached] == ["at stop 1", "at stop 2", "at stop 1"]  # and round again
+    for (_, p), (x, y, theta) in zip(reached, (*stops, stops[0])):
+        assert math.hypot(p.x - x, p.y - y) < 0.03 and abs(angle_diff(p.theta, theta)) < 0.02
+    assert Tour(TourParams(), GoToParams()).step(pose, 0.0).state == "idle"
