@@ -1,7 +1,9 @@
 """``swarm up``: the simulated swarm, every device its own supervised process.
 
 Starts a zenoh router, the simulator, a navigator, the observer (LED tracking on the sim's
-overhead camera) and N robots that wander near the beacon,
+overhead camera) and N robots that wander near the beacon, but one (the explorer) that tours
+sites beyond the beacon's area, where it recognizes the place from the ceiling instead (a sites map of
+the sim's eight sites is learned from the sim's own renders at start-up, docs/sites.md);
 prints how to look at them, and on Ctrl-C or SIGTERM stops them all cleanly (exit 0).
 Each daemon's log is in the log directory printed at start.
 """
@@ -46,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "protocol on socket://127.0.0.1:PORT, as a real robot would; zenoh: sim/wheels keys")
     p.add_argument("--http", default="127.0.0.1:8080", metavar="HOST:PORT",
                    help="the observer's live web page (default: 127.0.0.1:8080; 'off' for none)")
+    p.add_argument("--explorer", metavar="ID",
+                   help="the robot that tours sites beyond the beacon's area (the beacon, s1, s7, again) and "
+                        "publishes robot/ID/site there (default: r2, r1 alone; 'none' for none)")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -88,6 +93,50 @@ def free_ports(n: int) -> list[int]:
             s.close()
 
 
+EXPLORER_STOPS = ("s1", "s7")  # sites the explorer self-positions at, after a first stop at the beacon
+EXPLORER_DWELL = 10.0  # s at each stop
+
+
+def explorer_id(args: argparse.Namespace) -> str | None:
+    if args.explorer == "none":
+        return None
+    if args.explorer is not None:
+        return str(args.explorer)
+    return "r2" if args.robots >= 2 else "r1"
+
+
+def learn_sites_map(folder: Path, seed: int) -> None:
+    """The sim's eight sites learned from its own renders (reference camera, lighting C1), as a
+    robot would learn them self-positioned at each: the demo robots' sites map."""
+    from robot.sites import store
+    from robot.sites.learning import learn
+    from robot.sites.model import SitesMap
+    from swarm.sim.ceilings import SPOTS, default_site_views
+
+    views = default_site_views(seed)
+    sites_map = SitesMap()
+    for name, pose in SPOTS.items():
+        sites_map = learn(sites_map, name, views.render(pose, "C1"), n=3, k=64, shift=32, camera="sim reference",
+                          source=f"sim render at {pose.x:.2f}, {pose.y:.2f}, {pose.theta:.2f}").map
+    store.save(folder, sites_map)
+
+
+def explorer_overrides() -> list[str]:
+    """The explorer's config: a tour of sites beyond the beacon's area (driven on odometry where the
+    beacon is out of view, so its own behaviour does not stop for a lost fix) and back."""
+    from swarm.geometry import Pose2
+    from swarm.sim.ceilings import SPOTS
+    from swarm.sim.config import SimConfig
+
+    beacon_in_world = Pose2(*SimConfig().beacon.pose)
+    stops = ["[0,0,0]"]  # first at the beacon, localized, like the others
+    for name in EXPLORER_STOPS:
+        p = beacon_in_world.inverse().compose(SPOTS[name])
+        stops.append(f"[{p.x:.4f},{p.y:.4f},{p.theta:.4f}]")
+    return ["behaviour=tour", f"tour.stops=[{','.join(stops)}]", f"tour.dwell={EXPLORER_DWELL}", "goto.speed=0.12",
+            "localization.lost_after=300"]
+
+
 def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
     zenoh = ["--connect", args.listen, "--prefix", args.prefix]
@@ -97,6 +146,7 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     else:
         keys_path, h_path = observer_files(log_dir, args.robots)
         sim_extra = [f"overhead.keys_file={keys_path}"]
+    sim_extra.append("scene.fixtures=true")
     ports = free_ports(args.robots) if args.motors == "serial" else []
     if ports:
         sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
@@ -107,10 +157,13 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
         http = [] if args.http == "off" else ["--http", args.http]
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
                                              "--homography", str(h_path), *http, *zenoh]))
+    explorer = explorer_id(args)
     for i in range(1, args.robots + 1):
         motors = ["--motors", f"socket://127.0.0.1:{ports[i - 1]}"] if ports else []
+        explore = explorer_overrides() if f"r{i}" == explorer else []
         out.append(ChildSpec(f"robot r{i}", [*base, "robot", "--id", f"r{i}", *zenoh, *motors,
-                                              f"seed={args.seed}", *args.robot_arg]))
+                                              f"seed={args.seed}", f"sites.map={log_dir / 'sites'}", *explore,
+                                              *args.robot_arg]))
     return out
 
 
@@ -141,10 +194,24 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     log_dir.mkdir(parents=True, exist_ok=True)
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout)
+    learning_failed: list[BaseException] = []
+
+    def learn_in_background() -> None:
+        try:
+            learn_sites_map(log_dir / "sites", args.seed)
+        except BaseException as exc:  # reported in the main thread
+            learning_failed.append(exc)
+
+    learning = threading.Thread(target=learn_in_background, name="sites-map", daemon=True)
+    learning.start()  # while the router, the sim and the navigator start
     sup.start(sup.children[0])
     try:
         wait_for_port(host, port, 15.0, sup)
         for child in sup.children[1:]:
+            if child.spec.name.startswith("robot ") and learning.is_alive():
+                learning.join()
+            if learning_failed:
+                raise SupervisionError(f"could not learn the demo's sites map: {learning_failed[0]}")
             sup.start(child)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
@@ -156,6 +223,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
           swarm get {p}/state {zflags}
           swarm echo '{p}/robot/*/pose/global' {zflags}
           swarm send r1 stop {zflags}
+  sites:  swarm echo '{p}/robot/*/site' {zflags}     ({explorer_id(args) or 'no robot'} explores beyond the beacon)
+          swarm get '{p}/sim/lighting?set=C3' {zflags}     (C1..C5: the paper's lighting)
+          swarm get '{p}/robot/r1/site/learn?name=here' {zflags}
   page:   {page}   (the observer's live view)
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
                 get --decoder json -s '{p}/state?format=json'

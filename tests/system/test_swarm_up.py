@@ -26,7 +26,7 @@ import zenoh
 
 from swarm.geometry import Pose2, angle_diff, interpolate_pose
 from swarm.keys import Keys
-from swarm.messages import PoseGlobal, Track, Truth
+from swarm.messages import PoseGlobal, SiteRecognition, Track, Truth
 from swarm.schema import decode
 from tests.conftest import ROOT, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
@@ -216,6 +216,26 @@ def test_zenoh_cli_get_from_readme(swarm: tuple[SwarmProcess, str, zenoh.Session
     assert result.returncode == 0, result.stderr
     doc = json.loads(result.stdout.strip().splitlines()[0])
     assert set(ROBOTS) <= set(doc["robots"])
+
+
+def test_explorer_recognizes_sites_beyond_the_beacon(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
+    """r2 tours the beacon, then sites s1 and s7 beyond the beacon's area: without a fix it publishes
+    robot/r2/site and names the site it stands at, and never another one."""
+    _, _, session = swarm
+    got: list[SiteRecognition] = []
+    lock = threading.Lock()
+
+    def on_site(sample: zenoh.Sample) -> None:
+        with lock:
+            got.append(decode(SiteRecognition, sample.payload.to_bytes(), str(sample.key_expr)))
+
+    sub = session.declare_subscriber(KEYS.robot_site("r2"), on_site)
+    try:
+        wait_until(lambda: any(m.site for m in got), 90.0, "r2 to recognize a site beyond the beacon")
+    finally:
+        sub.undeclare()
+    with lock:
+        assert {m.site for m in got} <= {None, "s1", "s7"} and all(m.lost for m in got)
 
 
 def test_inspection_commands(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
