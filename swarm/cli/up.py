@@ -49,7 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--http", default="127.0.0.1:8080", metavar="HOST:PORT",
                    help="the observer's live web page (default: 127.0.0.1:8080; 'off' for none)")
     p.add_argument("--explorer", metavar="ID",
-                   help="the robot that tours sites beyond the beacon's area (the beacon, s1, s7, again) and "
+                   help="the robot that tours sites beyond the beacon's area (s1, s7, back to the beacon) and "
                         "publishes robot/ID/site there (default: r2, r1 alone; 'none' for none)")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
@@ -93,7 +93,7 @@ def free_ports(n: int) -> list[int]:
             s.close()
 
 
-EXPLORER_STOPS = ("s1", "s7")  # sites the explorer self-positions at, after a first stop at the beacon
+EXPLORER_STOPS = ("s1", "s7")  # sites the explorer self-positions at, then back at the beacon
 EXPLORER_DWELL = 10.0  # s at each stop
 
 
@@ -129,10 +129,11 @@ def explorer_overrides() -> list[str]:
     from swarm.sim.config import SimConfig
 
     beacon_in_world = Pose2(*SimConfig().beacon.pose)
-    stops = ["[0,0,0]"]  # first at the beacon, localized, like the others
+    stops = []
     for name in EXPLORER_STOPS:
         p = beacon_in_world.inverse().compose(SPOTS[name])
         stops.append(f"[{p.x:.4f},{p.y:.4f},{p.theta:.4f}]")
+    stops.append("[0,0,0]")  # and back at the beacon, localized again
     return ["behaviour=tour", f"tour.stops=[{','.join(stops)}]", f"tour.dwell={EXPLORER_DWELL}", "goto.speed=0.12",
             "localization.lost_after=300"]
 

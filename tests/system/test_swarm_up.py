@@ -219,8 +219,8 @@ def test_zenoh_cli_get_from_readme(swarm: tuple[SwarmProcess, str, zenoh.Session
 
 
 def test_explorer_recognizes_sites_beyond_the_beacon(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
-    """r2 tours the beacon, then sites s1 and s7 beyond the beacon's area: without a fix it publishes
-    robot/r2/site and names the site it stands at, and never another one."""
+    """r2 tours sites s1 and s7, beyond the beacon's area: without a fix it publishes robot/r2/site
+    and names the site it stands at, and never another one."""
     _, _, session = swarm
     got: list[SiteRecognition] = []
     lock = threading.Lock()
