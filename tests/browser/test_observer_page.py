@@ -42,8 +42,9 @@ if CHROMIUM is None:
 def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     tmp = tmp_path_factory.mktemp("page")
     endpoint, http = f"tcp/127.0.0.1:{free_port()}", f"127.0.0.1:{free_port()}"
-    up = SwarmProcess(["up", "--listen", endpoint, "--http", http, "--log-dir", str(tmp / "logs"), "--quiet"],
-                      tmp / "up.log")
+    # no explorer: the drag test sends any robot 0.3 m towards the beacon, which needs it localized
+    up = SwarmProcess(["up", "--listen", endpoint, "--http", http, "--log-dir", str(tmp / "logs"), "--quiet",
+                       "--explorer", "none"], tmp / "up.log")
     session = open_client(endpoint)
     try:
         yield {"up": up, "session": session, "base": f"http://{http}", "endpoint": endpoint, "logs": tmp / "logs"}
