@@ -21,7 +21,7 @@ from robot.config import SitesConfig
 from robot.hardware import Frame
 from robot.sites import store
 from robot.sites.learning import learn
-from robot.sites.model import DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
+from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognizer
 from swarm.errors import SitesError
 from swarm.messages import SiteLearned, SiteRecognition
@@ -45,7 +45,8 @@ class SiteService:
 
     def _recognizer_for(self, m: SitesMap) -> Recognizer | None:
         return None if m.empty else Recognizer(
-            m, Params(method=self.config.method, threshold=self.config.threshold, shift=self._shift(m.width)))
+            m, Params(method=self.config.method, threshold=self.config.threshold, shift=self._shift(m.width),
+                      agree=scaled_default(DEFAULT_AGREE, m.width)))
 
     def _size(self, image: U8Image) -> tuple[int, int]:
         h, w = image.shape[:2]

@@ -25,6 +25,7 @@ DEFAULT_WIDTH = 320
 DEFAULT_SHIFT = 32
 DEFAULT_SIZE = 64
 DEFAULT_TEMPLATES = 3
+DEFAULT_AGREE = 8  # strict rule: pixels within which matched templates' shifts must agree
 
 
 def scaled_default(value: int, width: int) -> int:

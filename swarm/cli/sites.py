@@ -120,7 +120,7 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
     import numpy as np
 
     from robot.sites import store
-    from robot.sites.model import DEFAULT_SHIFT, scaled_default
+    from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, scaled_default
     from robot.sites.recognition import Params, Recognizer
     from swarm.cli.jsonout import dumps
 
@@ -130,7 +130,8 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
     d = args.shift if args.shift is not None else scaled_default(DEFAULT_SHIFT, sites_map.width)
     try:
         params = Params(method=args.method, threshold=args.threshold, shift=d, rule=args.rule,
-                        margin=args.margin, min_share=args.min_share)
+                        margin=args.margin, min_share=args.min_share,
+                        agree=scaled_default(DEFAULT_AGREE, sites_map.width))
     except ValueError as exc:
         raise SitesError(str(exc)) from None
     recognizer = Recognizer(sites_map, params)
