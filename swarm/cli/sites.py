@@ -69,7 +69,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     rec.add_argument("--threshold", type=float, default=0.6, metavar="T", help="NIL at or below this (default: 0.6)")
     rec.add_argument("--shift", type=int, metavar="D", help="max shift in pixels along x or y (default: 32 at 320 px)")
     rec.add_argument("--rule", choices=["strict", "paper"], default="strict",
-                     help="strict (default): consistent shifts, shared templates out, 2 of 3, margin; paper: mean")
+                     help="strict (default): one displacement, 2 of 3 templates, one of them found in no other "
+                          "site, a margin over the runner-up; paper: the mean of the non-NIL scores")
     rec.add_argument("--margin", type=float, default=0.05, help="strict: lead over the runner-up (default: 0.05)")
     rec.add_argument("--min-share", type=float, default=2 / 3, metavar="S",
                      help="strict: share of a reference's templates that must match (default: 2/3)")
