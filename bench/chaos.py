@@ -156,7 +156,7 @@ class Swarm:
         self.port = free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
         self.up = Child(swarm_cmd("up", "--listen", self.endpoint, "--robots", str(robots), "--http", "off",
-                                  "--log-dir", str(tmp / "logs"), "--quiet"), tmp / "up.log")
+                                  "--explorer", "none", "--log-dir", str(tmp / "logs"), "--quiet"), tmp / "up.log")
         self.lock = threading.Lock()
         self.poses: dict[str, list[float]] = {r: [] for r in self.ids}  # receive times (monotonic)
         self.pose_t: dict[str, list[int]] = {r: [] for r in self.ids}  # capture times (ns)

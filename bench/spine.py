@@ -135,7 +135,7 @@ def main() -> int:
         endpoint = f"tcp/127.0.0.1:{free_port()}"
         logs = tempfile.mkdtemp(prefix="bench-spine-")
         up = subprocess.Popen([sys.executable, "-m", "swarm", "up", "--listen", endpoint, "--quiet",
-                               "--robots", str(args.robots), "--log-dir", logs, *args.up_arg],
+                               "--robots", str(args.robots), "--explorer", "none", "--log-dir", logs, *args.up_arg],
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, cwd=ROOT)
     rec = Recorder(keys)
     listener, sender = client(endpoint), client(endpoint)

@@ -5,6 +5,11 @@ One thread owns the state: zenoh callbacks only post to mailboxes, ``step()`` do
 ``control_period``; a velocity command holds for ``cmd_timeout`` only, and the motor controller
 itself stops when commands stop, so a dead daemon never leaves its wheels turning.
 
+While the beacon is lost (no fix for ``localization.max_fix_age``), and a sites map is configured
+(``sites.map``), the robot recognizes the place it is at from its upward camera and publishes it
+on ``robot/{id}/site`` every ``sites.period``; ``robot/{id}/site`` answers a query at any time and
+``robot/{id}/site/learn?name=NAME`` stores the current view as site NAME (robot.site_service).
+
 Modes: ``auto`` (the configured behaviour), ``manual`` (velocity commands), ``waypoint``
 (go-to), ``stopped`` (after ``stop``, an expired velocity command or an arrival; ``resume``
 returns to ``auto``).
@@ -24,19 +29,20 @@ import numpy as np
 import zenoh
 
 from robot.beacon_locator import BeaconFix
-from robot.behaviour import Drive, Wander, go_to
+from robot.behaviour import Drive, Tour, Wander, go_to
 from robot.config import RobotConfig
 from robot.hardware import Camera, Frame, MotorController
 from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.site_service import SiteService
 from robot.trajectories import TrajectoryRunner, plan
 from robot.viz import RobotViz
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
 from swarm.config import to_dict
-from swarm.errors import ConfigError, KeyExprError, SchemaError, SwarmError
+from swarm.errors import ConfigError, KeyExprError, SchemaError, SitesError, SwarmError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import DriveLimits, wheel_speeds
@@ -89,6 +95,7 @@ class RobotDaemon:
         self.fix_times: deque[int] = deque(maxlen=64)
         seed = config.seed * 1_000_003 + zlib.crc32(config.id.encode())
         self.wander = Wander(config.wander, seed)
+        self.tour = Tour(config.tour, config.goto)
         self.mode = "auto"
         self.manual: tuple[float, float] = (0.0, 0.0)
         self.manual_until = 0.0
@@ -107,6 +114,9 @@ class RobotDaemon:
         self._neighbours: Mailbox[tuple[str, PoseBeacon]] = Mailbox(256)
         self.neighbours: dict[str, tuple[int, Pose2]] = {}
         self.next_report = time.monotonic()
+        self.sites = SiteService(config.sites, camera_name=config.id) if config.sites.map else None
+        self.next_site = time.monotonic()
+        self.last_site_reason = ""
         self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.Publisher | zenoh.LivelinessToken] = []
         self._lock = threading.Lock()
 
@@ -128,6 +138,10 @@ class RobotDaemon:
         self._declared.append(self.session.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour))
         self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self._declared.append(self.session.declare_queryable(k.robot_status(rid), self._on_status))
+        self.pub_site = msgpack_publisher(self.session, k.robot_site(rid))
+        self._declared.append(self.pub_site)
+        self._declared.append(self.session.declare_queryable(k.robot_site(rid), self._on_site_query))
+        self._declared.append(self.session.declare_queryable(k.robot_site_learn(rid), self._on_learn))
         self._declared.append(self.session.liveliness().declare_token(k.alive("robot", rid)))
         for r in self.session.get(k.beacon(self.beacon_id), timeout=1.0):
             if r.ok is not None:
@@ -180,6 +194,36 @@ class RobotDaemon:
     def _on_status(self, query: zenoh.Query) -> None:
         reply(query, self.keys.robot_status(self.config.id), self.status())
 
+    def _on_site_query(self, query: zenoh.Query) -> None:
+        if self.sites is None:
+            query.reply_err("place recognition is off: no sites map configured (sites.map=DIR)")
+            return
+        try:
+            msg = self.sites.recognize(lost=self.beacon_lost())
+        except SitesError as exc:
+            query.reply_err(str(exc))
+            return
+        reply(query, self.keys.robot_site(self.config.id), msg)
+
+    def _on_learn(self, query: zenoh.Query) -> None:
+        """``robot/{id}/site/learn?name=NAME[;force=true|;add=true]``: the newest view becomes a site."""
+        if self.sites is None:
+            query.reply_err("place recognition is off: no sites map configured (sites.map=DIR)")
+            return
+        params = query.parameters
+        name = params.get("name") or ""
+        truthy = ("true", "1", "yes")
+        try:
+            msg = self.sites.learn(name, force=(params.get("force") or "").lower() in truthy,
+                                   add=(params.get("add") or "").lower() in truthy)
+        except SitesError as exc:
+            query.reply_err(str(exc))
+            return
+        self.counters["sites_learned"] += 1
+        self.publish_log("info", f"learned site {name} ({len(msg.templates)} templates, "
+                                 f"{msg.references} reference(s))")
+        reply(query, self.keys.robot_site_learn(self.config.id), msg)
+
     # --- the work ---------------------------------------------------------------------------------
 
     def step(self) -> None:
@@ -205,9 +249,28 @@ class RobotDaemon:
             self.control(now)
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
+        if self.sites is not None and now >= self.next_site and self.beacon_lost():
+            self.publish_site()
+            self.next_site = now + self.config.sites.period
         if self.config.report_period > 0 and now >= self.next_report:
             self.report_state()
             self.next_report = now + self.config.report_period
+
+    def beacon_lost(self) -> bool:
+        """No accepted fix for longer than ``localization.max_fix_age`` (or never)."""
+        return self.last_fix_t is None or (self.clock() - self.last_fix_t) * 1e-9 > self.config.localization.max_fix_age
+
+    def publish_site(self) -> None:
+        """Recognize the place from the newest frame and publish it on ``robot/{id}/site``."""
+        if self.sites is None:
+            return
+        try:
+            msg = self.sites.recognize(lost=True)
+        except SitesError as exc:
+            self.last_site_reason = str(exc)
+            return
+        self.counters["sites_published"] += 1
+        self.pub_site.put(encode(msg))
 
     def estimate(self) -> Pose2 | None:
         """The filter's pose of R in B now (at the latest odometry), predicted up to date."""
@@ -219,6 +282,8 @@ class RobotDaemon:
     def process_frame(self, frame: Frame) -> PoseBeacon | None:
         """Locate the beacon in ``frame``, fuse the fix, publish the pose at the frame's time."""
         self.counters["frames"] += 1
+        if self.sites is not None:
+            self.sites.keep(frame)
         result = self.locator.locate(frame.image)
         self.estimate()
         # odometry from the frame's exposure to now: fixes are carried forward by it, and the
@@ -375,7 +440,12 @@ class RobotDaemon:
                                     or never_fixed_for > loc.lost_after):
             drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
         elif self.mode == "auto":
-            drive = self.wander.step(here, now) if self.config.behaviour == "wander" else Drive(0.0, 0.0, "idle")
+            if self.config.behaviour == "wander":
+                drive = self.wander.step(here, now)
+            elif self.config.behaviour == "tour":
+                drive = self.tour.step(here, now)
+            else:
+                drive = Drive(0.0, 0.0, "idle")
         elif self.mode == "manual":
             drive = Drive(*self.manual, "manual")
         elif self.mode == "trajectory" and self.trajectory is not None:

@@ -49,6 +49,10 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_status": "sim/{id}/status",
     "router_status": "router/{id}/status",
     "host_status": "host/{id}/status",
+    # additions: place recognition (docs/sites.md) and the simulated lighting
+    "robot_site": "robot/{robot}/site",
+    "robot_site_learn": "robot/{robot}/site/learn",
+    "sim_lighting": "sim/lighting",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -205,3 +209,12 @@ class Keys:
         """The status queryable of a daemon of ``role`` (robot, navigator, observer, sim, router, host)."""
         return {"robot": self.robot_status, "navigator": self.navigator_status, "observer": self.observer_status,
                 "sim": self.sim_status, "router": self.router_status, "host": self.host_status}[role](id)
+
+    def robot_site(self, robot: str) -> str:
+        return self.build("robot_site", robot=robot)
+
+    def robot_site_learn(self, robot: str) -> str:
+        return self.build("robot_site_learn", robot=robot)
+
+    def sim_lighting(self) -> str:
+        return self.build("sim_lighting")

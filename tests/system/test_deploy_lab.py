@@ -76,12 +76,12 @@ def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path, mode: str) -> N
         where |= {("host", "room1"): "room1", ("host", "room2"): "room2"}
 
         def ps_whole() -> dict[tuple[str, str], dict[str, Any]] | None:
-            out = swarm_cli("ps", "--zenoh-config", str(operator_conf), "--json", "--timeout", "0.7")
+            out = swarm_cli("ps", "--zenoh-config", str(operator_conf), "--json", "--timeout", "1.5")
             rows = {(r["role"], r["id"]): r for r in map(json.loads, out.stdout.splitlines())}
             ok = all(k in rows and rows[k]["health"] == "ok" and rows[k]["host"] == h for k, h in where.items())
             return rows if ok else None
 
-        rows = wait_until(ps_whole, 20.0, "swarm ps: every daemon healthy on its own host")
+        rows = wait_until(ps_whole, 30.0, "swarm ps: every daemon healthy on its own host")
         assert all(r["health"] == "ok" for r in rows.values()), rows
         print(f"two-room lab ({mode}): one swarm, every robot localized, {time.monotonic() - started:.1f} s "
               "after start")

@@ -35,7 +35,7 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     tmp = tmp_path_factory.mktemp("faults")
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
-    up = SwarmProcess(["up", "--listen", endpoint, "--robots", str(len(ROBOTS)), "--http", "off",
+    up = SwarmProcess(["up", "--listen", endpoint, "--robots", str(len(ROBOTS)), "--http", "off", "--explorer", "none",
                        "--log-dir", str(tmp / "logs"), "--quiet"], tmp / "up.log")
     session = open_client(endpoint)
     lab = {"up": up, "endpoint": endpoint, "port": port, "session": session, "logs": tmp / "logs"}
