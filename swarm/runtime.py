@@ -50,7 +50,9 @@ def install_stop_handlers(stop: threading.Event) -> None:
     """SIGTERM and SIGINT set ``stop``; the daemon's loop then shuts down cleanly and exits 0."""
 
     def handler(signum: int, _frame: Any) -> None:
-        stop.set()
+        # not stop.set() here: the handler runs in the main thread, which may be inside stop.wait()
+        # holding the event's lock (a plain Lock): set() would then wait for it forever
+        threading.Thread(target=stop.set, name="stop", daemon=True).start()
 
     signal.signal(signal.SIGTERM, handler)
     signal.signal(signal.SIGINT, handler)
