@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import signal
 import socket
 import statistics
@@ -43,8 +42,8 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager, suppress
+from collections.abc import Callable
+from contextlib import suppress
 from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
@@ -60,6 +59,7 @@ from swarm.keys import Keys  # noqa: E402
 from swarm.messages import HostStatus, PoseGlobal, SwarmState, Track  # noqa: E402
 from swarm.schema import decode  # noqa: E402
 from swarm.session import RECONNECT  # noqa: E402
+from swarm.sim.netlab import FAR, NEAR, NetLab  # noqa: E402
 
 T = TypeVar("T")
 KEYS = Keys()
@@ -356,63 +356,7 @@ def robot_stop(sw: Swarm, rid: str, window: float) -> dict[str, float]:
 
 # ------------------------------------------------------------------ link cut between network namespaces
 
-TAG = f"{os.getpid() % 100000}"
-NS = {"room1": f"cxa{TAG}", "room2": f"cxb{TAG}"}
-VETH = {"room1": f"cva{TAG}", "room2": f"cvb{TAG}"}
-ADDR = {"room1": "10.214.0.1", "room2": "10.214.0.2"}
-NEAR, FAR = ("r1", "r2"), ("r3", "r4")
-
-
-def sh(*cmd: str) -> None:
-    subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=10)
-
-
-def why_no_netns() -> str | None:
-    if shutil.which("ip") is None:
-        return "no `ip` command (iproute2)"
-    if os.geteuid() != 0:
-        return "needs root to make network namespaces"
-    probe = f"cxp{TAG}"
-    try:
-        sh("ip", "netns", "add", probe)
-        sh("ip", "netns", "del", probe)
-    except (subprocess.CalledProcessError, OSError) as exc:
-        return f"`ip netns add` failed: {getattr(exc, 'stderr', '') or exc}".strip()
-    return None
-
-
-@contextmanager
-def namespaces() -> Iterator[None]:
-    try:
-        for room in ("room1", "room2"):
-            sh("ip", "netns", "add", NS[room])
-            sh("ip", "-n", NS[room], "link", "set", "lo", "up")
-        sh("ip", "link", "add", VETH["room1"], "netns", NS["room1"], "type", "veth", "peer", "name", VETH["room2"],
-           "netns", NS["room2"])
-        for room in ("room1", "room2"):
-            sh("ip", "-n", NS[room], "addr", "add", f"{ADDR[room]}/24", "dev", VETH[room])
-            sh("ip", "-n", NS[room], "link", "set", VETH[room], "up")
-        yield
-    finally:
-        for room in ("room1", "room2"):
-            subprocess.run(["ip", "netns", "del", NS[room]], capture_output=True, timeout=10)
-
-
-def netns_deployment(tmp: Path) -> Path:
-    doc: dict[str, Any] = {
-        "prefix": "swarm", "security": {"mode": "off"},
-        "hosts": [{"name": r, "address": ADDR[r]} for r in ("room1", "room2")],
-        "routers": [{"id": "room1", "host": "room1", "listen": [f"tcp/{ADDR['room1']}:7447"]},
-                    {"id": "room2", "host": "room2", "listen": [f"tcp/{ADDR['room2']}:7447"], "links": ["room1"]}],
-        "sims": [{"id": "sim", "host": "room1", "router": "room1"}],
-        "navigators": [{"id": "n1", "host": "room1", "router": "room1", "beacon_id": "b1"}],
-        "robots": [{"id": r, "host": "room1" if r in NEAR else "room2", "router": "room1" if r in NEAR else "room2",
-                    "camera": "sim", "serial": "sim"} for r in (*NEAR, *FAR)],
-    }
-    tmp.mkdir(parents=True, exist_ok=True)
-    path = tmp / "netns-lab.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+LAB = NetLab(tag=f"{os.getpid() % 100000}", subnet="10.214.0", prefix="cx")
 
 
 class Watcher:
@@ -420,8 +364,8 @@ class Watcher:
 
     def __init__(self, tmp: Path) -> None:
         self.proc = subprocess.Popen(
-            ["ip", "netns", "exec", NS["room1"], sys.executable, str(Path(__file__).resolve()), "--watch",
-             f"tcp/{ADDR['room1']}:7447", "--watch-ids", ",".join((*NEAR, *FAR))],
+            [*LAB.exec_in("room1"), sys.executable, str(Path(__file__).resolve()), "--watch",
+             LAB.endpoint("room1"), "--watch-ids", ",".join((*NEAR, *FAR))],
             stdout=subprocess.PIPE, stderr=open(tmp / "watch.log", "w"), stdin=subprocess.DEVNULL,  # noqa: SIM115
             text=True, cwd=ROOT, start_new_session=True)
         self.lock = threading.Lock()
@@ -491,7 +435,7 @@ def watch_main(endpoint: str, ids: list[str]) -> int:
 
 
 def link_cut(runs: int, window: float, tmp: Path) -> dict[str, list[float]]:
-    path = netns_deployment(tmp)
+    path = LAB.deployment(tmp)
     out: dict[str, list[float]] = {"lost_after_s": [], "back_after_s": [], "poses_lost": []}
 
     def fresh(doc: dict[str, Any] | None, ids: tuple[str, ...]) -> bool:
@@ -500,8 +444,8 @@ def link_cut(runs: int, window: float, tmp: Path) -> dict[str, list[float]]:
     def far_lost(doc: dict[str, Any] | None) -> bool:
         return doc is not None and all(doc["robots"].get(f, {}).get("lost") for f in FAR) and fresh(doc, NEAR)
 
-    with namespaces():
-        rooms = [Child(["ip", "netns", "exec", NS[r], *swarm_cmd("up", str(path), "--host", r, "--log-dir",
+    with LAB.namespaces():
+        rooms = [Child([*LAB.exec_in(r), *swarm_cmd("up", str(path), "--host", r, "--log-dir",
                                                                  str(tmp / r), "--quiet")], tmp / f"{r}.log")
                  for r in ("room1", "room2")]
         watcher = None
@@ -515,13 +459,13 @@ def link_cut(runs: int, window: float, tmp: Path) -> dict[str, list[float]]:
                 end = time.monotonic()
                 c0, c1 = w.poses_at(start), w.poses_at(end)
                 rate = sum(c1.get(r, 0) - c0.get(r, 0) for r in FAR) / (end - start)
-                sh("ip", "-n", NS["room2"], "link", "set", VETH["room2"], "down")
+                LAB.set_link(False)
                 t0 = time.monotonic()
                 try:
                     wait_for(partial(lambda t: far_lost(w.latest(t)), t0), 30.0, "far robots lost, near ones fresh")
                     t_lost = time.monotonic()
                 finally:
-                    sh("ip", "-n", NS["room2"], "link", "set", VETH["room2"], "up")
+                    LAB.set_link(True)
                 t_up = time.monotonic()
                 wait_for(partial(lambda t: fresh(w.latest(t), (*NEAR, *FAR)), t_up), 60.0,
                          "far robots back after restore")
@@ -748,7 +692,7 @@ def main() -> int:
     res["faults"] = None if "faults" in args.skip else faults
     netns: dict[str, Any] = {}
     if "netns" not in args.skip:
-        why = why_no_netns()
+        why = LAB.why_not()
         if why is None:
             try:
                 netns = link_cut(args.runs, window, tmp / "netns")

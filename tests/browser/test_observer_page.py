@@ -212,21 +212,35 @@ def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[st
         candidates = [r for r in robots(swarm) if r != swarm.get("clicked")]
         rid = wait_until(lambda: next((r for r in candidates if heading_settled(r)), None), 60.0,
                          "a robot tracked with a heading within 5 deg")
-        r2 = robots(swarm)[rid]
-        # 0.3 m from the robot towards the beacon: inside the localization area, and near enough that
-        # a few degrees of the observer's heading cost a centimetre or two
-        here, centre = np.array([r2["x"], r2["y"]]), np.array([1.5, 1.5])
-        towards = centre - here
-        target = here + 0.3 * towards / max(float(np.linalg.norm(towards)), 1e-9)
-        u, v = apply_homography(np.linalg.inv(H), target[None, :])[0]
-        x0, y0 = page_point(page, swarm, r2["u"], r2["v"])
-        x1, y1 = page_point(page, swarm, float(u), float(v))
-        page.mouse.move(x0, y0)
-        page.mouse.down()
-        page.mouse.move((x0 + x1) / 2, (y0 + y1) / 2, steps=5)
-        page.mouse.move(x1, y1, steps=5)
-        page.mouse.up()
-        wait_until(lambda: page.locator("#ack").inner_text().startswith("waypoint"), 5.0, "the waypoint acknowledged")
+        def drag() -> np.ndarray | None:
+            """Press on the robot where the page shows it now and drag 0.3 m towards the beacon (inside
+            the localization area, and near enough that a few degrees of heading cost a centimetre or
+            two); the target, once the page acknowledged the waypoint."""
+            page.evaluate("document.getElementById('ack').textContent = ''")
+            shown = {r["id"]: r for r in page.evaluate("state.robots")}  # what the page would pick from
+            r2 = shown[rid]
+            here, centre = np.array([r2["x"], r2["y"]]), np.array([1.5, 1.5])
+            towards = centre - here
+            target = here + 0.3 * towards / max(float(np.linalg.norm(towards)), 1e-9)
+            u, v = apply_homography(np.linalg.inv(H), target[None, :])[0]
+            x0, y0 = page_point(page, swarm, r2["u"], r2["v"])
+            x1, y1 = page_point(page, swarm, float(u), float(v))
+            page.mouse.move(x0, y0)
+            page.mouse.down()
+            page.mouse.move((x0 + x1) / 2, (y0 + y1) / 2, steps=5)
+            page.mouse.move(x1, y1, steps=5)
+            page.mouse.up()
+            try:
+                wait_until(lambda: page.locator("#ack").inner_text().startswith("waypoint"), 3.0,
+                           "the waypoint acknowledged")
+            except BaseException:
+                print("no ack; page robots:", shown, "pressed at", (x0, y0))
+                return None
+            return target
+
+        # a user whose press missed the moving robot presses again
+        target = next((t for t in (drag() for _ in range(3)) if t is not None), None)
+        assert target is not None, "three drags, no waypoint acknowledged"
         assert '"ok": true' in page.locator("#ack").inner_text(), page.locator("#ack").inner_text()
 
         def arrived() -> bool:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -24,74 +23,21 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
+from swarm.sim.netlab import FAR, NEAR, NetLab
 from tests.conftest import ROOT, wait_until
 
 pytestmark = pytest.mark.system
-TAG = f"{os.getpid() % 100000}"
-NS = {"room1": f"swa{TAG}", "room2": f"swb{TAG}"}
-VETH = {"room1": f"va{TAG}", "room2": f"vb{TAG}"}
-ADDR = {"room1": "10.213.0.1", "room2": "10.213.0.2"}
-NEAR, FAR = ("r1", "r2"), ("r3", "r4")
-
-
-def sh(*cmd: str) -> None:
-    subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=10)
-
-
-def can_make_namespaces() -> str | None:
-    """None if this machine lets the test make network namespaces, else why not."""
-    if shutil.which("ip") is None:
-        return "no `ip` command (iproute2)"
-    if os.geteuid() != 0:
-        return "needs root to make network namespaces (CI runs as root)"
-    probe = f"swp{TAG}"
-    try:
-        sh("ip", "netns", "add", probe)
-        sh("ip", "netns", "del", probe)
-    except (subprocess.CalledProcessError, OSError) as exc:
-        return f"`ip netns add` failed: {getattr(exc, 'stderr', '') or exc}".strip()
-    return None
-
-
-WHY_NOT = can_make_namespaces()
+LAB = NetLab(tag=f"{os.getpid() % 100000}", subnet="10.213.0")
+WHY_NOT = LAB.why_not()
 if WHY_NOT is not None:
     pytest.skip(f"network-namespace partition test not run: {WHY_NOT}", allow_module_level=True)
 
 
 @pytest.fixture(scope="module")
 def namespaces() -> Iterator[None]:
-    try:
-        for room in ("room1", "room2"):
-            sh("ip", "netns", "add", NS[room])
-            sh("ip", "-n", NS[room], "link", "set", "lo", "up")
-        sh("ip", "link", "add", VETH["room1"], "netns", NS["room1"], "type", "veth", "peer", "name", VETH["room2"],
-           "netns", NS["room2"])
-        for room in ("room1", "room2"):
-            sh("ip", "-n", NS[room], "addr", "add", f"{ADDR[room]}/24", "dev", VETH[room])
-            sh("ip", "-n", NS[room], "link", "set", VETH[room], "up")
+    with LAB.namespaces():
         yield
-    finally:
-        for room in ("room1", "room2"):
-            subprocess.run(["ip", "netns", "del", NS[room]], capture_output=True, timeout=10)
-
-
-def deployment(tmp: Path) -> Path:
-    doc: dict[str, Any] = {
-        "prefix": "swarm", "security": {"mode": "off"},
-        "hosts": [{"name": r, "address": ADDR[r]} for r in ("room1", "room2")],
-        "routers": [{"id": "room1", "host": "room1", "listen": [f"tcp/{ADDR['room1']}:7447"]},
-                    {"id": "room2", "host": "room2", "listen": [f"tcp/{ADDR['room2']}:7447"], "links": ["room1"]}],
-        "sims": [{"id": "sim", "host": "room1", "router": "room1"}],
-        "navigators": [{"id": "n1", "host": "room1", "router": "room1", "beacon_id": "b1"}],
-        "robots": [{"id": r, "host": "room1" if r in NEAR else "room2", "router": "room1" if r in NEAR else "room2",
-                    "camera": "sim", "serial": "sim"} for r in (*NEAR, *FAR)],
-        "operators": [{"id": "op", "host": "room1", "router": "room1"}],
-    }
-    path = tmp / "netns-lab.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
 
 
 class InNs:
@@ -100,7 +46,7 @@ class InNs:
     def __init__(self, room: str, args: list[str], log: Path) -> None:
         self.log = log
         self._f = open(log, "w")  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen(["ip", "netns", "exec", NS[room], sys.executable, "-m", "swarm", *args],
+        self.proc = subprocess.Popen([*LAB.exec_in(room), sys.executable, "-m", "swarm", *args],
                                      stdout=self._f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, cwd=ROOT,
                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
 
@@ -117,8 +63,8 @@ class InNs:
 
 
 def state(room: str) -> dict[str, Any]:
-    out = subprocess.run(["ip", "netns", "exec", NS[room], sys.executable, "-m", "swarm", "get", "swarm/state",
-                          "--connect", f"tcp/{ADDR[room]}:7447", "--timeout", "1"],
+    out = subprocess.run([*LAB.exec_in(room), sys.executable, "-m", "swarm", "get", "swarm/state",
+                          "--connect", LAB.endpoint(room), "--timeout", "1"],
                          capture_output=True, text=True, timeout=20, cwd=ROOT)
     lines = [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
     if not lines:
@@ -132,12 +78,8 @@ def fresh(robots: dict[str, Any], ids: tuple[str, ...]) -> bool:
                and robots[r]["age"] < 1.0 for r in ids)
 
 
-def set_link(up: bool) -> None:
-    sh("ip", "-n", NS["room2"], "link", "set", VETH["room2"], "up" if up else "down")
-
-
 def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespaces: None, tmp_path: Path) -> None:
-    lab = deployment(tmp_path)
+    lab = LAB.deployment(tmp_path)
     rooms = {r: InNs(r, ["up", str(lab), "--host", r, "--log-dir", str(tmp_path / r), "--quiet"],
                      tmp_path / f"{r}.log") for r in ("room1", "room2")}
     echo = None
@@ -145,7 +87,7 @@ def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespace
     try:
         wait_until(lambda: fresh(state("room1"), (*NEAR, *FAR)), 90.0, "all four robots fresh in room1's state",
                    interval=0.5)
-        echo = InNs("room1", ["echo", "swarm/robot/*/pose/global", "--connect", f"tcp/{ADDR['room1']}:7447"],
+        echo = InNs("room1", ["echo", "swarm/robot/*/pose/global", "--connect", LAB.endpoint("room1")],
                     tmp_path / "echo.log")
 
         def watch(pred: Any) -> Any:
@@ -154,13 +96,13 @@ def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespace
             return pred(robots)
 
         wait_until(lambda: watch(lambda r: fresh(r, (*NEAR, *FAR))), 20.0, "echo running, state whole", interval=0.3)
-        set_link(False)
+        LAB.set_link(False)
         cut_at = time.monotonic()
         wait_until(lambda: watch(lambda r: all(r.get(f, {}).get("lost") or not r.get(f, {}).get("alive")
                                                for f in FAR) and fresh(r, NEAR)),
                    20.0, "the far robots marked lost, the near ones fresh", interval=0.3)
         lost_after = time.monotonic() - cut_at
-        set_link(True)
+        LAB.set_link(True)
         restored_at = time.monotonic()
         wait_until(lambda: watch(lambda r: fresh(r, (*NEAR, *FAR))), 40.0, "the far robots back", interval=0.3)
         back_after = time.monotonic() - restored_at
