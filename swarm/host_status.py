@@ -44,6 +44,7 @@ class HostReporter:
         self._seen: set[tuple[str, str]] = set()  # tokens seen at least once (a daemon still starting is not frozen)
         self._lost_at: dict[tuple[str, str], float] = {}
         self._frozen: dict[str, int] = {}  # child name -> pid reported frozen
+        self._report_lock = threading.Lock()
         self._connected = True  # this supervisor's session has a router: only then is a missing token news
         self._connected_at = time.monotonic()
         self._declared: list[zenoh.Queryable | zenoh.Subscriber | zenoh.LivelinessToken] = []
@@ -110,6 +111,10 @@ class HostReporter:
         """Report children that froze (their token expired while their process runs) or came back."""
         now = time.monotonic()
         self.check_connected(now)
+        with self._report_lock:  # also called by snapshot(): what a status answer shows is in the log too
+            self._report(now)
+
+    def _report(self, now: float) -> None:
         for child in self.sup.children:
             name, pid = child.spec.name, child.proc.pid if child.proc is not None else 0
             if self.frozen(child, now):
@@ -124,6 +129,8 @@ class HostReporter:
 
     def snapshot(self) -> HostStatus:
         now = time.monotonic()
+        with self._report_lock:
+            self._report(now)
         children = []
         for c in self.sup.children:
             role, id_ = c.spec.identity
