@@ -150,21 +150,13 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
 def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
     import numpy as np
 
-    from observer.homography import (
-        adjust_world_frame,
-        apply_homography,
-        calibrate_homography,
-        reprojection_errors,
-        save_homography,
-    )
+    from observer.homography import adjust_world_frame, calibrate_homography, calibration_errors, save_homography
 
     pts = np.array(args.points, dtype=np.float64)
     if args.direction is not None and args.origin is None:
         raise ConfigError("--direction needs --origin (the direction is from the origin point)")
     H = calibrate_homography(pts[:, :2], pts[:, 2:])
-    err = reprojection_errors(H, pts[:, :2], pts[:, 2:])
-    back = apply_homography(np.linalg.inv(H), pts[:, 2:])
-    err_px = np.linalg.norm(back - pts[:, :2], axis=1)
+    err, err_px = calibration_errors(H, pts[:, :2], pts[:, 2:])
     if args.origin is not None:
         H = adjust_world_frame(H, args.origin, args.direction)
     save_homography(args.out, H)

@@ -16,6 +16,7 @@ Points are arrays (N, 2): pixels (u, v) in the image, metres (x, y) in the world
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +131,15 @@ def reprojection_errors(H_image_to_world: npt.ArrayLike, image_points: npt.Array
     return np.asarray(np.linalg.norm(mapped - np.asarray(world_points, dtype=np.float64).reshape(-1, 2), axis=1))
 
 
+def calibration_errors(H_image_to_world: npt.ArrayLike, image_points: npt.ArrayLike,
+                       world_points: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Per point: world error (m) of image -> world through H, and pixel error of world -> image."""
+    img = np.asarray(image_points, dtype=np.float64).reshape(-1, 2)
+    err_m = reprojection_errors(H_image_to_world, img, world_points)
+    back = apply_homography(np.linalg.inv(np.asarray(H_image_to_world, dtype=np.float64)), world_points)
+    return err_m, np.asarray(np.linalg.norm(back - img, axis=1))
+
+
 def adjust_world_frame(H_image_to_world: npt.ArrayLike, origin_px: tuple[float, float],
                        direction_px: tuple[float, float] | None = None) -> FloatArray:
     """Re-express H so that image point ``origin_px`` is the world origin and, when given, the
@@ -161,11 +171,17 @@ def dump_homography(H_image_to_world: npt.ArrayLike) -> str:
     return yaml.safe_dump({"H_image_to_world": rows}, default_flow_style=None, sort_keys=False)
 
 
-def save_homography(path: str | Path, H_image_to_world: npt.ArrayLike) -> None:
+def save_homography(path: str | Path, H_image_to_world: npt.ArrayLike, *, keep_previous: bool = False) -> None:
+    """Write H's YAML to ``path`` atomically (a reader sees the old file or the new one, never half);
+    ``keep_previous``: an existing file is kept as ``PATH.bak``."""
     path = Path(path)
     text = dump_homography(H_image_to_world)
+    tmp = path.with_name(f"{path.name}.tmp{os.getpid()}")
     try:
-        path.write_text(text)
+        tmp.write_text(text)
+        if keep_previous and path.exists():
+            os.replace(path, f"{path}.bak")
+        os.replace(tmp, path)
     except OSError as exc:
         raise ConfigError(f"{path}: cannot write homography file ({exc.strerror})") from None
 

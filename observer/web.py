@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import threading
 import time
 from collections import deque
@@ -55,9 +54,9 @@ from observer.homography import (
     adjust_world_frame,
     apply_homography,
     calibrate_homography,
+    calibration_errors,
     check_homography,
-    dump_homography,
-    reprojection_errors,
+    save_homography,
 )
 from observer.observer import TrackReport
 from observer.overlay import OverlaySettings, class_names, draw_overlay, world_to_robot
@@ -348,8 +347,7 @@ class ObserverWeb:
         img = np.array([[_number(p, "u"), _number(p, "v")] for p in points]).reshape(-1, 2)
         wld = np.array([[_number(p, "x"), _number(p, "y")] for p in points]).reshape(-1, 2)
         H = calibrate_homography(img, wld)
-        err_m = reprojection_errors(H, img, wld)
-        err_px = np.linalg.norm(apply_homography(np.linalg.inv(H), wld) - img, axis=1)
+        err_m, err_px = calibration_errors(H, img, wld)
         saved = self._use_homography(H)
         self.log.info("H_image_to_world calibrated from %d points on the page: rms %.4f m", len(img),
                       float(np.sqrt(np.mean(err_m**2))))
@@ -385,17 +383,11 @@ class ObserverWeb:
             self.on_homography(H)
         if not self.homography_file:
             return None
-        path = self.homography_file
         try:
-            if os.path.exists(path):
-                os.replace(path, path + ".bak")
-            tmp = f"{path}.tmp{os.getpid()}"
-            with open(tmp, "w") as f:
-                f.write(dump_homography(H))
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise ConfigError(f"{path}: the calibration is in use but could not be saved ({exc.strerror})") from None
-        return path
+            save_homography(self.homography_file, H, keep_previous=True)
+        except ConfigError as exc:
+            raise ConfigError(f"the calibration is in use but could not be saved: {exc}") from None
+        return self.homography_file
 
 
 def parse_http_address(text: str) -> tuple[str, int]:
