@@ -55,6 +55,7 @@ import zenoh
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench.spine import free_port  # noqa: E402
 from swarm.keys import Keys  # noqa: E402
 from swarm.messages import HostStatus, PoseGlobal, SwarmState, Track  # noqa: E402
 from swarm.schema import decode  # noqa: E402
@@ -73,12 +74,6 @@ class BenchError(RuntimeError):
 
 def say(msg: str) -> None:
     print(f"[chaos {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def wait_for(predicate: Callable[[], T], timeout: float, what: str, interval: float = 0.02) -> T:

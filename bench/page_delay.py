@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench.spine import client, free_port, pct  # noqa: E402
+from observer.web import read_mjpeg_part  # noqa: E402
 from swarm.keys import Keys  # noqa: E402
 from swarm.messages import CameraFrame  # noqa: E402
 from swarm.schema import decode  # noqa: E402
@@ -47,20 +48,10 @@ def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threadi
     """(capture ns, arrival ns) of every part of the MJPEG stream until ``until`` (monotonic)."""
     with urllib.request.urlopen(url, timeout=10) as stream:
         while time.monotonic() < until and not stop.is_set():
-            line = stream.readline()
-            if not line:
+            part = read_mjpeg_part(stream)
+            if part is None:
                 return
-            if not line.startswith(b"--"):
-                continue
-            headers: dict[str, str] = {}
-            while True:
-                line = stream.readline()
-                if line in (b"\r\n", b"\n", b""):
-                    break
-                name, _, value = line.decode().partition(":")
-                headers[name.strip().lower()] = value.strip()
-            stream.read(int(headers["content-length"]))
-            out.append((int(headers["x-frame-time"]), time.time_ns()))
+            out.append((int(part[0]["x-frame-time"]), time.time_ns()))
 
 
 def wait_page(base: str, deadline: float) -> None:

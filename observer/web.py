@@ -390,6 +390,27 @@ class ObserverWeb:
         return self.homography_file
 
 
+def read_mjpeg_part(stream: Any) -> tuple[dict[str, str], bytes] | None:
+    """One part of ``/stream.mjpg`` from a file-like HTTP body: its headers (names lower-cased:
+    content-type, content-length, x-frame-time) and its JPEG; None at the end of the stream.
+    ValueError if what comes is not a part of this stream."""
+    line = stream.readline()
+    while line in (b"\r\n", b"\n"):
+        line = stream.readline()
+    if not line:
+        return None
+    if not line.startswith(f"--{BOUNDARY}".encode()):
+        raise ValueError(f"not an MJPEG part boundary: {line[:40]!r}")
+    headers: dict[str, str] = {}
+    while True:
+        line = stream.readline()
+        if line in (b"\r\n", b"\n", b""):
+            break
+        name, _, value = line.decode().partition(":")
+        headers[name.strip().lower()] = value.strip()
+    return headers, bytes(stream.read(int(headers["content-length"])))
+
+
 def parse_http_address(text: str) -> tuple[str, int]:
     """``HOST:PORT`` or ``PORT`` (host 127.0.0.1: loopback by default) for ``--http``; ConfigError if malformed."""
     host, sep, port = text.rpartition(":")

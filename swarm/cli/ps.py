@@ -26,6 +26,7 @@ from typing import Any
 
 import zenoh
 
+from swarm.cli.inspect_ls import alive as alive_tokens
 from swarm.cli.jsonout import dumps
 from swarm.errors import KeyExprError, SchemaError
 from swarm.keys import Keys
@@ -124,14 +125,7 @@ def rows_from(alive: set[tuple[str, str]], statuses: dict[tuple[str, str], Statu
 def gather(session: zenoh.Session, keys: Keys, timeout: float) -> tuple[
         set[tuple[str, str]], dict[tuple[str, str], Status], list[HostStatus], int]:
     """(alive tokens, daemons' statuses, supervisors' statuses, replies that failed to decode)."""
-    alive: set[tuple[str, str]] = set()
-    for r in session.liveliness().get(f"{keys.prefix}/alive/**", timeout=timeout):
-        if r.ok is not None:
-            try:
-                ids = keys.parse(str(r.ok.key_expr)).ids
-            except KeyExprError:
-                continue
-            alive.add((ids["role"], ids["id"]))
+    alive = set(alive_tokens(session, keys, timeout))
     statuses: dict[tuple[str, str], Status] = {}
     hosts: list[HostStatus] = []
     bad = 0

@@ -21,7 +21,7 @@ import zenoh
 from observer.homography import calibrate_homography
 from observer.observer import TrackReport
 from observer.overlay import world_to_image, world_to_robot
-from observer.web import ObserverWeb
+from observer.web import ObserverWeb, read_mjpeg_part
 from swarm.keys import Keys
 from swarm.messages import Command, Log, Viz, VizItem
 from swarm.runtime import msgpack_publisher
@@ -78,21 +78,10 @@ def post(web: ObserverWeb, path: str, body: dict[str, Any]) -> tuple[int, dict[s
 
 
 def read_part(stream: Any) -> bytes:
-    """One part of the multipart stream: boundary line, headers, blank line, then Content-Length bytes."""
-    line = stream.readline()
-    while line in (b"\r\n", b"\n"):
-        line = stream.readline()
-    assert line.startswith(b"--frame"), line
-    length = None
-    while True:
-        line = stream.readline()
-        if line in (b"\r\n", b"\n", b""):
-            break
-        name, _, value = line.decode().partition(":")
-        if name.strip().lower() == "content-length":
-            length = int(value)
-    assert length is not None
-    return bytes(stream.read(length))
+    """The JPEG of the stream's next part."""
+    part = read_mjpeg_part(stream)
+    assert part is not None, "the stream ended"
+    return part[1]
 
 
 def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session, Keys]) -> None:
@@ -184,18 +173,9 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
 
 def read_part_headers(stream: Any) -> tuple[dict[str, str], bytes]:
     """One part of the multipart stream with its headers (lower-case names)."""
-    line = stream.readline()
-    while line in (b"\r\n", b"\n"):
-        line = stream.readline()
-    assert line.startswith(b"--frame"), line
-    headers: dict[str, str] = {}
-    while True:
-        line = stream.readline()
-        if line in (b"\r\n", b"\n", b""):
-            break
-        name, _, value = line.decode().partition(":")
-        headers[name.strip().lower()] = value.strip()
-    return headers, bytes(stream.read(int(headers["content-length"])))
+    part = read_mjpeg_part(stream)
+    assert part is not None, "the stream ended"
+    return part
 
 
 def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., SwarmProcess],
