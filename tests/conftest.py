@@ -46,12 +46,14 @@ def wait_until(predicate: Callable[[], T], timeout: float, what: str, interval: 
 class SwarmProcess:
     """A real `swarm` subcommand in a child process, with its output in a log file."""
 
-    def __init__(self, args: list[str], log_path: Path, env: dict[str, str] | None = None) -> None:
+    def __init__(self, args: list[str], log_path: Path, env: dict[str, str] | None = None,
+                 prefix: list[str] | None = None) -> None:
+        """``prefix``: a command that runs it, e.g. ``ip netns exec NS`` (in a network namespace)."""
         self.args = args
         self.log_path = log_path
         self._log = open(log_path, "w")  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "swarm", *args], stdout=self._log, stderr=subprocess.STDOUT,
+            [*(prefix or []), sys.executable, "-m", "swarm", *args], stdout=self._log, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})},
             cwd=ROOT,
         )

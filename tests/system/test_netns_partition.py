@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -25,7 +24,7 @@ from typing import Any
 import pytest
 
 from swarm.sim.netlab import FAR, NEAR, NetLab
-from tests.conftest import ROOT, wait_until
+from tests.conftest import ROOT, SwarmProcess, wait_until
 
 pytestmark = pytest.mark.system
 LAB = NetLab(tag=f"{os.getpid() % 100000}", subnet="10.213.0")
@@ -40,26 +39,9 @@ def namespaces() -> Iterator[None]:
         yield
 
 
-class InNs:
-    """`swarm ...` run inside a namespace, its output in a file."""
-
-    def __init__(self, room: str, args: list[str], log: Path) -> None:
-        self.log = log
-        self._f = open(log, "w")  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen([*LAB.exec_in(room), sys.executable, "-m", "swarm", *args],
-                                     stdout=self._f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, cwd=ROOT,
-                                     env={**os.environ, "PYTHONUNBUFFERED": "1"})
-
-    def stop(self, timeout: float = 20.0) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self._f.close()
-        return self.proc.returncode
+def in_ns(room: str, args: list[str], log: Path) -> SwarmProcess:
+    """`swarm ...` run inside ``room``'s namespace, its output in ``log``."""
+    return SwarmProcess(args, log, prefix=LAB.exec_in(room))
 
 
 def state(room: str) -> dict[str, Any]:
@@ -80,15 +62,15 @@ def fresh(robots: dict[str, Any], ids: tuple[str, ...]) -> bool:
 
 def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespaces: None, tmp_path: Path) -> None:
     lab = LAB.deployment(tmp_path)
-    rooms = {r: InNs(r, ["up", str(lab), "--host", r, "--log-dir", str(tmp_path / r), "--quiet"],
-                     tmp_path / f"{r}.log") for r in ("room1", "room2")}
+    rooms = {r: in_ns(r, ["up", str(lab), "--host", r, "--log-dir", str(tmp_path / r), "--quiet"],
+                      tmp_path / f"{r}.log") for r in ("room1", "room2")}
     echo = None
     history: list[dict[str, Any]] = []
     try:
         wait_until(lambda: fresh(state("room1"), (*NEAR, *FAR)), 90.0, "all four robots fresh in room1's state",
                    interval=0.5)
-        echo = InNs("room1", ["echo", "swarm/robot/*/pose/global", "--connect", LAB.endpoint("room1")],
-                    tmp_path / "echo.log")
+        echo = in_ns("room1", ["echo", "swarm/robot/*/pose/global", "--connect", LAB.endpoint("room1")],
+                     tmp_path / "echo.log")
 
         def watch(pred: Any) -> Any:
             robots = state("room1")
@@ -109,8 +91,8 @@ def test_link_cut_and_restored_far_robots_lost_then_back_no_pose_twice(namespace
         print(f"link cut: far robots lost after {lost_after:.1f} s; restored: back after {back_after:.1f} s")
     finally:
         if echo is not None:
-            echo.stop()
-        codes = {r: p.stop() for r, p in rooms.items()}
+            echo.stop(timeout=20.0)
+        codes = {r: p.stop(timeout=20.0) for r, p in rooms.items()}
         for r in rooms:
             print(f"===== {r}\n{(tmp_path / f'{r}.log').read_text()[-3000:]}")
     assert codes == {"room1": 0, "room2": 0}, codes
