@@ -31,10 +31,15 @@ HOST_ENV = "SWARM_HOST"  # the deployment's name for this host, set by the super
 
 
 def host_name() -> str:
-    """This process's host as daemons report it: ``$SWARM_HOST`` (set by ``swarm up``), else the hostname."""
+    """This process's host as daemons report it: ``$SWARM_HOST`` (set by ``swarm up``), else the
+    hostname made a valid id (its first label, other characters than [A-Za-z0-9_-] as '-')."""
+    import re
     import socket
 
-    return os.environ.get(HOST_ENV) or socket.gethostname()
+    if os.environ.get(HOST_ENV):
+        return os.environ[HOST_ENV]
+    name = re.sub(r"[^A-Za-z0-9_-]", "-", socket.gethostname().split(".")[0])[:32]
+    return name or "localhost"
 
 
 def configure_logging(name: str, level: str = "INFO") -> logging.Logger:

@@ -29,6 +29,7 @@ import zenoh
 from swarm.errors import ConfigError, SwarmError
 from swarm.host_status import HostReporter
 from swarm.keys import Keys
+from swarm.runtime import host_name
 from swarm.session import DEFAULT_ENDPOINT, ZenohOptions, open_session
 from swarm.supervisor import ChildSpec, Supervisor
 
@@ -196,14 +197,6 @@ def wait_for_port(host: str, port: int, timeout: float, sup: Supervisor) -> None
     raise SupervisionError(f"the router did not listen on {host}:{port} within {timeout:.0f} s")
 
 
-def host_label() -> str:
-    """This host's name as daemons report it: a valid id made from the hostname."""
-    import re
-
-    name = re.sub(r"[^A-Za-z0-9_-]", "-", socket.gethostname().split(".")[0])[:32]
-    return name or "localhost"
-
-
 class _Reporter:
     """The supervisor's HostReporter with the zenoh session it owns."""
 
@@ -260,7 +253,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
     log_dir.mkdir(parents=True, exist_ok=True)
-    host_id = host_label()
+    host_id = host_name()
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout, host=host_id)
     learning_failed: list[BaseException] = []
