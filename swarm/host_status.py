@@ -114,23 +114,27 @@ class HostReporter:
         with self._report_lock:  # also called by snapshot(): what a status answer shows is in the log too
             self._report(now)
 
-    def _report(self, now: float) -> None:
+    def _report(self, now: float) -> set[str]:
+        """Log each child that froze or came back since the last call; the names frozen now."""
+        frozen = set()
         for child in self.sup.children:
             name, pid = child.spec.name, child.proc.pid if child.proc is not None else 0
             if self.frozen(child, now):
+                frozen.add(name)
                 if self._frozen.get(name) != pid:
                     self._frozen[name] = pid
                     self.sup.say(f"{name} (pid {pid}) is frozen: its zenoh lease expired while its process still "
                                  f"runs (stopped or hung); not restarted (log: {child.log_path})")
             elif name in self._frozen:
-                del self._frozen[name]
-                if child.state == "running" and child.proc is not None and child.proc.pid == pid:
+                was = self._frozen.pop(name)
+                if child.state == "running" and was == pid:  # the same process, not a restarted one
                     self.sup.say(f"{name} (pid {pid}) answers again")
+        return frozen
 
     def snapshot(self) -> HostStatus:
         now = time.monotonic()
         with self._report_lock:
-            self._report(now)
+            frozen = self._report(now)
         children = []
         for c in self.sup.children:
             role, id_ = c.spec.identity
@@ -140,7 +144,7 @@ class HostReporter:
             children.append(ChildStatus(
                 name=c.spec.name, role=role, id=id_, state=c.state, pid=c.proc.pid if running and c.proc else 0,
                 uptime=now - c.started_at if running else 0.0, restarts=c.restarts, last_exit=c.last_exit,
-                alive=alive, frozen=self.frozen(c, now), log=str(c.log_path),
+                alive=alive, frozen=c.spec.name in frozen, log=str(c.log_path),
             ))
         return HostStatus(t=time.time_ns(), host=self.host, pid=os.getpid(), uptime=now - self.started,
                           children=children)
