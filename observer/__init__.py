@@ -7,14 +7,15 @@ The offline core is pure (arrays and times in, reports out); import from its mod
                           -> ``TrackReport`` list, ``feed_odometry(id, t, theta, w)``, ``stats()``
 - ``observer.spots``      bright spots of a frame: threshold and components, coarse to fine, mean colour
 - ``observer.colours``    blue/green logistic regression on (B, G), its default and its file
-- ``observer.codes``      blink-code templates, circular cross-correlation, unique mapping (KeyCorrThr)
-- ``observer.tracker``    candidate and identified tracks: Kalman filters, gated optimal association,
-                          TQI, identification, continuous re-verification, re-identification
+- ``observer.blink``      blink codes of LEDs on their own clocks: blue shares, switch times, runs
+                          matched to keys (agree, slip, conflict) at each LED's own rate
+- ``observer.tracker``    candidate and identified tracks: Kalman filters, colour-aware gated optimal
+                          association, identification by runs, continuous re-verification, re-identification
 - ``observer.heading``    heading from the instant velocity vector fused with odometry
-- ``observer.keys``       the keys file (conventions.md) and a key generator
+- ``observer.keys``       the keys file (conventions.md) and a generator of one-slip-distinct keys
 - ``observer.homography`` the H_image_to_world file, calibration from points, origin/direction adjustment
 - ``observer.evaluate``   quality against ground truth (simulated clips)
-- ``observer.cli``        ``swarm observer calibrate | calibrate-colors | run``
+- ``observer.cli``        ``swarm observer calibrate | calibrate-colors | keys | run``
 
 ``swarm observe VIDEO`` (swarm/cli/observe.py) runs it over a video file; the simulated overhead
 camera is ``swarm.sim.overhead``. Nothing here imports zenoh: the live daemon adapts it.

@@ -2,6 +2,7 @@
 
     swarm observer calibrate --points u,v,x,y --points ... --out H.yaml [--origin u,v] [--direction u,v]
     swarm observer calibrate-colors VIDEO --keys KEYS.yaml --homography H.yaml --out COLOURS.yaml [--fps FPS]
+    swarm observer keys --robots N [--out KEYS.yaml] [--fps FPS] [--prefix r]
     swarm observer run ...
 
 calibrate: H_image_to_world from four or more image points (u, v pixels) and their world points
@@ -15,6 +16,11 @@ calibrate-colors: learns the blue/green classifier (logistic regression on B, G)
 robots with known keys: the robots are identified with the default classifier, and every spot
 of an identified robot is labelled with the colour its key and phase say it showed. Prints one
 JSON line with the sample counts and accuracies.
+
+keys: designs blink keys for real LEDs (observer.keys.generate_keys: intervals of at least two
+frames, no key turning into another under a one-frame slip) and writes the keys file (to stdout
+without --out); prints one JSON line on stderr with the capacity: the longest period and the
+frames needed to identify the slowest key.
 
 run: the live observer daemon. Frames from the simulator's overhead camera (``--camera sim``,
 the default) or an OpenCV source (a device index, a video file, a URL); every identified robot
@@ -80,6 +86,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     col.add_argument("--out", required=True, metavar="COLOURS.yaml", help="where to write the classifier")
     col.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing")
     col.set_defaults(_observer_main=_calibrate_colours)
+    keys = sub.add_parser("keys", help="design blink keys for N robots and print their capacity",
+                          description="Design blink keys for real LEDs (intervals >= 2 frames, distinct under a "
+                                      "one-frame slip); write the keys file and print how long identification takes.")
+    keys.add_argument("--robots", type=int, required=True, metavar="N", help="how many robots")
+    keys.add_argument("--out", metavar="KEYS.yaml", help="where to write the keys file (default: standard output)")
+    keys.add_argument("--fps", type=float, metavar="FPS", help="the observer camera's nominal frame rate, written "
+                      "with each key (keys count its frames)")
+    keys.add_argument("--prefix", default="r", help="robot ids are PREFIX1 .. PREFIXN (default: r)")
+    keys.set_defaults(_observer_main=_keys)
     run = sub.add_parser("run", help="the live observer daemon: tracks on observer/{id}/track/{robot}",
                          description="The live observer daemon: identify and track every robot, publish tracks.")
     run.add_argument("--id", default="o1", help="observer id (default: o1)")
@@ -163,6 +178,29 @@ def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
     print(json.dumps({"points": len(pts), "rms_m": round(float(np.sqrt(np.mean(err**2))), 6),
                       "max_m": round(float(err.max()), 6), "rms_px": round(float(np.sqrt(np.mean(err_px**2))), 4),
                       "adjusted": args.origin is not None, "out": args.out}), flush=True)
+
+
+def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
+    from pathlib import Path
+
+    from observer.keys import dump_keys, generate_keys, key_capacity
+
+    del stop
+    if args.fps is not None and not args.fps > 0:
+        raise ConfigError(f"--fps must be a positive frame rate, got {args.fps}")
+    keys = generate_keys(args.robots, prefix=args.prefix, fps=args.fps)
+    text = dump_keys(keys)
+    if args.out:
+        try:
+            Path(args.out).write_text(text)
+        except OSError as exc:
+            raise ConfigError(f"{args.out}: cannot write keys file ({exc.strerror})") from None
+    else:
+        sys.stdout.write(text)
+    cap = key_capacity(args.robots)
+    fps = args.fps or 30.0
+    print(json.dumps({**cap, "seconds_to_identify": round(cap["frames_to_identify"] / fps, 2), "fps": fps,
+                      "out": args.out or "-"}), file=sys.stderr, flush=True)
 
 
 def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:

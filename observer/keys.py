@@ -113,28 +113,50 @@ def dump_keys(keys: Sequence[Key]) -> str:
     return yaml.safe_dump({"robots": robots}, sort_keys=False, default_flow_style=None)
 
 
-def generate_keys(n: int, *, prefix: str = "r", window: int = 32, max_corr: float = 0.8,
-                  max_interval: int = 8) -> list[Key]:
-    """``n`` keys that tell each other apart well: short periods first, each new key correlating
-    below ``max_corr`` with every key already chosen over a ``window``-frame code (any phases).
+MIN_INTERVAL = 2  # frames: a switch inside a frame mixes it, so a one-frame interval may show no pure frame
 
-    Ids are ``{prefix}1`` .. ``{prefix}n``. Raises ConfigError when ``n`` such keys do not exist
-    with intervals up to ``max_interval`` frames (raise ``max_interval`` or ``max_corr``).
+
+def key_pairs(max_period: int, *, min_interval: int = MIN_INTERVAL) -> list[tuple[int, int]]:
+    """Every (blue, green) pair of a one-slip-distinct key set up to ``max_period`` frames, shortest
+    periods first, the most balanced first within a period.
+
+    A dropped or doubled frame changes one run by one frame, so it changes blue + green by one:
+    taking only pairs of even period, no key turns into another under one slip (any two differ
+    by at least two frames in all), and both intervals are at least ``min_interval`` frames.
     """
-    from observer.codes import pairwise_key_correlation
+    pairs = [(b, g) for b in range(min_interval, max_period + 1) for g in range(min_interval, max_period + 1)
+             if (b + g) % 2 == 0 and b + g <= max_period]
+    return sorted(pairs, key=lambda p: (p[0] + p[1], abs(p[0] - p[1]), p))
 
+
+def key_capacity(n: int, *, min_interval: int = MIN_INTERVAL, min_span: float = 24.0) -> dict[str, float]:
+    """What ``n`` generated keys cost: the longest period (frames) and the frames needed to
+    identify the slowest of them: its first, partial run (the LED is seen from any phase), then
+    complete runs spanning ``min_span`` frames and at least two periods."""
+    if n < 1:
+        raise ConfigError(f"key capacity: n must be positive, got {n}")
+    period = 2 * min_interval
+    while len(key_pairs(period, min_interval=min_interval)) < n:
+        period += 2
+    pairs = key_pairs(period, min_interval=min_interval)[:n]
+    worst = max(max(b, g) + max(min_span, 2.0 * (b + g)) for b, g in pairs)
+    return {"robots": n, "max_period": max(b + g for b, g in pairs), "frames_to_identify": worst}
+
+
+def generate_keys(n: int, *, prefix: str = "r", min_interval: int = MIN_INTERVAL,
+                  fps: float | None = None) -> list[Key]:
+    """``n`` keys for real LEDs: intervals of at least ``min_interval`` frames, distinct under a
+    one-frame slip (``key_pairs``), short periods first. Ids are ``{prefix}1`` .. ``{prefix}n``;
+    ``fps``, if given, is written with each key (the rate the keys count frames of)."""
     if n < 1:
         raise ConfigError(f"generate_keys: n must be positive, got {n}")
-    pairs = sorted(((b, g) for b in range(1, max_interval + 1) for g in range(1, max_interval + 1)),
-                   key=lambda p: (p[0] + p[1], p))
-    corr = pairwise_key_correlation(pairs, window)
-    chosen: list[int] = []
-    for i in range(len(pairs)):
-        if all(corr[i, j] < max_corr for j in chosen):
-            chosen.append(i)
-            if len(chosen) == n:
-                break
-    if len(chosen) < n:
-        raise ConfigError(f"generate_keys: only {len(chosen)} keys with intervals <= {max_interval} frames "
-                          f"correlate below {max_corr} over {window} frames; {n} asked")
-    return [Key(id=f"{prefix}{i + 1}", blue=pairs[c][0], green=pairs[c][1]) for i, c in enumerate(chosen)]
+    if n > MAX_GENERATED:
+        raise ConfigError(f"generate_keys: at most {MAX_GENERATED} keys, {n} asked")
+    if min_interval < 1:
+        raise ConfigError(f"generate_keys: min_interval must be >= 1 frame, got {min_interval}")
+    cap = key_capacity(n, min_interval=min_interval)
+    pairs = key_pairs(int(cap["max_period"]), min_interval=min_interval)[:n]
+    return [Key(id=f"{prefix}{i + 1}", blue=b, green=g, fps=fps) for i, (b, g) in enumerate(pairs)]
+
+
+MAX_GENERATED = 1000

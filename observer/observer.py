@@ -174,10 +174,10 @@ class Observer:
             raise ValueError(f"frame size changed from {self._size[0]}x{self._size[1]} to {width}x{height}")
         assert self._spot_params is not None and self._tracker is not None
         spots = find_spots(frame_bgr, self._spot_params)
-        labels = self.colours.classify(spots.bgr)
+        logits = self.colours.score(spots.bgr)
         tracker = self._tracker
         with self._lock:
-            tracker.step(t, self._gap(t), spots.uv, labels, spots.bgr)
+            tracker.step(t, self._gap(t), spots.uv, logits, spots.bgr)
             reports = self._reports(tracker, t)
         self._seconds += time.perf_counter() - start
         return reports
@@ -191,10 +191,10 @@ class Observer:
         xy = apply_homography(self.H, uv)
         vel = np.einsum("nij,nj->ni", homography_jacobian(self.H, uv), T.x[rows, 2:4])
         expected = tracker.expected_labels(rows)
-        keys = T.key[rows].tolist()
+        keys = np.where(tracker.reported(rows), T.key[rows], -1).tolist()
         out: list[TrackReport] = []
         for i, (k, (u, v), (x, y), (vx, vy), uid, lab, exp, corr, bgr) in enumerate(zip(
-                keys, uv.tolist(), xy.tolist(), vel.tolist(), T.uid[rows].tolist(), T.label[rows].tolist(),
+                keys, uv.tolist(), xy.tolist(), vel.tolist(), T.uid[rows].tolist(), T.share[rows].tolist(),
                 expected.tolist(), T.corr[rows].tolist(), T.bgr[rows].tolist())):
             del i
             robot_id = self.keys[k].id if k >= 0 else None
@@ -206,7 +206,7 @@ class Observer:
                 theta = est.update(t, vx, vy)
             out.append(TrackReport(
                 id=robot_id, u=u, v=v, x=x, y=y, theta=theta, identified=robot_id is not None, track=uid, t=t,
-                vx=vx, vy=vy, colour="blue" if lab > 0 else "green",
+                vx=vx, vy=vy, colour="blue" if lab >= 0.5 else "green",
                 expected=None if exp == 0 else ("blue" if exp > 0 else "green"), corr=corr,
                 bgr=(bgr[0], bgr[1], bgr[2]),
             ))

@@ -12,8 +12,9 @@ one LED (a lamp, a glow, or two robots' LEDs whose halos touch) is split at full
 its bright cores (components at a level halfway to its peak). Each candidate is then measured at
 full resolution in a window around it, all candidates at once (one gather): the
 intensity-weighted centre of its bright core (pixels above 30 % of the way from the threshold to
-the window's peak, so a neighbour's halo pulls it less), and the mean (B, G, R) over a disk of the
-LED's radius around that centre.
+the window's peak, so a neighbour's halo pulls it less), and its colour: the mean (B, G, R) of the
+pixels within 1.75 LED radii of that centre that no channel clips (a saturated core is white
+whatever the LED's colours; the halo around it mixes them as light does, linearly).
 
 The threshold adapts to the frame: the background level (median of a subsample) plus the larger
 of ``min_contrast`` and a multiple of the noise, so exposure needs no tuning.
@@ -33,6 +34,8 @@ from swarm.errors import ConfigError
 U8Image = npt.NDArray[np.uint8]
 FloatArray = npt.NDArray[np.float64]
 GREY_WEIGHTS = np.array([0.114, 0.587, 0.299], dtype=np.float32)  # B, G, R as cv2's BGR2GRAY
+SATURATED = 250.0  # a channel at or above this level is clipped
+COLOUR_RADII = 1.75  # LED radii around the centre over which a spot's colour is measured
 
 
 @dataclass(frozen=True)
@@ -123,7 +126,14 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     safe = np.where(ok, total, 1.0)
     cu = np.where(ok, (weight.sum(axis=1) * cols).sum(axis=1) / safe, centre[:, 0])
     cv = np.where(ok, (weight.sum(axis=2) * rows).sum(axis=1) / safe, centre[:, 1])
-    disk = ((cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2) <= r * r
+    d2 = (cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2
+    # the colour from the pixels no channel of which is clipped: light adds, so their mean is linear in
+    # the mix of colours an exposure saw (a saturated core is white whatever the mix)
+    unclipped = patch.max(axis=3) < SATURATED
+    disk = (d2 <= (COLOUR_RADII * r) ** 2) & unclipped
+    few = disk.sum(axis=(1, 2)) < 3
+    if few.any():  # a spot clipped all over: its plain disk
+        disk[few] = d2[few] <= r * r
     n_disk = np.maximum(disk.sum(axis=(1, 2)), 1)
     n, k = disk.shape[:2]
     bgr = np.matmul(disk.reshape(n, 1, k * k).astype(np.float32), patch.reshape(n, k * k, 3))[:, 0] / n_disk[:, None]

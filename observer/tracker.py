@@ -1,40 +1,42 @@
-"""Tracks of bright spots, identified by their blink codes: the paper's III-A and III-B in one online loop.
+"""Tracks of bright spots, identified by their LEDs' blink codes: association, runs, identity, one online loop.
 
-Pure: spots (centres and colour labels) and a time in, track state out; no image, no I/O.
+Pure: spots (centres, colour logits) and a time in, track state out; no image, no I/O.
 Every frame:
 
-1. **Association.** Every track (candidate or identified) predicts its position with its Kalman
-   filter (``kalman``, time in seconds); each spot extends at most one track and each track
-   takes at most one spot (the proximity constraint), by optimal assignment of distances within
-   each track's gate (a few sigmas of its predicted position, within [gate_px, max_gate_px]).
-   A track without a spot is kept alive (coasting) for ``max_missed_*`` frames; a spot without a
-   track starts a new candidate.
-2. **Blink codes.** Each track keeps the colour labels of its last ``window`` frames (+1 blue,
-   -1 green, 0 not seen): its blink code.
-3. **Identification** (paper III-A). Candidates whose code has ``min_code_frames`` observed
-   frames and whose track quality index (observed frames / frames lived, within the window) is
-   at least ``tqi_thr`` are correlated against every key not held by a live identified track
-   (circular cross-correlation, ``codes``); the unique mapping above ``key_corr_thr`` names them.
-   The best phase comes with the match, so from then on the track knows what colour its LED
-   must show in every frame.
-4. **Continuous re-verification.** An identified track compares each observed colour with the
-   one its key and phase predict; ``verify_max_disagree`` disagreements within the last
-   ``verify_window`` frames release the identity (a swap, or a wrong identity, is undone), and
-   the robot is remembered as lost.
-5. **Re-identification.** A lost robot (occluded past ``max_missed_identified`` frames, or
-   released) is remembered with its key phase for ``lost_memory_s``. A new candidate whose first
-   ``reacquire_frames`` observed colours all match that phase, within reach of where the robot
-   was lost (``reacquire_radius_m`` plus ``max_speed_mps`` times the time lost), and that matches
-   no other lost robot, takes the identity back at once; otherwise the candidate is identified
-   by correlation as any other.
+1. **Association.** Every track predicts its position with its Kalman filter (``kalman``, time
+   in seconds); each spot extends at most one track and each track takes at most one spot, by
+   optimal assignment of distances within each track's gate (a few sigmas of its predicted
+   position, within [gate_px, max_gate_px]). An identified track whose code predicts a pure
+   colour this frame pays for a spot of the other colour, so two robots passing close keep their
+   own lights. A track without a spot coasts for ``max_missed_*`` frames; a spot without a track
+   starts a new candidate.
+2. **Runs** (``blink``). Each spot's colour becomes a blue share in [0, 1]; each track measures
+   the switches of its light to a fraction of a frame and the runs between them (durations in
+   frames, robust to the LED's own clock, a sub-frame phase and mixed frames).
+3. **Identification.** A candidate whose last complete runs span at least ``blink.min_span``
+   frames (and ``blink.min_runs`` runs, both colours), whose light is LED-like (most frames a
+   pure colour: lamps and reflections are not), is named by the one key its runs fit: every run
+   agreeing, at most one slipped (a dropped or doubled frame) when there are more runs than the
+   minimum, at a rate within ``blink.max_rate_error``, and every other key at least two slips
+   dearer. A key held by another track is never taken.
+4. **Continuous re-verification.** An identified track checks every run it completes against its
+   key at its own measured rate: a slip costs a strike, a conflict three; three strikes release
+   the identity (a swap, a wrong identity) and the robot is remembered as lost. A run that
+   outlasts its key is overdue: the track stops reporting its id at once (``doubt``) and releases
+   it if the run goes on a frame more.
+5. **Re-identification.** A lost robot is remembered for ``lost_memory_s`` with its key and where
+   it was. A candidate within reach (``reacquire_radius_m`` plus ``max_speed_mps`` times the time
+   lost) whose first ``blink.reacquire_runs`` runs fit that key, and no other free key as well,
+   takes the identity back.
 
-No identity ever goes to a code that correlates below ``key_corr_thr`` with every key: a steady
-lamp (a constant code correlates 0), a reflection, or a light blinking an unknown pattern.
+No identity ever goes to a light whose runs fit no key: a steady lamp has no switches, a
+reflection no pure colours, a light blinking a foreign rhythm conflicts or slips at every run.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -44,7 +46,15 @@ import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment  # type: ignore[import-untyped]
 
 from observer import kalman
-from observer.codes import KeyTemplates, correlate, unique_mapping
+from observer.blink import (
+    CONFLICT_COST,
+    SLIP_COST,
+    BlinkParams,
+    ShareScale,
+    best_key,
+    match_runs,
+    switch_time,
+)
 from observer.homography import apply_homography
 from observer.keys import Key
 from swarm.errors import ConfigError
@@ -53,67 +63,80 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 I8Array = npt.NDArray[np.int8]
 _FAR = 1e9
+RING = 32  # completed runs kept per track
 
 
 @dataclass(frozen=True)
 class TrackerParams:
     """Tuning of the identifying tracker. Frame counts are camera frames; times are seconds."""
 
-    window: int = 48  # frames of blink code kept per track
-    min_code_frames: int = 32  # observed frames before a code is matched (the paper's m)
-    tqi_thr: float = 0.8  # TQIThr
-    key_corr_thr: float = 0.9  # KeyCorrThr
+    window: int = 48  # frames of colour share kept per track (LED-likeness, the page's code strip)
+    pure_share: float = 0.25  # a frame is a pure colour when its blue share is within this of 0 or 1
+    min_pure_fraction: float = 0.5  # an LED shows a pure colour in at least this share of its frames
     gate_px: float = 6.0  # smallest association gate (pixels)
     max_gate_px: float = 16.0  # largest association gate (pixels)
     gate_sigmas: float = 4.0  # gate in predicted-position sigmas, between the two
+    crowd_px: float = 12.0  # a spot with another within this many pixels: its colour is not used
+    colour_cost_px: float = 8.0  # what a spot of the wrong colour costs an identified track (pixels)
     max_missed_candidate: int = 10  # frames a candidate is kept alive without a spot
-    max_missed_identified: int = 8  # frames an identified track coasts before its robot is lost
-    verify_window: int = 16  # frames over which an identity is re-verified
-    verify_max_disagree: int = 4  # disagreements in that window that release the identity
-    reacquire_frames: int = 4  # matching observed colours that re-identify a lost robot
+    max_missed_identified: int = 15  # frames an identified track coasts before its robot is lost
+    release_strikes: int = 4  # strikes (slip 1, conflict 3, each agreeing run takes one off) that release
+    risk_runs: int = 2  # runs checked strictly after a close encounter: a slip casts doubt, 2 strikes release
     reacquire_radius_m: float = 0.15  # reach around where a robot was lost, plus max speed x time
-    lost_memory_s: float = 30.0  # how long a lost robot's phase is remembered
+    lost_memory_s: float = 30.0  # how long a lost robot is remembered
     max_speed_mps: float = 0.6  # robots' top speed, for the reach of re-identification
     accel_sigma_mps2: float = 1.0  # Kalman process noise (white acceleration)
     meas_sigma_px: float = 0.5  # spot centre noise
     init_speed_mps: float = 0.3  # velocity uncertainty of a new track
     max_tracks: int = 512  # no new candidates beyond this many tracks
+    blink: BlinkParams = field(default_factory=BlinkParams)
 
     def __post_init__(self) -> None:
-        if not 1 <= self.min_code_frames <= self.window:
-            raise ConfigError(f"min_code_frames must be in 1..window ({self.window}), got {self.min_code_frames}")
-        if not 0.0 <= self.tqi_thr <= 1.0:
-            raise ConfigError(f"tqi_thr must be in [0, 1], got {self.tqi_thr}")
-        if not -1.0 < self.key_corr_thr <= 1.0:
-            raise ConfigError(f"key_corr_thr must be in (-1, 1], got {self.key_corr_thr}")
+        if self.window < 8:
+            raise ConfigError(f"window must be >= 8 frames, got {self.window}")
+        if not 0.0 < self.pure_share < 0.5:
+            raise ConfigError(f"pure_share must be in (0, 0.5), got {self.pure_share}")
+        if not 0.0 <= self.min_pure_fraction <= 1.0:
+            raise ConfigError(f"min_pure_fraction must be in [0, 1], got {self.min_pure_fraction}")
         if not 0 < self.gate_px <= self.max_gate_px:
             raise ConfigError(f"need 0 < gate_px <= max_gate_px, got {self.gate_px}, {self.max_gate_px}")
-        if not 1 <= self.verify_max_disagree <= self.verify_window:
-            raise ConfigError("verify_max_disagree must be in 1..verify_window")
-        if self.reacquire_frames < 1:
-            raise ConfigError(f"reacquire_frames must be >= 1, got {self.reacquire_frames}")
+        if self.release_strikes < 1:
+            raise ConfigError(f"release_strikes must be >= 1, got {self.release_strikes}")
+        if self.max_missed_identified < 0 or self.max_missed_candidate < 0:
+            raise ConfigError("max_missed_* must be >= 0 frames")
 
 
 @dataclass
 class LostRobot:
-    """An identified robot that is not tracked now: its key and the phase it had at ``slot``."""
+    """An identified robot that is not tracked now: its key, rate, where and when it was last seen."""
 
     key: int
-    psi: int
+    rate: float
+    offset: float
     slot: int
     t: float
     uv: tuple[float, float]
     xy: tuple[float, float]
 
 
-# per-track arrays: name -> (trailing shape factory, dtype); rows are tracks
-def _fields(window: int, verify: int) -> dict[str, tuple[tuple[int, ...], Any]]:
+# per-track arrays: name -> (trailing shape, dtype); rows are tracks
+def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
     return {
         "uid": ((), np.int64), "x": ((4,), np.float64), "P": ((3,), np.float64),
-        "hist": ((window,), np.int8), "agree": ((verify,), np.int8),
-        "birth": ((), np.int64), "fresh": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
-        "key": ((), np.int64), "psi": ((), np.int64), "label": ((), np.int8), "bgr": ((3,), np.float64),
+        "share_hist": ((window,), np.float32),  # blue share per frame, NaN unseen
+        "logit_hist": ((window,), np.float32),  # colour logit per frame, NaN unseen
+        "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
+        "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
+        "doubt": ((), np.bool_), "risk": ((), np.int64),
+        "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
+        # the run being seen: its colour (+1 / -1, 0 none yet), the switch that began it (slot
+        # time, NaN unknown), whether every frame of it was seen but single misses
+        "side": ((), np.int8), "run_start": ((), np.float64), "run_clean": ((), np.bool_),
+        "prev_share": ((), np.float64), "prev_slot": ((), np.int64), "unseen": ((), np.int64),
+        # completed runs, a ring: colour, duration (frames, NaN unknown), end switch time
+        "r_side": ((RING,), np.int8), "r_dur": ((RING,), np.float64), "n_runs": ((), np.int64),
+        "fresh_run": ((), np.int64),  # runs before this one do not count for a new identity (a release)
     }
 
 
@@ -122,11 +145,10 @@ class TrackTable:
     """Struct of arrays, one row per live track (rows are renumbered when tracks are dropped)."""
 
     window: int
-    verify: int
     arrays: dict[str, npt.NDArray[Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name, (shape, dtype) in _fields(self.window, self.verify).items():
+        for name, (shape, dtype) in _fields(self.window).items():
             self.arrays[name] = np.zeros((0, *shape), dtype=dtype)
 
     def __len__(self) -> int:
@@ -142,32 +164,35 @@ class TrackTable:
         for name in self.arrays:
             self.arrays[name] = self.arrays[name][mask]
 
-    def append(self, **columns: npt.NDArray[Any]) -> None:
-        n = len(next(iter(columns.values())))
+    def append(self, **columns: npt.ArrayLike) -> None:
+        n = len(np.asarray(next(iter(columns.values()))))
         for name, arr in self.arrays.items():
             new = columns.get(name)
             if new is None:
-                new = np.zeros((n, *arr.shape[1:]), dtype=arr.dtype)
-            self.arrays[name] = np.concatenate([arr, np.asarray(new, dtype=arr.dtype).reshape(n, *arr.shape[1:])])
+                block = np.zeros((n, *arr.shape[1:]), dtype=arr.dtype)
+            else:
+                block = np.asarray(new, dtype=arr.dtype).reshape(n, *arr.shape[1:])
+            self.arrays[name] = np.concatenate([arr, block])
 
 
 class IdentityTracker:
     """Multi-target tracking and blink-code identification of LED spots (see the module docstring)."""
 
     def __init__(self, *, keys: Sequence[Key], H_image_to_world: npt.ArrayLike, px_per_m: float,
-                 params: TrackerParams = TrackerParams()) -> None:
+                 params: TrackerParams = TrackerParams(), scale: ShareScale | None = None) -> None:
         if not keys:
             raise ConfigError("the tracker needs at least one key")
         if not px_per_m > 0:
             raise ConfigError(f"px_per_m must be positive, got {px_per_m}")
         self.keys = list(keys)
         self.params = params
+        self.scale = scale or ShareScale()
         self.H = np.asarray(H_image_to_world, dtype=np.float64)
         self.px_per_m = px_per_m
-        self.templates = KeyTemplates.build([k.pair for k in keys], params.window)
         self.key_blue = np.array([k.blue for k in keys], dtype=np.int64)
-        self.key_period = np.array([k.period for k in keys], dtype=np.int64)
-        self.table = TrackTable(params.window, params.verify_window)
+        self.key_green = np.array([k.green for k in keys], dtype=np.int64)
+        self.key_period = self.key_blue + self.key_green
+        self.table = TrackTable(params.window)
         self.lost: dict[int, LostRobot] = {}
         self.slot = -1
         self.t: float | None = None
@@ -176,7 +201,7 @@ class IdentityTracker:
         self.r = params.meas_sigma_px**2
         self.counters: dict[str, int] = {
             "frames": 0, "spots": 0, "tracks_started": 0, "identifications": 0, "reacquisitions": 0,
-            "releases": 0, "robots_lost": 0, "candidates_dropped": 0,
+            "releases": 0, "robots_lost": 0, "candidates_dropped": 0, "runs": 0, "slips": 0,
         }
 
     def set_homography(self, H_image_to_world: npt.ArrayLike, px_per_m: float) -> None:
@@ -189,52 +214,69 @@ class IdentityTracker:
 
     # --- the step -------------------------------------------------------------------------------
 
-    def step(self, t: float, gap: int, uv: npt.ArrayLike, labels: npt.ArrayLike, bgr: npt.ArrayLike) -> None:
-        """One frame at time ``t`` (s), ``gap`` camera frames after the previous one: spot centres
-        ``uv`` (M, 2), colour labels (M,) (+1 blue, -1 green), mean colours ``bgr`` (M, 3)."""
+    def step(self, t: float, gap: int, uv: npt.ArrayLike, logits: npt.ArrayLike, bgr: npt.ArrayLike) -> None:
+        """One frame at time ``t`` (s), ``gap`` camera frames after the previous one (more than 1:
+        frames known to be missing): spot centres ``uv`` (M, 2), the colour classifier's logits
+        (M,) (> 0 blue), mean colours ``bgr`` (M, 3)."""
         p = self.params
         T = self.table
         z = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
-        lab = np.asarray(labels, dtype=np.int8).reshape(-1)
+        logit = np.asarray(logits, dtype=np.float64).reshape(-1)
         col_bgr = np.asarray(bgr, dtype=np.float64).reshape(-1, 3)
+        beta = self.scale.share(logit)
         dt = 0.0 if self.t is None else max(0.0, t - self.t)
         self.t = t
-        self._advance(1 if self.slot < 0 else max(1, int(gap)))
+        gap = 1 if self.slot < 0 else max(1, int(gap))
+        self.slot += gap
         self.counters["frames"] += 1
         self.counters["spots"] += len(z)
         kalman.predict(T.x, T.P, dt, self.q)
-        rows, cols = self._associate(z)
+        rows, cols = self._associate(z, beta)
+        crowded = self._crowded(z)
         kalman.update(T.x, T.P, rows, z[cols], self.r)
         T.missed[:] += 1
         T.missed[rows] = 0
         T.hits[rows] += 1
-        T.label[:] = 0
-        T.label[rows] = lab[cols]
+        T.logit[rows] = logit[cols]
+        col = self.slot % p.window
+        if gap > 1:
+            for s in range(self.slot - min(gap, p.window) + 1, self.slot):
+                T.share_hist[:, s % p.window] = np.nan
+                T.logit_hist[:, s % p.window] = np.nan
+        T.logit_hist[:, col] = np.nan
+        T.logit_hist[rows, col] = logit[cols]
+        T.share[:] = np.nan
+        T.share[rows] = self._track_share(rows, logit[cols])
+        # a light with another one close by shows a mixture of both: its colour says nothing this frame
+        clear = ~crowded[cols]
+        rows_c, cols_c = rows[clear], cols[clear]
         T.bgr[rows] = col_bgr[cols]
         T.seen_uv[rows] = z[cols]
-        T.hist[:, self.slot % p.window] = T.label
-        self._verify()
+        T.share_hist[:, col] = T.share
+        T.share_hist[rows[~clear], col] = np.nan
+        closed = self._runs(rows_c, T.share[rows_c], gap - 1)
+        self._learn_scale(rows_c)
+        del cols_c
+        self._verify(closed)
         self._drop()
         new = np.ones(len(z), dtype=bool)
         new[cols] = False
-        self._start(z[new], lab[new], col_bgr[new])
+        self._start(z[new], beta[new], logit[new], col_bgr[new])
         self._expire_lost()
-        if self.lost:
-            self._reacquire()
+        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & (T.n_runs > 0))
+        if len(cand) and self.lost:
+            self._reacquire(cand)
         self._identify()
 
-    def _advance(self, gap: int) -> None:
-        p = self.params
-        T = self.table
-        for s in range(self.slot + 1, self.slot + 1 + min(gap, max(p.window, p.verify_window))):
-            T.hist[:, s % p.window] = 0
-            T.agree[:, s % p.verify_window] = 0
-        self.slot += gap
-        ident = T.key >= 0
-        if ident.any():
-            T.psi[ident] = (T.psi[ident] + gap) % self.key_period[T.key[ident]]
+    def _crowded(self, z: FloatArray) -> npt.NDArray[np.bool_]:
+        """Spots with another spot within ``crowd_px``: two lights' halos overlap there."""
+        if len(z) < 2:
+            return np.zeros(len(z), dtype=bool)
+        d = np.hypot(z[:, None, 0] - z[None, :, 0], z[:, None, 1] - z[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        return np.asarray(d.min(axis=1) <= self.params.crowd_px)
 
-    def _associate(self, z: FloatArray) -> tuple[IntArray, IntArray]:
+    def _associate(self, z: FloatArray, beta: FloatArray) -> tuple[IntArray, IntArray]:
         p = self.params
         T = self.table
         empty = np.zeros(0, dtype=np.int64)
@@ -244,45 +286,196 @@ class IdentityTracker:
         gate = np.minimum(np.maximum(p.gate_sigmas * kalman.innovation_sigma(T.P, self.r), p.gate_px),
                           p.max_gate_px)
         allowed = d <= gate[:, None]
+        # a track another light came near, or that picks up a light after coasting, may have
+        # swapped: its next runs are checked strictly
+        crowded = (d <= 2.0 * gate[:, None]).sum(axis=1) >= 2
+        T.risk[crowded | ((T.missed >= 2) & allowed.any(axis=1))] = self.params.risk_runs
         any_row = allowed.any(axis=1)
         if not any_row.any():
             return empty, empty
         ri = np.flatnonzero(any_row)
         ci = np.flatnonzero(allowed.any(axis=0))
         sub_allowed = allowed[np.ix_(ri, ci)]
-        cost = np.where(sub_allowed, d[np.ix_(ri, ci)], _FAR)
+        cost = d[np.ix_(ri, ci)]
+        expected = self._expected_share(ri)  # NaN where no colour is predicted with confidence
+        sure = np.isfinite(expected)
+        if sure.any():
+            wrong = np.abs(beta[ci][None, :] - expected[:, None]) > 0.5 + p.pure_share
+            cost = cost + np.where(sure[:, None] & wrong, p.colour_cost_px, 0.0)
+        cost = np.where(sub_allowed, cost, _FAR)
         r_idx, c_idx = linear_sum_assignment(cost)
         ok = sub_allowed[r_idx, c_idx]
         return ri[r_idx[ok]].astype(np.int64), ci[c_idx[ok]].astype(np.int64)
 
-    def _expected(self, rows: IntArray) -> I8Array:
-        T = self.table
-        return np.where(T.psi[rows] < self.key_blue[T.key[rows]], 1, -1).astype(np.int8)
+    # --- runs -----------------------------------------------------------------------------------
 
-    def _verify(self) -> None:
-        p = self.params
+    def _runs(self, rows: IntArray, beta: FloatArray, missing: int) -> IntArray:
+        """Extend every track's current run with this frame's share; close the runs whose colour
+        switched. Returns the rows that closed a run this frame."""
         T = self.table
-        ident = np.flatnonzero(T.key >= 0)
+        seen = np.zeros(len(T), dtype=bool)
+        seen[rows] = True
+        T.unseen[~seen] += missing + 1
+        if len(rows) == 0:
+            return np.zeros(0, dtype=np.int64)
+        side = T.side[rows]
+        new_side = np.where(beta >= 0.5, 1, -1).astype(np.int8)
+        first = side == 0
+        changed = ~first & (new_side != side)
+        broken = (T.unseen[rows] + missing) >= 2  # two frames in a row unseen: a short run could hide there
+        adjacent = T.prev_slot[rows] == self.slot - 1
+        old_before = np.where(side > 0, T.prev_share[rows], 1.0 - T.prev_share[rows])
+        old_now = np.where(side > 0, beta, 1.0 - beta)
+        tsw = np.where(adjacent, switch_time(self.slot - 1, old_before, old_now), np.nan)
+        c = rows[changed]
+        if len(c):
+            dur = tsw[changed] - T.run_start[c]
+            dur = np.where(T.run_clean[c] & ~broken[changed], dur, np.nan)
+            at = T.n_runs[c] % RING
+            T.r_side[c, at] = side[changed]
+            T.r_dur[c, at] = dur
+            T.n_runs[c] += 1
+            T.run_start[c] = tsw[changed]
+            T.side[c] = new_side[changed]
+            T.run_clean[c] = True
+            self.counters["runs"] += len(c)
+        same = rows[~first & ~changed]
+        T.run_clean[same] &= ~broken[~first & ~changed]
+        f = rows[first]
+        T.side[f] = new_side[first]
+        T.run_start[f] = np.nan
+        T.run_clean[f] = True
+        T.prev_share[rows] = beta
+        T.prev_slot[rows] = self.slot
+        T.unseen[rows] = 0
+        return c.astype(np.int64)
+
+    def last_runs(self, row: int, *, span: float | None = None, limit: int = RING) -> tuple[I8Array, FloatArray]:
+        """The track's latest consecutive complete runs, oldest first: colours (m,) and durations
+        (m,), back to the first unknown duration, at most ``limit``, stopping once ``span``
+        frames are covered."""
+        T = self.table
+        n = int(T.n_runs[row])
+        limit = min(limit, n - int(T.fresh_run[row]))
+        sides: list[int] = []
+        durs: list[float] = []
+        total = 0.0
+        for j in range(min(n, RING, limit)):
+            at = (n - 1 - j) % RING
+            d = float(T.r_dur[row, at])
+            if not math.isfinite(d) or d <= 0:
+                break
+            sides.append(int(T.r_side[row, at]))
+            durs.append(d)
+            total += d
+            if span is not None and total >= span and len(sides) >= self.params.blink.min_runs:
+                break
+        return np.array(sides[::-1], dtype=np.int8), np.array(durs[::-1], dtype=np.float64)
+
+    def _expected_share(self, rows: IntArray) -> FloatArray:
+        """Blue share each identified row's code predicts now when sure (1 or 0), NaN elsewhere:
+        inside its current run, at least half a frame from both of the run's switches (an exposure
+        centred there does not straddle a switch)."""
+        T = self.table
+        out = np.full(len(rows), np.nan)
+        ident = (T.key[rows] >= 0) & np.isfinite(T.run_start[rows]) & ~T.doubt[rows]
+        if not ident.any():
+            return out
+        r = rows[ident]
+        k = T.key[r]
+        length = np.where(T.side[r] > 0, self.key_blue[k], self.key_green[k]) / T.rate[r]
+        elapsed = self.slot - T.run_start[r]
+        inside = (elapsed >= 0.5) & (elapsed <= length - 0.5)
+        out[np.flatnonzero(ident)[inside]] = np.where(T.side[r[inside]] > 0, 1.0, 0.0)
+        return out
+
+    def _track_share(self, rows: IntArray, logit: FloatArray) -> FloatArray:
+        """Blue shares of this frame's spots on ``rows``, between each light's own pure-colour levels:
+        the medians of its logits either side of the scale's midpoint (the scale's levels until a
+        light has shown both colours a few times). Lights differ: distance, angle, the lens."""
+        h = self.table.logit_hist[rows]
+        mid = 0.5 * (self.scale.blue + self.scale.green)
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: no level yet
+            upper = np.where(h > mid, h, np.nan)
+            lower = np.where(h <= mid, h, np.nan)
+            n_up = np.isfinite(upper).sum(axis=1)
+            n_lo = np.isfinite(lower).sum(axis=1)
+            blue = np.where(n_up >= 3, np.nanmedian(upper, axis=1), self.scale.blue)
+            green = np.where(n_lo >= 3, np.nanmedian(lower, axis=1), self.scale.green)
+        span = np.maximum(blue - green, 0.25 * (self.scale.blue - self.scale.green))
+        return np.asarray(np.clip((logit - green) / span, 0.0, 1.0))
+
+    def _learn_scale(self, rows: IntArray) -> None:
+        """The share scale's levels from identified lights mid-run (their colour is sure)."""
+        T = self.table
+        if len(rows) == 0:
+            return
+        expected = self._expected_share(rows)
+        blue = rows[expected == 1.0]
+        green = rows[expected == 0.0]
+        if len(blue) or len(green):
+            self.scale.learn(T.logit[blue], T.logit[green])
+
+    # --- identities ---------------------------------------------------------------------------
+
+    def _verify(self, closed: IntArray) -> None:
+        """Check each identified track's completed run, and every identified track's run in progress."""
+        p = self.params
+        b = p.blink
+        T = self.table
+        for r in closed[T.key[closed] >= 0].tolist():
+            row = int(r)
+            k = int(T.key[row])
+            sides, durs = self.last_runs(row, limit=b.max_runs)
+            if len(durs) == 0:
+                continue
+            latest = match_runs(sides[-1:], durs[-1:], self.key_blue[k:k + 1], self.key_green[k:k + 1], b,
+                                rate=T.rate[row:row + 1], offset=T.offset[row:row + 1])
+            cost = int(latest.cost[0])
+            risky = T.risk[row] > 0
+            T.risk[row] = max(0, int(T.risk[row]) - 1)
+            if cost == 0:
+                T.strikes[row] = max(0, int(T.strikes[row]) - 1)
+                T.doubt[row] = False
+                if len(durs) >= 2:  # follow the LED's clock and colours
+                    fit = match_runs(sides, durs, self.key_blue[k:k + 1], self.key_green[k:k + 1], b)
+                    if fit.cost[0] < CONFLICT_COST:
+                        T.rate[row] = fit.rate[0]
+                        T.offset[row] = fit.offset[0]
+            else:
+                T.strikes[row] += cost
+                self.counters["slips"] += int(latest.slips[0])
+                T.doubt[row] = cost >= CONFLICT_COST or risky
+            if T.strikes[row] >= (2 if risky else p.release_strikes):
+                self._release(row)
+        ident = np.flatnonzero((T.key >= 0) & np.isfinite(T.run_start) & T.run_clean & (T.unseen == 0))
         if len(ident) == 0:
             return
-        seen = ident[T.label[ident] != 0]
-        col = self.slot % p.verify_window
-        T.agree[seen, col] = np.where(T.label[seen] == self._expected(seen), 1, -1)
-        bad = ident[(T.agree[ident] < 0).sum(axis=1) >= p.verify_max_disagree]
-        for row in bad:
-            self._remember(int(row))
-            T.key[row] = -1
-            T.agree[row] = 0
-            T.fresh[row] = self.slot + 1  # only what it sees from now on may re-identify it
-            self.counters["releases"] += 1
+        keys = T.key[ident]
+        length = np.where(T.side[ident] > 0, self.key_blue[keys], self.key_green[keys]) / T.rate[ident]
+        elapsed = self.slot + 0.5 - T.run_start[ident]  # this frame seen as the run's colour or not: at least
+        overdue = elapsed > length + SLIP_COST + b.duration_tol
+        T.doubt[ident[overdue]] = True
+        for row in ident[elapsed > length + 2.0 + b.duration_tol]:
+            self._release(int(row))
+
+    def _release(self, row: int) -> None:
+        T = self.table
+        self._remember(row)
+        T.key[row] = -1
+        T.fresh_run[row] = T.n_runs[row]  # the runs that failed it may not name it again
+        T.strikes[row] = 0
+        T.doubt[row] = False
+        self.counters["releases"] += 1
 
     def _remember(self, row: int) -> None:
         T = self.table
         uv = (float(T.seen_uv[row, 0]), float(T.seen_uv[row, 1]))
         xy = apply_homography(self.H, np.array([uv]))[0]
         k = int(T.key[row])
-        self.lost[k] = LostRobot(key=k, psi=int(T.psi[row]), slot=self.slot, t=self.t or 0.0, uv=uv,
-                                 xy=(float(xy[0]), float(xy[1])))
+        self.lost[k] = LostRobot(key=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
+                                 t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])))
 
     def _drop(self) -> None:
         p = self.params
@@ -297,21 +490,26 @@ class IdentityTracker:
         if gone.any():
             T.keep(~gone)
 
-    def _start(self, z: FloatArray, lab: I8Array, bgr: FloatArray) -> None:
+    def _start(self, z: FloatArray, beta: FloatArray, logit: FloatArray, bgr: FloatArray) -> None:
         p = self.params
         T = self.table
         room = p.max_tracks - len(T)
         if len(z) == 0 or room <= 0:
             return
-        z, lab, bgr = z[:room], lab[:room], bgr[:room]
+        z, beta, logit, bgr = z[:room], beta[:room], logit[:room], bgr[:room]
         m = len(z)
         x, P = kalman.initial_state(z, self.r, p.init_speed_mps * self.px_per_m)
-        hist = np.zeros((m, p.window), dtype=np.int8)
-        hist[:, self.slot % p.window] = lab
+        hist = np.full((m, p.window), np.nan, dtype=np.float32)
+        hist[:, self.slot % p.window] = beta
+        logit_hist = np.full((m, p.window), np.nan, dtype=np.float32)
+        logit_hist[:, self.slot % p.window] = logit
         slot = np.full(m, self.slot, dtype=np.int64)
-        T.append(uid=np.arange(self._next_uid, self._next_uid + m), x=x, P=P, hist=hist, birth=slot, fresh=slot,
-                 hits=np.ones(m, dtype=np.int64), key=np.full(m, -1, dtype=np.int64), label=lab, bgr=bgr,
-                 seen_uv=z, identified_slot=np.full(m, -1, dtype=np.int64))
+        T.append(uid=np.arange(self._next_uid, self._next_uid + m), x=x, P=P, share_hist=hist, logit_hist=logit_hist,
+                 birth=slot,
+                 hits=np.ones(m, dtype=np.int64), key=np.full(m, -1, dtype=np.int64), rate=np.ones(m),
+                 share=beta, logit=logit, bgr=bgr, seen_uv=z, identified_slot=np.full(m, -1, dtype=np.int64),
+                 side=np.where(beta >= 0.5, 1, -1), run_start=np.full(m, np.nan), run_clean=np.ones(m, dtype=bool),
+                 prev_share=beta, prev_slot=slot, r_dur=np.full((m, RING), np.nan))
         self._next_uid += m
         self.counters["tracks_started"] += m
 
@@ -321,73 +519,83 @@ class IdentityTracker:
         for k in [k for k, rec in self.lost.items() if self.t - rec.t > self.params.lost_memory_s]:
             del self.lost[k]
 
-    def _codes(self, rows: IntArray) -> tuple[I8Array, IntArray]:
-        """Blink codes of ``rows``, oldest first (len(rows), window), and the slot of each column."""
-        w = self.params.window
-        slots = self.slot - w + 1 + np.arange(w)
-        return self.table.hist[rows][:, slots % w], slots
+    def _led_like(self, rows: IntArray) -> npt.NDArray[np.bool_]:
+        """Lights that show a pure colour in most of the frames they were seen in."""
+        p = self.params
+        h = self.table.share_hist[rows]
+        seen = np.isfinite(h)
+        with np.errstate(invalid="ignore"):
+            pure = seen & ((h <= p.pure_share) | (h >= 1.0 - p.pure_share))
+        return np.asarray(pure.sum(axis=1) >= p.min_pure_fraction * np.maximum(seen.sum(axis=1), 1))
 
-    def _claim(self, row: int, key: int, psi: int, corr: float) -> None:
+    def _held(self) -> npt.NDArray[np.bool_]:
+        T = self.table
+        held = np.zeros(len(self.keys), dtype=bool)
+        held[T.key[T.key >= 0]] = True
+        return held
+
+    def _claim(self, row: int, key: int, rate: float, offset: float, corr: float) -> None:
         T = self.table
         T.key[row] = key
-        T.psi[row] = psi
+        T.rate[row] = rate
+        T.offset[row] = offset
         T.corr[row] = corr
-        T.agree[row] = 0
+        T.strikes[row] = 0
+        T.doubt[row] = False
         T.identified_slot[row] = self.slot
         self.lost.pop(key, None)
 
-    def _reacquire(self) -> None:
+    def _reacquire(self, cand: IntArray) -> None:
+        """Give lost robots their identity back: a candidate near where one was lost whose first runs
+        fit its key and no other free key as well."""
         p = self.params
+        b = p.blink
         T = self.table
-        cand = np.flatnonzero((T.key < 0) & (T.missed == 0))
-        if len(cand) == 0:
-            return
-        codes, slots = self._codes(cand)
-        seen = (codes != 0) & (slots[None, :] >= T.fresh[cand][:, None])
-        n_seen = seen.sum(axis=1)
-        ok = (n_seen >= p.reacquire_frames) & (n_seen <= 3 * p.reacquire_frames)
-        if not ok.any():
-            return
-        cand, codes, seen = cand[ok], codes[ok], seen[ok]
-        xy = apply_homography(self.H, T.seen_uv[cand])
         records = list(self.lost.values())
-        match = np.zeros((len(cand), len(records)), dtype=bool)
-        for j, rec in enumerate(records):
-            period = int(self.key_period[rec.key])
-            expected = np.where((rec.psi + slots - rec.slot) % period < self.key_blue[rec.key], 1, -1)
-            agrees = ~((codes != expected[None, :]) & seen).any(axis=1)
-            reach = p.reacquire_radius_m + p.max_speed_mps * max(0.0, (self.t or 0.0) - rec.t)
-            near = np.hypot(xy[:, 0] - rec.xy[0], xy[:, 1] - rec.xy[1]) <= reach
-            match[:, j] = agrees & near
-        for i, j in zip(*np.nonzero(match)):
-            if match[i].sum() == 1 and match[:, j].sum() == 1:
-                rec = records[j]
-                psi = (rec.psi + self.slot - rec.slot) % int(self.key_period[rec.key])
-                self._claim(int(cand[i]), rec.key, int(psi), 1.0)
-                self.counters["reacquisitions"] += 1
+        lost_keys = np.array([rec.key for rec in records], dtype=np.int64)
+        xy = apply_homography(self.H, T.seen_uv[cand])
+        claims: dict[int, list[int]] = {}
+        for i, row in enumerate(cand):
+            sides, durs = self.last_runs(int(row), limit=b.max_runs)
+            if len(durs) < b.reacquire_runs or len(set(sides.tolist())) < min(2, b.reacquire_runs):
+                continue
+            m = match_runs(sides, durs, self.key_blue, self.key_green, b)
+            free = ~self._held()
+            for j, rec in enumerate(records):
+                reach = p.reacquire_radius_m + p.max_speed_mps * max(0.0, (self.t or 0.0) - rec.t)
+                if math.hypot(xy[i, 0] - rec.xy[0], xy[i, 1] - rec.xy[1]) > reach:
+                    continue
+                allowed = np.zeros(len(self.keys), dtype=bool)
+                allowed[rec.key] = True
+                if best_key(m, allowed | ~free, max_cost=0, margin=1) == rec.key and m.cost[rec.key] == 0:
+                    claims.setdefault(j, []).append(int(row))
+        taken: set[int] = set()
+        for j, rows in claims.items():
+            if len(rows) != 1 or rows[0] in taken or lost_keys[j] not in self.lost:
+                continue  # two candidates for one robot: wait until one of them is sure
+            rec = records[j]
+            taken.add(rows[0])
+            self._claim(rows[0], rec.key, rec.rate, rec.offset, 1.0)
+            self.counters["reacquisitions"] += 1
 
     def _identify(self) -> None:
-        p = self.params
+        b = self.params.blink
         T = self.table
-        cand = np.flatnonzero((T.key < 0) & (T.missed == 0))
+        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & (T.n_runs >= b.min_runs))
         if len(cand) == 0:
             return
-        codes, _ = self._codes(cand)
-        n_obs = (codes != 0).sum(axis=1)
-        lived = np.minimum(self.slot - T.birth[cand] + 1, p.window)
-        eligible = (n_obs >= p.min_code_frames) & (n_obs >= p.tqi_thr * lived)
-        if not eligible.any():
-            return
-        held = np.zeros(len(self.keys), dtype=bool)
-        held[T.key[T.key >= 0]] = True
-        free = np.flatnonzero(~held)
-        if len(free) == 0:
-            return
-        rows = cand[eligible]
-        ccm, phase = correlate(codes[eligible], self.templates)
-        for i, j in unique_mapping(ccm[:, free], p.key_corr_thr):
-            k = int(free[j])
-            self._claim(int(rows[i]), k, int(phase[i, k]), float(ccm[i, k]))
+        cand = cand[self._led_like(cand)]
+        for r in cand.tolist():
+            row = int(r)
+            sides, durs = self.last_runs(row, span=b.min_span)
+            if len(durs) < b.min_runs or float(durs.sum()) < b.min_span or len(set(sides.tolist())) < 2:
+                continue
+            m = match_runs(sides, durs, self.key_blue, self.key_green, b)
+            max_cost = SLIP_COST if len(durs) >= b.min_runs + 2 else 0
+            k = best_key(m, ~self._held(), max_cost=max_cost)
+            if k is None:
+                continue
+            self._claim(row, k, float(m.rate[k]), float(m.offset[k]), 1.0 - float(m.cost[k]) / len(durs))
             self.counters["identifications"] += 1
 
     # --- reading the state ----------------------------------------------------------------------
@@ -396,30 +604,30 @@ class IdentityTracker:
         """Rows of the tracks that took a spot this frame."""
         return np.flatnonzero(self.table.missed == 0).astype(np.int64)
 
-    def expected_labels(self, rows: IntArray) -> I8Array:
-        """What each identified row's key predicts this frame (+1 / -1), 0 for unidentified rows."""
+    def reported(self, rows: IntArray) -> npt.NDArray[np.bool_]:
+        """Which rows carry their identity in this frame's report: identified and not in doubt."""
         T = self.table
-        out = np.zeros(len(rows), dtype=np.int8)
-        ident = T.key[rows] >= 0
-        if ident.any():
-            out[ident] = self._expected(rows[ident])
-        return out
+        return np.asarray((T.key[rows] >= 0) & ~T.doubt[rows])
+
+    def expected_labels(self, rows: IntArray) -> I8Array:
+        """What each identified row's code predicts this frame: +1 blue, -1 green, 0 unsure or unidentified."""
+        e = self._expected_share(rows)
+        return np.where(e == 1.0, 1, np.where(e == 0.0, -1, 0)).astype(np.int8)
 
     def tqi(self, rows: IntArray) -> FloatArray:
+        """Share of the frames each track lived (within the window) in which it was seen."""
         T = self.table
-        codes, _ = self._codes(rows)
         lived = np.minimum(self.slot - T.birth[rows] + 1, self.params.window)
-        return np.asarray((codes != 0).sum(axis=1) / np.maximum(lived, 1))
+        return np.asarray(np.isfinite(T.share_hist[rows]).sum(axis=1) / np.maximum(lived, 1))
 
     def force_swap(self, uid_a: int, uid_b: int) -> None:
         """Swap the identities of two tracks (for tests of identity correction)."""
         T = self.table
         ia = int(np.flatnonzero(T.uid == uid_a)[0])
         ib = int(np.flatnonzero(T.uid == uid_b)[0])
-        for name in ("key", "psi"):
+        for name in ("key", "rate", "offset"):
             arr = T.arrays[name]
             arr[ia], arr[ib] = arr[ib], arr[ia]
-        T.agree[[ia, ib]] = 0
 
     def identified_count(self) -> int:
         return int((self.table.key >= 0).sum())

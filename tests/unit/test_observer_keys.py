@@ -6,8 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from observer.codes import pairwise_key_correlation
-from observer.keys import Key, dump_keys, generate_keys, load_keys, parse_keys
+from observer.keys import Key, dump_keys, generate_keys, key_capacity, key_pairs, load_keys, parse_keys
 from swarm.errors import ConfigError
 
 GOOD = """\
@@ -67,12 +66,23 @@ def test_bad_files(tmp_path: Path) -> None:
         parse_keys({"robots": []})
 
 
-def test_generated_keys_are_valid_and_tell_each_other_apart() -> None:
-    keys = generate_keys(40)
+def test_generated_keys_are_valid_and_survive_a_one_frame_slip() -> None:
+    keys = generate_keys(40, fps=30.0)
     assert [k.id for k in keys] == [f"r{i}" for i in range(1, 41)]
-    assert len({k.pair for k in keys}) == 40
-    corr = pairwise_key_correlation([k.pair for k in keys], 32)
-    off = corr[~(corr == corr.diagonal()[:, None]) | (corr < 1.0)]
-    assert off.max() < 0.8
-    with pytest.raises(ConfigError, match="only"):
-        generate_keys(30, max_interval=4)
+    assert len({k.pair for k in keys}) == 40 and all(k.fps == 30.0 for k in keys)
+    assert min(min(k.blue, k.green) for k in keys) >= 2  # a switch inside a frame leaves a pure frame
+    pairs = {k.pair for k in keys}
+    for b, g in pairs:  # one frame more or less in either run is nobody's key
+        assert not {(b + 1, g), (b - 1, g), (b, g + 1), (b, g - 1)} & pairs
+    assert [k.pair for k in keys[:4]] == [(2, 2), (3, 3), (2, 4), (4, 2)]  # short periods first
+    assert key_pairs(8) == [(2, 2), (3, 3), (2, 4), (4, 2), (4, 4), (3, 5), (5, 3), (2, 6), (6, 2)]
+    with pytest.raises(ConfigError, match="positive"):
+        generate_keys(0)
+
+
+def test_key_capacity_grows_with_the_robots() -> None:
+    small, big = key_capacity(8), key_capacity(40)
+    assert small["max_period"] == 8 and big["max_period"] == 16
+    # the slowest key: its first partial run, then runs spanning 24 frames and two periods
+    assert small["frames_to_identify"] == 6 + 24 and big["frames_to_identify"] == 10 + 32
+    assert key_capacity(100)["frames_to_identify"] > big["frames_to_identify"]

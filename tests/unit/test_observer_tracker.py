@@ -1,6 +1,7 @@
-"""observer.tracker: association with gates, drops, identification by blink code, no identity for lights
-matching no key, identity correction after a swap, re-identification after an occlusion. Synthetic spots:
-no images, so every frame's truth is exact."""
+"""observer.tracker: association with gates, identification by blink runs of LEDs on their own clocks,
+no identity for lights matching no key, identity correction after a swap, re-identification after an
+occlusion. Synthetic spots, no images: each LED's blue share per frame comes from its own clock (a rate
+off the camera's, a sub-frame phase, an exposure of half a frame), so every frame's truth is exact."""
 
 from __future__ import annotations
 
@@ -10,14 +11,26 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from observer.codes import expected_colour
-from observer.keys import Key, generate_keys
+from observer.keys import Key, generate_keys, key_capacity
 from observer.tracker import IdentityTracker, TrackerParams, gap_from_times
 from swarm.sim.overhead import default_overhead_camera
 
 KEYS = generate_keys(8)
 H = default_overhead_camera().H_image_to_world
 FPS = 30.0
+EXPOSURE = 0.5  # of a frame
+
+
+def blue_share(blue: int, green: int, position: float, rate: float) -> float:
+    """Share of an exposure (centred on LED pattern ``position``, LED frames) during which the LED is blue."""
+    period = blue + green
+    half = 0.5 * EXPOSURE * rate
+
+    def blue_time(s: float) -> float:  # LED frames of blue in [0, s)
+        n, r = divmod(s, period)
+        return n * blue + min(r, blue)
+
+    return (blue_time(position + half) - blue_time(position - half)) / (2 * half)
 
 
 @dataclass
@@ -25,14 +38,20 @@ class Robot:
     key: int
     start: tuple[float, float]
     vel: tuple[float, float]  # pixels per second
-    phase: int
+    phase: float  # LED frames at frame 0
+    rate: float = 1.0  # LED frames per camera frame
 
-    def at(self, f: int) -> tuple[float, float]:
+    def at(self, f: float) -> tuple[float, float]:
         return self.start[0] + self.vel[0] * f / FPS, self.start[1] + self.vel[1] * f / FPS
 
-    def colour(self, f: int) -> int:
+    def share(self, f: float) -> float:
         k = KEYS[self.key]
-        return expected_colour(k.blue, k.green, self.phase + f)
+        return blue_share(k.blue, k.green, self.phase + f * self.rate, self.rate)
+
+
+def logit(share: float, rng: np.random.Generator | None = None) -> float:
+    """The default classifier's logit of a spot with this blue share (pure colours at about +-2)."""
+    return -2.0 + 4.0 * share + (0.0 if rng is None else float(rng.normal(0.0, 0.1)))
 
 
 def make(**params: float) -> IdentityTracker:
@@ -43,112 +62,148 @@ Hidden = Callable[[int, int], bool]
 
 
 def run(tr: IdentityTracker, robots: list[Robot], frames: range, hidden: Hidden = lambda f, i: False,
-        extra: Callable[[int], list[tuple[float, float, int]]] = lambda f: []) -> list[dict[int, str | None]]:
-    """Step the tracker; per frame, which id (or None) the track at each visible robot carries."""
+        extra: Callable[[int], list[tuple[float, float, float]]] = lambda f: [], *, drops: frozenset[int] = frozenset(),
+        seed: int = 0, time_of: Callable[[int], float] = lambda f: f) -> list[dict[int, str | None]]:
+    """Step the tracker; per camera frame (``drops``: frames the camera lost, unknown to the tracker), which
+    id (or None) the reported track at each visible robot carries. ``extra``: other lights (u, v, share)."""
+    rng = np.random.default_rng(seed)
     out = []
     for f in frames:
-        spots = [(*r.at(f), r.colour(f)) for i, r in enumerate(robots) if not hidden(f, i)] + extra(f)
-        uv = np.array([s[:2] for s in spots]).reshape(-1, 2)
-        lab = np.array([s[2] for s in spots], dtype=np.int8)
-        tr.step(f / FPS, 1, uv, lab, np.zeros((len(spots), 3)))
+        if f in drops:
+            continue
+        s = time_of(f)
+        spots = [(*r.at(s), r.share(s)) for i, r in enumerate(robots) if not hidden(f, i)] + extra(f)
+        uv = np.array([p[:2] for p in spots]).reshape(-1, 2)
+        lg = np.array([logit(p[2], rng) for p in spots])
+        tr.step(f / FPS, 1, uv, lg, np.zeros((len(spots), 3)))
         T = tr.table
         seen = tr.seen_rows()
+        shown = tr.reported(seen)
         ids: dict[int, str | None] = {}
         for i, r in enumerate(robots):
             if hidden(f, i) or len(seen) == 0:
                 continue
-            d = np.hypot(*(T.x[seen, :2] - np.array(r.at(f))).T)
-            row = seen[int(d.argmin())]
-            ids[i] = KEYS[int(T.key[row])].id if T.key[row] >= 0 and d.min() < 3 else None
+            d = np.hypot(*(T.x[seen, :2] - np.array(r.at(s))).T)
+            j = int(d.argmin())
+            ids[i] = KEYS[int(T.key[seen[j]])].id if shown[j] and d[j] < 3 else None
         out.append(ids)
     return out
 
 
-def spread(n: int, seed: int = 0) -> list[Robot]:
+def spread(n: int, seed: int = 0, rate_error: float = 0.01) -> list[Robot]:
     rng = np.random.default_rng(seed)
     out = []
     for i in range(n):
         vx, vy = (float(a) for a in rng.uniform(-20, 20, 2))
         out.append(Robot(i, (100.0 + 110 * (i % 4), 120.0 + 120 * (i // 4)), (vx, vy),
-                         int(rng.integers(KEYS[i].period))))
+                         float(rng.uniform(0, KEYS[i].period)), 1.0 + float(rng.uniform(-rate_error, rate_error))))
     return out
 
 
-def test_every_robot_identified_once_its_code_is_long_enough() -> None:
+def wrong(seen: list[dict[int, str | None]]) -> int:
+    return sum(1 for ids in seen for i, v in ids.items() if v is not None and v != KEYS[i].id)
+
+
+def test_every_robot_on_its_own_clock_identified_within_the_keys_capacity() -> None:
     tr = make()
-    robots = spread(8)
-    seen = run(tr, robots, range(60))
+    robots = spread(8, rate_error=0.015)
+    seen = run(tr, robots, range(120))
     first = {i: next(f for f, ids in enumerate(seen) if ids.get(i) is not None) for i in range(8)}
-    assert max(first.values()) == TrackerParams().min_code_frames - 1  # identified at the 32nd frame
-    assert all(seen[-1][i] == KEYS[i].id for i in range(8))
-    assert tr.summary()["identified"] == 8 and tr.counters["identifications"] == 8
+    assert max(first.values()) <= key_capacity(8)["frames_to_identify"]
+    assert min(first.values()) >= TrackerParams().blink.min_span - 1  # never before the evidence spans 24 frames
+    assert all(seen[f][i] == KEYS[i].id for f in range(max(first.values()), 120) for i in range(8))
+    assert wrong(seen) == 0
+    assert tr.counters["identifications"] == 8 and tr.counters["releases"] == 0
+
+
+def test_identity_holds_through_drift_dropped_and_doubled_frames() -> None:
+    # 2 % off the camera's clock (more than the key's own period slips in 600 frames), a frame lost
+    # every ~40 (the tracker is not told), and two frames delivered twice
+    tr = make()
+    robots = spread(4, seed=5, rate_error=0.0)
+    for r, rate in zip(robots, (1.02, 0.98, 1.013, 0.987)):
+        r.rate = rate
+    doubled = {130: 129, 400: 399}
+    seen = run(tr, robots, range(600), drops=frozenset(range(35, 600, 41)),
+               time_of=lambda f: doubled.get(f, f))
+    start = max(next(f for f, ids in enumerate(seen) if ids.get(i) is not None) for i in range(4))
+    held = sum(1 for ids in seen[start:] for i in range(4) if ids.get(i) == KEYS[i].id)
+    assert held >= 0.995 * 4 * (len(seen) - start)
+    assert wrong(seen) == 0
+    assert tr.counters["robots_lost"] == 0 and tr.counters["slips"] >= 1
 
 
 def test_no_identity_for_lights_whose_code_matches_no_key() -> None:
     rng = np.random.default_rng(3)
-    random_code = np.repeat(np.resize([1, -1], 200), rng.integers(1, 5, 200))
-    unused = Key("x", 4, 7)  # a proper blink key, but nobody's in this keys file
-    assert unused.pair not in {k.pair for k in KEYS}
+    random_runs = np.repeat(np.resize([1.0, 0.0], 200), rng.integers(1, 5, 200))  # irregular blinking
+    foreign = Key("x", 4, 8)  # a blink key, but nobody's in this keys file
+    assert foreign.pair not in {k.pair for k in KEYS}
+    fast = Key("y", 3, 3)  # a robot's rhythm run 7 % fast: no LED clock is that far off
 
-    def lights(f: int) -> list[tuple[float, float, int]]:
-        return [(50.0, 400.0, 1), (550.0, 60.0, -1),  # steady lamps
-                (300.0, 420.0, int(random_code[f % len(random_code)])),
-                (600.0, 300.0, expected_colour(4, 7, f))]
+    def lights(f: int) -> list[tuple[float, float, float]]:
+        return [(50.0, 400.0, 1.0), (550.0, 60.0, 0.0),  # steady lamps
+                (300.0, 420.0, float(random_runs[f % len(random_runs)])),
+                (600.0, 300.0, blue_share(foreign.blue, foreign.green, 0.3 + f, 1.0)),
+                (620.0, 60.0, blue_share(fast.blue, fast.green, f * 1.07, 1.07)),
+                (40.0, 60.0, float(rng.uniform(0.3, 0.7)))]  # a reflection: whitish, never a pure colour
 
     tr = make()
     robots = spread(3)
-    run(tr, robots, range(300), extra=lights)
+    seen = run(tr, robots, range(600), extra=lights)
     T = tr.table
     assert sorted(KEYS[k].id for k in T.key[T.key >= 0]) == [KEYS[i].id for i in range(3)]
-    assert tr.counters["identifications"] == 3
+    assert tr.counters["identifications"] == 3 and wrong(seen) == 0
+    assert (KEYS[1].blue, KEYS[1].green) == (fast.blue, fast.green)  # the fast light mimics a key in use
 
 
 def test_gates_a_far_jump_starts_a_new_track_and_misses_drop_candidates() -> None:
     tr = make()
     uv = np.array([[100.0, 100.0]])
     shift = np.array([[1.0, 0.0]])
-    lab = np.array([1], dtype=np.int8)
+    lg = np.array([2.0])
     for f in range(5):
-        tr.step(f / FPS, 1, uv + f * shift, lab, np.zeros((1, 3)))
+        tr.step(f / FPS, 1, uv + f * shift, lg, np.zeros((1, 3)))
     assert len(tr.table) == 1 and tr.table.hits[0] == 5
-    tr.step(5 / FPS, 1, uv + 40 * shift, lab, np.zeros((1, 3)))  # 36 px from the prediction: beyond the gate
+    tr.step(5 / FPS, 1, uv + 40 * shift, lg, np.zeros((1, 3)))  # 36 px from the prediction: beyond the gate
     assert len(tr.table) == 2 and tr.table.missed.tolist() == [1, 0]
     for f in range(6, 6 + TrackerParams().max_missed_candidate):
-        tr.step(f / FPS, 1, uv + 40 * shift, lab, np.zeros((1, 3)))
+        tr.step(f / FPS, 1, uv + 40 * shift, lg, np.zeros((1, 3)))
     assert len(tr.table) == 1 and tr.counters["candidates_dropped"] == 1
 
 
-def test_close_robots_keep_their_tracks_when_passing_each_other() -> None:
+def test_close_robots_keep_their_identities_when_passing_each_other() -> None:
     tr = make()
-    robots = [Robot(0, (100.0, 200.0), (40.0, 0.0), 0), Robot(1, (300.0, 212.0), (-40.0, 0.0), 2)]
-    seen = run(tr, robots, range(200))  # they pass 12 px apart around frame 75
-    assert all(ids == {0: KEYS[0].id, 1: KEYS[1].id} for ids in seen[40:])
+    robots = [Robot(0, (100.0, 200.0), (40.0, 0.0), 0.3, 1.004), Robot(1, (300.0, 207.0), (-40.0, 0.0), 2.6, 0.993)]
+    seen = run(tr, robots, range(200))  # they pass 7 px apart around frame 75: halos overlap
+    assert wrong(seen) == 0
+    assert all(ids == {0: KEYS[0].id, 1: KEYS[1].id} for ids in seen[110:])
     assert tr.counters["releases"] == 0
 
 
-def test_time_is_in_seconds_and_a_dropped_frame_keeps_the_phase() -> None:
-    robots = [Robot(0, (100.0, 200.0), (30.0, -15.0), 1)]
+def test_time_is_in_seconds_and_a_known_gap_keeps_the_identity() -> None:
+    robots = [Robot(0, (100.0, 200.0), (30.0, -15.0), 1.2)]
     tr = make()
-    run(tr, robots, range(40))
+    run(tr, robots, range(60))
     assert tr.table.x[0, 2:] == pytest.approx([30.0, -15.0], abs=1.0)  # px per second, whatever the rate
-    for f in (40, 41, 43, 44):  # frame 42 is lost: t jumps by two periods
-        r = robots[0]
-        tr.step(f / FPS, gap_from_times(1 / FPS * (2 if f == 43 else 1), 1 / FPS),
-                np.array([r.at(f)]), np.array([r.colour(f)], dtype=np.int8), np.zeros((1, 3)))
-    assert tr.table.key[0] == 0 and tr.counters["releases"] == 0
+    r = robots[0]
+    for f in (60, 61, 63, 64, 66, 67, 68, 69, 70):  # frames 62 and 65 lost: the timestamps say so
+        tr.step(f / FPS, 2 if f in (63, 66) else 1, np.array([r.at(f)]), np.array([logit(r.share(f))]),
+                np.zeros((1, 3)))
+    assert tr.table.key[0] == 0 and tr.counters["releases"] == 0 and tr.counters["slips"] == 0
     assert gap_from_times(0.034, 1 / 30) == 1 and gap_from_times(0.066, 1 / 30) == 2
 
 
-def test_a_swapped_identity_is_corrected() -> None:
+def test_a_swapped_identity_is_withdrawn_then_corrected() -> None:
     tr = make()
     robots = spread(4, seed=1)
-    run(tr, robots, range(40))
+    run(tr, robots, range(60))
     T = tr.table
     uid = {int(T.key[i]): int(T.uid[i]) for i in range(len(T))}
-    tr.force_swap(uid[0], uid[1])
-    seen = run(tr, robots, range(40, 100))
-    wrong = [f for f, ids in enumerate(seen, 40) if ids.get(0) == KEYS[1].id or ids.get(1) == KEYS[0].id]
-    assert wrong and max(wrong) < 40 + TrackerParams().verify_window
+    tr.force_swap(uid[2], uid[3])
+    seen = run(tr, robots, range(60, 160))
+    bad = [f for f, ids in enumerate(seen, 60) if ids.get(2) == KEYS[3].id or ids.get(3) == KEYS[2].id]
+    worst = max(KEYS[2].period, KEYS[3].period)
+    assert bad and max(bad) < 60 + worst + 2  # withdrawn within one period of the wrong key
     assert seen[-1] == {i: KEYS[i].id for i in range(4)}
     assert tr.counters["releases"] == 2
 
@@ -160,20 +215,20 @@ def test_re_identified_after_an_occlusion() -> None:
     def hidden(f: int, i: int) -> bool:
         return i == 2 and 50 <= f < 90
 
-    seen = run(tr, robots, range(140), hidden)
-    back = [f for f in range(90, 140) if seen[f].get(2) == KEYS[2].id]
-    assert back[0] <= 90 + TrackerParams().reacquire_frames - 1  # at its 4th frame back
-    assert all(seen[f].get(2) == KEYS[2].id for f in range(back[0], 140))
+    seen = run(tr, robots, range(150), hidden)
+    back = [f for f in range(90, 150) if seen[f].get(2) == KEYS[2].id]
+    assert back and back[0] <= 90 + 2 * KEYS[2].period + 2  # its first two runs back
+    assert all(seen[f].get(2) == KEYS[2].id for f in range(back[0], 150))
     assert tr.counters["robots_lost"] == 1 and tr.counters["reacquisitions"] == 1
-    assert all(v is None or v == KEYS[i].id for ids in seen for i, v in ids.items())
+    assert wrong(seen) == 0
 
 
 def test_a_lost_robot_is_found_again_by_its_code_far_from_where_it_was_lost() -> None:
     tr = make()
     robots = spread(2, seed=4)
-    run(tr, robots, range(40))
-    moved = [robots[0], Robot(1, (robots[1].at(40)[0] + 200, 400.0), robots[1].vel, robots[1].phase)]
-    seen = run(tr, moved, range(40, 100))
-    first = next(f for f, ids in enumerate(seen, 40) if ids.get(1) == KEYS[1].id)
-    assert first <= 40 + TrackerParams().min_code_frames
+    run(tr, robots, range(60))
+    moved = [robots[0], Robot(1, (robots[1].at(60)[0] + 200, 400.0), robots[1].vel, robots[1].phase, robots[1].rate)]
+    seen = run(tr, moved, range(60, 160))
+    first = next(f for f, ids in enumerate(seen, 60) if ids.get(1) == KEYS[1].id)
+    assert first <= 60 + key_capacity(2)["frames_to_identify"]
     assert tr.counters["reacquisitions"] == 0 and tr.counters["identifications"] == 3
