@@ -187,11 +187,11 @@ class Observer:
         rows = tracker.seen_rows()
         if len(rows) == 0:
             return []
-        uv = T.x[rows, :2]
+        shown, uv = tracker.reported(rows)
         xy = apply_homography(self.H, uv)
         vel = np.einsum("nij,nj->ni", homography_jacobian(self.H, uv), T.x[rows, 2:4])
         expected = tracker.expected_labels(rows)
-        keys = np.where(tracker.reported(rows), T.key[rows], -1).tolist()
+        keys = np.where(shown, T.key[rows], -1).tolist()
         out: list[TrackReport] = []
         for i, (k, (u, v), (x, y), (vx, vy), uid, lab, exp, corr, bgr) in enumerate(zip(
                 keys, uv.tolist(), xy.tolist(), vel.tolist(), T.uid[rows].tolist(), T.share[rows].tolist(),

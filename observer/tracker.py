@@ -64,6 +64,11 @@ IntArray = npt.NDArray[np.int64]
 I8Array = npt.NDArray[np.int8]
 _FAR = 1e9
 RING = 32  # completed runs kept per track
+# what a track knows of its light's code: the run in progress and the runs before. Through a close
+# encounter (the light's colour unused) it is the code of the light the track had before: a swap of
+# lights found afterwards swaps it with the identity
+CODE_STATE = ("side", "run_start", "run_clean", "prev_share", "prev_slot", "unseen", "r_side", "r_dur", "n_runs",
+              "fresh_run")
 
 
 @dataclass(frozen=True)
@@ -77,6 +82,7 @@ class TrackerParams:
     max_gate_px: float = 16.0  # largest association gate (pixels)
     gate_sigmas: float = 4.0  # gate in predicted-position sigmas, between the two
     crowd_px: float = 12.0  # a spot with another within this many pixels: its colour is not used
+    swap_margin_px: float = 3.0  # two close tracks whose spots swapped cost less more than this: ambiguous
     colour_cost_px: float = 8.0  # what a spot of the wrong colour costs an identified track (pixels)
     max_missed_candidate: int = 10  # frames a candidate is kept alive without a spot
     max_missed_identified: int = 15  # frames an identified track coasts before its robot is lost
@@ -127,7 +133,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "logit_hist": ((window,), np.float32),  # colour logit per frame, NaN unseen
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
-        "doubt": ((), np.bool_), "risk": ((), np.int64),
+        "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_),
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
         # the run being seen: its colour (+1 / -1, 0 none yet), the switch that began it (slot
@@ -201,7 +207,7 @@ class IdentityTracker:
         self.r = params.meas_sigma_px**2
         self.counters: dict[str, int] = {
             "frames": 0, "spots": 0, "tracks_started": 0, "identifications": 0, "reacquisitions": 0,
-            "releases": 0, "robots_lost": 0, "candidates_dropped": 0, "runs": 0, "slips": 0,
+            "releases": 0, "robots_lost": 0, "candidates_dropped": 0, "runs": 0, "slips": 0, "swaps_corrected": 0,
         }
 
     def set_homography(self, H_image_to_world: npt.ArrayLike, px_per_m: float) -> None:
@@ -233,10 +239,19 @@ class IdentityTracker:
         kalman.predict(T.x, T.P, dt, self.q)
         rows, cols = self._associate(z, beta)
         crowded = self._crowded(z)
+        near = self._near_other_track()
+        ambiguous = self._ambiguous(rows, cols, z, near)
         kalman.update(T.x, T.P, rows, z[cols], self.r)
         T.missed[:] += 1
         T.missed[rows] = 0
         T.hits[rows] += 1
+        # a robot passing close by may have taken this track's light: its id waits for colours that say whose
+        T.unconfirmed[ambiguous & (T.key >= 0)] = True
+        merged, shared = self._merged(rows, cols, z, near)
+        if len(merged):  # seen, in a light it shares with a robot passing close by
+            kalman.update(T.x, T.P, merged, z[shared], self.r)
+            T.missed[merged] = 0
+            T.risk[merged] = p.risk_runs
         T.logit[rows] = logit[cols]
         col = self.slot % p.window
         if gap > 1:
@@ -248,14 +263,15 @@ class IdentityTracker:
         T.share[:] = np.nan
         T.share[rows] = self._track_share(rows, logit[cols])
         # a light with another one close by shows a mixture of both: its colour says nothing this frame
-        clear = ~crowded[cols]
+        clear = ~crowded[cols] & ~near[rows]
         rows_c, cols_c = rows[clear], cols[clear]
         T.bgr[rows] = col_bgr[cols]
         T.seen_uv[rows] = z[cols]
         T.share_hist[:, col] = T.share
         T.share_hist[rows[~clear], col] = np.nan
-        closed = self._runs(rows_c, T.share[rows_c], gap - 1)
         self._learn_scale(rows_c)
+        self._check_colours(rows_c, near)
+        closed = self._runs(rows_c, T.share[rows_c], gap - 1)
         del cols_c
         self._verify(closed)
         self._drop()
@@ -267,6 +283,55 @@ class IdentityTracker:
         if len(cand) and self.lost:
             self._reacquire(cand)
         self._identify()
+
+    def _near_other_track(self) -> npt.NDArray[np.bool_]:
+        """Tracks whose predicted position is within ``crowd_px`` of another's: their lights may have
+        merged into one spot."""
+        T = self.table
+        if len(T) < 2:
+            return np.zeros(len(T), dtype=bool)
+        d = np.hypot(T.x[:, None, 0] - T.x[None, :, 0], T.x[:, None, 1] - T.x[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        d[:, (T.key < 0) & (T.missed > 0)] = np.inf  # a candidate that lost its light is no other light
+        return np.asarray(d.min(axis=1) <= self.params.crowd_px)
+
+    def _ambiguous(self, rows: IntArray, cols: IntArray, z: FloatArray, near: npt.NDArray[np.bool_]
+                   ) -> npt.NDArray[np.bool_]:
+        """Tracks near another whose spots could as well be the other way round: either of the two took
+        no spot (merged lights), or swapping their spots costs less than ``swap_margin_px`` more."""
+        T = self.table
+        out = np.zeros(len(T), dtype=bool)
+        idx = np.flatnonzero(near)
+        if len(idx) == 0:
+            return out
+        spot = np.full(len(T), -1, dtype=np.int64)
+        spot[rows] = cols
+        d = np.hypot(T.x[idx, None, 0] - T.x[None, :, 0], T.x[idx, None, 1] - T.x[None, :, 1])
+        d[np.arange(len(idx)), idx] = np.inf
+        partner = d.argmin(axis=1)
+        for i, j in zip(idx.tolist(), partner.tolist()):
+            a, b = spot[i], spot[j]
+            if a < 0 or b < 0:
+                out[i] = True
+                continue
+            here = math.dist(T.x[i, :2], z[a]) + math.dist(T.x[j, :2], z[b])
+            swapped = math.dist(T.x[i, :2], z[b]) + math.dist(T.x[j, :2], z[a])
+            out[i] = swapped - here < self.params.swap_margin_px
+        return out
+
+    def _merged(self, rows: IntArray, cols: IntArray, z: FloatArray, near: npt.NDArray[np.bool_]
+                ) -> tuple[IntArray, IntArray]:
+        """Identified tracks that took no spot but lie, near another track, within ``crowd_px`` of a
+        spot another track took: two robots' lights merged into one spot as they pass (its centre
+        lies between the two). Returns those rows and the spot each shares."""
+        T = self.table
+        empty = np.zeros(0, dtype=np.int64)
+        lonely = np.flatnonzero((T.missed > 0) & near & (T.key >= 0))
+        if len(lonely) == 0 or len(rows) == 0:
+            return empty, empty
+        d = np.hypot(T.x[lonely, None, 0] - z[None, cols, 0], T.x[lonely, None, 1] - z[None, cols, 1])
+        ok = d.min(axis=1) <= self.params.crowd_px
+        return lonely[ok].astype(np.int64), cols[d.argmin(axis=1)[ok]].astype(np.int64)
 
     def _crowded(self, z: FloatArray) -> npt.NDArray[np.bool_]:
         """Spots with another spot within ``crowd_px``: two lights' halos overlap there."""
@@ -373,9 +438,14 @@ class IdentityTracker:
         return np.array(sides[::-1], dtype=np.int8), np.array(durs[::-1], dtype=np.float64)
 
     def _expected_share(self, rows: IntArray) -> FloatArray:
-        """Blue share each identified row's code predicts now when sure (1 or 0), NaN elsewhere:
-        inside its current run, at least half a frame from both of the run's switches (an exposure
-        centred there does not straddle a switch)."""
+        """Blue share each identified row's code predicts now when sure (1 or 0), NaN elsewhere.
+
+        The LED's place in its pattern, from the switch that began its current run, its colour and
+        its rate, carried on through its key's runs (through frames whose colour was not used: two
+        lights merged as robots pass); sure at least half a frame from the nearest switch (an
+        exposure centred there does not straddle it; a frame and a half when frames went unseen since,
+        as a dropped frame may have gone unnoticed), plus a hundredth of the frames since.
+        """
         T = self.table
         out = np.full(len(rows), np.nan)
         ident = (T.key[rows] >= 0) & np.isfinite(T.run_start[rows]) & ~T.doubt[rows]
@@ -383,10 +453,16 @@ class IdentityTracker:
             return out
         r = rows[ident]
         k = T.key[r]
-        length = np.where(T.side[r] > 0, self.key_blue[k], self.key_green[k]) / T.rate[r]
+        blue, period = self.key_blue[k], self.key_period[k]
         elapsed = self.slot - T.run_start[r]
-        inside = (elapsed >= 0.5) & (elapsed <= length - 0.5)
-        out[np.flatnonzero(ident)[inside]] = np.where(T.side[r[inside]] > 0, 1.0, 0.0)
+        position = np.where(T.side[r] > 0, 0.0, blue) + elapsed * T.rate[r]  # LED frames
+        m = np.mod(position, period)
+        is_blue = m < blue
+        to_switch = np.where(is_blue, np.minimum(m, blue - m), np.minimum(m - blue, period - m))
+        # a frame or more unseen since that switch (a close encounter): a dropped frame may have gone unnoticed
+        slack = np.where(T.run_clean[r] & (T.unseen[r] < 2), 0.5, 1.5) * T.rate[r]
+        sure = to_switch >= slack + 0.01 * elapsed
+        out[np.flatnonzero(ident)[sure]] = np.where(is_blue[sure], 1.0, 0.0)
         return out
 
     def _track_share(self, rows: IntArray, logit: FloatArray) -> FloatArray:
@@ -459,6 +535,74 @@ class IdentityTracker:
         T.doubt[ident[overdue]] = True
         for row in ident[elapsed > length + 2.0 + b.duration_tol]:
             self._release(int(row))
+
+    def _check_colours(self, rows: IntArray, near: npt.NDArray[np.bool_]) -> None:
+        """This frame's colours against what each identified light's code is sure of.
+
+        A pure colour the code rules out withholds the id at once (a swap shows here first). After a
+        close encounter it is first explained by a swap of identities with a light that passed close
+        by (each then shows what the other's code says); failing that, a second contradiction
+        releases the id. An id unconfirmed since an encounter is shown again once its light, clear of
+        others, shows the colour its code is sure of and no identified light near it shows the same.
+        """
+        p = self.params
+        T = self.table
+        if len(rows) == 0:
+            return
+        expected = self._expected_share(rows)
+        share = T.share[rows]
+        with np.errstate(invalid="ignore"):
+            sure = np.isfinite(expected) & np.isfinite(share)
+            wrong = sure & (np.abs(share - expected) >= 1.0 - p.pure_share)
+            right = sure & (np.abs(share - expected) <= p.pure_share)
+        for row in rows[wrong].tolist():
+            if T.key[row] < 0:
+                continue  # released by a swap already handled
+            T.doubt[row] = True
+            if T.risk[row] > 0 and not self._swap_back(row, rows):
+                T.strikes[row] += 1
+                if T.strikes[row] >= 2:
+                    self._release(row)
+        waiting = rows[right & T.unconfirmed[rows] & ~near[rows]]
+        for row in waiting.tolist():
+            d = np.hypot(T.x[rows, 0] - T.x[row, 0], T.x[rows, 1] - T.x[row, 1])
+            others = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.key[rows] >= 0)]
+            same = np.isfinite(T.share[others]) & ((T.share[others] >= 0.5) == (T.share[row] >= 0.5))
+            if not same.any():
+                T.unconfirmed[row] = False
+
+    def _swap_back(self, row: int, rows: IntArray) -> bool:
+        """Swap the identities of ``row`` and an identified light that passed close by when that explains
+        both lights' colours this frame; True when swapped."""
+        p = self.params
+        T = self.table
+        d = np.hypot(T.x[rows, 0] - T.x[row, 0], T.x[rows, 1] - T.x[row, 1])
+        partners = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.key[rows] >= 0) & (T.risk[rows] > 0)]
+        pair = np.zeros(2, dtype=np.int64)
+        for other in partners.tolist():
+            pair[:] = (row, other)
+            self._swap_identity(row, other, CODE_STATE)
+            expected = self._expected_share(pair)
+            share = T.share[pair]
+            with np.errstate(invalid="ignore"):
+                seen = np.isfinite(expected) & np.isfinite(share)
+                agree = seen & (np.abs(share - expected) <= p.pure_share)
+                clash = seen & (np.abs(share - expected) >= 1.0 - p.pure_share)
+            if agree.any() and not clash.any():
+                T.doubt[pair] = False
+                T.strikes[pair] = 0
+                T.unconfirmed[pair] = False  # the swap explains what each light shows: both are known again
+                self.counters["swaps_corrected"] += 1
+                return True
+            self._swap_identity(row, other, CODE_STATE)  # it does not: undo
+        return False
+
+    def _swap_identity(self, a: int, b: int, extra: tuple[str, ...] = ()) -> None:
+        """Swap two rows' identities (and the ``extra`` fields)."""
+        T = self.table
+        for name in ("key", "rate", "offset", "corr", "identified_slot", *extra):
+            arr = T.arrays[name]
+            arr[[a, b]] = arr[[b, a]]
 
     def _release(self, row: int) -> None:
         T = self.table
@@ -542,6 +686,7 @@ class IdentityTracker:
         T.corr[row] = corr
         T.strikes[row] = 0
         T.doubt[row] = False
+        T.unconfirmed[row] = False
         T.identified_slot[row] = self.slot
         self.lost.pop(key, None)
 
@@ -556,7 +701,8 @@ class IdentityTracker:
         xy = apply_homography(self.H, T.seen_uv[cand])
         claims: dict[int, list[int]] = {}
         for i, row in enumerate(cand):
-            sides, durs = self.last_runs(int(row), limit=b.max_runs)
+            # its latest runs only: the first ones back may be cut short by the edge of what hid it
+            sides, durs = self.last_runs(int(row), limit=b.reacquire_runs)
             if len(durs) < b.reacquire_runs or len(set(sides.tolist())) < min(2, b.reacquire_runs):
                 continue
             m = match_runs(sides, durs, self.key_blue, self.key_green, b)
@@ -604,10 +750,29 @@ class IdentityTracker:
         """Rows of the tracks that took a spot this frame."""
         return np.flatnonzero(self.table.missed == 0).astype(np.int64)
 
-    def reported(self, rows: IntArray) -> npt.NDArray[np.bool_]:
-        """Which rows carry their identity in this frame's report: identified and not in doubt."""
+    def reported(self, rows: IntArray) -> tuple[npt.NDArray[np.bool_], FloatArray]:
+        """Which rows carry their identity in this frame's report, and where (pixels (N, 2)).
+
+        Identified, not in doubt, and confirmed since any close encounter, at the track's position;
+        or, still unconfirmed, with an unconfirmed partner within ``crowd_px``: which light is whose is
+        not known, so both ids are reported at the pair's midpoint (within half their distance of
+        either robot).
+        """
         T = self.table
-        return np.asarray((T.key[rows] >= 0) & ~T.doubt[rows])
+        uv = T.x[rows, :2].copy()
+        shown = (T.key[rows] >= 0) & ~T.doubt[rows]
+        waiting = np.flatnonzero(shown & T.unconfirmed[rows])
+        if len(waiting):
+            pool = np.flatnonzero((T.key >= 0) & T.unconfirmed & ~T.doubt)
+            for i in waiting.tolist():
+                row = rows[i]
+                d = np.hypot(T.x[pool, 0] - T.x[row, 0], T.x[pool, 1] - T.x[row, 1])
+                d[pool == row] = np.inf
+                if len(pool) and d.min() <= self.params.crowd_px:
+                    uv[i] = 0.5 * (T.x[row, :2] + T.x[pool[int(d.argmin())], :2])
+                else:
+                    shown[i] = False
+        return np.asarray(shown), uv
 
     def expected_labels(self, rows: IntArray) -> I8Array:
         """What each identified row's code predicts this frame: +1 blue, -1 green, 0 unsure or unidentified."""
@@ -623,11 +788,7 @@ class IdentityTracker:
     def force_swap(self, uid_a: int, uid_b: int) -> None:
         """Swap the identities of two tracks (for tests of identity correction)."""
         T = self.table
-        ia = int(np.flatnonzero(T.uid == uid_a)[0])
-        ib = int(np.flatnonzero(T.uid == uid_b)[0])
-        for name in ("key", "rate", "offset"):
-            arr = T.arrays[name]
-            arr[ia], arr[ib] = arr[ib], arr[ia]
+        self._swap_identity(int(np.flatnonzero(T.uid == uid_a)[0]), int(np.flatnonzero(T.uid == uid_b)[0]))
 
     def identified_count(self) -> int:
         return int((self.table.key >= 0).sum())

@@ -82,7 +82,8 @@ def test_annotated_video_and_trained_colours(scene: tuple[Path, Clip]) -> None:
                        "--homography", str(folder / "H.yaml"), "--out", str(folder / "colours.yaml"), timeout=60)
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    assert report["robots"] == 6 and report["samples"] > 500 and report["accuracy"] > 0.99
+    # only frames whose colour the code is sure of are labelled (no exposure straddling a switch)
+    assert report["robots"] == 6 and report["samples"] > 250 and report["accuracy"] > 0.99
     assert report["blue"] > 100 and report["green"] > 100
     assert load_colours(folder / "colours.yaml").samples == report["samples"]
     result = observe(folder, "--colours", str(folder / "colours.yaml"), "--annotated", str(folder / "ann.mp4"),

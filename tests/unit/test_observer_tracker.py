@@ -78,12 +78,12 @@ def run(tr: IdentityTracker, robots: list[Robot], frames: range, hidden: Hidden 
         tr.step(f / FPS, 1, uv, lg, np.zeros((len(spots), 3)))
         T = tr.table
         seen = tr.seen_rows()
-        shown = tr.reported(seen)
+        shown, uv = tr.reported(seen)
         ids: dict[int, str | None] = {}
         for i, r in enumerate(robots):
             if hidden(f, i) or len(seen) == 0:
                 continue
-            d = np.hypot(*(T.x[seen, :2] - np.array(r.at(s))).T)
+            d = np.hypot(*(uv - np.array(r.at(s))).T)
             j = int(d.argmin())
             ids[i] = KEYS[int(T.key[seen[j]])].id if shown[j] and d[j] < 3 else None
         out.append(ids)
