@@ -29,13 +29,16 @@ import numpy as np
 import numpy.typing as npt
 
 from swarm.errors import ConfigError
+from swarm.sim.frame_timing import Capture, FrameFaults
+from swarm.sim.led_clock import Colour, LedClock, blink_colour
+from swarm.sim.realism import IDEAL, REALISTIC, OverheadWorld
 
 if TYPE_CHECKING:
     from pathlib import Path
 
 FloatArray = npt.NDArray[np.float64]
 U8Image = npt.NDArray[np.uint8]
-Colour = Literal["blue", "green"]
+__all__ = ["IDEAL", "REALISTIC", "Capture", "Colour", "FrameFaults", "LedClock", "OverheadWorld", "blink_colour"]
 Arena = tuple[float, float, float, float]
 
 BLUE_HALO = (255.0, 120.0, 40.0)
@@ -44,14 +47,6 @@ GREEN_HALO = (60.0, 255.0, 80.0)
 GREEN_CORE = (175.0, 255.0, 185.0)
 BODY_BGR = (24.0, 23.0, 26.0)
 NOISE_MARGIN = 16  # pixels of slack in the noise bank, for random offsets
-
-
-def blink_colour(blue: int, green: int, phase: int, frame: int) -> Colour:
-    """The LED colour of a (blue, green) key at ``frame``, started at ``phase`` (conventions.md):
-    blue for ``blue`` frames, then green for ``green`` frames, repeating."""
-    if blue < 1 or green < 1:
-        raise ConfigError(f"blink key intervals must be positive, got blue {blue}, green {green}")
-    return "blue" if (phase + frame) % (blue + green) < blue else "green"
 
 
 # --- the camera ----------------------------------------------------------------------------------
@@ -155,12 +150,33 @@ def default_overhead_camera(arena: Arena = (0.0, 0.0, 3.0, 3.0), width: int = 64
 @dataclass(frozen=True)
 class Led:
     """A robot's LED at (x, y) on the LED plane (metres, G); colour None: off or hidden. A dark
-    robot body is drawn under it."""
+    robot body is drawn under it. ``blue_share`` (0..1): the share of the exposure the LED was
+    blue, drawn as the additive light blue_share * blue + (1 - blue_share) * green; None: all
+    ``colour``."""
 
     x: float
     y: float
     colour: Colour | None
     intensity: float = 1.0
+    blue_share: float | None = None
+
+    def light(self) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+        """(halo, core) BGR of the light this exposure recorded, None when off."""
+        if self.colour is None:
+            return None
+        beta = (1.0 if self.colour == "blue" else 0.0) if self.blue_share is None else self.blue_share
+        return mix_light(beta)
+
+
+def mix_light(beta: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(halo, core) BGR of an LED blue for the share ``beta`` of the exposure, green for the rest."""
+    if beta >= 1.0:
+        return BLUE_HALO, BLUE_CORE
+    if beta <= 0.0:
+        return GREEN_HALO, GREEN_CORE
+    halo = tuple(beta * b + (1.0 - beta) * g for b, g in zip(BLUE_HALO, GREEN_HALO))
+    core = tuple(beta * b + (1.0 - beta) * g for b, g in zip(BLUE_CORE, GREEN_CORE))
+    return (halo[0], halo[1], halo[2]), (core[0], core[1], core[2])
 
 
 @dataclass(frozen=True)
@@ -278,9 +294,9 @@ class OverheadRenderer:
         spots: list[tuple[float, float, tuple[float, float, float], tuple[float, float, float], float, float]] = []
         if leds:
             for d, (u, v) in zip(leds, pts):
-                if d.colour is not None:
-                    halo, core = (BLUE_HALO, BLUE_CORE) if d.colour == "blue" else (GREEN_HALO, GREEN_CORE)
-                    spots.append((u, v, halo, core, d.intensity, 1.0))
+                light = d.light()
+                if light is not None:
+                    spots.append((u, v, light[0], light[1], d.intensity, 1.0))
         for dist in distractors:
             (u, v), = cam.world_to_image(np.array([[dist.x, dist.y]]))
             if dist.kind == "blinker":
@@ -356,9 +372,12 @@ class KeyLike(Protocol):
 
 @dataclass(frozen=True)
 class TruthRow:
-    """One robot in one frame: its LED in the image (u, v) and in G (x, y), heading, and whether the
-    LED can be seen. ``odom_theta`` is its heading in its own odometry frame, ``w`` its turn rate,
-    ``speed`` its forward speed (m/s)."""
+    """One robot in one video frame: its LED in the image (u, v) and in G (x, y), heading, and whether
+    the LED can be seen. ``odom_theta`` is its heading in its own odometry frame, ``w`` its turn rate,
+    ``speed`` its forward speed (m/s). ``colour`` is the LED's colour for most of the exposure,
+    ``blue_share`` the share of the exposure it was blue; ``t`` the frame's capture time (its
+    exposure start, s from the clip's start, jitter included) and ``k`` the camera's capture index
+    (k > video frame index after dropped frames)."""
 
     id: str
     u: float
@@ -371,23 +390,45 @@ class TruthRow:
     odom_theta: float
     w: float
     speed: float
+    t: float = 0.0
+    blue_share: float = 1.0
+    k: int = 0
 
 
 @dataclass
 class Clip:
-    """A simulated overhead video: frames rendered on demand, ground truth per frame."""
+    """A simulated overhead video: frames rendered on demand, ground truth per VIDEO frame.
+
+    ``captures[i]`` says when video frame i was captured (a dropped capture is simply missing, a
+    doubled one appears twice: ``duplicate``); ``clocks`` are the LEDs' clocks
+    (swarm.sim.led_clock), ``phases`` their phases phi; ``exposure_s`` the exposure time.
+    """
 
     camera: OverheadCamera
     renderer: OverheadRenderer
     keys: list[KeyLike]
     fps: float
     truth: list[list[TruthRow]]
-    phases: dict[str, int]
+    phases: dict[str, float]
     distractors: list[Distractor] = field(default_factory=list)
     occluders: list[Occluder] = field(default_factory=list)
+    clocks: dict[str, LedClock] = field(default_factory=dict)
+    captures: list[Capture] = field(default_factory=list)
+    world: OverheadWorld = REALISTIC
+    exposure_s: float = 0.0
 
     def __len__(self) -> int:
         return len(self.truth)
+
+    @property
+    def dropped(self) -> int:
+        """Captures the camera lost within the clip."""
+        return (self.captures[-1].k + 1 - len({c.k for c in self.captures})) if self.captures else 0
+
+    @property
+    def duplicates(self) -> int:
+        """Video frames that repeat the previous one."""
+        return sum(c.duplicate for c in self.captures)
 
     @property
     def distractor_px(self) -> FloatArray:
@@ -397,7 +438,10 @@ class Clip:
         return self.camera.world_to_image(np.array([[d.x, d.y] for d in self.distractors]))
 
     def frame(self, i: int) -> U8Image:
-        leds = [Led(r.x, r.y, r.colour if not any(o.hides(r.x, r.y, i) for o in self.occluders) else None)
+        if self.captures and self.captures[i].duplicate and i > 0:
+            return self.frame(i - 1)  # the same image, delivered again
+        leds = [Led(r.x, r.y, r.colour if not any(o.hides(r.x, r.y, i) for o in self.occluders) else None,
+                    blue_share=r.blue_share)
                 for r in self.truth[i]]
         return self.renderer.render(leds, distractors=self.distractors, occluders=self.occluders, frame=i)
 
@@ -523,15 +567,32 @@ def _simulate(n: int, frames: int, fps: float, arena: Arena, rng: np.random.Gene
     return poses, speeds, rates
 
 
+def _interpolate(poses: FloatArray, tau: float) -> tuple[FloatArray, int]:
+    """Poses (n, 3) at ``tau`` simulation steps (linear in x, y and the heading), and the step below."""
+    k0 = min(max(math.floor(tau), 0), len(poses) - 1)
+    frac = min(max(tau - k0, 0.0), 1.0)
+    if frac == 0.0 or k0 + 1 >= len(poses):
+        return poses[k0], k0
+    a, b = poses[k0], poses[k0 + 1]
+    out = a + frac * (b - a)
+    out[:, 2] = np.angle(np.exp(1j * (a[:, 2] + frac * np.angle(np.exp(1j * (b[:, 2] - a[:, 2]))))))
+    return out, k0
+
+
 def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float = 30.0,
               camera: OverheadCamera | None = None, keys: Sequence[KeyLike] | None = None,
               distractors: bool | Sequence[Distractor] = True, occluder: bool | Occluder | None = True,
               arena: Arena = (0.0, 0.0, 3.0, 3.0), speed: float = 0.15, noise_sigma: float = 2.0,
-              led_radius_px: float | None = None) -> Clip:
-    """Simulate ``n_robots`` wandering the arena for ``frames`` frames, each LED blinking its key
-    from a random phase; with ``distractors`` (True: a lamp, a reflection and a blinker just
+              led_radius_px: float | None = None, world: OverheadWorld = REALISTIC) -> Clip:
+    """Simulate ``n_robots`` wandering the arena for ``frames`` video frames, each LED blinking its
+    key on its own clock; with ``distractors`` (True: a lamp, a reflection and a blinker just
     outside the arena) and an ``occluder`` (True: a 0.7 m board over a random robot and its
     surroundings for the middle third of the clip). ``keys`` default to ``observer.keys.generate_keys``.
+
+    ``world`` (swarm.sim.realism): REALISTIC (default) or IDEAL, or any mix: LED clocks off the
+    camera's rate with a random phase, an exposure of ``exposure_frac`` of a frame (switch frames
+    mix blue and green), jittered capture times, dropped frames (missing from the video: the truth
+    is per video frame, with each frame's capture time ``t``) and doubled frames.
     """
     rng = np.random.default_rng(seed)
     cam = camera or default_overhead_camera(arena)
@@ -544,8 +605,12 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
     keys = list(keys[:n_robots])
     renderer = OverheadRenderer(cam, seed=seed, noise_sigma=noise_sigma, led_radius_px=led_radius_px, arena=arena)
     body = renderer.body_radius_m
-    poses, speeds, rates = _simulate(n_robots, frames, fps, arena, rng, speed, body)
-    phases = {k.id: int(rng.integers(k.blue + k.green)) for k in keys}
+    timing = FrameFaults(fps, world.jitter_ms / 1e3, world.drop_rate, world.dup_rate)
+    captures = timing.schedule(frames, np.random.default_rng([seed, 23]))
+    steps = (captures[-1].k + 1 if captures else 0) + (1 if world.jitter_ms > 0 else 0)
+    poses, speeds, rates = _simulate(n_robots, steps, fps, arena, rng, speed, body)
+    clocks = {k.id: LedClock.random(k.blue, k.green, rng, world.led_rate_error, whole_phase=not world.led_async)
+              for k in keys}
     odom_offset = rng.uniform(-math.pi, math.pi, n_robots)
     if distractors is True:
         dist_list = default_distractors(arena, rng)
@@ -560,24 +625,32 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
         x0, y0, x1, y1 = arena
         size = 0.7
         start = frames // 3
-        under = poses[start, int(rng.integers(n_robots)), :2]  # it comes down over a robot, at least
+        under = poses[captures[start].k if captures else 0, int(rng.integers(n_robots)), :2]  # over a robot
         ox = float(np.clip(under[0] - size * rng.uniform(0.3, 0.7), x0, x1 - size))
         oy = float(np.clip(under[1] - size * rng.uniform(0.3, 0.7), y0, y1 - size))
         occ_list = [Occluder(ox, oy, ox + size, oy + size, start, 2 * frames // 3)]
     truth: list[list[TruthRow]] = []
     margin = renderer.led_radius_px
-    for f in range(frames):
-        uv = cam.world_to_image(poses[f, :, :2])
+    for f, cap in enumerate(captures):
+        if cap.duplicate and truth:
+            truth.append(list(truth[-1]))
+            continue
+        tau = cap.tau  # the exposure's start in nominal frames: the LED clocks' time base
+        here, step = _interpolate(poses, tau)
+        uv = cam.world_to_image(here[:, :2])
         rows = []
         for i, k in enumerate(keys):
-            x, y, th = (float(a) for a in poses[f, i])
+            x, y, th = (float(a) for a in here[i])
             u, v = float(uv[i, 0]), float(uv[i, 1])
             in_image = margin <= u < cam.width - margin and margin <= v < cam.height - margin
             hidden = any(o.hides(x, y, f) for o in occ_list)
+            beta = clocks[k.id].blue_share(tau, tau + world.exposure_frac)
             rows.append(TruthRow(id=k.id, u=u, v=v, x=x, y=y, theta=th, visible=in_image and not hidden,
-                                 colour=blink_colour(k.blue, k.green, phases[k.id], f),
+                                 colour="blue" if beta >= 0.5 else "green",
                                  odom_theta=float(np.angle(np.exp(1j * (th + odom_offset[i])))),
-                                 w=float(rates[f, i]), speed=float(speeds[f, i])))
+                                 w=float(rates[step, i]), speed=float(speeds[step, i]),
+                                 t=cap.t, blue_share=beta, k=cap.k))
         truth.append(rows)
-    return Clip(camera=cam, renderer=renderer, keys=list(keys), fps=fps, truth=truth, phases=phases,
-                distractors=dist_list, occluders=occ_list)
+    return Clip(camera=cam, renderer=renderer, keys=list(keys), fps=fps, truth=truth,
+                phases={i: c.phase for i, c in clocks.items()}, distractors=dist_list, occluders=occ_list,
+                clocks=clocks, captures=captures, world=world, exposure_s=world.exposure_frac / fps)

@@ -15,7 +15,7 @@ from observer.colours import load_colours
 from observer.evaluate import evaluate
 from observer.homography import apply_homography, load_homography, save_homography
 from observer.keys import dump_keys
-from swarm.sim.overhead import Clip, make_clip
+from swarm.sim.overhead import IDEAL, Clip, make_clip
 from tests.conftest import swarm_cli
 
 FRAMES = 150
@@ -24,7 +24,7 @@ FRAMES = 150
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Clip]:
     folder = tmp_path_factory.mktemp("observe")
-    clip = make_clip(6, FRAMES, seed=5)
+    clip = make_clip(6, FRAMES, seed=5, world=IDEAL)  # realistic world: see issue 12 observer work
     (folder / "keys.yaml").write_text(dump_keys(clip.keys))  # type: ignore[arg-type]
     save_homography(folder / "H.yaml", clip.camera.H_image_to_world)
     for name, fourcc in (("clip.mp4", "mp4v"), ("clip.avi", "MJPG")):  # the first this OpenCV reads back

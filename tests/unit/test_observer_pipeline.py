@@ -13,12 +13,12 @@ from observer.keys import Key
 from observer.observer import Observer, ObserverParams, TrackReport
 from swarm.errors import ConfigError
 from swarm.geometry import angle_diff
-from swarm.sim.overhead import Clip, make_clip
+from swarm.sim.overhead import IDEAL, Clip, make_clip
 
 
 @pytest.fixture(scope="module")
 def clip() -> Clip:
-    return make_clip(6, 150, seed=21)
+    return make_clip(6, 150, seed=21, world=IDEAL)  # realistic world: see issue 12 observer work
 
 
 def run(clip: Clip, observer: Observer, odometry: bool = False) -> list[list[TrackReport]]:

@@ -84,8 +84,9 @@ def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> No
         for r in rows:
             assert r.visible == (not occ.hides(r.x, r.y, f))
             hidden += not r.visible
-            assert r.colour == blink_colour(*next((k.blue, k.green) for k in clip.keys if k.id == r.id),
-                                            clip.phases[r.id], f)
+            tau = clip.captures[f].tau
+            beta = clip.clocks[r.id].blue_share(tau, tau + clip.exposure_s * clip.fps)
+            assert r.blue_share == pytest.approx(beta) and r.colour == ("blue" if beta >= 0.5 else "green")
     assert hidden > 0
     dx = np.array([[d.x, d.y] for d in clip.distractors])
     assert np.any((dx < 0) | (dx > 3), axis=1).all()  # just outside the arena

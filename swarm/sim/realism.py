@@ -1,0 +1,76 @@
+"""How real the simulated overhead camera's world is: one switch per effect (issue 12).
+
+``OverheadWorld`` holds every effect of a real camera and real LEDs that the simulator renders;
+``REALISTIC`` (the default everywhere) has them all on, ``IDEAL`` all off (frame-locked LEDs, every
+frame delivered on time, no lens distortion, no compression, static distractors), for debugging.
+Its field names are the config keys of ``swarm.sim.config.SimOverhead`` (``swarm sim
+overhead.drop_rate=0.02``), and ``OVERHEAD_OFF`` is what the ``ideal`` profile sets them to
+(``swarm.sim.profiles``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from swarm.errors import ConfigError
+
+# plumb_bob (k1, k2, p1, p2, k3) of a cheap wide-angle USB webcam lens: barrel distortion
+WEBCAM_DISTORTION = (-0.2, 0.05, 0.0008, -0.0006, 0.0)
+NO_DISTORTION = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class OverheadWorld:
+    """The realism of the overhead camera's world; see the module docstring.
+
+    - ``led_rate_error``: each LED's rate factor is 1 + eps, eps ~ U(-e, +e) (swarm.sim.led_clock)
+    - ``led_async``: a continuous random phase per LED (False: a whole-frame phase, frame-locked)
+    - ``exposure_frac``: the exposure, as a share of a frame period
+    - ``jitter_ms``: sigma of the capture-time jitter (Gaussian, clipped at 3 sigma)
+    - ``drop_rate``, ``dup_rate``: per-frame probability of a lost frame / of an image delivered twice
+    """
+
+    led_rate_error: float = 0.01
+    led_async: bool = True
+    exposure_frac: float = 0.5
+    jitter_ms: float = 2.0
+    drop_rate: float = 0.01
+    dup_rate: float = 0.003
+
+    def __post_init__(self) -> None:
+        check_world_values(self)
+
+
+def check_world_values(w: Any) -> None:
+    """ConfigError (one line) for an out-of-range effect value of ``w`` (an OverheadWorld or a
+    SimOverhead: the same field names)."""
+    if not (0.0 <= w.led_rate_error < 0.2):
+        raise ConfigError(f"overhead.led_rate_error must be in [0, 0.2), got {w.led_rate_error}")
+    if not (0.0 < w.exposure_frac <= 1.0):
+        raise ConfigError(f"overhead.exposure_frac must be in (0, 1], got {w.exposure_frac}")
+    if not (0.0 <= w.jitter_ms <= 20.0) or not math.isfinite(w.jitter_ms):
+        raise ConfigError(f"overhead.jitter_ms must be in [0, 20], got {w.jitter_ms}")
+    for name in ("drop_rate", "dup_rate"):
+        value = getattr(w, name)
+        if not 0.0 <= value < 0.5:
+            raise ConfigError(f"overhead.{name} must be in [0, 0.5), got {value}")
+
+
+# the 'off' value of every effect key: what the ideal profile sets
+OVERHEAD_OFF: dict[str, Any] = {
+    "led_rate_error": 0.0,
+    "led_async": False,
+    "jitter_ms": 0.0,
+    "drop_rate": 0.0,
+    "dup_rate": 0.0,
+}
+
+REALISTIC = OverheadWorld()
+IDEAL = replace(REALISTIC, **OVERHEAD_OFF)
+
+
+def world_from(config: Any) -> OverheadWorld:
+    """The OverheadWorld of a config section holding its keys (e.g. a SimOverhead)."""
+    return OverheadWorld(**{f.name: getattr(config, f.name) for f in fields(OverheadWorld)})
