@@ -150,6 +150,34 @@ def load_camera_info(path: str | Path) -> CameraInfo:
     )
 
 
+def undistort_pixels(info: CameraInfo, uv: npt.ArrayLike) -> FloatArray:
+    """Undistorted pixels (N, 2) of image pixels ``uv`` (N, 2) of the camera ``info``: the pinhole
+    pixels the same rays would hit without the lens' distortion (cv2.undistortPoints with P = K).
+    The observer's H_image_to_world is defined on these (conventions.md). Pure."""
+    pts = np.asarray(uv, dtype=np.float64).reshape(-1, 1, 2)
+    if not info.has_distortion or pts.shape[0] == 0:
+        return np.asarray(pts.reshape(-1, 2), dtype=np.float64)
+    out = cv2.undistortPoints(pts, info.K, info.D, None, None, info.K, UNDISTORT_CRITERIA)
+    return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+
+def distort_pixels(info: CameraInfo, uv: npt.ArrayLike) -> FloatArray:
+    """The inverse of ``undistort_pixels``: image pixels (N, 2) of undistorted pixels (N, 2), through
+    the plumb_bob model. Pure."""
+    pts = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+    if not info.has_distortion or pts.shape[0] == 0:
+        return pts.copy()
+    K = info.K
+    k1, k2, p1, p2, k3 = (float(c) for c in (*info.distortion, 0.0, 0.0, 0.0, 0.0, 0.0)[:5])
+    x = (pts[:, 0] - K[0, 2] - K[0, 1] * (pts[:, 1] - K[1, 2]) / K[1, 1]) / K[0, 0]
+    y = (pts[:, 1] - K[1, 2]) / K[1, 1]
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+    return np.column_stack([K[0, 0] * xd + K[0, 1] * yd + K[0, 2], K[1, 1] * yd + K[1, 2]])
+
+
 def dump_camera_info(info: CameraInfo) -> str:
     """The camera_info YAML text of ``info`` (ROS layout; extras at top level)."""
     k = list(info.camera_matrix)

@@ -30,6 +30,13 @@ class OverheadWorld:
     - ``exposure_frac``: the exposure, as a share of a frame period
     - ``jitter_ms``: sigma of the capture-time jitter (Gaussian, clipped at 3 sigma)
     - ``drop_rate``, ``dup_rate``: per-frame probability of a lost frame / of an image delivered twice
+    - ``jpeg_quality``: JPEG compression of every frame, as an MJPG webcam does (0: off)
+    - ``distortion``: the lens' plumb_bob (k1, k2, p1, p2, k3); H_image_to_world is then on
+      undistorted pixels (conventions.md)
+    - ``glare``: a specular reflection drifting across the floor
+    - ``lamps``: steady lamps in view (with distractors on)
+    - ``close_passes``: in a clip, pairs of robots crossing 3-5 cm apart (the live sim's robots
+      drive themselves)
     """
 
     led_rate_error: float = 0.01
@@ -38,6 +45,11 @@ class OverheadWorld:
     jitter_ms: float = 2.0
     drop_rate: float = 0.01
     dup_rate: float = 0.003
+    jpeg_quality: int = 75
+    distortion: tuple[float, float, float, float, float] = WEBCAM_DISTORTION
+    glare: bool = True
+    lamps: int = 2
+    close_passes: int = 2
 
     def __post_init__(self) -> None:
         check_world_values(self)
@@ -56,6 +68,16 @@ def check_world_values(w: Any) -> None:
         value = getattr(w, name)
         if not 0.0 <= value < 0.5:
             raise ConfigError(f"overhead.{name} must be in [0, 0.5), got {value}")
+    if not 0 <= w.jpeg_quality <= 100:
+        raise ConfigError(f"overhead.jpeg_quality must be 1..100 (0: off), got {w.jpeg_quality}")
+    d = tuple(w.distortion)
+    if len(d) != 5 or not all(math.isfinite(c) for c in d) or abs(d[0]) > 1.0 or any(abs(c) > 0.05 for c in d[2:4]):
+        raise ConfigError(f"overhead.distortion must be plumb_bob [k1, k2, p1, p2, k3] with |k1| <= 1 and "
+                          f"|p1|, |p2| <= 0.05, got {list(d)}")
+    if not 1 <= w.lamps <= 8:
+        raise ConfigError(f"overhead.lamps must be 1..8, got {w.lamps}")
+    if not 0 <= w.close_passes <= 20:
+        raise ConfigError(f"overhead.close_passes must be 0..20, got {w.close_passes}")
 
 
 # the 'off' value of every effect key: what the ideal profile sets
@@ -65,6 +87,11 @@ OVERHEAD_OFF: dict[str, Any] = {
     "jitter_ms": 0.0,
     "drop_rate": 0.0,
     "dup_rate": 0.0,
+    "jpeg_quality": 0,
+    "distortion": NO_DISTORTION,
+    "glare": False,
+    "lamps": 1,
+    "close_passes": 0,
 }
 
 REALISTIC = OverheadWorld()

@@ -71,7 +71,9 @@ def test_occluders_hide_and_distractors_shine() -> None:
 
 def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> None:
     clip = make_clip(12, 120, seed=3)
-    assert len(clip) == 120 and len(clip.keys) == 12 and len(clip.distractors) == 3
+    assert len(clip) == 120 and len(clip.keys) == 12
+    assert len(clip.distractors) == 3 and len(clip.scene.blinkers) == 1 and len(clip.scene.glares) == 1
+    near: set[tuple[int, int]] = set()
     cam = clip.camera
     occ = clip.occluders[0]
     hidden = 0
@@ -79,7 +81,8 @@ def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> No
         xy = np.array([[r.x, r.y] for r in rows])
         assert np.all((xy > 0) & (xy < 3))
         d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) + np.eye(12) * 9
-        assert d.min() > 0.06
+        assert d.min() > 0.025
+        near |= {(int(a), int(b)) for a, b in zip(*np.nonzero(d < 0.06)) if a < b}
         assert np.allclose(cam.world_to_image(xy), [[r.u, r.v] for r in rows])
         for r in rows:
             assert r.visible == (not occ.hides(r.x, r.y, f))
@@ -88,6 +91,7 @@ def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> No
             beta = clip.clocks[r.id].blue_share(tau, tau + clip.exposure_s * clip.fps)
             assert r.blue_share == pytest.approx(beta) and r.colour == ("blue" if beta >= 0.5 else "green")
     assert hidden > 0
+    assert len(near) <= 2  # apart but for the close passes (world.close_passes)
     dx = np.array([[d.x, d.y] for d in clip.distractors])
     assert np.any((dx < 0) | (dx > 3), axis=1).all()  # just outside the arena
     moved = np.hypot(clip.truth[-1][0].x - clip.truth[0][0].x, clip.truth[-1][0].y - clip.truth[0][0].y)

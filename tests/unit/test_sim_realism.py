@@ -12,7 +12,7 @@ import pytest
 from swarm.errors import ConfigError
 from swarm.sim.frame_timing import FrameFaults
 from swarm.sim.led_clock import LedClock, blink_colour
-from swarm.sim.overhead import IDEAL, REALISTIC, OverheadWorld, make_clip
+from swarm.sim.overhead import IDEAL, REALISTIC, OverheadWorld, jpeg_round_trip, make_clip
 
 
 def test_led_clock_follows_the_key_and_drifts_with_its_rate() -> None:
@@ -133,3 +133,80 @@ def test_world_values_are_checked() -> None:
         OverheadWorld(exposure_frac=0.0)
     with pytest.raises(ConfigError, match=r"overhead\.led_rate_error"):
         OverheadWorld(led_rate_error=-0.1)
+
+
+def test_jpeg_compression_is_on_in_the_realistic_world_and_off_in_the_ideal() -> None:
+    real = make_clip(3, 4, seed=1, distractors=False, occluder=False, noise_sigma=0.0)
+    ideal = make_clip(3, 4, seed=1, distractors=False, occluder=False, noise_sigma=0.0,
+                      world=replace(REALISTIC, jpeg_quality=0))
+    assert real.renderer.jpeg_quality == 75 and ideal.renderer.jpeg_quality is None
+    a, b = real.frame(0).astype(int), ideal.frame(0).astype(int)
+    diff = np.abs(a - b)
+    assert 0.3 < diff.mean() < 6.0 and diff.max() > 8  # blocky, but the same picture
+    assert np.array_equal(real.frame(0), jpeg_round_trip(ideal.frame(0), 75))  # the only difference
+    with pytest.raises(ConfigError, match="jpeg_quality"):
+        OverheadWorld(jpeg_quality=101)
+
+
+def test_the_lens_distorts_what_is_drawn_and_undistorting_recovers_the_plane() -> None:
+    clip = make_clip(6, 30, seed=4)
+    cam = clip.camera
+    assert cam.has_distortion and cam.D[0] == pytest.approx(-0.2)
+    rng = np.random.default_rng(0)
+    xy = rng.uniform([-0.2, -0.2], [3.2, 3.2], (200, 2))
+    px = cam.world_to_image(xy)  # rendered through the lens
+    straight = cam.distort(cam.undistort(px))
+    assert np.allclose(straight, px, atol=1e-6)
+    assert np.allclose(cam.image_to_world(px), xy, atol=1e-6)  # undistort, then H (on undistorted pixels)
+    from swarm.camera import undistort_pixels
+
+    und = undistort_pixels(cam.camera_info(), px)
+    hom = np.c_[und, np.ones(len(und))] @ cam.H_image_to_world.T
+    assert np.allclose(hom[:, :2] / hom[:, 2:], xy, atol=1e-6)
+    # the distortion is real: the plain homography on distorted pixels is off by centimetres near the edges
+    naive = np.c_[px, np.ones(len(px))] @ cam.H_image_to_world.T
+    err = np.hypot(*(naive[:, :2] / naive[:, 2:] - xy).T)
+    assert err.max() > 0.05
+    # the LEDs in the truth are where the frame shows them
+    r = next(r for r in clip.truth[0] if r.visible and r.colour == "blue" and r.blue_share > 0.95)
+    img = clip.frame(0)
+    assert img[round(r.v), round(r.u), 0] > 200
+    ideal = make_clip(6, 30, seed=4, world=IDEAL)
+    assert not ideal.camera.has_distortion
+    assert np.allclose(ideal.camera.world_to_image(xy), ideal.camera.distort(ideal.camera.world_to_image(xy)))
+
+
+def test_realistic_clips_have_a_moving_glare_a_clocked_blinker_and_close_passes() -> None:
+    clip = make_clip(8, 300, seed=0)
+    glare = clip.scene.glares[0]
+    a, b = glare.at(0.0), glare.at(5.0)
+    moved = float(np.hypot(a.x - b.x, a.y - b.y))
+    assert 0.2 < moved <= 5.0 * 0.25 + 1e-9  # at a robot's speed
+    sizes = [glare.at(t).size for t in np.linspace(0, 12, 50)]
+    assert max(sizes) > 1.3 * min(sizes)
+    x0, y0, x1, y1 = glare.region
+    assert all(x0 <= glare.at(t).x <= x1 and y0 <= glare.at(t).y <= y1 for t in np.linspace(0, 100, 300))
+    u, v = np.rint(clip.camera.world_to_image([[b.x, b.y]])[0]).astype(int)
+    frame_5s = min(range(len(clip)), key=lambda i: abs(clip.captures[i].t - 5.0))
+    g = clip.distractors_at(frame_5s)[-1]
+    assert g.kind == "glare"
+    gu, gv = np.rint(clip.distractor_px_at(frame_5s)[-1]).astype(int)
+    assert clip.frame(frame_5s)[gv, gu].min() > 200 and abs(gu - u) < 8 and abs(gv - v) < 8  # whitish, bright
+    blinker = clip.scene.blinkers[0]
+    assert all(abs(x - round(x)) >= 0.29 for x in (blinker.clock.blue, blinker.clock.green))
+    shares = [d.blue_share for i in range(60) for d in clip.distractors_at(i) if d.kind == "blinker"]
+    assert any(s is not None and 0.05 < s < 0.95 for s in shares) and {0.0, 1.0} & set(shares)
+    # robots crossing 3-5 cm apart (LED centres), but never on top of each other
+    closest = np.inf
+    close_frames = 0
+    for rows in clip.truth:
+        xy = np.array([[r.x, r.y] for r in rows])
+        d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) + np.eye(8) * 9
+        closest = min(closest, float(d.min()))
+        close_frames += d.min() < 0.06
+    assert 0.025 < closest < 0.05 and close_frames >= 3
+    ideal = make_clip(8, 300, seed=0, world=IDEAL)
+    assert not ideal.scene.glares and not ideal.scene.blinkers
+    assert min(float((np.hypot(*(np.array([[r.x, r.y] for r in rows])[:, None]
+                                 - np.array([[r.x, r.y] for r in rows])[None]).transpose(2, 0, 1))
+                      + np.eye(8) * 9).min()) for rows in ideal.truth) > 0.06
