@@ -16,7 +16,7 @@ right line; identity recall after that (share of the visible robot-frames with a
 the right id within 6 px); wrong-id rate (lines farther than 6 px from their robot); lines at
 distractors; world position error of the right lines.
 
-    .venv/bin/python bench/observe.py [--repeats 3] [--json]
+    .venv/bin/python bench/observe.py [--repeats 3] [--json] [--world realistic|ideal]
 """
 
 from __future__ import annotations
@@ -39,13 +39,17 @@ sys.path.insert(0, str(ROOT))
 from observer.evaluate import Quality, evaluate  # noqa: E402
 from observer.observer import Observer, ObserverParams  # noqa: E402
 from swarm.cli.observe import observe_video  # noqa: E402
-from swarm.sim.overhead import Clip, default_overhead_camera, make_clip  # noqa: E402
+from swarm.sim.overhead import IDEAL, REALISTIC, Clip, default_overhead_camera, make_clip  # noqa: E402
 
 SIZES = {"640x480": (640, 480), "1280x720": (1280, 720)}
 
 
+WORLD = REALISTIC  # --world
+
+
 def clip_file(folder: Path, name: str, n: int, frames: int, size: tuple[int, int], seed: int) -> tuple[Path, Clip]:
-    clip = make_clip(n, frames, seed=seed, camera=default_overhead_camera(width=size[0], height=size[1]))
+    camera = default_overhead_camera(width=size[0], height=size[1], distortion=WORLD.distortion)
+    clip = make_clip(n, frames, seed=seed, camera=camera, world=WORLD)
     path = folder / f"{name}.mp4"
     clip.write(path, "mp4v")
     return path, clip
@@ -95,7 +99,11 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3, help="speed runs per case, best kept (default 3)")
     ap.add_argument("--frames", type=int, default=300, help="frames of each speed clip (default 300)")
     ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
+    ap.add_argument("--world", choices=["realistic", "ideal"], default="realistic",
+                    help="the simulated world (swarm.sim.realism; default realistic: LED clocks, drops, lens, JPEG...)")
     args = ap.parse_args()
+    global WORLD
+    WORLD = REALISTIC if args.world == "realistic" else IDEAL
     figures: dict[str, object] = {}
     qualities: list[tuple[str, Quality]] = []
     t_start = time.perf_counter()

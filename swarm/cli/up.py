@@ -48,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"the router's endpoint; every daemon connects there (default: {DEFAULT_ENDPOINT})")
     p.add_argument("--prefix", default="swarm", help="key prefix (default: swarm)")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated world (default: 0)")
+    p.add_argument("--profile", choices=["realistic", "ideal"], default="realistic",
+                   help="the simulated world: realistic (default: LEDs on their own clocks, dropped frames, lens "
+                        "distortion, JPEG, moving glare...) or ideal (all of that off, for debugging)")
     p.add_argument("--log-dir", type=Path, help="where each daemon's log goes (default: a new temporary folder)")
     p.add_argument("--quiet", action="store_true", help="do not echo the daemons' output to the console")
     p.add_argument("--restart", choices=["on-failure", "always", "never"], default="on-failure",
@@ -76,20 +79,25 @@ def tcp_address(endpoint: str) -> tuple[str, int]:
     return host.strip("[]"), int(port)
 
 
-def observer_files(log_dir: Path, robots: int) -> tuple[Path, Path]:
-    """The LED keys of the simulated robots and the overhead camera's H_IW, written for the sim and
-    the observer to share (what a lab would calibrate with `swarm observer calibrate`)."""
+def observer_files(log_dir: Path, robots: int, profile: str = "realistic",
+                   sim_args: list[str] | None = None) -> tuple[Path, Path, Path]:
+    """The LED keys of the simulated robots, the overhead camera's H_IW (on undistorted pixels) and
+    its camera file (camera_info YAML: K and the lens' distortion), written for the sim and the
+    observer to share (what a lab would calibrate with `swarm calibrate camera` and
+    `swarm observer calibrate`): keys.yaml, homography.yaml, overhead_camera.yaml."""
     from observer.homography import save_homography
     from observer.keys import dump_keys, generate_keys
-    from swarm.sim.config import SimConfig
-    from swarm.sim.overhead import default_overhead_camera
+    from swarm.camera import dump_camera_info
+    from swarm.sim.overhead_camera import sim_overhead_camera
+    from swarm.sim.profiles import layer_sim_config
 
-    o = SimConfig().overhead
-    keys_path, h_path = log_dir / "keys.yaml", log_dir / "homography.yaml"
+    config = layer_sim_config(flags={"profile": profile}, overrides=sim_args or [])
+    keys_path, h_path, cam_path = log_dir / "keys.yaml", log_dir / "homography.yaml", log_dir / "overhead_camera.yaml"
     keys_path.write_text(dump_keys(generate_keys(robots)))
-    camera = default_overhead_camera(SimConfig().arena, o.width, o.height, tilt_deg=o.tilt_deg)
+    camera = sim_overhead_camera(config)
     save_homography(h_path, camera.H_image_to_world)
-    return keys_path, h_path
+    cam_path.write_text(dump_camera_info(camera.camera_info(f"sim overhead ({config.profile})")))
+    return keys_path, h_path, cam_path
 
 
 def free_ports(n: int) -> list[int]:
@@ -158,14 +166,16 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     if args.no_observer:
         sim_extra = ["overhead.enabled=false"]
     else:
-        keys_path, h_path = observer_files(log_dir, args.robots)
+        # the observer's camera file (overhead_camera.yaml) is written beside them; the observer
+        # takes no camera-file flag yet (its --camera is the frame source)
+        keys_path, h_path, _camera_path = observer_files(log_dir, args.robots, args.profile, args.sim_arg)
         sim_extra = [f"overhead.keys_file={keys_path}"]
     sim_extra.append("scene.fixtures=true")
     ports = free_ports(args.robots) if args.motors == "serial" else []
     if ports:
         sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
-    out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed), *zargs,
-                                 *sim_extra, *args.sim_arg], stop_wave=1))
+    out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed),
+                                 "--profile", args.profile, *zargs, *sim_extra, *args.sim_arg], stop_wave=1))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs]))
     if not args.no_observer:
         http = [] if args.http == "off" else ["--http", args.http]

@@ -165,21 +165,26 @@ def sim_robot_ids(dep: Deployment) -> list[str]:
     return [r.id for r in dep.robots if r.camera == "sim" or r.serial == "sim"]
 
 
-def _sim_observer_files(dep: Deployment) -> tuple[str, str]:
-    """LED keys for the sim's robots and the sim overhead camera's H_IW, as file texts."""
+def _sim_observer_files(dep: Deployment) -> tuple[str, str, str]:
+    """LED keys for the sim's robots, the sim overhead camera's H_IW (on undistorted pixels) and its
+    camera file (K and the lens' distortion), as file texts."""
     import dataclasses
 
     from observer.homography import dump_homography
     from observer.keys import dump_keys, generate_keys
+    from swarm.camera import dump_camera_info
     from swarm.sim.config import SimConfig
-    from swarm.sim.overhead import default_overhead_camera
+    from swarm.sim.overhead_camera import sim_overhead_camera
+    from swarm.sim.profiles import apply_profile
 
     ids = sim_robot_ids(dep)
     keys = [dataclasses.replace(k, id=rid) for k, rid in zip(generate_keys(len(ids)), ids)]
-    cfg = apply_mapping(SimConfig(), _nested(dep.sims[0].config), "sim")
-    o = cfg.overhead
-    camera = default_overhead_camera(cfg.arena, o.width, o.height, tilt_deg=o.tilt_deg)
-    return dump_keys(keys), dump_homography(camera.H_image_to_world)
+    nested = _nested(dep.sims[0].config)
+    first = apply_mapping(SimConfig(), nested, "sim")
+    cfg = apply_mapping(apply_profile(SimConfig(), first.profile), nested, "sim")
+    camera = sim_overhead_camera(cfg)
+    return (dump_keys(keys), dump_homography(camera.H_image_to_world),
+            dump_camera_info(camera.camera_info("sim overhead")))
 
 
 def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str, str] | None = None,
@@ -219,8 +224,9 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
         else:
             extra.append(f"overhead.id={sim_observer.id}")
             if sim_observer.keys is None:
-                keys_text, h_text = _sim_observer_files(dep)
-                files += [File("observer-keys.yaml", keys_text), File("observer-homography.yaml", h_text)]
+                keys_text, h_text, camera_text = _sim_observer_files(dep)
+                files += [File("observer-keys.yaml", keys_text), File("observer-homography.yaml", h_text),
+                          File("observer-camera.yaml", camera_text)]
                 generated = {"keys": str(out / "observer-keys.yaml"),
                              "homography": str(out / "observer-homography.yaml")}
             extra.append(f"overhead.keys_file={generated.get('keys') or sim_observer.keys}")

@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import threading
 
-from swarm.config import layer_config
 from swarm.keys import Keys
 from swarm.runtime import BadInput, configure_logging
 from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
-from swarm.sim.config import SimConfig
+from swarm.sim.profiles import layer_sim_config
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -18,6 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robots", type=int, metavar="N", help="simulate robots r1..rN (default: 4)")
     p.add_argument("--seed", type=int, help="seed of start poses, ceiling texture and noise (default: 0)")
     p.add_argument("--camera-file", metavar="CAMERA.yaml", help="the robots' camera (default: reference 640x480)")
+    p.add_argument("--profile", choices=["realistic", "ideal"], default=None,
+                   help="realistic (default): LEDs on their own clocks, jitter, dropped frames, lens distortion, "
+                        "JPEG, moving glare...; ideal: all of that off, for debugging (swarm.sim.profiles)")
     p.add_argument("--log-level", default="INFO")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
                    help="config overrides, e.g. camera_hz=5 beacon.pose=[1.5,1.5,0] arena=[0,0,4,4]")
@@ -29,9 +31,10 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     from swarm.sim.daemon import SimDaemon
 
     robots = None if args.robots is None else tuple(f"r{i}" for i in range(1, args.robots + 1))
-    config = layer_config(
-        SimConfig(), file=args.config,
-        flags={"id": args.id, "robots": robots, "seed": args.seed, "camera_file": args.camera_file},
+    config = layer_sim_config(
+        file=args.config,
+        flags={"id": args.id, "robots": robots, "seed": args.seed, "camera_file": args.camera_file,
+               "profile": args.profile},
         overrides=args.overrides,
     )
     camera_info = load_camera(config.camera_file)
@@ -42,8 +45,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
                            bad_input=BadInput(log), log=log)
         try:
             daemon.start()
-            log.info("sim %s running: robots %s, arena %s, beacon at %s", config.id, ", ".join(config.robots),
-                     config.arena, config.beacon.pose)
+            log.info("sim %s running (%s world): robots %s, arena %s, beacon at %s", config.id, config.profile,
+                     ", ".join(config.robots), config.arena, config.beacon.pose)
             daemon.run(stop)
         finally:
             daemon.close()

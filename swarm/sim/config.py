@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 from swarm.errors import ConfigError
 from swarm.keys import check_id
+from swarm.sim.realism import WEBCAM_DISTORTION, check_world_values
 
 
 @dataclass(frozen=True)
@@ -20,7 +22,13 @@ class SimBeacon:
 
 @dataclass(frozen=True)
 class SimOverhead:
-    """The observer's fixed camera over the arena, as the simulator renders it."""
+    """The observer's fixed camera over the arena, as the simulator renders it.
+
+    The realism keys (from ``led_rate_error`` on) are swarm.sim.realism.OverheadWorld's; all on by
+    default, all off with ``profile=ideal`` (swarm.sim.profiles). Frames go out on
+    ``sim/overhead/{id}`` with ``t`` the capture time (the exposure's START, jitter included) and
+    ``seq`` the camera's capture index: it jumps after a dropped frame and repeats for a doubled one.
+    """
 
     enabled: bool = True
     id: str = "o1"  # the observer this camera belongs to: frames on sim/overhead/{id}
@@ -29,13 +37,27 @@ class SimOverhead:
     fps: float = 15.0  # the LED keys count frames of this camera
     tilt_deg: float = 25.0
     keys_file: str = ""  # the robots' LED keys; empty: generated for the robots (observer.keys.generate_keys)
-    distractors: bool = True  # a lamp, a reflection and a light blinking an unknown code
+    distractors: bool = True  # lamps, a reflection and a light blinking an unknown code
+    led_rate_error: float = 0.01  # each LED's rate is (1 + eps) x fps, eps ~ U(-e, e)
+    led_async: bool = True  # a continuous random phase per LED (false: whole frames)
+    exposure_frac: float = 0.5  # exposure time / frame period: a switch inside it mixes the colours
+    jitter_ms: float = 2.0  # sigma of the capture-time jitter
+    drop_rate: float = 0.01  # probability a frame is lost (not published: seq jumps)
+    dup_rate: float = 0.003  # probability a frame is delivered twice
+    jpeg_quality: int = 75  # MJPG webcam compression, 1..100 (0: off)
+    distortion: tuple[float, float, float, float, float] = WEBCAM_DISTORTION  # lens plumb_bob k1 k2 p1 p2 k3
+    glare: bool = True  # a specular reflection drifting across the floor
+    lamps: int = 2  # steady lamps in view (with distractors)
 
     def __post_init__(self) -> None:
         check_id(self.id, "observer id")
         if self.width < 16 or self.height < 16 or self.fps <= 0:
             raise ConfigError(f"overhead: width, height must be >= 16 and fps > 0, got {self.width}x{self.height}"
                               f" at {self.fps}")
+        check_world_values(self)
+        if self.jitter_ms * 1e-3 >= 0.5 / self.fps:
+            raise ConfigError(f"overhead.jitter_ms must be under half a frame ({500 / self.fps:.1f} ms), "
+                              f"got {self.jitter_ms}")
 
 
 @dataclass(frozen=True)
@@ -51,9 +73,13 @@ class SimScene:
         lighting(self.lighting)  # ConfigError naming the allowed ones
 
 
+Profile = Literal["realistic", "ideal"]
+
+
 @dataclass(frozen=True)
 class SimConfig:
     id: str = "sim"
+    profile: Profile = "realistic"  # ideal: every realism effect off (swarm.sim.profiles), for debugging
     robots: tuple[str, ...] = ("r1", "r2", "r3", "r4")
     arena: tuple[float, float, float, float] = (0.0, 0.0, 3.0, 3.0)  # x_min, y_min, x_max, y_max in G
     start_radius: float = 0.5  # robots start within this distance (m) of the beacon origin

@@ -34,6 +34,7 @@ from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
 from swarm.sim.ceilings import CeilingScene, lighting, scene_for
 from swarm.sim.config import SimConfig
+from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.render import CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
 
@@ -52,11 +53,19 @@ def initial_poses(config: SimConfig) -> dict[str, Pose2]:
 
 
 class OverheadFeed:
-    """The overhead camera's frames: each robot's LED blinks its key, frame by frame."""
+    """The overhead camera's frames, in the world of ``config.overhead``'s realism keys
+    (swarm.sim.realism): each robot's LED blinks its key on its own clock; capture k's exposure
+    starts at ``start + k / fps + jitter``; a dropped capture is never published, a doubled one is
+    published twice (same image, ``seq`` and ``t``). Pure but for its counters: the daemon gives
+    it the positions at each capture."""
 
-    def __init__(self, config: SimConfig, *, seed: int) -> None:
+    def __init__(self, config: SimConfig, *, seed: int, start: float = 0.0) -> None:
         from observer.keys import generate_keys, load_keys
-        from swarm.sim.overhead import OverheadRenderer, default_distractors, default_overhead_camera
+        from swarm.sim.distractors import DistractorScene, distractor_scene
+        from swarm.sim.frame_timing import FrameFaults
+        from swarm.sim.led_clock import LedClock
+        from swarm.sim.overhead import OverheadRenderer
+        from swarm.sim.realism import world_from
 
         o = config.overhead
         if o.keys_file:
@@ -68,21 +77,60 @@ class OverheadFeed:
         else:
             generated = generate_keys(len(config.robots)) if config.robots else []
             self.keys = {rid: (k.blue, k.green) for rid, k in zip(config.robots, generated)}
+        self.world = w = world_from(o)
+        self.fps = o.fps
         rng = np.random.default_rng([seed, 11])
-        self.phases = {rid: int(rng.integers(0, b + g)) for rid, (b, g) in self.keys.items()}
-        self.camera = default_overhead_camera(config.arena, o.width, o.height, tilt_deg=o.tilt_deg)
-        self.renderer = OverheadRenderer(self.camera, seed=seed, arena=config.arena)
-        self.distractors = default_distractors(config.arena, rng) if o.distractors else []
-        self.frame = 0
+        self.clocks = {rid: LedClock.random(b, g, rng, w.led_rate_error, whole_phase=not w.led_async)
+                       for rid, (b, g) in self.keys.items()}
+        self.camera = sim_overhead_camera(config)
+        self.renderer = OverheadRenderer(self.camera, seed=seed, arena=config.arena, jpeg_quality=w.jpeg_quality)
+        self.scene = (distractor_scene(config.arena, rng, led_async=w.led_async, led_rate_error=w.led_rate_error,
+                                       glare=w.glare, lamps=w.lamps) if o.distractors else DistractorScene())
+        self.faults = FrameFaults(o.fps, w.jitter_ms / 1e3, w.drop_rate, w.dup_rate)
+        self._captures = self.faults.captures(np.random.default_rng([seed, 23]))
+        self._next = next(self._captures)
+        self.start = start
+        self.frame = 0  # images rendered
+        self.dropped = 0
+        self.doubled = 0
 
-    def render(self, positions: dict[str, tuple[float, float]]) -> npt.NDArray[np.uint8]:
-        from swarm.sim.overhead import Led, blink_colour
+    @property
+    def due(self) -> float:
+        """When (the daemon's clock, s) the next capture's exposure starts."""
+        return self.start + self._next[0].t
 
-        leds = [Led(x, y, blink_colour(*self.keys[rid], self.phases[rid], self.frame))
-                for rid, (x, y) in positions.items() if rid in self.keys]
-        image = self.renderer.render(leds, distractors=self.distractors, frame=self.frame)
+    def render(self, positions: dict[str, tuple[float, float]], tau: float | None = None) -> npt.NDArray[np.uint8]:
+        """The frame whose exposure starts at ``tau`` (nominal frames from the start; default: the
+        next rendered frame's number) with the robots at ``positions``."""
+        from swarm.sim.overhead import Led
+
+        tau = float(self.frame) if tau is None else tau
+        span = self.world.exposure_frac
+        leds = []
+        for rid, (x, y) in positions.items():
+            if rid in self.clocks:
+                beta = self.clocks[rid].blue_share(tau, tau + span)
+                leds.append(Led(x, y, "blue" if beta >= 0.5 else "green", blue_share=beta))
+        image = self.renderer.render(leds, distractors=self.scene.at(tau / self.fps, tau, span), frame=self.frame)
         self.frame += 1
         return image
+
+    def skip(self) -> None:
+        """Lose the due capture (the renderer fell more than a frame behind)."""
+        self._next = next(self._captures)
+        self.dropped += 1
+
+    def capture(self, positions: dict[str, tuple[float, float]]) -> tuple[int, float, list[npt.NDArray[np.uint8]]]:
+        """The due capture: (seq, its exposure start on the daemon's clock, the images to publish:
+        none if dropped, the same twice if doubled); the next one becomes due."""
+        cap, dropped, doubled = self._next
+        self._next = next(self._captures)
+        if dropped:
+            self.dropped += 1
+            return cap.k, self.start + cap.t, []
+        image = self.render(positions, cap.tau)
+        self.doubled += doubled
+        return cap.k, self.start + cap.t, [image, image] if doubled else [image]
 
 
 class SimDaemon:
@@ -112,7 +160,8 @@ class SimDaemon:
             self.scene = scene_for(self.renderer)
             self.renderer.set_texture(self.scene.texture(self.lighting))
         self._lightings: Mailbox[str] = Mailbox(4)
-        self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
+        self.overhead = (OverheadFeed(config, seed=config.seed, start=time.monotonic())
+                         if config.overhead.enabled else None)
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
         self.motor_server: MotorControllerServer | None = None
         self._world_lock = threading.Lock()  # the motor controllers' thread drives and reads the world too
@@ -154,9 +203,17 @@ class SimDaemon:
     def status(self) -> Status:
         return Status(t=time.time_ns(), id=self.config.id, role="sim", uptime=time.monotonic() - self.started,
                       config={"robots": list(self.config.robots), "seed": self.config.seed,
+                              "profile": self.config.profile,
                               "camera_hz": self.config.camera_hz},
-                      counters={"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total},
+                      counters={"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total,
+                                **self._overhead_counters()},
                       mode="running", host=host_name(), pid=os.getpid())
+
+    def _overhead_counters(self) -> dict[str, int]:
+        o = self.overhead
+        if o is None:
+            return {}
+        return {"overhead_frames": o.frame, "overhead_dropped": o.dropped, "overhead_doubled": o.doubled}
 
     def _controller_callbacks(
         self, robot_id: str
@@ -253,23 +310,32 @@ class SimDaemon:
             self.frames += 1
         self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items()}
 
-    def render_overhead(self, t_ns: int) -> None:
-        """One frame of the overhead camera, LEDs blinking their keys, at the world's state now."""
+    def render_overhead(self) -> None:
+        """The due capture of the overhead camera (LEDs blinking their keys), with the robots where
+        they are at its exposure's start; published with ``t`` that instant, unless dropped."""
         if self.overhead is None:
             return
-        image = self.overhead.render(self._positions)
-        self.pub_overhead.put(encode(CameraFrame(
-            t=t_ns, seq=self.overhead.frame - 1, width=image.shape[1], height=image.shape[0], encoding="bgr8",
-            data=image.tobytes(),
-        )))
+        with self._world_lock:
+            now = time.monotonic()
+            self._advance(now)
+            positions = {rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()}
+        t_ns = time.time_ns()
+        seq, t_capture, images = self.overhead.capture(positions)
+        t_ns -= round((now - t_capture) * 1e9)  # the exposure's start (we render a little after it)
+        for image in images:
+            self.pub_overhead.put(encode(CameraFrame(
+                t=t_ns, seq=seq, width=image.shape[1], height=image.shape[0], encoding="bgr8", data=image.tobytes(),
+            )))
 
     def run(self, stop: threading.Event) -> None:
         tick_period = 1.0 / self.config.physics_hz
         frame_period = 1.0 / self.config.camera_hz
-        overhead_period = 1.0 / self.config.overhead.fps
         last = time.monotonic()
-        next_tick = next_frame = next_overhead = last
+        next_tick = next_frame = last
+        if self.overhead is not None:
+            self.overhead.start = last
         while not stop.is_set():
+            next_overhead = self.overhead.due if self.overhead is not None else math.inf
             stop.wait(max(0.0, min(next_tick, next_overhead) - time.monotonic()))
             now = time.monotonic()
             if now >= next_tick:
@@ -279,7 +345,9 @@ class SimDaemon:
                 next_tick = max(next_tick + tick_period, now - tick_period)
                 if render:
                     next_frame = max(next_frame + frame_period, now)
-            if self.overhead is not None and now >= next_overhead:
-                self.render_overhead(time.time_ns())
-                # a steady frame rate: the LED keys count this camera's frames
-                next_overhead = max(next_overhead + overhead_period, now - overhead_period)
+            if self.overhead is not None and now >= self.overhead.due:
+                # the camera's own clock: captures at start + k / fps (+ jitter); a late one is
+                # rendered late, and one more than a frame late is lost, as a busy camera loses it
+                while self.overhead.due < now - 1.0 / self.overhead.fps:
+                    self.overhead.skip()
+                self.render_overhead()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -21,6 +22,9 @@ import numpy.typing as npt
 from swarm.camera import CameraInfo, distort_pixels, undistort_pixels
 from swarm.errors import ConfigError
 from swarm.sim.realism import NO_DISTORTION
+
+if TYPE_CHECKING:
+    from swarm.sim.config import SimConfig
 
 FloatArray = npt.NDArray[np.float64]
 Arena = tuple[float, float, float, float]
@@ -155,3 +159,10 @@ def default_overhead_camera(arena: Arena = (0.0, 0.0, 3.0, 3.0), width: int = 64
     H_iw = np.linalg.inv(H_wi)
     return OverheadCamera(width=width, height=height, H_image_to_world=H_iw / H_iw[2, 2], P=P, led_height=led_height,
                           K=K, D=tuple(distortion))
+
+
+def sim_overhead_camera(config: SimConfig) -> OverheadCamera:
+    """The overhead camera ``swarm sim`` renders with ``config`` (its lens: ``overhead.distortion``).
+    Its H_image_to_world (on undistorted pixels) and ``camera_info()`` are what the observer needs."""
+    o = config.overhead
+    return default_overhead_camera(config.arena, o.width, o.height, tilt_deg=o.tilt_deg, distortion=o.distortion)

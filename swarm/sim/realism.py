@@ -76,7 +76,7 @@ def check_world_values(w: Any) -> None:
                           f"|p1|, |p2| <= 0.05, got {list(d)}")
     if not 1 <= w.lamps <= 8:
         raise ConfigError(f"overhead.lamps must be 1..8, got {w.lamps}")
-    if not 0 <= w.close_passes <= 20:
+    if not 0 <= getattr(w, "close_passes", 0) <= 20:
         raise ConfigError(f"overhead.close_passes must be 0..20, got {w.close_passes}")
 
 
@@ -98,6 +98,7 @@ REALISTIC = OverheadWorld()
 IDEAL = replace(REALISTIC, **OVERHEAD_OFF)
 
 
-def world_from(config: Any) -> OverheadWorld:
-    """The OverheadWorld of a config section holding its keys (e.g. a SimOverhead)."""
-    return OverheadWorld(**{f.name: getattr(config, f.name) for f in fields(OverheadWorld)})
+def world_from(config: Any, base: OverheadWorld = REALISTIC) -> OverheadWorld:
+    """The OverheadWorld of a config section holding (some of) its keys, e.g. a SimOverhead; the
+    keys it has not (close_passes: a clip's) from ``base``."""
+    return replace(base, **{f.name: getattr(config, f.name) for f in fields(OverheadWorld) if hasattr(config, f.name)})

@@ -210,3 +210,21 @@ def test_realistic_clips_have_a_moving_glare_a_clocked_blinker_and_close_passes(
     assert min(float((np.hypot(*(np.array([[r.x, r.y] for r in rows])[:, None]
                                  - np.array([[r.x, r.y] for r in rows])[None]).transpose(2, 0, 1))
                       + np.eye(8) * 9).min()) for rows in ideal.truth) > 0.06
+
+
+def test_a_rendered_led_undistorts_back_to_its_world_point() -> None:
+    from swarm.camera import undistort_pixels
+    from swarm.sim.overhead import Led, OverheadRenderer, default_overhead_camera
+
+    cam = default_overhead_camera(distortion=REALISTIC.distortion)
+    renderer = OverheadRenderer(cam, seed=1, noise_sigma=0.0)
+    for x, y in [(0.2, 0.2), (2.8, 0.3), (1.5, 1.5), (0.3, 2.8), (2.9, 2.9)]:
+        img = renderer.render([Led(x, y, "blue")]).astype(float)
+        excess = np.clip(img[..., 0] - renderer.render([]).astype(float)[..., 0], 0, None)
+        excess[excess < 30] = 0
+        vs, us = np.nonzero(excess)
+        centroid = np.array([[np.average(us, weights=excess[vs, us]), np.average(vs, weights=excess[vs, us])]])
+        assert np.hypot(*(centroid - cam.world_to_image([[x, y]]))[0]) < 0.3  # drawn where the lens puts it
+        und = undistort_pixels(cam.camera_info(), centroid)
+        hom = np.r_[und[0], 1.0] @ cam.H_image_to_world.T
+        assert np.hypot(hom[0] / hom[2] - x, hom[1] / hom[2] - y) < 0.005
