@@ -6,6 +6,10 @@ at the camera rate it renders each robot's upward frame at that same instant and
 ``sim/camera/{id}``, so a pose computed from a frame can be checked against truth at its ``t``.
 With ``scene.fixtures`` the ceiling has the sites' fixtures (swarm.sim.ceilings), lit by
 ``scene.lighting``; ``sim/lighting?set=C3`` switches the lighting live (answers the lighting).
+With ``overhead.enabled`` it also renders the observer's overhead camera (``OverheadFeed``) on that
+camera's own clock, in the world of the ``overhead.*`` realism keys (``profile``: realistic or
+ideal, swarm.sim.profiles): frames on ``sim/overhead/{oid}`` with ``t`` the exposure's start and
+``seq`` the capture index (it jumps over a dropped frame, repeats for a doubled one).
 """
 
 from __future__ import annotations

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -73,17 +74,21 @@ class OverheadCamera:
         return CameraInfo(width=self.width, height=self.height, name=name,
                           camera_matrix=tuple(float(v) for v in np.asarray(self.K).ravel()), distortion=self.D)
 
+    @cached_property
+    def _lens(self) -> CameraInfo:
+        return self.camera_info()
+
     def undistort(self, points: npt.ArrayLike) -> FloatArray:
         """Undistorted pixels (N, 2) of image pixels (N, 2)."""
         if not self.has_distortion:
             return np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        return undistort_pixels(self.camera_info(), points)
+        return undistort_pixels(self._lens, points)
 
     def distort(self, points: npt.ArrayLike) -> FloatArray:
         """Image pixels (N, 2) of undistorted pixels (N, 2)."""
         if not self.has_distortion:
             return np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        return distort_pixels(self.camera_info(), points)
+        return distort_pixels(self._lens, points)
 
     @property
     def H_world_to_image(self) -> FloatArray:
