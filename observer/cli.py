@@ -28,7 +28,12 @@ on ``observer/{id}/track/{robot}``; robots' odometry fused into the heading; a l
 and ``observer/{id}/status``.
 
     swarm observer run --id o1 --keys KEYS.yaml --homography H.yaml [--camera sim|0|clip.mp4]
-                       [--colours COLOURS.yaml] [--http 127.0.0.1:8080] [--connect ENDPOINT]
+                       [--camera-file CAMERA.yaml] [--colours COLOURS.yaml] [--http 127.0.0.1:8080]
+                       [--connect ENDPOINT]
+
+--camera-file gives the camera's lens (camera_info YAML, as `swarm calibrate camera` writes it);
+H_image_to_world is then on undistorted pixels, and spots, clicks on the page and the overlay go
+through the lens.
 
 With --http: a web page with the live video augmented with what each robot publishes (viz
 layers, symbols, logs), class toggles, click a robot to stop or resume it, drag from a robot to
@@ -43,9 +48,13 @@ import argparse
 import json
 import sys
 import threading
+from typing import TYPE_CHECKING
 
 from swarm.errors import ConfigError
 from swarm.session import add_zenoh_arguments
+
+if TYPE_CHECKING:
+    from swarm.camera import CameraInfo
 
 
 def _pair(text: str, what: str) -> tuple[float, float]:
@@ -62,6 +71,19 @@ def _point(text: str) -> tuple[float, float, float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"a point is u,v,x,y (pixels, metres), got {text!r}") from None
     return u, v, x, y
+
+
+CAMERA_FILE_HELP = ("the camera's lens (camera_info YAML, from `swarm calibrate camera`): H_image_to_world is then "
+                    "on undistorted pixels (default: no distortion)")
+
+
+def load_lens(path: str | None) -> CameraInfo | None:
+    """The lens of ``--camera-file``, or None."""
+    if not path:
+        return None
+    from swarm.camera import load_camera_info
+
+    return load_camera_info(path)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -85,6 +107,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     col.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML")
     col.add_argument("--out", required=True, metavar="COLOURS.yaml", help="where to write the classifier")
     col.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing")
+    col.add_argument("--camera-file", metavar="CAMERA.yaml", help=CAMERA_FILE_HELP)
     col.set_defaults(_observer_main=_calibrate_colours)
     keys = sub.add_parser("keys", help="design blink keys for N robots and print their capacity",
                           description="Design blink keys for real LEDs (intervals >= 2 frames, distinct under a "
@@ -103,6 +126,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     run.add_argument("--camera", default="sim",
                      help="sim (the simulator's overhead camera, default), a device index, a video file or URL")
     run.add_argument("--colours", "--colors", metavar="COLOURS.yaml", help="a trained colour classifier")
+    run.add_argument("--camera-file", metavar="CAMERA.yaml", help=CAMERA_FILE_HELP)
     run.add_argument("--http", metavar="HOST:PORT",
                      help="serve the augmented live view and commands on this address (e.g. 127.0.0.1:8080)")
     run.add_argument("--log-level", default="INFO")
@@ -131,8 +155,9 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     if args.camera != "sim":
         raise ConfigError(f"camera {args.camera!r}: only the simulator's overhead camera (sim) is supported live "
                           "in this build; for a video file use `swarm observe`")
+    lens = load_lens(args.camera_file)
     config = ObserverConfig(id=args.id, camera=args.camera, keys_file=args.keys, homography_file=args.homography,
-                            colours_file=args.colours or "")
+                            colours_file=args.colours or "", camera_file=args.camera_file or "")
     zopts = zenoh_options_from_args(args)
     log = configure_logging(f"observer.{args.id}", args.log_level)
     bad = BadInput(log)
@@ -140,7 +165,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
         kx = Keys(zopts.prefix)
         camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
         web = None
-        observer = Observer(keys=keys, H_image_to_world=H, colours=colours)
+        observer = Observer(keys=keys, H_image_to_world=H, colours=colours, lens=lens)
         if args.http:
             from observer.web import ObserverWeb, parse_http_address
 
@@ -148,7 +173,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
             # a calibration clicked in the page is used at once and saved to the --homography file
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
-                              on_homography=observer.set_homography)
+                              on_homography=observer.set_homography, lens=lens)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         daemon = ObserverDaemon(session=session, config=config, camera=camera, observer=observer,
@@ -220,7 +245,8 @@ def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:
     if not fps > 0:
         cap.release()  # type: ignore[attr-defined]
         raise ConfigError(f"{args.video}: the video gives no frame rate; pass --fps")
-    observer = Observer(keys=keys, H_image_to_world=H, colours=ColourClassifier(), params=ObserverParams(fps=fps))
+    observer = Observer(keys=keys, H_image_to_world=H, colours=ColourClassifier(), params=ObserverParams(fps=fps),
+                        lens=load_lens(args.camera_file))
     colours: list[tuple[float, float, float]] = []
     labels: list[bool] = []
     robots: set[str] = set()

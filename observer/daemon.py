@@ -36,6 +36,7 @@ class ObserverConfig:
     keys_file: str = ""  # the robots' LED keys (conventions.md)
     homography_file: str = ""  # H_image_to_world of this camera (conventions.md)
     colours_file: str = ""  # a trained blue/green classifier (swarm observer calibrate-colors); empty: default
+    camera_file: str = ""  # the camera's lens (camera_info YAML); empty: no distortion
 
 
 class SimOverheadCamera(ZenohCamera):
@@ -124,6 +125,6 @@ class ObserverDaemon:
         counters = {**stats, **self.counters, "bad_input": self.bad.total}
         return Status(t=time.time_ns(), id=self.config.id, role="observer", uptime=time.monotonic() - self.started,
                       config={"camera": self.config.camera, "keys_file": self.config.keys_file,
-                              "homography_file": self.config.homography_file,
+                              "camera_file": self.config.camera_file, "homography_file": self.config.homography_file,
                               "identified": sorted(self.identified)},
                       counters=counters, mode="tracking", host=host_name(), pid=os.getpid())

@@ -31,15 +31,15 @@ from observer.colours import ColourClassifier
 from observer.heading import HeadingEstimator, HeadingParams
 from observer.homography import (
     adjust_world_frame,
-    apply_homography,
     calibrate_homography,
     check_homography,
-    homography_jacobian,
     pixels_per_metre,
 )
+from observer.image_plane import ImagePlane
 from observer.keys import Key, check_keys
 from observer.spots import SpotParams, find_spots
 from observer.tracker import IdentityTracker, TrackerParams, gap_from_times
+from swarm.camera import CameraInfo
 from swarm.errors import ConfigError
 
 __all__ = ["Observer", "ObserverParams", "TrackReport", "adjust_world_frame", "calibrate_homography"]
@@ -96,11 +96,13 @@ class Observer:
     """LED tracking and identification over a stream of frames (see the module docstring)."""
 
     def __init__(self, *, keys: Sequence[Key], H_image_to_world: npt.ArrayLike,
-                 colours: ColourClassifier | None = None, params: ObserverParams = ObserverParams()) -> None:
+                 colours: ColourClassifier | None = None, params: ObserverParams = ObserverParams(),
+                 lens: CameraInfo | None = None) -> None:
         self.keys = check_keys(list(keys))
         if not self.keys:
             raise ConfigError("the observer needs at least one key")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
+        self.plane = ImagePlane(H_image_to_world=self.H, lens=lens)  # the lens: H is on undistorted pixels
         self.colours = colours or ColourClassifier()
         self.params = params
         self._tracker: IdentityTracker | None = None
@@ -130,7 +132,8 @@ class Observer:
             f = width / 640.0
             tp = replace(tp, gate_px=tp.gate_px * f, max_gate_px=tp.max_gate_px * f,
                          meas_sigma_px=tp.meas_sigma_px * f)
-        self._tracker = IdentityTracker(keys=self.keys, H_image_to_world=self.H, px_per_m=scale, params=tp)
+        self._tracker = IdentityTracker(keys=self.keys, H_image_to_world=self.H, px_per_m=scale, params=tp,
+                                        lens=self.plane.lens)
         self._size = (width, height)
 
     def set_homography(self, H_image_to_world: npt.ArrayLike) -> None:
@@ -143,6 +146,7 @@ class Observer:
         H = check_homography(H_image_to_world, "H_image_to_world")
         with self._lock:
             self.H = H
+            self.plane = self.plane.with_homography(H)
             self._headings.clear()
             if self._tracker is not None and self._size is not None:
                 width, height = self._size
@@ -188,8 +192,8 @@ class Observer:
         if len(rows) == 0:
             return []
         shown, uv = tracker.reported(rows)
-        xy = apply_homography(self.H, uv)
-        vel = np.einsum("nij,nj->ni", homography_jacobian(self.H, uv), T.x[rows, 2:4])
+        xy = self.plane.to_world(uv)
+        vel = self.plane.velocity_to_world(uv, T.x[rows, 2:4])
         expected = tracker.expected_labels(rows)
         keys = np.where(shown, T.key[rows], -1).tolist()
         out: list[TrackReport] = []

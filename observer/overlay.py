@@ -35,6 +35,8 @@ import shapely.wkt
 from shapely.geometry.base import BaseGeometry
 
 from observer.homography import apply_homography, check_homography
+from observer.image_plane import ImagePlane
+from swarm.camera import CameraInfo
 from swarm.errors import ConfigError
 from swarm.messages import Log, Symbol, Viz
 
@@ -93,8 +95,8 @@ def world_to_image(H_image_to_world: npt.ArrayLike, points: npt.ArrayLike) -> Fl
     return apply_homography(np.linalg.inv(check_homography(H_image_to_world)), points)
 
 
-def _robot_px(H_inv: FloatArray, pose: tuple[float, float, float], points: FloatArray) -> FloatArray:
-    return apply_homography(H_inv, robot_to_world(points, pose))
+def _robot_px(plane: ImagePlane, pose: tuple[float, float, float], points: FloatArray) -> FloatArray:
+    return plane.to_image(robot_to_world(points, pose))
 
 
 def image_to_world(H_image_to_world: npt.ArrayLike, points: npt.ArrayLike) -> FloatArray:
@@ -311,8 +313,9 @@ def draw_overlay(frame: U8Image, *, H_image_to_world: npt.ArrayLike, robots: Seq
                  logs: Mapping[str, Sequence[Log]] | None = None,
                  settings: OverlaySettings | None = None,
                  history: Mapping[str, Sequence[tuple[float, float]]] | None = None,
-                 axis_length: float = 0.5, stats: DrawStats | None = None) -> U8Image:
+                 axis_length: float = 0.5, stats: DrawStats | None = None, lens: CameraInfo | None = None) -> U8Image:
     """A copy of ``frame`` (BGR) with the swarm's state drawn on it (see the module docstring).
+    ``lens``: the camera's distortion, when H_image_to_world is on undistorted pixels.
 
     ``viz`` and ``symbols`` are keyed by (robot id, layer name); only robots in ``robots`` with an
     id are drawn (robot-frame geometry also needs a heading; world-frame geometry only an id).
@@ -320,8 +323,7 @@ def draw_overlay(frame: U8Image, *, H_image_to_world: npt.ArrayLike, robots: Seq
     settings = settings or OverlaySettings()
     stats = stats if stats is not None else DrawStats()
     classes = settings.snapshot()
-    H = check_homography(H_image_to_world)
-    H_inv: FloatArray = np.asarray(np.linalg.inv(H), dtype=np.float64)
+    plane = ImagePlane(H_image_to_world=check_homography(H_image_to_world), lens=lens)
     canvas = _Canvas(frame)
     tracked = {r.id: r for r in robots if r.id is not None}
 
@@ -329,7 +331,7 @@ def draw_overlay(frame: U8Image, *, H_image_to_world: npt.ArrayLike, robots: Seq
         return classes.get(name, ClassStyle())
 
     def world_px(p: FloatArray) -> FloatArray:
-        return apply_homography(H_inv, p)
+        return plane.to_image(p)
 
     # world axes
     st = style_of(AXES)
@@ -366,7 +368,7 @@ def draw_overlay(frame: U8Image, *, H_image_to_world: npt.ArrayLike, robots: Seq
             if r.theta is None:
                 stats.skipped += len(msg.items)
                 continue
-            to_image = functools.partial(_robot_px, H_inv, (float(r.x), float(r.y), float(r.theta)))
+            to_image = functools.partial(_robot_px, plane, (float(r.x), float(r.y), float(r.theta)))
         for it in msg.items:
             geom = parse_item_wkt(it.wkt)
             if geom is None:

@@ -14,7 +14,8 @@ full resolution in a window around it, all candidates at once (one gather): the
 intensity-weighted centre of its bright core (pixels above 30 % of the way from the threshold to
 the window's peak, so a neighbour's halo pulls it less), and its colour: the mean (B, G, R) of the
 pixels within 1.75 LED radii of that centre that no channel clips (a saturated core is white
-whatever the LED's colours; the halo around it mixes them as light does, linearly).
+whatever the LED's colours; the halo around it mixes them as light does, linearly) and that are
+nearer its centre than the nearest other spot's (a neighbour's halo is the neighbour's).
 
 The threshold adapts to the frame: the background level (median of a subsample) plus the larger
 of ``min_contrast`` and a multiple of the noise, so exposure needs no tuning.
@@ -131,6 +132,15 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     # the mix of colours an exposure saw (a saturated core is white whatever the mix)
     unclipped = patch.max(axis=3) < SATURATED
     disk = (d2 <= (COLOUR_RADII * r) ** 2) & unclipped
+    if len(cu) > 1:  # a neighbour's halo is its own: pixels nearer another spot's centre are left out
+        gap = np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :])
+        np.fill_diagonal(gap, np.inf)
+        nearest = gap.argmin(axis=1)
+        close = np.flatnonzero(gap[np.arange(len(cu)), nearest] <= 2 * COLOUR_RADII * r)
+        if len(close):
+            j = nearest[close]
+            d2_other = ((cols[close] - cu[j, None])[:, None, :] ** 2 + (rows[close] - cv[j, None])[:, :, None] ** 2)
+            disk[close] &= d2[close] < d2_other
     few = disk.sum(axis=(1, 2)) < 3
     if few.any():  # a spot clipped all over: its plain disk
         disk[few] = d2[few] <= r * r

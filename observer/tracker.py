@@ -25,9 +25,11 @@ Every frame:
    outlasts its key is overdue: the track stops reporting its id at once (``doubt``) and releases
    it if the run goes on a frame more.
 5. **Re-identification.** A lost robot is remembered for ``lost_memory_s`` with its key and where
-   it was. A candidate within reach (``reacquire_radius_m`` plus ``max_speed_mps`` times the time
-   lost) whose first ``blink.reacquire_runs`` runs fit that key, and no other free key as well,
-   takes the identity back.
+   it was. A candidate that appeared since or once had an identity (not a light seen all along
+   and never named), within reach
+   (``reacquire_radius_m`` plus ``max_speed_mps`` times the time lost), whose latest
+   ``blink.reacquire_runs`` runs fit that key and no other free key as well, takes the identity
+   back.
 
 No identity ever goes to a light whose runs fit no key: a steady lamp has no switches, a
 reflection no pure colours, a light blinking a foreign rhythm conflicts or slips at every run.
@@ -55,8 +57,9 @@ from observer.blink import (
     match_runs,
     switch_time,
 )
-from observer.homography import apply_homography
+from observer.image_plane import ImagePlane
 from observer.keys import Key
+from swarm.camera import CameraInfo
 from swarm.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
@@ -67,8 +70,8 @@ RING = 32  # completed runs kept per track
 # what a track knows of its light's code: the run in progress and the runs before. Through a close
 # encounter (the light's colour unused) it is the code of the light the track had before: a swap of
 # lights found afterwards swaps it with the identity
-CODE_STATE = ("side", "run_start", "run_clean", "prev_share", "prev_slot", "unseen", "r_side", "r_dur", "n_runs",
-              "fresh_run")
+CODE_STATE = ("side", "run_start", "run_clean", "prev_share", "prev_slot", "unseen", "steady", "r_side", "r_dur",
+              "n_runs", "fresh_run")
 
 
 @dataclass(frozen=True)
@@ -81,11 +84,15 @@ class TrackerParams:
     gate_px: float = 6.0  # smallest association gate (pixels)
     max_gate_px: float = 16.0  # largest association gate (pixels)
     gate_sigmas: float = 4.0  # gate in predicted-position sigmas, between the two
-    crowd_px: float = 12.0  # a spot with another within this many pixels: its colour is not used
+    crowd_px: float = 12.0  # tracks this close may swap lights: their identities need confirming
+    colour_crowd_px: float = 7.0  # a spot with another within this many pixels: its colour is not used
     swap_margin_px: float = 3.0  # two close tracks whose spots swapped cost less more than this: ambiguous
     colour_cost_px: float = 8.0  # what a spot of the wrong colour costs an identified track (pixels)
     max_missed_candidate: int = 10  # frames a candidate is kept alive without a spot
     max_missed_identified: int = 15  # frames an identified track coasts before its robot is lost
+    max_blind_frames: int = 20  # frames an identified track may go seen without a usable colour (merged lights)
+    impure_frames: int = 6  # an identified light impure in more of its last this many frames than its key explains
+    #   (one per switch, plus one) is lost
     release_strikes: int = 4  # strikes (slip 1, conflict 3, each agreeing run takes one off) that release
     risk_runs: int = 2  # runs checked strictly after a close encounter: a slip casts doubt, 2 strikes release
     reacquire_radius_m: float = 0.15  # reach around where a robot was lost, plus max speed x time
@@ -134,12 +141,14 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_),
+        "hazy": ((), np.bool_),  # its last two frames impure: withheld until a pure one
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
         # the run being seen: its colour (+1 / -1, 0 none yet), the switch that began it (slot
         # time, NaN unknown), whether every frame of it was seen but single misses
         "side": ((), np.int8), "run_start": ((), np.float64), "run_clean": ((), np.bool_),
         "prev_share": ((), np.float64), "prev_slot": ((), np.int64), "unseen": ((), np.int64),
+        "steady": ((), np.int64),  # frames of usable colour since the latest switch seen
         # completed runs, a ring: colour, duration (frames, NaN unknown), end switch time
         "r_side": ((RING,), np.int8), "r_dur": ((RING,), np.float64), "n_runs": ((), np.int64),
         "fresh_run": ((), np.int64),  # runs before this one do not count for a new identity (a release)
@@ -185,7 +194,8 @@ class IdentityTracker:
     """Multi-target tracking and blink-code identification of LED spots (see the module docstring)."""
 
     def __init__(self, *, keys: Sequence[Key], H_image_to_world: npt.ArrayLike, px_per_m: float,
-                 params: TrackerParams = TrackerParams(), scale: ShareScale | None = None) -> None:
+                 params: TrackerParams = TrackerParams(), scale: ShareScale | None = None,
+                 lens: CameraInfo | None = None) -> None:
         if not keys:
             raise ConfigError("the tracker needs at least one key")
         if not px_per_m > 0:
@@ -193,7 +203,7 @@ class IdentityTracker:
         self.keys = list(keys)
         self.params = params
         self.scale = scale or ShareScale()
-        self.H = np.asarray(H_image_to_world, dtype=np.float64)
+        self.plane = ImagePlane(H_image_to_world=np.asarray(H_image_to_world, dtype=np.float64), lens=lens)
         self.px_per_m = px_per_m
         self.key_blue = np.array([k.blue for k in keys], dtype=np.int64)
         self.key_green = np.array([k.green for k in keys], dtype=np.int64)
@@ -214,7 +224,7 @@ class IdentityTracker:
         """A new H_image_to_world and image scale (recalibration); tracks, in pixels, carry over."""
         if not px_per_m > 0:
             raise ConfigError(f"px_per_m must be positive, got {px_per_m}")
-        self.H = np.asarray(H_image_to_world, dtype=np.float64)
+        self.plane = self.plane.with_homography(H_image_to_world)
         self.px_per_m = px_per_m
         self.q = (self.params.accel_sigma_mps2 * px_per_m) ** 2
 
@@ -263,7 +273,7 @@ class IdentityTracker:
         T.share[:] = np.nan
         T.share[rows] = self._track_share(rows, logit[cols])
         # a light with another one close by shows a mixture of both: its colour says nothing this frame
-        clear = ~crowded[cols] & ~near[rows]
+        clear = ~crowded[cols] & ~ambiguous[rows]
         rows_c, cols_c = rows[clear], cols[clear]
         T.bgr[rows] = col_bgr[cols]
         T.seen_uv[rows] = z[cols]
@@ -274,6 +284,7 @@ class IdentityTracker:
         closed = self._runs(rows_c, T.share[rows_c], gap - 1)
         del cols_c
         self._verify(closed)
+        self._check_blind_and_impure()
         self._drop()
         new = np.ones(len(z), dtype=bool)
         new[cols] = False
@@ -334,12 +345,12 @@ class IdentityTracker:
         return lonely[ok].astype(np.int64), cols[d.argmin(axis=1)[ok]].astype(np.int64)
 
     def _crowded(self, z: FloatArray) -> npt.NDArray[np.bool_]:
-        """Spots with another spot within ``crowd_px``: two lights' halos overlap there."""
+        """Spots with another spot within ``colour_crowd_px``: two lights' cores overlap there."""
         if len(z) < 2:
             return np.zeros(len(z), dtype=bool)
         d = np.hypot(z[:, None, 0] - z[None, :, 0], z[:, None, 1] - z[None, :, 1])
         np.fill_diagonal(d, np.inf)
-        return np.asarray(d.min(axis=1) <= self.params.crowd_px)
+        return np.asarray(d.min(axis=1) <= self.params.colour_crowd_px)
 
     def _associate(self, z: FloatArray, beta: FloatArray) -> tuple[IntArray, IntArray]:
         p = self.params
@@ -413,6 +424,8 @@ class IdentityTracker:
         T.prev_share[rows] = beta
         T.prev_slot[rows] = self.slot
         T.unseen[rows] = 0
+        T.steady[rows] += 1
+        T.steady[c] = 0
         return c.astype(np.int64)
 
     def last_runs(self, row: int, *, span: float | None = None, limit: int = RING) -> tuple[I8Array, FloatArray]:
@@ -535,6 +548,13 @@ class IdentityTracker:
         T.doubt[ident[overdue]] = True
         for row in ident[elapsed > length + 2.0 + b.duration_tol]:
             self._release(int(row))
+        # a light seen in more frames since its latest switch than its key's longest run (and a few
+        # frames of slack) is not that robot's LED (a glare that took its track)
+        ident = np.flatnonzero(T.key >= 0)
+        keys = T.key[ident]
+        longest = np.maximum(self.key_blue[keys], self.key_green[keys]) / T.rate[ident]
+        for row in ident[T.steady[ident] > longest + p.max_missed_identified].tolist():
+            self._release(int(row))
 
     def _check_colours(self, rows: IntArray, near: npt.NDArray[np.bool_]) -> None:
         """This frame's colours against what each identified light's code is sure of.
@@ -604,6 +624,34 @@ class IdentityTracker:
             arr = T.arrays[name]
             arr[[a, b]] = arr[[b, a]]
 
+    def _check_blind_and_impure(self) -> None:
+        """Identities need colours. An identified track seen for ``max_blind_frames`` without a colour
+        it could use (merged with other lights), or whose light shows no pure colour in most of its
+        last frames (more than one per switch its key can make in them, and one more: a glare that
+        took it over, a lamp) loses its identity; two impure frames in a row withhold it until a pure
+        one (a real LED mixes at most one frame per switch, but a drop at a switch can make two)."""
+        p = self.params
+        T = self.table
+        ident = np.flatnonzero(T.key >= 0)
+        if len(ident) == 0:
+            return
+        blind = ident[(T.unseen[ident] > p.max_blind_frames) & (T.missed[ident] == 0)]
+        w = p.window
+        recent = T.share_hist[np.ix_(ident, [(self.slot - j) % w for j in range(p.impure_frames)])]
+        with np.errstate(invalid="ignore"):
+            impure = np.isfinite(recent) & (recent > p.pure_share) & (recent < 1.0 - p.pure_share)
+        with np.errstate(invalid="ignore"):
+            pure_now = np.isfinite(recent[:, 0]) & ~impure[:, 0]
+        T.hazy[ident[pure_now]] = False
+        T.hazy[ident[impure[:, 0] & impure[:, 1]]] = True
+        # at most one mixed frame per switch of the key, one more for a slip
+        keys = T.key[ident]
+        switches = np.ceil(p.impure_frames / np.minimum(self.key_blue[keys], self.key_green[keys]))
+        glare = ident[impure.sum(axis=1) > switches + 1]
+        for row in {*blind.tolist(), *glare.tolist()}:
+            if T.key[row] >= 0:
+                self._release(int(row))
+
     def _release(self, row: int) -> None:
         T = self.table
         self._remember(row)
@@ -616,7 +664,7 @@ class IdentityTracker:
     def _remember(self, row: int) -> None:
         T = self.table
         uv = (float(T.seen_uv[row, 0]), float(T.seen_uv[row, 1]))
-        xy = apply_homography(self.H, np.array([uv]))[0]
+        xy = self.plane.to_world(np.array([uv]))[0]
         k = int(T.key[row])
         self.lost[k] = LostRobot(key=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
                                  t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])))
@@ -686,6 +734,7 @@ class IdentityTracker:
         T.corr[row] = corr
         T.strikes[row] = 0
         T.doubt[row] = False
+        T.hazy[row] = False
         T.unconfirmed[row] = False
         T.identified_slot[row] = self.slot
         self.lost.pop(key, None)
@@ -698,7 +747,7 @@ class IdentityTracker:
         T = self.table
         records = list(self.lost.values())
         lost_keys = np.array([rec.key for rec in records], dtype=np.int64)
-        xy = apply_homography(self.H, T.seen_uv[cand])
+        xy = self.plane.to_world(T.seen_uv[cand])
         claims: dict[int, list[int]] = {}
         for i, row in enumerate(cand):
             # its latest runs only: the first ones back may be cut short by the edge of what hid it
@@ -708,6 +757,8 @@ class IdentityTracker:
             m = match_runs(sides, durs, self.key_blue, self.key_green, b)
             free = ~self._held()
             for j, rec in enumerate(records):
+                if T.birth[row] < rec.slot - p.max_missed_identified and T.identified_slot[row] < 0:
+                    continue  # a light seen all along while the robot was tracked elsewhere is not a robot
                 reach = p.reacquire_radius_m + p.max_speed_mps * max(0.0, (self.t or 0.0) - rec.t)
                 if math.hypot(xy[i, 0] - rec.xy[0], xy[i, 1] - rec.xy[1]) > reach:
                     continue
@@ -760,7 +811,7 @@ class IdentityTracker:
         """
         T = self.table
         uv = T.x[rows, :2].copy()
-        shown = (T.key[rows] >= 0) & ~T.doubt[rows]
+        shown = (T.key[rows] >= 0) & ~T.doubt[rows] & ~T.hazy[rows]
         waiting = np.flatnonzero(shown & T.unconfirmed[rows])
         if len(waiting):
             pool = np.flatnonzero((T.key >= 0) & T.unconfirmed & ~T.doubt)

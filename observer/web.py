@@ -58,8 +58,10 @@ from observer.homography import (
     check_homography,
     save_homography,
 )
+from observer.image_plane import ImagePlane
 from observer.observer import TrackReport
 from observer.overlay import OverlaySettings, class_names, draw_overlay, world_to_robot
+from swarm.camera import CameraInfo
 from swarm.errors import ConfigError, KeyExprError, SchemaError
 from swarm.keys import Keys, check_id
 from swarm.messages import Command, Log, Symbol, Viz
@@ -93,11 +95,12 @@ class ObserverWeb:
                  host: str = "127.0.0.1", port: int = 8080, settings: OverlaySettings | None = None,
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
                  jpeg_quality: int = 80, homography_file: str | None = None,
-                 on_homography: Callable[[FloatArray], None] | None = None) -> None:
+                 on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None) -> None:
         self.session = session
         self.keys = keys
         self.observer_id = check_id(observer_id, "observer id")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
+        self.lens = lens  # the camera's distortion: H is on undistorted pixels, the page shows the frames as seen
         self.homography_file = homography_file  # where a calibration from the page is saved
         self.on_homography = on_homography  # the tracker's setter: a calibration from the page is used at once
         self.host = host
@@ -230,7 +233,7 @@ class ObserverWeb:
         with self._lock:
             H = self.H
         out = draw_overlay(frame_bgr, H_image_to_world=H, robots=shown, viz=viz, symbols=symbols, logs=logs,
-                           settings=self.settings, history=history)
+                           settings=self.settings, history=history, lens=self.lens)
         ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         if not ok:
             self.bad.record("frame", ValueError("cv2.imencode failed"))
@@ -316,7 +319,7 @@ class ObserverWeb:
             raise LookupError(f"robot {robot} is not tracked")
         if pose.theta is None:
             raise LookupError(f"robot {robot} has no heading yet: move it a little first")
-        world = apply_homography(H, np.array([[u, v]]))
+        world = ImagePlane(H_image_to_world=H, lens=self.lens).to_world(np.array([[u, v]]))
         if not np.all(np.isfinite(world)):
             raise ConfigError(f"pixel ({u}, {v}) is on the horizon of the floor plane")
         local = world_to_robot(world, (pose.x, pose.y, pose.theta))[0]
@@ -345,6 +348,8 @@ class ObserverWeb:
         if len(points) > 1000:
             raise ConfigError(f"at most 1000 points, got {len(points)}")
         img = np.array([[_number(p, "u"), _number(p, "v")] for p in points]).reshape(-1, 2)
+        if self.lens is not None:  # clicked on the frames as seen; H is on undistorted pixels
+            img = ImagePlane(H_image_to_world=np.eye(3), lens=self.lens).undistort(img)
         wld = np.array([[_number(p, "x"), _number(p, "y")] for p in points]).reshape(-1, 2)
         H = calibrate_homography(img, wld)
         err_m, err_px = calibration_errors(H, img, wld)
@@ -364,6 +369,13 @@ class ObserverWeb:
             raise ConfigError("direction must be {u, v} (pixels) or absent")
         o = (_number(origin, "u"), _number(origin, "v"))
         d = None if direction is None else (_number(direction, "u"), _number(direction, "v"))
+        if self.lens is not None:  # clicked on the frames as seen; H is on undistorted pixels
+            undistort = ImagePlane(H_image_to_world=np.eye(3), lens=self.lens).undistort
+            uo = undistort([o])[0]
+            o = (float(uo[0]), float(uo[1]))
+            if d is not None:
+                ud = undistort([d])[0]
+                d = (float(ud[0]), float(ud[1]))
         with self._lock:
             H_old = self.H
         if not np.all(np.isfinite(apply_homography(H_old, np.array([o, d or o])))):

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     import numpy.typing as npt
 
     from observer.observer import Observer, TrackReport
+    from swarm.camera import CameraInfo
     from swarm.cli.progress import Progress
 
 
@@ -44,6 +45,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--colours", "--colors", metavar="COLOURS.yaml",
                    help="colour classifier from `swarm observer calibrate-colors` (default: blue when B > G)")
     p.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing or wrong")
+    p.add_argument("--camera-file", metavar="CAMERA.yaml",
+                   help="the camera's lens (camera_info YAML, from `swarm calibrate camera`): H_image_to_world is then "
+                        "on undistorted pixels; u, v stay the video's own pixels")
 
 
 @dataclass
@@ -87,12 +91,14 @@ class Annotator:
     """Draws each frame of ``--annotated``: the observer's overlay (id labels, headings, the world
     frame's axes, each robot's track history) plus a grey ring on every unidentified light."""
 
-    def __init__(self, H_image_to_world: npt.ArrayLike, history_length: int = 60) -> None:
+    def __init__(self, H_image_to_world: npt.ArrayLike, history_length: int = 60,
+                 lens: CameraInfo | None = None) -> None:
         from collections import deque
 
         from observer.overlay import OverlaySettings
 
         self.H = H_image_to_world
+        self.lens = lens
         self.settings = OverlaySettings(history_length=history_length)
         self._history: dict[str, deque[tuple[float, float]]] = {}
         self._deque = deque
@@ -107,7 +113,7 @@ class Annotator:
                 self._history.setdefault(r.id, self._deque(maxlen=self.settings.history_length)).append((r.u, r.v))
         shown = [r for r in reports if r.id is not None]
         out = draw_overlay(frame, H_image_to_world=self.H, robots=shown, settings=self.settings,
-                           history={rid: list(h) for rid, h in self._history.items()})
+                           history={rid: list(h) for rid, h in self._history.items()}, lens=self.lens)
         for r in reports:
             if r.id is None:
                 cv2.circle(out, (round(r.u), round(r.v)), 6, (128, 128, 128), 1, cv2.LINE_AA)
@@ -151,6 +157,7 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
     import cv2
 
+    from observer.cli import load_lens
     from observer.colours import load_colours
     from observer.homography import load_homography
     from observer.keys import load_keys
@@ -160,6 +167,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     keys = load_keys(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None
+    lens = load_lens(args.camera_file)
     if args.fps is not None and not args.fps > 0:
         raise ConfigError(f"--fps must be a positive frame rate, got {args.fps}")
     cap, video_fps, count, (width, height) = open_video(args.video)
@@ -181,10 +189,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
                 writer = cv2.VideoWriter(args.annotated, cv2.VideoWriter.fourcc(*"mp4v"), fps, (width, height))
                 if not writer.isOpened():
                     raise ConfigError(f"{args.annotated}: cannot write an mp4v video there")
-            observer = Observer(keys=keys, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps))
+            observer = Observer(keys=keys, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps),
+                                lens=lens)
             progress = Progress(count, "observe")
             summary = observe_video(cap, observer, out, fps=fps, stop=stop, progress=progress, annotated=writer,
-                                    annotate=Annotator(H) if writer is not None else None)
+                                    annotate=Annotator(H, lens=lens) if writer is not None else None)
             progress.close()
         finally:
             out.close()

@@ -166,9 +166,8 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     if args.no_observer:
         sim_extra = ["overhead.enabled=false"]
     else:
-        # the observer's camera file (overhead_camera.yaml) is written beside them; the observer
-        # takes no camera-file flag yet (its --camera is the frame source)
-        keys_path, h_path, _camera_path = observer_files(log_dir, args.robots, args.profile, args.sim_arg)
+        # the observer's camera file (overhead_camera.yaml: the lens, H being on undistorted pixels)
+        keys_path, h_path, camera_path = observer_files(log_dir, args.robots, args.profile, args.sim_arg)
         sim_extra = [f"overhead.keys_file={keys_path}"]
     sim_extra.append("scene.fixtures=true")
     ports = free_ports(args.robots) if args.motors == "serial" else []
@@ -180,7 +179,8 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     if not args.no_observer:
         http = [] if args.http == "off" else ["--http", args.http]
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
-                                             "--homography", str(h_path), *http, *zargs]))
+                                             "--homography", str(h_path), "--camera-file", str(camera_path),
+                                             *http, *zargs]))
     explorer = explorer_id(args)
     for i in range(1, args.robots + 1):
         motors = ["--motors", f"socket://127.0.0.1:{ports[i - 1]}"] if ports else []

@@ -228,7 +228,8 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
                 files += [File("observer-keys.yaml", keys_text), File("observer-homography.yaml", h_text),
                           File("observer-camera.yaml", camera_text)]
                 generated = {"keys": str(out / "observer-keys.yaml"),
-                             "homography": str(out / "observer-homography.yaml")}
+                             "homography": str(out / "observer-homography.yaml"),
+                             "camera": str(out / "observer-camera.yaml")}
             extra.append(f"overhead.keys_file={generated.get('keys') or sim_observer.keys}")
         path = zconf("sim", s.id, client_config(dep, "sim", s, passwords=passwords))
         procs.append(Process(f"sim {s.id}", "sim", s.id, ("sim", "--id", s.id, "--zenoh-config", path, *common,
@@ -246,6 +247,8 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
             raise DeploymentError(f"{dep.source}: observer {o.id}: its generated keys come with the sim's host")
         args = ["observer", "run", "--id", o.id, "--camera", o.camera, "--keys", keys, "--homography", hom]
         args += ["--colours", str(o.colours)] if o.colours else []
+        # the sim's lens comes with its generated files (H is on undistorted pixels)
+        args += ["--camera-file", generated["camera"]] if not o.homography and "camera" in generated else []
         args += ["--http", o.http] if o.http else []
         procs.append(Process(f"observer {o.id}", "observer", o.id, (*args, "--zenoh-config", path, *common)))
     for rb in (x for x in dep.robots if x.host == host):
