@@ -637,7 +637,8 @@ class IdentityTracker:
             return
         blind = ident[(T.unseen[ident] > p.max_blind_frames) & (T.missed[ident] == 0)]
         w = p.window
-        recent = T.share_hist[np.ix_(ident, [(self.slot - j) % w for j in range(p.impure_frames)])]
+        last = (self.slot - np.arange(p.impure_frames)) % w
+        recent = T.share_hist[np.ix_(ident, last)]
         with np.errstate(invalid="ignore"):
             impure = np.isfinite(recent) & (recent > p.pure_share) & (recent < 1.0 - p.pure_share)
         with np.errstate(invalid="ignore"):
