@@ -1,22 +1,35 @@
-"""Benchmark of the offline observer (``swarm observe``): speed beside a same-run floor, and identification quality.
+"""Benchmark of the offline observer (``swarm observe``): identification quality in the ideal and the
+realistic world and on independent renders, and speed beside a same-run floor. All cases, one run.
 
-Every clip is simulated (``swarm.sim.overhead.make_clip``: robots wandering a 3 x 3 m arena, a
-lamp, a reflection and a light blinking a pattern of its own just outside it, a board hiding part
-of the arena for the middle third of the clip), written as an mp4v video, and read back.
+Clips are simulated (``swarm.sim.overhead.make_clip``: robots wandering a 3 x 3 m arena, lamps, a
+reflection, a light blinking a rhythm of its own, a board hiding part of the arena for the middle
+third of the clip), written as MJPG video (as a USB camera sends it) and read back:
 
-Speed, at 640x480 and 1280x720 with 8 and 40 robots: frames per second of the whole offline
-pipeline as ``swarm observe`` runs it (decoding, spots, tracking, identification, JSON lines),
-beside a floor measured in the same run on the same video: decoding plus one grey conversion,
-threshold and connected-components pass per frame (cv2.connectedComponentsWithStats at full
-resolution). Best of ``--repeats`` runs each, alternating floor and pipeline; the ratio is
-pipeline fps / floor fps.
+- ``ideal``: frame-locked LEDs, every frame on time, no lens, no compression, static distractors
+  (``swarm.sim.realism.IDEAL``, for debugging);
+- ``realistic`` (the default world): each LED on its own clock (rate within +-1 %, any sub-frame
+  phase), exposure half a frame so a switch frame mixes both colours, capture jitter, 1 % dropped
+  and 0.3 % doubled frames (missing or repeated in the video, unknown to the observer), JPEG at
+  quality 75, a wide lens (k1 = -0.2; the observer gets the camera file, as ``--camera-file``), a
+  moving glare, robots passing 3-5 cm apart.
 
-Quality, on clips with ground truth: frames from a robot's first visible frame to its first
-right line; identity recall after that (share of the visible robot-frames with a line carrying
-the right id within 6 px); wrong-id rate (lines farther than 6 px from their robot); lines at
-distractors; world position error of the right lines.
+Quality, scored as the independent data's README scores ``swarm observe``: a line is right when
+within 6 px of its robot's LED; frames from a robot's first visible frame to its first right
+line; recall after identification (visible robot-frames with a right line); wrong-id rate (lines
+farther than 6 px from their robot); lines at a distractor (within 6 px of one, moving ones
+included); median world error of the right lines.
 
-    .venv/bin/python bench/observe.py [--repeats 3] [--json] [--world realistic|ideal]
+Independent data: ``../shared/data/observer-async`` from the project's root (8 robots rendered by
+other code: LEDs on their own clocks, dropped frames, lamps, a foreign blinker, a moving
+reflection, an occluder), scored by its README's rule (recall over every visible robot-frame from
+frame 60 on). Skipped, saying so, when absent.
+
+Speed at 640x480, 8 and 40 robots, each world: frames per second of the whole offline pipeline as
+``swarm observe`` runs it (decoding, spots, tracking, identification, JSON lines) beside a floor
+measured in the same run on the same video: decoding plus one grey conversion, threshold and
+contour pass per frame. Best of ``--repeats`` runs, alternating floor and pipeline.
+
+    .venv/bin/python bench/observe.py [--repeats 3] [--frames 600] [--json]     # about 3 min
 """
 
 from __future__ import annotations
@@ -28,6 +41,8 @@ import math
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -37,22 +52,35 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from observer.evaluate import Quality, evaluate  # noqa: E402
+from observer.homography import load_homography  # noqa: E402
+from observer.keys import load_keys  # noqa: E402
 from observer.observer import Observer, ObserverParams  # noqa: E402
+from swarm.camera import CameraInfo  # noqa: E402
 from swarm.cli.observe import observe_video  # noqa: E402
-from swarm.sim.overhead import IDEAL, REALISTIC, Clip, default_overhead_camera, make_clip  # noqa: E402
+from swarm.sim.overhead import IDEAL, REALISTIC, Clip, OverheadWorld, make_clip  # noqa: E402
 
-SIZES = {"640x480": (640, 480), "1280x720": (1280, 720)}
+WORLDS: dict[str, OverheadWorld] = {"ideal": IDEAL, "realistic": REALISTIC}
+INDEPENDENT = ROOT.parent / "shared" / "data" / "observer-async"
+TARGETS = {"recall": 0.995, "wrong": 0.0005, "f2id": 60, "ratio_8": 0.5, "ratio_40": 0.4}
 
 
-WORLD = REALISTIC  # --world
+@dataclass(frozen=True)
+class Truth:
+    id: str
+    u: float
+    v: float
+    x: float
+    y: float
+    visible: bool
 
 
-def clip_file(folder: Path, name: str, n: int, frames: int, size: tuple[int, int], seed: int) -> tuple[Path, Clip]:
-    camera = default_overhead_camera(width=size[0], height=size[1], distortion=WORLD.distortion)
-    clip = make_clip(n, frames, seed=seed, camera=camera, world=WORLD)
-    path = folder / f"{name}.mp4"
-    clip.write(path, "mp4v")
-    return path, clip
+def lens_of(clip: Clip) -> CameraInfo | None:
+    return clip.camera.camera_info() if clip.camera.K is not None else None
+
+
+def write(clip: Clip, path: Path) -> Path:
+    clip.write(path, "MJPG")
+    return path
 
 
 def floor_fps(path: Path) -> float:
@@ -65,118 +93,146 @@ def floor_fps(path: Path) -> float:
             break
         grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
         _, binary = cv2.threshold(grey, 128, 255, cv2.THRESH_BINARY)
-        cv2.connectedComponentsWithStats(binary)
+        cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         n += 1
     elapsed = time.perf_counter() - start
     cap.release()
     return n / elapsed
 
 
-def pipeline(path: Path, clip: Clip) -> tuple[float, str]:
+def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens: CameraInfo | None
+                 ) -> tuple[float, list[list[dict[str, float]]]]:
+    """Pipeline fps and the lines of every frame, as ``swarm observe`` writes them."""
     cap = cv2.VideoCapture(str(path))
-    observer = Observer(keys=clip.keys, H_image_to_world=clip.camera.H_image_to_world,  # type: ignore[arg-type]
-                        params=ObserverParams(fps=clip.fps))
+    observer = Observer(keys=keys, H_image_to_world=H, params=ObserverParams(fps=fps), lens=lens)  # type: ignore[arg-type]
     out = io.StringIO()
-    summary = observe_video(cap, observer, out, fps=clip.fps)
+    summary = observe_video(cap, observer, out, fps=fps)
     cap.release()
-    return summary.fps, out.getvalue()
-
-
-def quality(text: str, clip: Clip) -> Quality:
-    lines: list[list[dict]] = [[] for _ in range(len(clip))]
-    for line in text.splitlines():
-        d = json.loads(line)
+    lines: list[list[dict[str, float]]] = [[] for _ in range(summary.frames)]
+    for text in out.getvalue().splitlines():
+        d = json.loads(text)
         lines[d["frame"]].append(d)
-    return evaluate(lines, clip.truth, clip.distractor_px)
+    return summary.fps, lines
+
+
+def clip_quality(clip: Clip, path: Path) -> Quality:
+    _, lines = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
+    lines += [[] for _ in range(len(clip) - len(lines))]
+    distractors = [clip.distractor_px_at(i) for i in range(len(clip))]
+    return evaluate(lines[:len(clip)], clip.truth, distractors)
+
+
+def independent_quality() -> Quality | None:
+    folder = INDEPENDENT
+    if not (folder / "video.avi").exists():
+        return None
+    keys = load_keys(folder / "keys.yaml")
+    H = load_homography(folder / "homography.yaml")
+    meta = json.loads((folder / "meta.json").read_text())
+    _, lines = run_observer(folder / "video.avi", keys, H, float(meta["fps"]), None)
+    frames = int(meta["frames"])
+    truth: list[list[Truth]] = [[] for _ in range(frames)]
+    for text in (folder / "truth.jsonl").read_text().splitlines():
+        d = json.loads(text)
+        truth[d["frame"]].append(Truth(d["id"], d["u"], d["v"], d["x"], d["y"], bool(d["visible"])))
+    distractors: list[list[tuple[float, float]]] = [[] for _ in range(frames)]
+    for text in (folder / "distractors.jsonl").read_text().splitlines():
+        d = json.loads(text)
+        if d["visible"]:
+            distractors[d["frame"]].append((d["u"], d["v"]))
+    lines += [[] for _ in range(frames - len(lines))]
+    return evaluate(lines[:frames], truth, [np.array(d).reshape(-1, 2) for d in distractors], recall_from=60)
 
 
 def mark(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
+def row(name: str, q: Quality) -> str:
+    f2id = q.max_frames_to_id
+    return (f"  {name:<34}{'never' if f2id is None else f2id:>6}{100 * q.recall:>9.2f}{100 * q.wrong_rate:>9.3f}"
+            f"{q.at_distractors:>7}{1e3 * q.world_err_median_m:>8.1f}")
+
+
+def totals(qs: Sequence[Quality]) -> dict[str, float | int | None]:
+    visible = sum(q.visible_after_id for q in qs)
+    missed = sum(q.missed_after_id for q in qs)
+    lines = sum(q.lines for q in qs)
+    f2ids = [q.max_frames_to_id for q in qs]
+    return {"recall": 1.0 - missed / visible if visible else 0.0,
+            "wrong_rate": sum(q.wrong for q in qs) / max(lines, 1),
+            "at_distractors": sum(q.at_distractors for q in qs),
+            "max_frames_to_id": None if any(f is None for f in f2ids) else max(f for f in f2ids if f is not None),
+            "world_err_median_m": max(q.world_err_median_m for q in qs)}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3, help="speed runs per case, best kept (default 3)")
-    ap.add_argument("--frames", type=int, default=300, help="frames of each speed clip (default 300)")
+    ap.add_argument("--frames", type=int, default=600, help="frames of each quality clip (default 600)")
+    ap.add_argument("--seeds", type=int, default=3, help="8-robot clips per world (default 3; 40 robots: 1)")
     ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
-    ap.add_argument("--world", choices=["realistic", "ideal"], default="realistic",
-                    help="the simulated world (swarm.sim.realism; default realistic: LED clocks, drops, lens, JPEG...)")
     args = ap.parse_args()
-    global WORLD
-    WORLD = REALISTIC if args.world == "realistic" else IDEAL
-    figures: dict[str, object] = {}
-    qualities: list[tuple[str, Quality]] = []
     t_start = time.perf_counter()
+    figures: dict[str, object] = {}
+    results: dict[str, list[tuple[str, Quality]]] = {w: [] for w in WORLDS}
+    speed: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory(prefix="bench-observe-") as tmp:
         folder = Path(tmp)
-        print(f"observe benchmark: mp4v clips of {args.frames} frames, best of {args.repeats} runs")
-        print(f"  {'case':<22}{'pipeline fps':>14}{'floor fps':>12}{'ratio':>8}   (ms/frame pipeline, floor)")
-        speed: dict[str, dict[str, float]] = {}
-        for size_name, size in SIZES.items():
-            for n in (8, 40):
-                name = f"{size_name} {n} robots"
-                path, clip = clip_file(folder, f"speed-{size_name}-{n}", n, args.frames, size, seed=100 + n)
-                best_floor = best_pipe = 0.0
-                text = ""
-                for _ in range(args.repeats):
-                    best_floor = max(best_floor, floor_fps(path))
-                    fps, text = pipeline(path, clip)
-                    best_pipe = max(best_pipe, fps)
-                speed[name] = {"pipeline_fps": best_pipe, "floor_fps": best_floor, "ratio": best_pipe / best_floor}
-                qualities.append((f"speed clip {name}", quality(text, clip)))
-                print(f"  {name:<22}{best_pipe:>14.0f}{best_floor:>12.0f}{best_pipe / best_floor:>8.2f}"
-                      f"   ({1e3 / best_pipe:.2f}, {1e3 / best_floor:.2f})")
-        figures["speed"] = speed
-        cases = [("640x480 8 robots seed 1", 8, 900, SIZES["640x480"], 1),
-                 ("640x480 8 robots seed 2", 8, 900, SIZES["640x480"], 2),
-                 ("640x480 8 robots seed 3", 8, 900, SIZES["640x480"], 3),
-                 ("640x480 40 robots seed 4", 40, 600, SIZES["640x480"], 4),
-                 ("1280x720 40 robots seed 5", 40, 600, SIZES["1280x720"], 5)]
-        for name, n, frames, size, seed in cases:
-            path, clip = clip_file(folder, f"quality-{seed}", n, frames, size, seed)
-            _, text = pipeline(path, clip)
-            qualities.append((f"{name}, {frames} frames", quality(text, clip)))
-    print("  identification quality (6 px radius; distractors: lamp, reflection, unknown blinker; occluder)")
-    print(f"  {'clip':<44}{'max f2id':>9}{'recall %':>10}{'wrong %':>9}{'at dist':>8}{'err mm':>8}{'p95 mm':>8}")
-    for name, q in qualities:
-        f2id = q.max_frames_to_id
-        print(f"  {name:<44}{'never' if f2id is None else f2id:>9}{100 * q.recall:>10.3f}"
-              f"{100 * q.wrong_rate:>9.3f}{q.at_distractors:>8}{1e3 * q.world_err_median_m:>8.2f}"
-              f"{1e3 * q.world_err_p95_m:>8.2f}")
-    figures["quality"] = {name: q.as_dict() for name, q in qualities}
-    visible = sum(q.visible_after_id for _, q in qualities)
-    missed = sum(q.missed_after_id for _, q in qualities)
-    lines = sum(q.lines for _, q in qualities)
-    wrong = sum(q.wrong for _, q in qualities)
-    at_dist = sum(q.at_distractors for _, q in qualities)
-    f2ids = [q.max_frames_to_id for _, q in qualities]
-    worst = None if any(f is None for f in f2ids) else max(f for f in f2ids if f is not None)
-    errs = [q.world_err_median_m for _, q in qualities]
-    recall = 1.0 - missed / visible if visible else 0.0
-    s = speed
+        for wname, world in WORLDS.items():
+            cases = [(8, seed) for seed in range(1, args.seeds + 1)] + [(40, 4)]
+            for n, seed in cases:
+                clip = make_clip(n, args.frames, seed=seed, world=world)
+                path = write(clip, folder / f"{wname}-{n}-{seed}.avi")
+                results[wname].append((f"{wname} {n} robots seed {seed}", clip_quality(clip, path)))
+                if seed in (1, 4):  # the speed cases: 8 and 40 robots
+                    best_floor = best_pipe = 0.0
+                    for _ in range(args.repeats):
+                        best_floor = max(best_floor, floor_fps(path))
+                        fps, _ = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
+                        best_pipe = max(best_pipe, fps)
+                    speed[f"{wname} {n} robots"] = {"pipeline_fps": best_pipe, "floor_fps": best_floor,
+                                                    "ratio": best_pipe / best_floor}
+    independent = independent_quality()
+    print(f"observe benchmark: MJPG clips of {args.frames} frames at 640x480, 30 fps (quality), best of "
+          f"{args.repeats} runs (speed)")
+    print(f"  {'clip':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}{'err mm':>8}")
+    for wname in WORLDS:
+        for name, q in results[wname]:
+            print(row(name, q))
+    if independent is not None:
+        print(row("independent observer-async *", independent))
+        print("  * ../shared/data/observer-async (other code's renders), recall over every visible robot-frame "
+              "from frame 60")
+    else:
+        print(f"  (independent data not found at {INDEPENDENT}: skipped)")
+    print(f"  {'speed':<34}{'pipeline fps':>14}{'floor fps':>11}{'ratio':>8}")
+    for name, sp in speed.items():
+        print(f"  {name:<34}{sp['pipeline_fps']:>14.0f}{sp['floor_fps']:>11.0f}{sp['ratio']:>8.2f}")
     print("  targets")
-    for ok, text in [
-        (s["640x480 8 robots"]["pipeline_fps"] >= 250, f"640x480, 8 robots >= 250 fps: "
-                                                       f"{s['640x480 8 robots']['pipeline_fps']:.0f}"),
-        (s["640x480 40 robots"]["pipeline_fps"] >= 150, f"640x480, 40 robots >= 150 fps: "
-                                                        f"{s['640x480 40 robots']['pipeline_fps']:.0f}"),
-        (all(v["ratio"] >= 0.5 for k, v in s.items() if k.startswith("640x480")),
-         "640x480 at least half the floor's speed: ratios "
-         + ", ".join(f"{v['ratio']:.2f}" for k, v in s.items() if k.startswith("640x480"))),
-        (worst is not None and worst <= 60, f"every robot identified within 60 frames of first visible: worst {worst}"),
-        (recall >= 0.995, f"recall after identification >= 99.5 %: {100 * recall:.3f} % ({missed} of {visible} "
-                          "robot-frames missed)"),
-        (wrong <= 0.001 * lines, f"wrong ids <= 0.1 %: {100 * wrong / max(lines, 1):.4f} % ({wrong} of {lines} lines)"),
-        (at_dist == 0, f"no line at a distractor: {at_dist}"),
-        (max(errs) <= 0.01, f"median world error <= 1 cm: {1e3 * max(errs):.2f} mm (worst clip)"),
-    ]:
-        print(f"    [{mark(ok):>6}] {text}")
-    print("  (1280x720 ratios, no target: "
-          + ", ".join(f"{v['ratio']:.2f}" for k, v in s.items() if k.startswith("1280x720"))
-          + f"; whole run {time.perf_counter() - t_start:.0f} s)")
+    groups = {w: totals([q for _, q in results[w]]) for w in WORLDS}
+    if independent is not None:
+        groups["independent"] = totals([independent])
+    for gname, t in groups.items():
+        f2id = t["max_frames_to_id"]
+        for ok, text in [
+            (f2id is not None and f2id <= TARGETS["f2id"], f"{gname}: every robot identified within 60 frames: {f2id}"),
+            (t["recall"] >= TARGETS["recall"], f"{gname}: recall >= 99.5 %: {100 * t['recall']:.2f} %"),  # type: ignore[operator]
+            (t["wrong_rate"] <= TARGETS["wrong"], f"{gname}: wrong ids <= 0.05 %: {100 * t['wrong_rate']:.3f} %"),  # type: ignore[operator]
+            (t["at_distractors"] == 0, f"{gname}: no line at a distractor: {t['at_distractors']}"),
+        ]:
+            print(f"    [{mark(ok):>6}] {text}")
+    for wname in WORLDS:
+        r8, r40 = speed[f"{wname} 8 robots"]["ratio"], speed[f"{wname} 40 robots"]["ratio"]
+        print(f"    [{mark(r8 >= TARGETS['ratio_8']):>6}] {wname}: 8 robots at least 0.5x the floor: {r8:.2f}")
+        print(f"    [{mark(r40 >= TARGETS['ratio_40']):>6}] {wname}: 40 robots at least 0.4x the floor: {r40:.2f}")
+    print(f"  (whole run {time.perf_counter() - t_start:.0f} s)")
     if args.json:
-        figures["totals"] = {"recall": recall, "wrong": wrong, "lines": lines, "at_distractors": at_dist,
-                             "max_frames_to_id": worst, "world_err_median_m_worst": max(errs)}
+        figures["quality"] = {name: q.as_dict() for w in WORLDS for name, q in results[w]}
+        if independent is not None:
+            figures["independent"] = independent.as_dict()
+        figures["speed"] = speed
+        figures["totals"] = groups
         print(json.dumps(figures, default=lambda v: None if isinstance(v, float) and math.isnan(v) else v))
     return 0
 

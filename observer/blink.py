@@ -93,9 +93,9 @@ class ShareScale:
         b = np.asarray(logit_blue, dtype=np.float64)
         g = np.asarray(logit_green, dtype=np.float64)
         if len(b):
-            self.blue += self.rate * (float(np.median(b)) - self.blue)
+            self.blue += self.rate * (float(np.mean(b)) - self.blue)
         if len(g):
-            self.green += self.rate * (float(np.median(g)) - self.green)
+            self.green += self.rate * (float(np.mean(g)) - self.green)
         if self.blue - self.green < 0.5:  # never collapse: keep the levels apart
             mid = (self.blue + self.green) / 2
             self.blue, self.green = mid + 0.25, mid - 0.25
@@ -177,6 +177,17 @@ def match_runs(sides: npt.ArrayLike, durations: npt.ArrayLike, blue: npt.ArrayLi
     cost = SLIP_COST * n_slip + CONFLICT_COST * n_conf + RATE_COST * out_of_bounds
     return RunMatch(cost=cost.astype(np.int64), rate=rho, offset=off, agree=n_agree.astype(np.int64),
                     slips=n_slip.astype(np.int64), conflicts=n_conf.astype(np.int64))
+
+
+def run_cost(side: int, duration: float, blue: int, green: int, rate: float, offset: float,
+             params: BlinkParams) -> int:
+    """The cost of one run against one key at a known rate and offset (``match_runs`` for a single
+    run and key, without arrays: an identified track checks each run it completes)."""
+    expected = (blue if side > 0 else green) / rate
+    residual = abs(duration - expected + (offset if side > 0 else -offset))
+    if residual <= params.duration_tol:
+        return 0
+    return SLIP_COST if residual <= 1.5 + params.duration_tol else CONFLICT_COST
 
 
 def best_key(match: RunMatch, allowed: npt.NDArray[np.bool_], *, max_cost: int, margin: int = 2) -> int | None:

@@ -60,7 +60,8 @@ class ObserverDaemon:
         self.bad = bad_input
         self.log = log
         self.counters: Counter[str] = Counter()
-        self.identified: set[str] = set()
+        self.identified: dict[str, float] = {}  # robot -> seconds from the first frame to its first identification
+        self._first_frame_t: float | None = None
         self.started = time.monotonic()
         self._odom: Mailbox[tuple[str, Odom]] = Mailbox(1024)
         self._pubs: dict[str, zenoh.Publisher] = {}
@@ -104,15 +105,19 @@ class ObserverDaemon:
         if frame is None:
             return []
         self.counters["frames"] += 1
-        reports = self.observer.process(frame.image, frame.t_ns * 1e-9)
+        t = frame.t_ns * 1e-9
+        if self._first_frame_t is None:
+            self._first_frame_t = t
+        reports = self.observer.process(frame.image, t)
         if self.web is not None:
             self.web.on_frame(frame.image, reports, frame.t_ns)
         for r in reports:
             if r.id is None:
                 continue
             if r.id not in self.identified:
-                self.identified.add(r.id)
-                self.log.info("identified %s at (%.2f, %.2f) m", r.id, r.x, r.y)
+                self.identified[r.id] = t - self._first_frame_t
+                self.log.info("identified %s at (%.2f, %.2f) m, %.1f s after the first frame", r.id, r.x, r.y,
+                              self.identified[r.id])
             pub = self._pubs.get(r.id)
             if pub is None:
                 pub = self._pubs[r.id] = msgpack_publisher(self.session, self.keys.observer_track(self.config.id, r.id))
@@ -126,5 +131,6 @@ class ObserverDaemon:
         return Status(t=time.time_ns(), id=self.config.id, role="observer", uptime=time.monotonic() - self.started,
                       config={"camera": self.config.camera, "keys_file": self.config.keys_file,
                               "camera_file": self.config.camera_file, "homography_file": self.config.homography_file,
-                              "identified": sorted(self.identified)},
+                              "identified": sorted(self.identified),
+                              "identified_after_s": {r: round(s, 3) for r, s in sorted(self.identified.items())}},
                       counters=counters, mode="tracking", host=host_name(), pid=os.getpid())

@@ -6,9 +6,10 @@ its robot's true LED is within ``radius_px`` of it in that frame, *wrong* otherw
 
 - frames to identification: from a robot's first visible frame to its first right line;
 - recall after identification: of the frames from then on in which the robot is visible, the
-  share with a right line for it;
+  share with a right line for it (or, with ``recall_from``, of every visible frame from that one on);
 - wrong-id rate: wrong lines over all lines;
-- lines at distractors: lines within ``radius_px`` of a distractor light (and not right);
+- lines at distractors: lines within ``radius_px`` of a distractor light (and not right), the
+  distractors fixed or given per frame (a moving glare);
 - world error: distance between a right line's (x, y) and the truth, metres.
 """
 
@@ -74,11 +75,19 @@ class Quality:
 
 
 def evaluate(lines: Sequence[Sequence[Mapping[str, Any]]], truth: Sequence[Sequence[TruthLike]],
-             distractor_px: npt.ArrayLike = (), *, radius_px: float = 6.0) -> Quality:
-    """Quality of ``lines[f]`` (the lines of frame f) against ``truth[f]`` (see the module docstring)."""
+             distractor_px: npt.ArrayLike | Sequence[npt.ArrayLike] = (), *, radius_px: float = 6.0,
+             recall_from: int | None = None) -> Quality:
+    """Quality of ``lines[f]`` (the lines of frame f) against ``truth[f]`` (see the module docstring).
+
+    ``distractor_px``: the distractors' pixels (D, 2) for the whole clip, or one such array per
+    frame (moving ones). ``recall_from``: count recall over every visible robot-frame from this
+    frame on (the independent data's rule) instead of from each robot's identification on.
+    """
     if len(lines) != len(truth):
         raise ValueError(f"{len(lines)} frames of lines but {len(truth)} frames of truth")
-    dpx = np.asarray(distractor_px, dtype=np.float64).reshape(-1, 2)
+    per_frame = isinstance(distractor_px, list) and len(distractor_px) == len(truth) and len(truth) > 0 and \
+        np.asarray(distractor_px[0], dtype=np.float64).ndim == 2
+    fixed = None if per_frame else np.asarray(distractor_px, dtype=np.float64).reshape(-1, 2)
     ids = [r.id for r in truth[0]] if truth else []
     first_visible: dict[str, int] = {}
     first_right: dict[str, int] = {}
@@ -90,6 +99,7 @@ def evaluate(lines: Sequence[Sequence[Mapping[str, Any]]], truth: Sequence[Seque
         for r in frame_truth:
             if r.visible and r.id not in first_visible:
                 first_visible[r.id] = f
+        dpx = np.asarray(distractor_px[f], dtype=np.float64).reshape(-1, 2) if fixed is None else fixed  # type: ignore[index]
         for line in frame_lines:
             n_lines += 1
             true = by_id.get(str(line["id"]))
@@ -106,9 +116,12 @@ def evaluate(lines: Sequence[Sequence[Mapping[str, Any]]], truth: Sequence[Seque
     for rid in ids:
         if rid not in first_right:
             frames_to_id[rid] = None if rid in first_visible else 0
-            continue
-        frames_to_id[rid] = first_right[rid] - first_visible.get(rid, first_right[rid])
-        for f in range(first_right[rid], len(truth)):
+            if recall_from is None:
+                continue
+        else:
+            frames_to_id[rid] = first_right[rid] - first_visible.get(rid, first_right[rid])
+        start = recall_from if recall_from is not None else first_right[rid]
+        for f in range(start, len(truth)):
             row = next(r for r in truth[f] if r.id == rid)
             if row.visible:
                 visible_after += 1

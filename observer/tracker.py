@@ -38,7 +38,6 @@ reflection no pure colours, a light blinking a foreign rhythm conflicts or slips
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,6 +54,7 @@ from observer.blink import (
     ShareScale,
     best_key,
     match_runs,
+    run_cost,
     switch_time,
 )
 from observer.image_plane import ImagePlane
@@ -67,6 +67,7 @@ IntArray = npt.NDArray[np.int64]
 I8Array = npt.NDArray[np.int8]
 _FAR = 1e9
 RING = 32  # completed runs kept per track
+LEVEL_EVERY = 4  # frames between refreshes of the lights' colour levels
 # what a track knows of its light's code: the run in progress and the runs before. Through a close
 # encounter (the light's colour unused) it is the code of the light the track had before: a swap of
 # lights found afterwards swaps it with the identity
@@ -138,6 +139,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "uid": ((), np.int64), "x": ((4,), np.float64), "P": ((3,), np.float64),
         "share_hist": ((window,), np.float32),  # blue share per frame, NaN unseen
         "logit_hist": ((window,), np.float32),  # colour logit per frame, NaN unseen
+        "level_blue": ((), np.float64), "level_green": ((), np.float64),  # its pure colours' logits (_levels)
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_),
@@ -174,6 +176,10 @@ class TrackTable:
         if arrays is not None and name in arrays:
             return arrays[name]
         raise AttributeError(name)
+
+    def uid_index(self, uids: IntArray) -> IntArray:
+        """Rows of the tracks ``uids`` that are still live."""
+        return np.flatnonzero(np.isin(self.arrays["uid"], uids)).astype(np.int64)
 
     def keep(self, mask: npt.NDArray[np.bool_]) -> None:
         for name in self.arrays:
@@ -247,7 +253,8 @@ class IdentityTracker:
         self.counters["frames"] += 1
         self.counters["spots"] += len(z)
         kalman.predict(T.x, T.P, dt, self.q)
-        rows, cols = self._associate(z, beta)
+        expected = self._expected_share(np.arange(len(T)))  # what each code is sure of this frame (before its runs)
+        rows, cols = self._associate(z, beta, expected)
         crowded = self._crowded(z)
         near = self._near_other_track()
         ambiguous = self._ambiguous(rows, cols, z, near)
@@ -271,7 +278,9 @@ class IdentityTracker:
         T.logit_hist[:, col] = np.nan
         T.logit_hist[rows, col] = logit[cols]
         T.share[:] = np.nan
-        T.share[rows] = self._track_share(rows, logit[cols])
+        if self.slot % LEVEL_EVERY == 0:
+            self._levels()
+        T.share[rows] = np.clip((logit[cols] - T.level_green[rows]) / (T.level_blue[rows] - T.level_green[rows]), 0, 1)
         # a light with another one close by shows a mixture of both: its colour says nothing this frame
         clear = ~crowded[cols] & ~ambiguous[rows]
         rows_c, cols_c = rows[clear], cols[clear]
@@ -279,10 +288,11 @@ class IdentityTracker:
         T.seen_uv[rows] = z[cols]
         T.share_hist[:, col] = T.share
         T.share_hist[rows[~clear], col] = np.nan
-        self._learn_scale(rows_c)
-        self._check_colours(rows_c, near)
+        self._learn_scale(rows_c, expected[rows_c])
+        self._check_colours(rows_c, near, expected[rows_c])
         closed = self._runs(rows_c, T.share[rows_c], gap - 1)
         del cols_c
+        closed_uids = T.uid[closed].copy()  # rows renumber when tracks are dropped
         self._verify(closed)
         self._check_blind_and_impure()
         self._drop()
@@ -290,10 +300,13 @@ class IdentityTracker:
         new[cols] = False
         self._start(z[new], beta[new], logit[new], col_bgr[new])
         self._expire_lost()
-        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & (T.n_runs > 0))
+        # a candidate's evidence changes only when it completes a run
+        just = np.zeros(len(T), dtype=bool)
+        just[T.uid_index(closed_uids)] = True
+        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & just)
         if len(cand) and self.lost:
             self._reacquire(cand)
-        self._identify()
+        self._identify(cand)
 
     def _near_other_track(self) -> npt.NDArray[np.bool_]:
         """Tracks whose predicted position is within ``crowd_px`` of another's: their lights may have
@@ -352,7 +365,7 @@ class IdentityTracker:
         np.fill_diagonal(d, np.inf)
         return np.asarray(d.min(axis=1) <= self.params.colour_crowd_px)
 
-    def _associate(self, z: FloatArray, beta: FloatArray) -> tuple[IntArray, IntArray]:
+    def _associate(self, z: FloatArray, beta: FloatArray, expected_all: FloatArray) -> tuple[IntArray, IntArray]:
         p = self.params
         T = self.table
         empty = np.zeros(0, dtype=np.int64)
@@ -373,7 +386,7 @@ class IdentityTracker:
         ci = np.flatnonzero(allowed.any(axis=0))
         sub_allowed = allowed[np.ix_(ri, ci)]
         cost = d[np.ix_(ri, ci)]
-        expected = self._expected_share(ri)  # NaN where no colour is predicted with confidence
+        expected = expected_all[ri]  # NaN where no colour is predicted with confidence
         sure = np.isfinite(expected)
         if sure.any():
             wrong = np.abs(beta[ci][None, :] - expected[:, None]) > 0.5 + p.pure_share
@@ -478,29 +491,27 @@ class IdentityTracker:
         out[np.flatnonzero(ident)[sure]] = np.where(is_blue[sure], 1.0, 0.0)
         return out
 
-    def _track_share(self, rows: IntArray, logit: FloatArray) -> FloatArray:
-        """Blue shares of this frame's spots on ``rows``, between each light's own pure-colour levels:
-        the medians of its logits either side of the scale's midpoint (the scale's levels until a
-        light has shown both colours a few times). Lights differ: distance, angle, the lens."""
-        h = self.table.logit_hist[rows]
+    def _levels(self) -> None:
+        """Each light's own pure-colour levels (its blue shares are measured between them): the 90th
+        percentile of its logits above the scale's midpoint and the 10th below it (the scale's
+        levels until a light has shown both colours a few times). Lights differ: distance, angle,
+        the lens. Extreme percentiles, not medians: a short run's frames are often mixed, and mixed
+        frames pulled a median towards the middle (measured: a (2, 2) LED at 15 fps read its blue
+        runs 0.8 frame short). Refreshed every ``LEVEL_EVERY`` frames (levels change slowly)."""
+        T = self.table
+        h = T.logit_hist
         mid = 0.5 * (self.scale.blue + self.scale.green)
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: no level yet
-            upper = np.where(h > mid, h, np.nan)
-            lower = np.where(h <= mid, h, np.nan)
-            n_up = np.isfinite(upper).sum(axis=1)
-            n_lo = np.isfinite(lower).sum(axis=1)
-            blue = np.where(n_up >= 3, np.nanmedian(upper, axis=1), self.scale.blue)
-            green = np.where(n_lo >= 3, np.nanmedian(lower, axis=1), self.scale.green)
-        span = np.maximum(blue - green, 0.25 * (self.scale.blue - self.scale.green))
-        return np.asarray(np.clip((logit - green) / span, 0.0, 1.0))
+        with np.errstate(invalid="ignore"):
+            blue = _row_percentile(np.where(h > mid, h, np.nan), 0.9, self.scale.blue)
+            green = _row_percentile(np.where(h <= mid, h, np.nan), 0.1, self.scale.green)
+        T.level_green[:] = green
+        T.level_blue[:] = np.maximum(blue, green + 0.25 * (self.scale.blue - self.scale.green))
 
-    def _learn_scale(self, rows: IntArray) -> None:
-        """The share scale's levels from identified lights mid-run (their colour is sure)."""
+    def _learn_scale(self, rows: IntArray, expected: FloatArray) -> None:
+        """The share scale's levels from identified lights mid-run (their colour is sure: ``expected``)."""
         T = self.table
         if len(rows) == 0:
             return
-        expected = self._expected_share(rows)
         blue = rows[expected == 1.0]
         green = rows[expected == 0.0]
         if len(blue) or len(green):
@@ -513,28 +524,30 @@ class IdentityTracker:
         p = self.params
         b = p.blink
         T = self.table
+        r_side, r_dur, n_runs = T.r_side, T.r_dur, T.n_runs
         for r in closed[T.key[closed] >= 0].tolist():
             row = int(r)
             k = int(T.key[row])
-            sides, durs = self.last_runs(row, limit=b.max_runs)
-            if len(durs) == 0:
+            at = (int(n_runs[row]) - 1) % RING
+            dur = float(r_dur[row, at])
+            if not dur > 0:  # its end or start was not seen
                 continue
-            latest = match_runs(sides[-1:], durs[-1:], self.key_blue[k:k + 1], self.key_green[k:k + 1], b,
-                                rate=T.rate[row:row + 1], offset=T.offset[row:row + 1])
-            cost = int(latest.cost[0])
+            cost = run_cost(int(r_side[row, at]), dur, int(self.key_blue[k]), int(self.key_green[k]),
+                            float(T.rate[row]), float(T.offset[row]), b)
             risky = T.risk[row] > 0
             T.risk[row] = max(0, int(T.risk[row]) - 1)
             if cost == 0:
                 T.strikes[row] = max(0, int(T.strikes[row]) - 1)
                 T.doubt[row] = False
-                if len(durs) >= 2:  # follow the LED's clock and colours
+                sides, durs = self.last_runs(row, limit=b.max_runs) if n_runs[row] % 4 == 0 else (None, None)
+                if durs is not None and sides is not None and len(durs) >= 2:  # follow the LED's clock and colours
                     fit = match_runs(sides, durs, self.key_blue[k:k + 1], self.key_green[k:k + 1], b)
                     if fit.cost[0] < CONFLICT_COST:
                         T.rate[row] = fit.rate[0]
                         T.offset[row] = fit.offset[0]
             else:
                 T.strikes[row] += cost
-                self.counters["slips"] += int(latest.slips[0])
+                self.counters["slips"] += int(cost == SLIP_COST)
                 T.doubt[row] = cost >= CONFLICT_COST or risky
             if T.strikes[row] >= (2 if risky else p.release_strikes):
                 self._release(row)
@@ -556,7 +569,7 @@ class IdentityTracker:
         for row in ident[T.steady[ident] > longest + p.max_missed_identified].tolist():
             self._release(int(row))
 
-    def _check_colours(self, rows: IntArray, near: npt.NDArray[np.bool_]) -> None:
+    def _check_colours(self, rows: IntArray, near: npt.NDArray[np.bool_], expected: FloatArray) -> None:
         """This frame's colours against what each identified light's code is sure of.
 
         A pure colour the code rules out withholds the id at once (a swap shows here first). After a
@@ -569,7 +582,6 @@ class IdentityTracker:
         T = self.table
         if len(rows) == 0:
             return
-        expected = self._expected_share(rows)
         share = T.share[rows]
         with np.errstate(invalid="ignore"):
             sure = np.isfinite(expected) & np.isfinite(share)
@@ -700,7 +712,8 @@ class IdentityTracker:
         T.append(uid=np.arange(self._next_uid, self._next_uid + m), x=x, P=P, share_hist=hist, logit_hist=logit_hist,
                  birth=slot,
                  hits=np.ones(m, dtype=np.int64), key=np.full(m, -1, dtype=np.int64), rate=np.ones(m),
-                 share=beta, logit=logit, bgr=bgr, seen_uv=z, identified_slot=np.full(m, -1, dtype=np.int64),
+                 share=beta, logit=logit, bgr=bgr, seen_uv=z, level_blue=np.full(m, self.scale.blue),
+                 level_green=np.full(m, self.scale.green), identified_slot=np.full(m, -1, dtype=np.int64),
                  side=np.where(beta >= 0.5, 1, -1), run_start=np.full(m, np.nan), run_clean=np.ones(m, dtype=bool),
                  prev_share=beta, prev_slot=slot, r_dur=np.full((m, RING), np.nan))
         self._next_uid += m
@@ -776,10 +789,10 @@ class IdentityTracker:
             self._claim(rows[0], rec.key, rec.rate, rec.offset, 1.0)
             self.counters["reacquisitions"] += 1
 
-    def _identify(self) -> None:
+    def _identify(self, cand: IntArray) -> None:
         b = self.params.blink
         T = self.table
-        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & (T.n_runs >= b.min_runs))
+        cand = cand[(T.key[cand] < 0) & (T.n_runs[cand] >= b.min_runs)]
         if len(cand) == 0:
             return
         cand = cand[self._led_like(cand)]
@@ -849,6 +862,17 @@ class IdentityTracker:
         T = self.table
         return {**self.counters, "tracks": len(T), "identified": self.identified_count(),
                 "candidates": int((T.key < 0).sum()), "lost": len(self.lost)}
+
+
+def _row_percentile(values: npt.NDArray[Any], q: float, default: float, least: int = 3) -> FloatArray:
+    """Per row of ``values`` (N, W), NaN where missing: its ``q`` quantile (nearest rank), or
+    ``default`` where fewer than ``least`` values. One sort of the whole block (np.nanpercentile
+    loops over rows in Python)."""
+    v = np.sort(values, axis=1)  # NaN last
+    n = np.isfinite(v).sum(axis=1)
+    idx = np.clip(np.round(q * (n - 1)).astype(np.int64), 0, v.shape[1] - 1)
+    picked = np.take_along_axis(v, idx[:, None], axis=1)[:, 0]
+    return np.asarray(np.where(n >= least, picked, default), dtype=np.float64)
 
 
 def gap_from_times(dt: float, period: float | None) -> int:

@@ -154,8 +154,10 @@ def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Sess
 
 
 def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
-    """The observer names every robot by its LED code alone and its world position matches truth."""
-    _, _, session = swarm
+    """In the realistic world (LEDs on their own clocks, dropped frames, lens, JPEG, a glare, lamps, a
+    foreign blinker): every robot named by its LED code within 5 s of the observer's first frame, its
+    track within 2 cm of truth, and no track anywhere else (a line at a distractor would be metres off)."""
+    up, _, session = swarm
     truth = TruthTable(session)
     tracks: list[tuple[str, Track]] = []
     lock = threading.Lock()
@@ -167,20 +169,25 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
 
     sub = session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)
     try:
-        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 200, 40.0,
+        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 400, 40.0,
                    "tracks of every robot from the observer")
     finally:
         sub.undeclare()
         truth.close()
+    status = wait_until(lambda: (get_json(session, "swarm/observer/o1/status?format=json") or [None])[0], 10.0,
+                        "the observer's status")
+    after = status["config"]["identified_after_s"]
+    assert set(after) == set(ROBOTS) and max(after.values()) <= 5.0, after
     errors = []
     with lock:
         for robot, track in tracks:
             true = truth.at(robot, track.t)
             if true is not None:
                 errors.append(math.hypot(track.x - true.x, track.y - true.y))
-    assert len(errors) >= 150
-    assert sorted(errors)[len(errors) // 2] < 0.01  # median under 1 cm
-    assert max(errors) < 0.05
+    assert len(errors) >= 300
+    errors.sort()
+    assert errors[len(errors) // 2] < 0.01 and errors[int(0.95 * len(errors))] < 0.02  # median 1 cm, p95 2 cm
+    assert errors[-1] < 0.08, f"a track {errors[-1]:.2f} m from its robot"  # two robots passing: their midpoint
 
 
 def test_observer_page_serves_live_video(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
