@@ -167,11 +167,16 @@ class TrackTable:
     def __post_init__(self) -> None:
         for name, (shape, dtype) in _fields(self.window).items():
             self.arrays[name] = np.zeros((0, *shape), dtype=dtype)
+        self._publish()
+
+    def _publish(self) -> None:
+        # each array also as a plain attribute: read on every line of the tracker, so not through __getattr__
+        self.__dict__.update(self.arrays)
 
     def __len__(self) -> int:
         return len(self.arrays["uid"])
 
-    def __getattr__(self, name: str) -> npt.NDArray[Any]:
+    def __getattr__(self, name: str) -> npt.NDArray[Any]:  # (for the type checker; attributes are published)
         arrays = self.__dict__.get("arrays")
         if arrays is not None and name in arrays:
             return arrays[name]
@@ -184,6 +189,7 @@ class TrackTable:
     def keep(self, mask: npt.NDArray[np.bool_]) -> None:
         for name in self.arrays:
             self.arrays[name] = self.arrays[name][mask]
+        self._publish()
 
     def append(self, **columns: npt.ArrayLike) -> None:
         n = len(np.asarray(next(iter(columns.values()))))
@@ -194,6 +200,7 @@ class TrackTable:
             else:
                 block = np.asarray(new, dtype=arr.dtype).reshape(n, *arr.shape[1:])
             self.arrays[name] = np.concatenate([arr, block])
+        self._publish()
 
 
 class IdentityTracker:

@@ -7,7 +7,9 @@ Writes one JSON object per line to TRACKS.jsonl, for each frame and each identif
 in it: {"frame": 17, "id": "r2", "u": 312.4, "v": 201.9, "x": 1.203, "y": 0.551}. frame: 0-based
 index in the video; u, v: LED centre (pixels); x, y: its position in G (metres) through
 H_image_to_world. A robot appears from the frame in which it is identified on; an unidentified
-light never appears. Frame i is taken at i / fps seconds, fps from the video (or --fps).
+light never appears. Frame i is taken at the container's time stamp for it where the video has
+them (a gap in the stamps counts the frames the camera dropped), else at i / fps seconds, fps
+from the video (or --fps).
 At the end, one summary line on stderr: frames, fps processed (decoding included), robots
 identified. A progress bar is shown on stderr when it is a terminal. --annotated also writes
 the augmented video: the observer's overlay (each robot's id label, its heading once known, its
@@ -18,6 +20,7 @@ not identified (yet).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import threading
 import time
@@ -120,6 +123,31 @@ class Annotator:
         return out
 
 
+POS_MSEC = 0  # cv2.CAP_PROP_POS_MSEC (cv2 is imported lazily)
+
+
+class VideoClock:
+    """Capture times of a video's frames (s): the container's time stamps where it has them (a gap
+    in them is frames the camera dropped), else frame index / fps. A stamp that is missing, not
+    finite or not after the previous one falls back to the index, kept after the last good stamp."""
+
+    def __init__(self, fps: float) -> None:
+        self.fps = fps
+        self._last: float | None = None
+        self.stamped = 0  # frames timed by the container
+
+    def time(self, index: int, pos_msec: float) -> float:
+        by_index = index / self.fps
+        t = pos_msec / 1e3
+        if index > 0 and math.isfinite(t) and t > 0 and (self._last is None or t > self._last):
+            self._last = t
+            self.stamped += 1
+            return t
+        t = by_index if self._last is None else max(by_index, self._last + 1.0 / self.fps)
+        self._last = t
+        return t
+
+
 def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, stop: threading.Event | None = None,
                   progress: Progress | None = None, annotated: object | None = None,
                   annotate: Annotator | None = None) -> ObserveSummary:
@@ -130,6 +158,7 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
     """
     summary = ObserveSummary()
     read = cap.read  # type: ignore[attr-defined]
+    clock = VideoClock(fps)
     write = out.write
     start = time.perf_counter()
     frame_no = 0
@@ -137,7 +166,7 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
         ok, frame = read()
         if not ok:
             break
-        reports = observer.process(frame, frame_no / fps)
+        reports = observer.process(frame, clock.time(frame_no, cap.get(POS_MSEC)))  # type: ignore[attr-defined]
         for r in reports:
             if r.identified:
                 write(track_line(frame_no, r))
