@@ -157,7 +157,7 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
     """In the realistic world (LEDs on their own clocks, dropped frames, lens, JPEG, a glare, lamps, a
     foreign blinker): every robot named by its LED code within 5 s of the observer's first frame, its
     track within 2 cm of truth, and no track anywhere else (a line at a distractor would be metres off)."""
-    up, _, session = swarm
+    _, _, session = swarm
     truth = TruthTable(session)
     tracks: list[tuple[str, Track]] = []
     lock = threading.Lock()

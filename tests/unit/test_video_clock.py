@@ -3,6 +3,7 @@ frame index / fps where it has none or they go wrong."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -24,4 +25,4 @@ def test_no_stamps_or_bad_ones_fall_back_to_the_frame_index() -> None:
     bad = VideoClock(10.0)
     times = [bad.time(0, 0.0), bad.time(1, 100.0), bad.time(2, math.nan), bad.time(3, 50.0), bad.time(4, 400.0)]
     assert times == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])  # NaN and a stamp going back: by index, still increasing
-    assert all(b > a for a, b in zip(times, times[1:]))
+    assert all(b > a for a, b in itertools.pairwise(times))
