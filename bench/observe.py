@@ -206,6 +206,12 @@ def main() -> int:
               "from frame 60")
     else:
         print(f"  (independent data not found at {INDEPENDENT}: skipped)")
+    print(f"  {'totals':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}")
+    for wname in WORLDS:
+        for n in (8, 40):
+            t = totals([q for name, q in results[wname] if f" {n} robots" in name])
+            print(f"  {f'{wname}, {n} robots':<34}{t['max_frames_to_id']!s:>6}{100 * t['recall']:>9.2f}"  # type: ignore[operator]
+                  f"{100 * t['wrong_rate']:>9.3f}{t['at_distractors']:>7}")  # type: ignore[operator]
     print(f"  {'speed':<34}{'pipeline fps':>14}{'floor fps':>11}{'ratio':>8}")
     for name, sp in speed.items():
         print(f"  {name:<34}{sp['pipeline_fps']:>14.0f}{sp['floor_fps']:>11.0f}{sp['ratio']:>8.2f}")
