@@ -87,6 +87,7 @@ class TrackerParams:
     gate_sigmas: float = 4.0  # gate in predicted-position sigmas, between the two
     crowd_px: float = 12.0  # tracks this close may swap lights: their identities need confirming
     colour_crowd_px: float = 7.0  # a spot with another within this many pixels: its colour is not used
+    confirm_frames: int = 3  # frames of a colour only its code explains that confirm an id after an encounter
     swap_margin_px: float = 3.0  # two close tracks whose spots swapped cost less more than this: ambiguous
     colour_cost_px: float = 8.0  # what a spot of the wrong colour costs an identified track (pixels)
     max_missed_candidate: int = 10  # frames a candidate is kept alive without a spot
@@ -142,7 +143,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "level_blue": ((), np.float64), "level_green": ((), np.float64),  # its pure colours' logits (_levels)
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
-        "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_),
+        "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_), "confirming": ((), np.int64),
         "hazy": ((), np.bool_),  # its last two frames impure: withheld until a pure one
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
@@ -265,17 +266,19 @@ class IdentityTracker:
         crowded = self._crowded(z)
         near = self._near_other_track()
         ambiguous = self._ambiguous(rows, cols, z, near)
-        kalman.update(T.x, T.P, rows, z[cols], self.r)
+        merged, shared = self._merged(rows, cols, z, near)
+        # a light two robots share (their spots merged as they pass) is at neither: both go on by their
+        # own motion until the lights part, so each takes its own light again
+        one_of_two = np.isin(cols, shared)
+        kalman.update(T.x, T.P, rows[~one_of_two], z[cols[~one_of_two]], self.r)
         T.missed[:] += 1
         T.missed[rows] = 0
+        T.missed[merged] = 0  # seen, in the light it shares
+        T.risk[merged] = p.risk_runs
         T.hits[rows] += 1
         # a robot passing close by may have taken this track's light: its id waits for colours that say whose
         T.unconfirmed[ambiguous & (T.key >= 0)] = True
-        merged, shared = self._merged(rows, cols, z, near)
-        if len(merged):  # seen, in a light it shares with a robot passing close by
-            kalman.update(T.x, T.P, merged, z[shared], self.r)
-            T.missed[merged] = 0
-            T.risk[merged] = p.risk_runs
+        T.confirming[ambiguous] = 0
         T.logit[rows] = logit[cols]
         col = self.slot % p.window
         if gap > 1:
@@ -348,6 +351,8 @@ class IdentityTracker:
             here = math.dist(T.x[i, :2], z[a]) + math.dist(T.x[j, :2], z[b])
             swapped = math.dist(T.x[i, :2], z[b]) + math.dist(T.x[j, :2], z[a])
             out[i] = swapped - here < self.params.swap_margin_px
+            if T.unconfirmed[i] and here <= self.params.gate_px and swapped - here >= self.params.crowd_px:
+                T.unconfirmed[i] = False  # the lights parted each where its own track's motion said: no swap
         return out
 
     def _merged(self, rows: IntArray, cols: IntArray, z: FloatArray, near: npt.NDArray[np.bool_]
@@ -357,7 +362,9 @@ class IdentityTracker:
         lies between the two). Returns those rows and the spot each shares."""
         T = self.table
         empty = np.zeros(0, dtype=np.int64)
-        lonely = np.flatnonzero((T.missed > 0) & near & (T.key >= 0))
+        took = np.zeros(len(T), dtype=bool)
+        took[rows] = True
+        lonely = np.flatnonzero(~took & near & (T.key >= 0))
         if len(lonely) == 0 or len(rows) == 0:
             return empty, empty
         d = np.hypot(T.x[lonely, None, 0] - z[None, cols, 0], T.x[lonely, None, 1] - z[None, cols, 1])
@@ -598,6 +605,7 @@ class IdentityTracker:
             if T.key[row] < 0:
                 continue  # released by a swap already handled
             T.doubt[row] = True
+            T.confirming[row] = 0
             if T.risk[row] > 0 and not self._swap_back(row, rows):
                 T.strikes[row] += 1
                 if T.strikes[row] >= 2:
@@ -608,7 +616,9 @@ class IdentityTracker:
             others = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.key[rows] >= 0)]
             same = np.isfinite(T.share[others]) & ((T.share[others] >= 0.5) == (T.share[row] >= 0.5))
             if not same.any():
-                T.unconfirmed[row] = False
+                T.confirming[row] += 1  # one frame of a colour only its own code explains: a coin toss; a few, not
+                if T.confirming[row] >= p.confirm_frames:
+                    T.unconfirmed[row] = False
 
     def _swap_back(self, row: int, rows: IntArray) -> bool:
         """Swap the identities of ``row`` and an identified light that passed close by when that explains

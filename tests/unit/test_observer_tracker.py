@@ -5,6 +5,7 @@ off the camera's, a sub-frame phase, an exposure of half a frame), so every fram
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -232,3 +233,51 @@ def test_a_lost_robot_is_found_again_by_its_code_far_from_where_it_was_lost() ->
     first = next(f for f, ids in enumerate(seen, 60) if ids.get(1) == KEYS[1].id)
     assert first <= 60 + key_capacity(2)["frames_to_identify"]
     assert tr.counters["reacquisitions"] == 0 and tr.counters["identifications"] == 3
+
+
+def test_robots_whose_lights_merge_keep_their_ids_and_never_swap_them() -> None:
+    tr = make()
+    # two robots side by side, 4 px apart for about 40 frames: one spot for both while they pass
+    robots = [Robot(0, (100.0, 200.0), (40.0, 0.0), 0.3, 1.004), Robot(1, (300.0, 204.0), (-40.0, 0.0), 2.6, 0.993)]
+
+    def merged(f: int) -> list[tuple[float, float, float]]:
+        return []
+
+    seen = []
+    for f in range(200):
+        a, b = robots[0].at(f), robots[1].at(f)
+        if abs(a[0] - b[0]) < 6.0:  # closer than a spot: one spot at the middle, its colour the mix
+            spots = [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (robots[0].share(f) + robots[1].share(f)) / 2)]
+        else:
+            spots = [(*a, robots[0].share(f)), (*b, robots[1].share(f))]
+        tr.step(f / FPS, 1, np.array([s[:2] for s in spots]), np.array([logit(s[2]) for s in spots]),
+                np.zeros((len(spots), 3)))
+        shown, uv = tr.reported(tr.seen_rows())
+        keys = tr.table.key[tr.seen_rows()]
+        seen.append([(KEYS[int(k)].id, (float(p[0]), float(p[1]))) for k, s, p in zip(keys, shown, uv) if s])
+    for f, lines in enumerate(seen):
+        for rid, (u, v) in lines:  # every id line within 6 px of its own robot
+            r = robots[0] if rid == KEYS[0].id else robots[1]
+            assert math.hypot(u - r.at(f)[0], v - r.at(f)[1]) <= 6.0, (f, rid)
+    assert sum(len(lines) for lines in seen[60:]) >= 0.9 * 2 * 140  # and nearly every frame has both
+
+
+def test_a_glare_that_takes_a_robots_light_gets_no_id_line() -> None:
+    tr = make()
+    robots = spread(2, seed=7)
+    glare_path = [(400.0 - 2.0 * f, 330.0) for f in range(300)]  # a whitish light sweeping the floor
+
+    def glare(f: int) -> list[tuple[float, float, float]]:
+        return [(*glare_path[f], 0.5 + 0.1 * math.sin(f))]  # never a pure colour
+
+    def hidden(f: int, i: int) -> bool:  # the robot it passes over is hidden by it while it is on top
+        g = glare_path[f]
+        r = robots[i].at(f)
+        return math.hypot(r[0] - g[0], r[1] - g[1]) < 8.0
+
+    seen = run(tr, robots, range(300), hidden, extra=glare)
+    assert wrong(seen) == 0
+    T = tr.table
+    on_glare = [int(k) for k, x in zip(T.key, T.x) if k >= 0 and math.hypot(x[0] - glare_path[299][0],
+                                                                             x[1] - glare_path[299][1]) < 6]
+    assert on_glare == []
