@@ -33,6 +33,8 @@ outright.
 from __future__ import annotations
 
 import math
+import statistics
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -188,6 +190,24 @@ def run_cost(side: int, duration: float, blue: int, green: int, rate: float, off
     if residual <= params.duration_tol:
         return 0
     return SLIP_COST if residual <= 1.5 + params.duration_tol else CONFLICT_COST
+
+
+def fit_key(sides: Sequence[int], durations: Sequence[float], blue: int, green: int,
+            params: BlinkParams) -> tuple[float, float] | None:
+    """The rate and colour offset of one key fitted to a few runs (an identified track following its
+    LED's clock), as ``match_runs`` measures them; None when fewer than two runs agree. Plain
+    Python: a handful of runs, every few frames."""
+    expected = [blue if sd > 0 else green for sd in sides]
+    near = [(e, d) for e, d in zip(expected, durations)
+            if abs(d - e) <= params.duration_tol + params.max_rate_error * e]
+    if len(near) < 2:
+        return None
+    rate = sum(e for e, _ in near) / sum(d for _, d in near)
+    rate = min(max(rate, 1.0 - params.max_rate_error), 1.0 + params.max_rate_error)
+    r_blue = [d - e / rate for sd, e, d in zip(sides, expected, durations) if sd > 0]
+    r_green = [d - e / rate for sd, e, d in zip(sides, expected, durations) if sd <= 0]
+    offset = 0.5 * ((statistics.median(r_green) if r_green else 0.0) - (statistics.median(r_blue) if r_blue else 0.0))
+    return rate, min(max(offset, -params.max_offset), params.max_offset)
 
 
 def best_key(match: RunMatch, allowed: npt.NDArray[np.bool_], *, max_cost: int, margin: int = 2) -> int | None:

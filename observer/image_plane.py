@@ -55,12 +55,16 @@ class ImagePlane:
         H_inv: FloatArray = object.__getattribute__(self, "_H_inv")
         return self.distort(apply_homography(H_inv, xy))
 
-    def velocity_to_world(self, uv: npt.ArrayLike, duv: npt.ArrayLike, dt: float = 0.05) -> FloatArray:
-        """World velocities (N, 2) of image velocities ``duv`` (N, 2, pixels per second) at ``uv``:
-        through the mapping's local derivative (a step of ``dt`` seconds)."""
+    def to_world_with_velocity(self, uv: npt.ArrayLike, duv: npt.ArrayLike, dt: float = 0.05
+                               ) -> tuple[FloatArray, FloatArray]:
+        """World points (N, 2) of pixels ``uv`` and world velocities (N, 2, m/s) of their image
+        velocities ``duv`` (pixels per second): through the mapping's local derivative (a step of
+        ``dt`` seconds), all in one pass through the lens."""
         p = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
         v = np.asarray(duv, dtype=np.float64).reshape(-1, 2)
-        return (self.to_world(p + v * dt) - self.to_world(p)) / dt
+        both = self.to_world(np.vstack([p, p + v * dt]))
+        n = len(p)
+        return both[:n], (both[n:] - both[:n]) / dt
 
     def with_homography(self, H_image_to_world: npt.ArrayLike) -> ImagePlane:
         """The same lens with a new H (a recalibration)."""

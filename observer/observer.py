@@ -192,8 +192,7 @@ class Observer:
         if len(rows) == 0:
             return []
         shown, uv = tracker.reported(rows)
-        xy = self.plane.to_world(uv)
-        vel = self.plane.velocity_to_world(uv, T.x[rows, 2:4])
+        xy, vel = self.plane.to_world_with_velocity(uv, T.x[rows, 2:4])
         expected = tracker.expected_labels(rows)
         keys = np.where(shown, T.key[rows], -1).tolist()
         out: list[TrackReport] = []

@@ -53,6 +53,7 @@ from observer.blink import (
     BlinkParams,
     ShareScale,
     best_key,
+    fit_key,
     match_runs,
     run_cost,
     switch_time,
@@ -183,10 +184,6 @@ class TrackTable:
             return arrays[name]
         raise AttributeError(name)
 
-    def uid_index(self, uids: IntArray) -> IntArray:
-        """Rows of the tracks ``uids`` that are still live."""
-        return np.flatnonzero(np.isin(self.arrays["uid"], uids)).astype(np.int64)
-
     def keep(self, mask: npt.NDArray[np.bool_]) -> None:
         for name in self.arrays:
             self.arrays[name] = self.arrays[name][mask]
@@ -302,17 +299,18 @@ class IdentityTracker:
         self._check_colours(rows_c, near, expected[rows_c])
         closed = self._runs(rows_c, T.share[rows_c], gap - 1)
         del cols_c
-        closed_uids = T.uid[closed].copy()  # rows renumber when tracks are dropped
         self._verify(closed)
         self._check_blind_and_impure()
-        self._drop()
+        just = np.zeros(len(T), dtype=bool)  # a candidate's evidence changes only when it completes a run
+        just[closed] = True
+        kept = self._drop()
+        if kept is not None:  # rows renumbered
+            just = just[kept]
         new = np.ones(len(z), dtype=bool)
         new[cols] = False
         self._start(z[new], beta[new], logit[new], col_bgr[new])
         self._expire_lost()
-        # a candidate's evidence changes only when it completes a run
-        just = np.zeros(len(T), dtype=bool)
-        just[T.uid_index(closed_uids)] = True
+        just = np.concatenate([just, np.zeros(len(T) - len(just), dtype=bool)])  # new tracks closed nothing
         cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & just)
         if len(cand) and self.lost:
             self._reacquire(cand)
@@ -553,12 +551,11 @@ class IdentityTracker:
             if cost == 0:
                 T.strikes[row] = max(0, int(T.strikes[row]) - 1)
                 T.doubt[row] = False
-                sides, durs = self.last_runs(row, limit=b.max_runs) if n_runs[row] % 4 == 0 else (None, None)
-                if durs is not None and sides is not None and len(durs) >= 2:  # follow the LED's clock and colours
-                    fit = match_runs(sides, durs, self.key_blue[k:k + 1], self.key_green[k:k + 1], b)
-                    if fit.cost[0] < CONFLICT_COST:
-                        T.rate[row] = fit.rate[0]
-                        T.offset[row] = fit.offset[0]
+                if n_runs[row] % 4 == 0:  # follow the LED's clock and colours
+                    sides, durs = self.last_runs(row, limit=b.max_runs)
+                    fit = fit_key(sides.tolist(), durs.tolist(), int(self.key_blue[k]), int(self.key_green[k]), b)
+                    if fit is not None:
+                        T.rate[row], T.offset[row] = fit
             else:
                 T.strikes[row] += cost
                 self.counters["slips"] += int(cost == SLIP_COST)
@@ -699,7 +696,8 @@ class IdentityTracker:
         self.lost[k] = LostRobot(key=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
                                  t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])))
 
-    def _drop(self) -> None:
+    def _drop(self) -> npt.NDArray[np.bool_] | None:
+        """Drop candidates and identified tracks missed too long; the mask of the rows kept, None if all."""
         p = self.params
         T = self.table
         cand_gone = (T.key < 0) & (T.missed > p.max_missed_candidate)
@@ -709,8 +707,10 @@ class IdentityTracker:
             self.counters["robots_lost"] += 1
         self.counters["candidates_dropped"] += int(cand_gone.sum())
         gone = cand_gone | ident_gone
-        if gone.any():
-            T.keep(~gone)
+        if not gone.any():
+            return None
+        T.keep(~gone)
+        return ~gone
 
     def _start(self, z: FloatArray, beta: FloatArray, logit: FloatArray, bgr: FloatArray) -> None:
         p = self.params
