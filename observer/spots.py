@@ -130,7 +130,8 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     d2 = (cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2
     # the colour from the pixels no channel of which is clipped: light adds, so their mean is linear in
     # the mix of colours an exposure saw (a saturated core is white whatever the mix)
-    unclipped = patch.max(axis=3) < SATURATED
+    # (the max of three slices: numpy's reduce over a last axis of 3 costs several times more)
+    unclipped = np.maximum(np.maximum(patch[..., 0], patch[..., 1]), patch[..., 2]) < SATURATED
     disk = (d2 <= (COLOUR_RADII * r) ** 2) & unclipped
     if len(cu) > 1:  # a neighbour's halo is its own: pixels nearer another spot's centre are left out
         gap = np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :])
