@@ -145,6 +145,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_), "confirming": ((), np.int64),
+        "coasted": ((), np.bool_),  # unconfirmed, and never moved since by a spot that may be another's
         "hazy": ((), np.bool_),  # its last two frames impure: withheld until a pure one
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
@@ -274,8 +275,13 @@ class IdentityTracker:
         T.risk[merged] = p.risk_runs
         T.hits[rows] += 1
         # a robot passing close by may have taken this track's light: its id waits for colours that say whose
+        newly = ambiguous & (T.key >= 0) & ~T.unconfirmed
         T.unconfirmed[ambiguous & (T.key >= 0)] = True
         T.confirming[ambiguous] = 0
+        T.coasted[newly] = True  # so far it went on by its own motion...
+        moved = np.zeros(len(T), dtype=bool)
+        moved[rows[~one_of_two]] = True
+        T.coasted[ambiguous & moved] = False  # ...until a spot that may be the other robot's moved it
         T.logit[rows] = logit[cols]
         col = self.slot % p.window
         if gap > 1:
@@ -349,8 +355,11 @@ class IdentityTracker:
             here = math.dist(T.x[i, :2], z[a]) + math.dist(T.x[j, :2], z[b])
             swapped = math.dist(T.x[i, :2], z[b]) + math.dist(T.x[j, :2], z[a])
             out[i] = swapped - here < self.params.swap_margin_px
-            if T.unconfirmed[i] and here <= self.params.gate_px and swapped - here >= self.params.crowd_px:
-                T.unconfirmed[i] = False  # the lights parted each where its own track's motion said: no swap
+            if (T.unconfirmed[i] and T.coasted[i] and T.coasted[j] and here <= self.params.gate_px
+                    and swapped - here >= self.params.crowd_px):
+                # both went on by their own motion through a merge, and the lights parted each where its
+                # own track's motion said: no swap (a pair that kept two spots may have swapped them)
+                T.unconfirmed[i] = False
         return out
 
     def _merged(self, rows: IntArray, cols: IntArray, z: FloatArray, near: npt.NDArray[np.bool_]
