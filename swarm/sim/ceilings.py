@@ -10,10 +10,16 @@ with fixtures painted in) times an illumination field, plus the lamps' own light
   differs) and ``DECOYS`` are unknown places with the look-alikes' common fixtures;
 - lighting (``LIGHTINGS``), the paper's five configurations: C1 every lamp on, curtains closed;
   C2 every lamp on plus daylight; C3 only the eastern lamps (x > 1.5 m); C4 only the western
-  ones; C5 every lamp off, daylight only. Daylight comes through windows along the y = -0.3 m
-  wall and falls off away from it; each lamp lights the ceiling around it.
+  ones; C5 every lamp off, daylight only; and beyond the paper: C6 every lamp dimmed to 35 %,
+  C7 a bright morning (lamps off, strong daylight), C8 dusk (lamps off, little daylight).
+  Daylight comes through windows along the y = -0.3 m wall and falls off away from it; each
+  lamp lights the ceiling around it;
+- effects on a lighting at one instant (``LightState``): every lamp's output (aged or dimmed
+  tubes), one failing tube (dark, or flickering from frame to frame) and the daylight's level
+  through the day (``light_at``: the simulator's ``scene.*`` keys). The camera's auto-exposure
+  is the renderer's (``swarm.sim.render.AutoExposure``).
 
-``CeilingScene.texture(lighting)`` gives the renderer's texture under one configuration.
+``CeilingScene.texture(state)`` gives the renderer's texture under one lighting state.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import numpy.typing as npt
 
 from swarm.errors import ConfigError
 from swarm.geometry import Pose2
-from swarm.sim.render import CeilingRenderer
+from swarm.sim.render import AutoExposure, CeilingRenderer
 
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]
@@ -55,6 +61,7 @@ class Lighting:
     east: bool  # lamps with x > 1.5 m on
     west: bool  # lamps with x <= 1.5 m on
     daylight: float  # brightness of the daylight through the windows, relative to the lamps' at C1
+    lamp_level: float = 1.0  # output of the lamps that are on, relative to C1's
 
 
 LIGHTINGS: tuple[Lighting, ...] = (
@@ -63,7 +70,52 @@ LIGHTINGS: tuple[Lighting, ...] = (
     Lighting("C3", "eastern lamps only, curtains closed", True, False, 0.0),
     Lighting("C4", "western lamps only, curtains closed", False, True, 0.0),
     Lighting("C5", "all lamps off, daylight only", False, False, 0.9),
+    Lighting("C6", "all lamps dimmed to 35 %, curtains closed", True, True, 0.0, lamp_level=0.35),
+    Lighting("C7", "all lamps off, bright morning sun", False, False, 2.2),
+    Lighting("C8", "all lamps off, dusk", False, False, 0.25),
 )
+PAPER_LIGHTINGS = tuple(x.name for x in LIGHTINGS[:5])
+
+
+@dataclass(frozen=True)
+class LightState:
+    """What lights the ceiling at one instant: a lighting configuration and the effects on it.
+
+    ``failing`` is the index of one lamp in ``CeilingScene.lamps`` (-1: none) whose output is
+    ``failing_level`` of the others' (0: dark; a flickering tube changes it from frame to frame).
+    """
+
+    lighting: str = "C1"
+    lamp_level: float = 1.0  # every lamp's output, relative to new tubes (dimmed or aged below 1)
+    daylight: float = 1.0  # factor on the lighting's daylight: the time of day
+    failing: int = -1
+    failing_level: float = 1.0
+
+    def __post_init__(self) -> None:
+        lighting(self.lighting)
+        if not (0.0 <= self.lamp_level <= 2.0 and 0.0 <= self.daylight <= 5.0 and 0.0 <= self.failing_level <= 1.0):
+            raise ConfigError(f"light state: lamp_level in [0, 2], daylight in [0, 5], failing_level in [0, 1], "
+                              f"got {self.lamp_level}, {self.daylight}, {self.failing_level}")
+
+    def key(self) -> tuple[str, float, float, int, float]:
+        """The state rounded as far as the eye (and the cache) tells states apart."""
+        day = round(self.daylight * 50) / 50 if lighting(self.lighting).daylight > 0 else 0.0
+        failing = self.failing if self.failing >= 0 and self.failing_level < 0.995 else -1
+        level = round(self.failing_level, 1) if failing >= 0 else 1.0
+        return (self.lighting, round(self.lamp_level, 2), day, failing, level)
+
+
+def light_at(name: str, t_s: float, rng: np.random.Generator, *, lamp_level: float = 1.0, failing_lamp: int = -1,
+             flicker: float = 0.0, day_swing: float = 0.0, day_period_s: float = 600.0) -> LightState:
+    """The light state of lighting ``name`` at time ``t_s`` (seconds): lamps at ``lamp_level``;
+    lamp ``failing_lamp`` (-1: none) lit in a share ``flicker`` of the frames (0: dark for good,
+    each frame drawn from ``rng``); daylight swinging by +-``day_swing`` over ``day_period_s``."""
+    failing_level = 1.0
+    if failing_lamp >= 0:
+        failing_level = 1.0 if rng.random() < flicker else 0.0  # a failing tube strikes, or it does not
+    day = 1.0 + day_swing * math.sin(2 * math.pi * t_s / day_period_s) if day_period_s > 0 else 1.0
+    return LightState(name, lamp_level=lamp_level, daylight=max(0.0, day), failing=failing_lamp,
+                      failing_level=failing_level)
 
 
 def lighting(name: str) -> Lighting:
@@ -71,6 +123,10 @@ def lighting(name: str) -> Lighting:
         if item.name == name:
             return item
     raise ConfigError(f"lighting {name!r} is not one of {', '.join(x.name for x in LIGHTINGS)}")
+
+
+def _on(fx: Fixture, light: Lighting) -> bool:
+    return (fx.x > 1.5 and light.east) or (fx.x <= 1.5 and light.west)
 
 
 def _group(base: Pose2, items: list[tuple[FixtureKind, float, float, float, float, float]]) -> list[Fixture]:
@@ -156,7 +212,8 @@ class CeilingScene:
         for fx in self.fixtures:
             self._paint(albedo, fx)
         self.albedo = albedo
-        self._cache: dict[str, U8Image] = {}
+        self.lamps = [fx for fx in self.fixtures if fx.kind == "lamp"]  # LightState.failing indexes these
+        self._cache: dict[tuple[str, float, float, int, float], U8Image] = {}
 
     def _px(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
         """G points (n, 2) to texture pixels, fixed point with 4 fractional bits (cv2's ``shift``)."""
@@ -197,8 +254,20 @@ class CeilingScene:
             cv2.circle(a, (int(centre[0]), int(centre[1])), r, 1.6, -1, cv2.LINE_8, 4)
             cv2.circle(a, (int(centre[0]), int(centre[1])), r // 3, 0.6, -1, cv2.LINE_8, 4)
 
-    def illumination(self, light: Lighting) -> F32Image:
+    def _outputs(self, state: LightState) -> list[float]:
+        """Each lamp's output under ``state`` (1: a new tube at full power, 0: off)."""
+        light = lighting(state.lighting)
+        out = []
+        for i, fx in enumerate(self.lamps):
+            level = state.lamp_level * light.lamp_level if _on(fx, light) else 0.0
+            out.append(level * (state.failing_level if i == state.failing else 1.0))
+        return out
+
+    def illumination(self, light: Lighting | LightState) -> F32Image:
         """The light falling on the ceiling (1 = the mean of C1 over the arena), (h, w) float32."""
+        state = light if isinstance(light, LightState) else LightState(light.name)
+        outputs = self._outputs(state)
+        day = lighting(state.lighting).daylight * state.daylight
         h, w = self.shape
         step = 8  # smooth: computed coarse, then resized
         xs = self.extent[0] + (np.arange(0, w, step) + 0.5) * self.mpp
@@ -206,35 +275,40 @@ class CeilingScene:
         gx, gy = np.meshgrid(xs, ys)
         lamps = np.zeros_like(gx)
         all_lamps = np.zeros_like(gx)
-        for fx in self.fixtures:
-            if fx.kind != "lamp":
-                continue
+        for fx, output in zip(self.lamps, outputs):
             d2 = (gx - fx.x) ** 2 + (gy - fx.y) ** 2
             glow = 1.0 / (1.0 + d2 / 1.5**2) + 0.6 * np.exp(-d2 / (2 * 0.35**2))
             all_lamps += glow
-            if (fx.x > 1.5 and light.east) or (fx.x <= 1.5 and light.west):
-                lamps += glow
+            lamps += output * glow
         ax = (gx >= 0) & (gx <= 3) & (gy >= 0) & (gy <= 3)
         norm = float(all_lamps[ax].mean()) if ax.any() else 1.0
         on_share = float(lamps[ax].mean()) / norm if norm > 0 else 0.0
         field = 0.85 * lamps / norm + 0.15 * on_share  # direct light plus the room's reflections
-        field += light.daylight * (0.25 + 0.75 * np.exp(-np.maximum(gy + 0.3, 0.0) / 1.5))
+        field += day * (0.25 + 0.75 * np.exp(-np.maximum(gy + 0.3, 0.0) / 1.5))
         field = np.maximum(field, 0.03)  # never pitch black: the camera's auto-exposure floor
         out: F32Image = cv2.resize(field.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
         return out
 
-    def texture(self, name: str) -> U8Image:
-        """The lit ceiling texture (h, w) uint8 under lighting ``name`` (C1..C5), cached."""
-        if name not in self._cache:
-            light = lighting(name)
-            lit = self.level * self.albedo * self.illumination(light)
-            for fx in self.fixtures:  # a lit diffuser saturates, whatever else lights it
-                if fx.kind == "lamp" and ((fx.x > 1.5 and light.east) or (fx.x <= 1.5 and light.west)):
-                    mask = np.zeros(self.shape, np.uint8)
-                    self._rect(mask, fx, fx.length - 0.04, fx.width - 0.04, 1)
-                    lit[mask > 0] = LAMP_ON_LEVEL
-            self._cache[name] = np.clip(lit + 0.5, 0, 255).astype(np.uint8)
-        return self._cache[name]
+    def texture(self, state: str | LightState) -> U8Image:
+        """The lit ceiling texture (h, w) uint8 under a lighting (C1..C8) or a light state; the
+        last ``CACHE`` states are kept."""
+        state = LightState(state) if isinstance(state, str) else state
+        key = state.key()
+        if key not in self._cache:
+            while len(self._cache) >= self.CACHE:
+                self._cache.pop(next(iter(self._cache)))
+            lit = self.level * self.albedo * self.illumination(state)
+            for fx, output in zip(self.lamps, self._outputs(state)):
+                if output <= 0.0:
+                    continue
+                # a lit diffuser is far brighter than what it lights: it saturates unless dimmed a lot
+                mask = np.zeros(self.shape, np.uint8)
+                self._rect(mask, fx, fx.length - 0.04, fx.width - 0.04, 1)
+                lit[mask > 0] = np.maximum(lit[mask > 0], LAMP_ON_LEVEL * min(1.0, 2.5 * output))
+            self._cache[key] = np.clip(lit + 0.5, 0, 255).astype(np.uint8)
+        return self._cache[key]
+
+    CACHE = 8  # textures kept (4 MB each for the default ceiling)
 
 
 def scene_for(renderer: CeilingRenderer, fixtures: list[Fixture] | None = None) -> CeilingScene:
@@ -247,6 +321,8 @@ def scene_for(renderer: CeilingRenderer, fixtures: list[Fixture] | None = None) 
 class SiteViews:
     """Upward-camera frames of the lit ceiling at given poses, as a robot would take them at a site.
 
+    With an auto-exposure, ``SETTLE`` frames meter the view before the one returned.
+
     Frames are rendered at the camera's own size and, when ``size`` is given, reduced to it by
     area averaging (what the robot daemon does to frames before recognition).
     """
@@ -254,14 +330,27 @@ class SiteViews:
     def __init__(self, renderer: CeilingRenderer, scene: CeilingScene | None = None) -> None:
         self.renderer = renderer
         self.scene = scene or scene_for(renderer)
-        self.lighting = ""
+        self.lighting: tuple[str, float, float, int, float] | None = None
 
-    def render(self, robot_in_world: Pose2, lighting_name: str = "C1", size: tuple[int, int] | None = (320, 240)
-               ) -> U8Image:
-        if lighting_name != self.lighting:
-            self.renderer.set_texture(self.scene.texture(lighting_name))
-            self.lighting = lighting_name
-        frame = self.renderer.render(robot_in_world)
+    SETTLE = 4
+
+    def render(self, robot_in_world: Pose2, lighting_name: str | LightState = "C1",
+               size: tuple[int, int] | None = (320, 240), auto_exposure: AutoExposure | None = None,
+               settle: bool = True) -> U8Image:
+        """The frame at ``robot_in_world`` under a lighting or light state. With ``auto_exposure``
+        the frame is taken at that camera's gain, once settled on this view (a robot standing at
+        a site) unless ``settle`` is false (the gain as the camera's last frames left it); the
+        camera then meters this frame."""
+        state = LightState(lighting_name) if isinstance(lighting_name, str) else lighting_name
+        if state.key() != self.lighting:
+            self.renderer.set_texture(self.scene.texture(state))
+            self.lighting = state.key()
+        if auto_exposure is not None and settle:
+            for _ in range(self.SETTLE):
+                auto_exposure.update(self.renderer.render(robot_in_world, gain=auto_exposure.gain))
+        frame = self.renderer.render(robot_in_world, gain=1.0 if auto_exposure is None else auto_exposure.gain)
+        if auto_exposure is not None:
+            auto_exposure.update(frame)
         if size is None or (frame.shape[1], frame.shape[0]) == size:
             return frame
         out: U8Image = np.asarray(cv2.resize(frame, size, interpolation=cv2.INTER_AREA), dtype=np.uint8)

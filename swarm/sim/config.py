@@ -43,12 +43,24 @@ class SimScene:
     """What is on the ceiling besides the tiles and the beacon (swarm.sim.ceilings)."""
 
     fixtures: bool = False  # lamps, grilles, panels, detectors... at the default sites
-    lighting: str = "C1"  # the paper's C1..C5; switch live: swarm get 'swarm/sim/lighting?set=C3'
+    lighting: str = "C1"  # the paper's C1..C5, C6..C8; switch live: swarm get 'swarm/sim/lighting?set=C3'
+    # effects on the lighting, realistic by default; each has an 'off' value (with fixtures only)
+    lamp_level: float = 0.9  # every tube's output (aged tubes); off: 1.0
+    failing_lamp: int = 6  # index of a failing tube among the scene's lamps (6: one of s7's); off: -1
+    flicker: float = 0.3  # share of frames the failing tube is lit; 0: dark for good
+    day_swing: float = 0.4  # daylight moves by +-this share through a day; off: 0.0
+    day_period: float = 600.0  # s: one simulated day
+    auto_exposure: bool = True  # the robots' cameras adapt their exposure (swarm.sim.render); off: false
 
     def __post_init__(self) -> None:
         from swarm.sim.ceilings import lighting
 
         lighting(self.lighting)  # ConfigError naming the allowed ones
+        if not (0.0 <= self.lamp_level <= 2.0 and 0.0 <= self.flicker <= 1.0 and 0.0 <= self.day_swing <= 1.0
+                and self.day_period > 0 and self.failing_lamp >= -1):
+            raise ConfigError(f"scene: lamp_level in [0, 2], flicker in [0, 1], day_swing in [0, 1], day_period > 0 "
+                              f"and failing_lamp >= -1, got {self.lamp_level}, {self.flicker}, {self.day_swing}, "
+                              f"{self.day_period}, {self.failing_lamp}")
 
 
 @dataclass(frozen=True)

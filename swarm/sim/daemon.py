@@ -6,6 +6,8 @@ at the camera rate it renders each robot's upward frame at that same instant and
 ``sim/camera/{id}``, so a pose computed from a frame can be checked against truth at its ``t``.
 With ``scene.fixtures`` the ceiling has the sites' fixtures (swarm.sim.ceilings), lit by
 ``scene.lighting``; ``sim/lighting?set=C3`` switches the lighting live (answers the lighting).
+The lighting's effects (``scene.lamp_level``, ``failing_lamp``/``flicker``, ``day_swing``/``day_period``)
+are drawn per frame (seeded) and each robot's camera has its own auto-exposure (``scene.auto_exposure``).
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ from swarm.mailbox import Mailbox
 from swarm.messages import CameraFrame, Encoders, SimLighting, Status, Truth, WheelCommand
 from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.schema import decode, encode
-from swarm.sim.ceilings import CeilingScene, lighting, scene_for
+from swarm.sim.ceilings import CeilingScene, light_at, lighting, scene_for
 from swarm.sim.config import SimConfig
-from swarm.sim.render import CeilingRenderer, RenderParams
+from swarm.sim.render import AutoExposure, CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
 
 
@@ -108,9 +110,17 @@ class SimDaemon:
         )
         self.scene: CeilingScene | None = None
         self.lighting = config.scene.lighting
+        self._light_rng = np.random.default_rng(config.seed + 1)  # flicker, drawn per frame
+        self._light_key: tuple[str, float, float, int, float] | None = None
+        self._exposure: dict[str, AutoExposure] = {}
         if config.scene.fixtures:
             self.scene = scene_for(self.renderer)
-            self.renderer.set_texture(self.scene.texture(self.lighting))
+            if config.scene.failing_lamp >= len(self.scene.lamps):
+                raise ConfigError(f"scene.failing_lamp {config.scene.failing_lamp}: the ceiling has "
+                                  f"{len(self.scene.lamps)} lamps (0..{len(self.scene.lamps) - 1}, or -1 for none)")
+            self._light(0.0)
+            if config.scene.auto_exposure:
+                self._exposure = {rid: AutoExposure() for rid in config.robots}
         self._lightings: Mailbox[str] = Mailbox(4)
         self.overhead = OverheadFeed(config, seed=config.seed) if config.overhead.enabled else None
         self._wheels: Mailbox[tuple[str, WheelCommand]] = Mailbox(256)
@@ -213,11 +223,22 @@ class SimDaemon:
                                                           description=lighting(name).description))
 
     def set_lighting(self, name: str) -> None:
-        """Light the ceiling with ``name`` (C1..C5) from the next frame on (in the render thread)."""
+        """Light the ceiling with ``name`` (C1..C8) from the next frame on (in the render thread)."""
         if self.scene is not None and name != self.lighting:
-            self.renderer.set_texture(self.scene.texture(name))
             self.lighting = name
+            self._light(time.monotonic() - self.started)
             self.log.info("lighting %s: %s", name, lighting(name).description)
+
+    def _light(self, t_s: float) -> None:
+        """The ceiling's texture under the lighting and its effects at ``t_s`` s since the start."""
+        if self.scene is None:
+            return
+        c = self.config.scene
+        state = light_at(self.lighting, t_s, self._light_rng, lamp_level=c.lamp_level, failing_lamp=c.failing_lamp,
+                         flicker=c.flicker, day_swing=c.day_swing, day_period_s=c.day_period)
+        if state.key() != self._light_key:
+            self.renderer.set_texture(self.scene.texture(state))
+            self._light_key = state.key()
 
     def _on_wheels(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -243,9 +264,14 @@ class SimDaemon:
             self.set_lighting(name)
         if render:
             c = self.config
+            self._light(now - self.started)
             for rid, (p, _, _, left, right) in state.items():
                 v, w = body_speeds(left, right, c.wheel_base)
-                image = self.renderer.render(p, velocity=(v, w), exposure=c.exposure, subframes=c.subframes)
+                ae = self._exposure.get(rid)
+                image = self.renderer.render(p, velocity=(v, w), exposure=c.exposure, subframes=c.subframes,
+                                             gain=1.0 if ae is None else ae.gain)
+                if ae is not None:
+                    ae.update(image)
                 self.pub_cam[rid].put(encode(CameraFrame(
                     t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
                     encoding="mono8", data=image.tobytes(),

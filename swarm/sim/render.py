@@ -21,7 +21,9 @@ Optional scene content, all off by default (a default renderer's frames are unch
 - ``show_beacon=False``: no beacon disks (a marker-only scene);
 - ``render(..., velocity=(v, w), exposure=s)``: motion blur, the mean of sub-frames along the arc
   driven during the exposure (centred on the given pose), noise added once;
-- ``render(..., blur_sigma=...)``: another defocus for one frame.
+- ``render(..., blur_sigma=...)``: another defocus for one frame;
+- ``render(..., gain=g)``: the exposure of an auto-exposing camera (``AutoExposure``): the scene
+  times g before the sensor's noise and its clipping at 255.
 """
 
 from __future__ import annotations
@@ -54,6 +56,31 @@ class RenderParams:
     texture_m_per_px: float = 0.004
     tile_m: float = 0.6  # ceiling tile size
     margin_m: float = 2.5  # ceiling texture beyond the arena on every side
+
+
+@dataclass
+class AutoExposure:
+    """A camera's auto-exposure: it meters each frame's mean grey and moves its gain (exposure
+    time) towards ``target`` by the share ``rate`` per frame (in log), within [``min_gain``,
+    ``max_gain``] (the frame period bounds the exposure; 1 is the exposure the ceiling's design
+    level was set for). One per camera: it has state."""
+
+    target: float = 80.0  # mean grey it aims at (about the sim's ceiling under every lamp)
+    min_gain: float = 0.35
+    max_gain: float = 3.0
+    rate: float = 0.6
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (0 < self.target < 255 and 0 < self.min_gain <= self.max_gain and 0 < self.rate <= 1):
+            raise ConfigError(f"auto-exposure: target in (0, 255), 0 < min_gain <= max_gain, rate in (0, 1], got "
+                              f"{self.target}, {self.min_gain}, {self.max_gain}, {self.rate}")
+
+    def update(self, frame: U8Image) -> float:
+        """The gain for the next frame, after metering ``frame`` (taken at the present gain)."""
+        mean = max(float(np.mean(frame)), 1.0)
+        self.gain = float(np.clip(self.gain * (self.target / mean) ** self.rate, self.min_gain, self.max_gain))
+        return self.gain
 
 
 @dataclass(frozen=True)
@@ -298,12 +325,13 @@ class CeilingRenderer:
         exposure: float = 0.0,
         blur_sigma: float | None = None,
         subframes: int = DEFAULT_SUBFRAMES,
+        gain: float = 1.0,
     ) -> U8Image:
         """The grey frame (height, width) the robot's camera sees at ``robot_in_world``.
 
         ``velocity`` = (v m/s, w rad/s) in R and ``exposure`` (s): motion blur over that arc,
         ``subframes`` sub-poses centred on ``robot_in_world``. ``blur_sigma`` (pixels) overrides
-        the params' defocus for this frame.
+        the params' defocus for this frame. ``gain`` scales the light collected (auto-exposure).
         """
         poses = exposure_poses(robot_in_world, velocity, exposure, subframes)
         img = self._scene(poses[0])
@@ -315,6 +343,8 @@ class CeilingRenderer:
         sigma = p.blur_sigma if blur_sigma is None else blur_sigma
         if sigma > 0:
             img = np.asarray(cv2.GaussianBlur(img, (0, 0), sigma), dtype=np.float32)
+        if gain != 1.0:
+            img *= np.float32(gain)
         oy = int(self.rng.integers(0, self.height))
         ox = int(self.rng.integers(0, self.width))
         img += self.noise[oy : oy + self.height, ox : ox + self.width]
