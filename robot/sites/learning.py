@@ -13,7 +13,10 @@ from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from typing import Literal
 
+import numpy as np
+
 from robot.sites.correlation import U8Image, window_match
+from robot.sites.features import DEFAULT_FEATURES, Features, structure_image
 from robot.sites.model import Reference, Site, SitesMap, Template
 from robot.sites.templates import choose_templates
 from swarm.errors import SitesError
@@ -33,7 +36,7 @@ def _others(sites_map: SitesMap, name: str) -> tuple[U8Image, ...]:
 def learn(
     sites_map: SitesMap, name: str, image: U8Image, *, n: int, k: int, shift: int, threshold: float = 0.6,
     at: tuple[tuple[int, int], ...] = (), mode: Literal["new", "force", "add"] = "new", camera: str = "",
-    source: str = "", learned_at: str | None = None,
+    source: str = "", learned_at: str | None = None, adapted: bool = False, features: Features = DEFAULT_FEATURES,
 ) -> Learned:
     """``sites_map`` with ``image`` (grey, the map's size) learned as site ``name``."""
     h, w = image.shape
@@ -47,13 +50,15 @@ def learn(
     else:
         base = sites_map if mode != "force" else SitesMap(sites_map.width, sites_map.height,
                                                            {n_: s for n_, s in sites_map.sites.items() if n_ != name})
-        templates = tuple(choose_templates(image, n, k, shift, others=_others(base, name), threshold=threshold))
+        templates = tuple(choose_templates(image, n, k, shift, others=_others(base, name), threshold=threshold,
+                                           features=features))
         if not templates:
             raise SitesError(f"{source or 'the image'}: no usable template (the image has no contrast)")
-    reference = Reference(image=image, templates=templates, camera=camera, source=source, auto=not at,
+    reference = Reference(image=image, templates=templates, camera=camera, source=source, auto=not at, adapted=adapted,
                           learned_at=learned_at or datetime.now(timezone.utc).isoformat(timespec="seconds"))
     out = sites_map.learned(name, reference, mode)
     rechosen = []
+    compared = structure_image(image, features)
     for other, site in out.sites.items():
         if other == name:
             continue
@@ -61,12 +66,14 @@ def learn(
         changed = False
         for i, ref in enumerate(refs):
             if not ref.auto or not any(
-                (m := window_match(image, ref.patch(t), t.x, t.y, shift)) is not None and m.rho > threshold
+                (m := window_match(compared, ref_compared[t.y:t.y + t.k, t.x:t.x + t.k], t.x, t.y, shift))
+                is not None and m.rho > threshold
+                for ref_compared in (np.ascontiguousarray(structure_image(ref.image, features)),)
                 for t in ref.templates
             ):
                 continue
             again = choose_templates(ref.image, len(ref.templates), ref.templates[0].k, shift,
-                                     others=_others(out, other), threshold=threshold)
+                                     others=_others(out, other), threshold=threshold, features=features)
             if again:
                 refs[i] = replace(ref, templates=tuple(again))
                 changed = True

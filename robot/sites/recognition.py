@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 
 from robot.sites.correlation import U8Image, best_match, coarse_to_fine_match, half, shifted_match, window_match
+from robot.sites.features import DEFAULT_FEATURES, FEATURES, Features, lights_off, structure_image
 from robot.sites.model import SitesMap, Template
 
 Method = Literal["F", "S", "S2"]
@@ -51,10 +52,13 @@ class Params:
     pyramid: bool = True  # S2: search coarse to fine (half resolution, then +-2 px), else exhaustively
     agree: int = 8  # strict: pixels within which matched templates' shifts must agree (a 1.3 deg
     #   heading error moves templates 100 px apart by 4.5 px relative to each other)
+    features: Features = DEFAULT_FEATURES  # what is correlated (robot.sites.features)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of F, S, S2, got {self.method!r}")
+        if self.features not in FEATURES:
+            raise ValueError(f"features must be one of {', '.join(FEATURES)}, got {self.features!r}")
         if not (math.isfinite(self.threshold) and -1.0 <= self.threshold < 1.0):
             raise ValueError(f"threshold T must be in [-1, 1), got {self.threshold}")
         if self.shift < 0:
@@ -136,16 +140,19 @@ class Recognizer:
     def __init__(self, sites_map: SitesMap, params: Params) -> None:
         self.map = sites_map
         self.params = params
+        self.images = {name: [structure_image(ref.image, params.features) for ref in site.references]
+                       for name, site in sites_map.sites.items()}  # the references as compared
         self.patches = {
-            name: [[ref.patch(t) for t in ref.templates] for ref in site.references]
+            name: [[np.ascontiguousarray(img[t.y:t.y + t.k, t.x:t.x + t.k]) for t in ref.templates]
+                   for ref, img in zip(site.references, self.images[name])]
             for name, site in sites_map.sites.items()
         }
         self.halves: dict[str, list[list[U8Image]]] = {}
         if params.method == "S2" and params.pyramid:
             for name, site in sites_map.sites.items():
                 self.halves[name] = []
-                for ref in site.references:
-                    small = half(ref.image)
+                for ref, img in zip(site.references, self.images[name]):
+                    small = half(img)
                     self.halves[name].append([np.ascontiguousarray(small[t.y // 2:t.y // 2 + t.k // 2,
                                                                          t.x // 2:t.x // 2 + t.k // 2])
                                               for t in ref.templates])
@@ -156,17 +163,25 @@ class Recognizer:
             self._find_shared()
 
     def _find_shared(self) -> None:
+        """Rule 3: a template is shared when it is found (rho > T - distinct_margin within +-D) in
+        another site's reference, or in that reference with its lamps off (``lights_off``), or when
+        it is with the lamps of its own reference off: a lit lamp tells places apart only while it
+        is lit."""
         p = self.params
+        dark = {name: [structure_image(lights_off(ref.image), p.features) for ref in site.references]
+                for name, site in self.map.sites.items()}
         for name, site in self.map.sites.items():
-            others = [r.image for other, s in self.map.sites.items() if other != name for r in s.references]
+            others = [img for other in self.map.sites if other != name
+                      for pair in zip(self.images[other], dark[other]) for img in pair]
             for i, ref in enumerate(site.references):
                 for j, t in enumerate(ref.templates):
                     patch = self.patches[name][i][j]
-                    for other_image in others:
-                        m = window_match(other_image, patch, t.x, t.y, p.shift)
-                        if m is not None and m.rho > p.threshold - p.distinct_margin:
-                            self.shared[name][i][j] = True
-                            break
+                    unlit = np.ascontiguousarray(dark[name][i][t.y:t.y + t.k, t.x:t.x + t.k])
+                    candidates = [patch] if np.array_equal(unlit, patch) else [patch, unlit]
+                    self.shared[name][i][j] = any(
+                        (m := window_match(other_image, c, t.x, t.y, p.shift)) is not None
+                        and m.rho > p.threshold - p.distinct_margin
+                        for c in candidates for other_image in others)
 
     def site_score(self, image: U8Image, name: str, image_half: U8Image | None = None) -> SiteScore:
         """Site ``name``'s score in ``image``; under the strict rule a reference's last templates are
@@ -176,7 +191,7 @@ class Recognizer:
         best = SiteScore(name, None)
         for i, ref in enumerate(site.references):
             if p.method == "F":
-                m = shifted_match(image, ref.image, p.shift)
+                m = shifted_match(image, self.images[name][i], p.shift)
                 ts = TemplateScore(m.rho, m.x, m.y, m.rho if m.rho > p.threshold else None,
                                    "" if m.rho > p.threshold else "low")
                 scores = [ts]
@@ -210,6 +225,7 @@ class Recognizer:
         """The answer for a grey image of the map's size."""
         h, w = image.shape[:2]
         self.map.check_size(w, h, "the image")
+        image = structure_image(image, self.params.features)
         image_half = half(image) if self.halves else None
         details = tuple(self.site_score(image, name, image_half) for name in self.map.sites)
         scores = {d.name: (None if d.score is None else round(d.score, 4)) for d in details}

@@ -29,9 +29,10 @@ import cv2
 import numpy as np
 
 from robot.sites.correlation import U8Image, correlation_map, window_match
+from robot.sites.features import BRIGHT, DEFAULT_FEATURES, Features, lights_off, structure_image
 from robot.sites.model import Template
 
-BRIGHT = 225  # grey at or above which a pixel is taken for a light source (lamps render at 250, disks 235)
+__all__ = ["BRIGHT", "choose_templates", "structure_map"]
 
 
 def structure_map(image: U8Image, k: int) -> np.ndarray:
@@ -59,12 +60,15 @@ def _survival(patch: np.ndarray, ramps: np.ndarray) -> float:
 
 
 def choose_templates(
-    image: U8Image, n: int, k: int, shift: int, *, others: tuple[U8Image, ...] = (), threshold: float = 0.6
+    image: U8Image, n: int, k: int, shift: int, *, others: tuple[U8Image, ...] = (), threshold: float = 0.6,
+    features: Features = DEFAULT_FEATURES,
 ) -> list[Template]:
     """Up to ``n`` templates of ``k`` x ``k`` pixels for the grey reference ``image`` (h, w).
 
     ``shift`` is D (the search half-width); ``others`` are the map's other references (same size);
     a window found in one of them with rho above ``threshold`` (T) is taken only when nothing else is left.
+    Distinctiveness is judged on what recognition compares (``features``), against the other
+    references as they are and with their lamps off (``lights_off``), as recognition's rule 3.
     """
     h, w = image.shape
     if not (2 <= k <= min(w, h)):
@@ -78,13 +82,19 @@ def choose_templates(
     bright_count = cv2.integral(bright)
     # distinctiveness is judged at about 320 pixels wide: as telling, and 16x cheaper at 640
     step = max(1, w // 320)
-    small: U8Image = image if step == 1 else np.asarray(
-        cv2.resize(image, (w // step, h // step), interpolation=cv2.INTER_AREA), dtype=np.uint8)
     ks = max(2, k // step)
     lobe = max(1, ks // 4)
     ramp = np.linspace(1.0, 0.5, k)
     ramps = np.stack([np.broadcast_to(r, (k, k)) for r in (ramp[None, :], ramp[::-1][None, :], ramp[:, None],
                                                              ramp[::-1][:, None])])
+    compared = structure_image(image, features)
+    small_compared: U8Image = compared if step == 1 else np.asarray(
+        cv2.resize(compared, (w // step, h // step), interpolation=cv2.INTER_AREA), dtype=np.uint8)
+    unlit = structure_image(lights_off(image), features)
+    against = []
+    for other in others:
+        dark_other = lights_off(other)
+        against += [structure_image(x, features) for x in ((other,) if dark_other is other else (other, dark_other))]
     # the cheap terms first, then distinctiveness
     first: list[tuple[bool, float, int, int]] = []
     for y in ys:
@@ -99,16 +109,20 @@ def choose_templates(
     first.sort(key=lambda c: (c[0], -c[1]))
     scored: list[tuple[float, bool, int, int]] = []
     for lit, pre, x, y in first:
-        patch = np.ascontiguousarray(image[y:y + k, x:x + k])
+        patches = [np.ascontiguousarray(compared[y:y + k, x:x + k])]
+        dark = np.ascontiguousarray(unlit[y:y + k, x:x + k])
+        if not np.array_equal(dark, patches[0]):
+            patches.append(dark)
         xs_, ys_ = x // step, y // step
-        rho = correlation_map(small, np.ascontiguousarray(small[ys_:ys_ + ks, xs_:xs_ + ks]))
+        rho = correlation_map(small_compared, np.ascontiguousarray(small_compared[ys_:ys_ + ks, xs_:xs_ + ks]))
         rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
         worst = float(rho.max()) if rho.size else 0.0
         elsewhere = 0.0
-        for other in others:
-            m = window_match(other, patch, x, y, shift)
-            if m is not None:
-                elsewhere = max(elsewhere, m.rho)
+        for other in against:
+            for patch in patches:
+                m = window_match(other, patch, x, y, shift)
+                if m is not None:
+                    elsewhere = max(elsewhere, m.rho)
         distinct = 1.0 - max(worst, elsewhere, 0.0)
         scored.append((pre * distinct**2, lit or elsewhere > threshold, x, y))
     # windows free of light sources and not found in other sites first, then by score
