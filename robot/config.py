@@ -63,10 +63,12 @@ class SitesConfig:
     width: int = 320  # frames are reduced to this width (keeping their aspect) for a new map
     templates: int = 3  # per reference, when learning
     size: int = 0  # template side in the map's pixels; 0: 64 at 320 px wide, scaled
+    max_references: int = 4  # per site: a confident recognition under other lighting adds one (robot.sites.adapt)
+    #   up to this many; 1: never (the robot keeps the references it was taught)
 
     def __post_init__(self) -> None:
         if not (self.period > 0 and self.width >= 16 and self.templates >= 1 and self.shift >= 0 and self.size >= 0
-                and -1.0 <= self.threshold < 1.0):
+                and -1.0 <= self.threshold < 1.0 and self.max_references >= 1):
             raise ConfigError(f"sites: period > 0, width >= 16, templates >= 1, shift and size >= 0 and threshold "
                               f"in [-1, 1) required, got {self}")
 

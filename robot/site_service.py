@@ -20,9 +20,10 @@ import numpy.typing as npt
 from robot.config import SitesConfig
 from robot.hardware import Frame
 from robot.sites import store
+from robot.sites.adapt import AdaptPolicy, adapt
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
-from robot.sites.recognition import Params, Recognizer
+from robot.sites.recognition import Params, Recognition, Recognizer
 from swarm.errors import SitesError
 from swarm.messages import SiteLearned, SiteRecognition
 
@@ -79,8 +80,30 @@ class SiteService:
             start = time.perf_counter()
             result = self._recognizer.recognize(image)
             ms = (time.perf_counter() - start) * 1e3
+            base = self.map
+        if self.config.max_references > 1 and self.config.map:
+            self._adapt(base, result, image, t_ns)
         return SiteRecognition(t=t_ns, site=result.site, scores=result.scores, method=self.config.method,
                                ms=ms, reason=result.reason, lost=lost)
+
+    def _adapt(self, base: SitesMap, result: Recognition, image: U8Image, t_ns: int) -> None:
+        """One more reference of the recognised site when it was confident and the lighting differs
+        (robot.sites.adapt), learned outside the lock; skipped if the map changed meanwhile."""
+        w = image.shape[1]
+        try:
+            learned = adapt(base, result, image, AdaptPolicy(max_references=self.config.max_references),
+                            shift=self._shift(w), threshold=self.config.threshold, camera=self.camera_name,
+                            source=f"frame {t_ns}")
+        except SitesError:  # no usable template in this view: the site keeps the references it has
+            return
+        if learned is None:
+            return
+        recognizer = self._recognizer_for(learned.map)
+        with self._lock:
+            if self.map is not base:
+                return
+            store.save(self.folder, learned.map)
+            self.map, self._recognizer = learned.map, recognizer
 
     def learn(self, name: str, *, force: bool = False, add: bool = False) -> SiteLearned:
         """Store the newest view as site ``name``'s reference (written to the map's folder).

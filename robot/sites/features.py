@@ -10,8 +10,8 @@ noise is as strong as the ceiling's contrast. Each kind maps a grey image (h, w)
 - ``gradient``: the magnitude of the gradient of the log image (edges, in relative contrast: a
   gain cancels in the log), smoothed first (sigma 1.5 px) against the noise;
 - ``local``: the image smoothed (sigma 1.5 px) minus its local mean, over its local standard
-  deviation (both over a Gaussian window of sigma 12 px): every region gets the same contrast,
-  whatever light falls on it;
+  deviation (both over a Gaussian window of sigma 12 px, computed at a quarter of the
+  resolution): every region gets the same contrast, whatever light falls on it;
 - ``lograd``: the log image smoothed (sigma 1.5 px), minus its local mean (sigma 12 px): a
   band-pass of the relative contrast, where a slow change of light (a ramp, a dimmer, the
   exposure) is a slowly varying offset, removed.
@@ -51,15 +51,27 @@ def structure_image(image: U8Image, kind: Features) -> U8Image:
         gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
         out = cv2.magnitude(gx, gy) * 200.0
     elif kind == "local":
-        mean = cv2.GaussianBlur(smooth, (0, 0), LOCAL_PX * scale)
-        var = cv2.GaussianBlur(smooth * smooth, (0, 0), LOCAL_PX * scale) - mean * mean
+        mean = _local_mean(smooth, LOCAL_PX * scale)
+        var = _local_mean(smooth * smooth, LOCAL_PX * scale) - mean * mean
         out = 128.0 + 40.0 * (smooth - mean) / np.sqrt(np.maximum(var, 0.0) + 1.0)
     elif kind == "lograd":
-        out = 128.0 + 400.0 * (smooth - cv2.GaussianBlur(smooth, (0, 0), LOCAL_PX * scale))
+        out = 128.0 + 400.0 * (smooth - _local_mean(smooth, LOCAL_PX * scale))
     else:
         raise ValueError(f"features must be one of {', '.join(FEATURES)}, got {kind!r}")
     result: U8Image = np.clip(out + 0.5, 0, 255).astype(np.uint8)
     return result
+
+
+def _local_mean(f: np.ndarray, sigma: float) -> np.ndarray:
+    """A Gaussian mean of sigma ``sigma`` px, computed at a quarter of the resolution (it is smooth
+    at that scale) and brought back: 4 times cheaper than at full resolution, for the same ranking."""
+    h, w = f.shape
+    step = 4 if sigma >= 8 else 1
+    if step == 1:
+        return np.asarray(cv2.GaussianBlur(f, (0, 0), sigma))
+    small = cv2.resize(f, (max(1, w // step), max(1, h // step)), interpolation=cv2.INTER_AREA)
+    small = cv2.GaussianBlur(small, (0, 0), sigma / step)
+    return np.asarray(cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR))
 
 
 def lights_off(image: U8Image) -> U8Image:

@@ -61,6 +61,7 @@ class Reference:
     camera: str = ""  # the camera (its camera_info name or the daemon's robot id), free text
     source: str = ""  # the image file or frame it was learned from
     auto: bool = True  # templates chosen automatically (learning may choose them again), not given
+    adapted: bool = False  # learned by the robot itself from a confident recognition (robot.sites.adapt)
 
     def __post_init__(self) -> None:
         if self.image.ndim != 2 or self.image.dtype != np.uint8:

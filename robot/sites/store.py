@@ -5,7 +5,7 @@
                                    "sites": [{"name": N, "references": [
                                        {"image": "N/0.png", "templates": [[x, y, K], ...],
                                         "learned_at": ISO-8601 UTC, "camera": ..., "source": ...,
-                                        "auto": true}]}]}
+                                        "auto": true, "adapted": false}]}]}
     SITES_DIR/N/0.png, 1.png ...  grey 8-bit references (lossless), W x H
 
 Templates are the K x K sub-images of their reference at (x, y) (top-left pixel), so the PNG is
@@ -77,7 +77,7 @@ def load(folder: str | Path) -> SitesMap:
                 templates = tuple(Template(int(x), int(y), int(k)) for x, y, k in r["templates"])
                 refs.append(Reference(image=image, templates=templates, learned_at=str(r.get("learned_at", "")),
                                       camera=str(r.get("camera", "")), source=str(r.get("source", "")),
-                                      auto=bool(r.get("auto", True))))
+                                      auto=bool(r.get("auto", True)), adapted=bool(r.get("adapted", False))))
             if not refs:
                 raise SitesError(f"{index}: site {name!r} has no reference")
             sites[name] = Site(name, tuple(refs))
@@ -114,7 +114,7 @@ def save(folder: str | Path, sites_map: SitesMap) -> None:
                 _write_atomic(root / rel, png.tobytes())
                 refs.append({"image": rel, "templates": [t.as_list() for t in ref.templates],
                              "learned_at": ref.learned_at, "camera": ref.camera, "source": ref.source,
-                             "auto": ref.auto})
+                             "auto": ref.auto, "adapted": ref.adapted})
             for stale in sorted((root / name).glob("*.png")):  # references a --force replaced
                 if stale.stem.isdigit() and int(stale.stem) >= len(site.references):
                     stale.unlink()

@@ -3,7 +3,9 @@
     swarm sites learn SITES_DIR NAME IMAGE [--templates N] [--size K] [--force] [--add]
                       [--at X,Y ...] [--shift D] [--camera TEXT]
     swarm sites recognize SITES_DIR IMAGE [IMAGE ...] [--method F|S|S2] [--threshold T] [--shift D]
-                          [--rule strict|paper] [--margin M] [--min-share S]
+                          [--rule strict|paper] [--margin M] [--min-share S] [--features KIND]
+                          [--adapt [--max-references N]]
+    swarm sites list SITES_DIR
 
 learn: stores IMAGE (converted to grey) as site NAME's reference in SITES_DIR (created if
 needed), with N templates of K x K pixels chosen automatically (or at the top-left pixels given
@@ -15,6 +17,13 @@ recognize: one JSON line per image, in input order:
 {"image": ..., "site": NAME or null, "scores": {site: score or null}, "ms": ...}, plus "method",
 and "reason" when site is null. ms: recognition time, decoding excluded. An unreadable image or
 one of another size than the map's gets a line with "error", and the command exits 1.
+
+--adapt: a confident recognition under lighting that differs from each of the site's references
+adds the image as one more reference (robot.sites.adapt), up to --max-references (4) per site;
+the line then has "adapted": true and "references": the site's count.
+
+list: one JSON line per site: {"site": NAME, "references": N, "adapted": M} (M of the N learned
+by --adapt or the robot itself).
 
 Defaults: --method S2 --threshold 0.6 --shift 32 --templates 3 --size 64, the pixel values for
 320-pixel-wide images, scaled with the image's width; values given are in the image's pixels.
@@ -31,6 +40,8 @@ import time
 from typing import Literal
 
 from swarm.errors import SitesError
+
+FEATURE_KINDS = ["grey", "gradient", "local", "lograd"]  # robot.sites.features.FEATURES (not imported here: cv2)
 
 
 def _xy(text: str) -> tuple[int, int]:
@@ -74,7 +85,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     rec.add_argument("--margin", type=float, default=0.05, help="strict: lead over the runner-up (default: 0.05)")
     rec.add_argument("--min-share", type=float, default=2 / 3, metavar="S",
                      help="strict: share of a reference's templates that must match (default: 2/3)")
+    rec.add_argument("--features", choices=FEATURE_KINDS, default=None,
+                     help="what is correlated (docs/sites.md; default: local, robot.sites.features)")
+    rec.add_argument("--adapt", action="store_true",
+                     help="add an image as one more reference of the site it shows when the recognition is "
+                          "confident and the lighting differs from the site's references (the map is written)")
+    rec.add_argument("--max-references", type=int, default=4, metavar="N",
+                     help="--adapt: at most N references per site; the oldest adapted one gives way (default: 4)")
     rec.set_defaults(_sites_main=_recognize)
+    show = sub.add_parser("list", help="the map's sites and how many references each holds",
+                          description="One JSON line per site: its references, and how many were learned on the way.")
+    show.add_argument("sites_dir", metavar="SITES_DIR", help="the sites map")
+    show.set_defaults(_sites_main=_list)
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
@@ -121,6 +143,8 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
     import numpy as np
 
     from robot.sites import store
+    from robot.sites.adapt import AdaptPolicy, adapt
+    from robot.sites.features import DEFAULT_FEATURES
     from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, scaled_default
     from robot.sites.recognition import Params, Recognizer
     from swarm.cli.jsonout import dumps
@@ -128,13 +152,15 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
     sites_map = store.load(args.sites_dir)
     if sites_map.empty:
         raise SitesError(f"{args.sites_dir}: the sites map has no site; learn one first")
+    features = args.features or DEFAULT_FEATURES
     d = args.shift if args.shift is not None else scaled_default(DEFAULT_SHIFT, sites_map.width)
     try:
         params = Params(method=args.method, threshold=args.threshold, shift=d, rule=args.rule,
-                        margin=args.margin, min_share=args.min_share,
+                        margin=args.margin, min_share=args.min_share, features=features,
                         agree=scaled_default(DEFAULT_AGREE, sites_map.width))
     except ValueError as exc:
         raise SitesError(str(exc)) from None
+    policy = AdaptPolicy(max_references=args.max_references) if args.adapt else None
     recognizer = Recognizer(sites_map, params)
     first = next(iter(sites_map.sites.values())).references[0].image
     recognizer.recognize(first)  # one-time costs (OpenCV's DFT set-up) stay out of `ms`
@@ -153,15 +179,34 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
             failed.append(problem)
             print(dumps({"image": path, "site": None, "error": problem.split(": ", 1)[1]}), flush=True)
             continue
+        grey = np.ascontiguousarray(image, dtype=np.uint8)
         start = time.perf_counter()
-        result = recognizer.recognize(np.asarray(image, dtype=np.uint8))
+        result = recognizer.recognize(grey)
         ms = (time.perf_counter() - start) * 1e3
         line = {"image": path, "site": result.site, "scores": result.scores, "ms": round(ms, 3),
                 "method": args.method}
         if result.site is None:
             line["reason"] = result.reason
+        if policy is not None:
+            learned = adapt(recognizer.map, result, grey, policy, shift=d, threshold=args.threshold,
+                            source=path, features=features)
+            if learned is not None and result.site is not None:
+                store.save(args.sites_dir, learned.map)
+                recognizer = Recognizer(learned.map, params)
+                line["adapted"] = True
+                line["references"] = len(learned.map.sites[result.site].references)
         print(dumps(line), flush=True)
     sys.stdout.flush()
     if failed:
         more = f" (and {len(failed) - 1} more)" if len(failed) > 1 else ""
         raise SitesError(f"{failed[0]}{more}")
+
+
+def _list(args: argparse.Namespace, stop: threading.Event) -> None:
+    from robot.sites import store
+    from swarm.cli.jsonout import dumps
+
+    sites_map = store.load(args.sites_dir)
+    for name, site in sites_map.sites.items():
+        print(dumps({"site": name, "references": len(site.references),
+                     "adapted": sum(ref.adapted for ref in site.references)}), flush=True)
