@@ -20,7 +20,7 @@ import numpy.typing as npt
 from robot.config import SitesConfig
 from robot.hardware import Frame
 from robot.sites import store
-from robot.sites.adapt import AdaptPolicy, adapt
+from robot.sites.adapt import AdaptPolicy, adapt, wanted
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognition, Recognizer
@@ -40,6 +40,7 @@ class SiteService:
         self._recognizer: Recognizer | None = None
         self._frame: tuple[int, U8Image] | None = None  # (t_ns, grey at the map's size)
         self._recognizer = self._recognizer_for(self.map)
+        self._adapting: threading.Thread | None = None  # learning a reference on the way, one at a time
 
     def _shift(self, width: int) -> int:
         return self.config.shift or scaled_default(DEFAULT_SHIFT, width)
@@ -80,18 +81,23 @@ class SiteService:
             start = time.perf_counter()
             result = self._recognizer.recognize(image)
             ms = (time.perf_counter() - start) * 1e3
-            base = self.map
-        if self.config.max_references > 1 and self.config.map:
-            self._adapt(base, result, image, t_ns)
+            policy = AdaptPolicy(max_references=self.config.max_references)
+            if (self.config.max_references > 1 and self.config.map
+                    and (self._adapting is None or not self._adapting.is_alive())
+                    and wanted(self.map, result, image, policy)):
+                self._adapting = threading.Thread(target=self._adapt, args=(self.map, result, image, t_ns, policy),
+                                                  name="sites-adapt", daemon=True)
+                self._adapting.start()
         return SiteRecognition(t=t_ns, site=result.site, scores=result.scores, method=self.config.method,
                                ms=ms, reason=result.reason, lost=lost)
 
-    def _adapt(self, base: SitesMap, result: Recognition, image: U8Image, t_ns: int) -> None:
+    def _adapt(self, base: SitesMap, result: Recognition, image: U8Image, t_ns: int, policy: AdaptPolicy) -> None:
         """One more reference of the recognised site when it was confident and the lighting differs
-        (robot.sites.adapt), learned outside the lock; skipped if the map changed meanwhile."""
+        (robot.sites.adapt), learned in its own thread (a second or so: the daemon's loop does not
+        wait); skipped if the map changed meanwhile."""
         w = image.shape[1]
         try:
-            learned = adapt(base, result, image, AdaptPolicy(max_references=self.config.max_references),
+            learned = adapt(base, result, image, policy,
                             shift=self._shift(w), threshold=self.config.threshold, camera=self.camera_name,
                             source=f"frame {t_ns}")
         except SitesError:  # no usable template in this view: the site keeps the references it has

@@ -72,25 +72,32 @@ def confident(result: Recognition, policy: AdaptPolicy) -> bool:
     return score is not None and score >= policy.confident and (not others or score - max(others) >= policy.lead)
 
 
+def wanted(sites_map: SitesMap, result: Recognition, image: U8Image, policy: AdaptPolicy) -> bool:
+    """Whether ``image`` should become one more reference of the site ``result`` names (cheap: no
+    learning); ``adapt`` learns it."""
+    if not confident(result, policy) or result.site not in sites_map.sites:
+        return False
+    site = sites_map.sites[result.site]
+    if min(lighting_change(image, ref.image) for ref in site.references) <= policy.change:
+        return False
+    return len(site.references) < policy.max_references or any(ref.adapted for ref in site.references)
+
+
 def adapt(sites_map: SitesMap, result: Recognition, image: U8Image, policy: AdaptPolicy, *, shift: int,
           n: int | None = None, k: int | None = None, threshold: float = 0.6, camera: str = "", source: str = "",
           learned_at: str | None = None, features: Features = DEFAULT_FEATURES) -> Learned | None:
     """``sites_map`` with ``image`` as one more reference of the site ``result`` names, when the
     recognition is confident and the lighting differs from each of the site's references; else None.
     ``n`` templates of ``k`` pixels (default: as the site's first reference)."""
-    if not confident(result, policy) or result.site not in sites_map.sites:
+    if not wanted(sites_map, result, image, policy) or result.site is None:
         return None
     site = sites_map.sites[result.site]
     first = site.references[0].templates
     n = n or len(first) or 3
     k = k or (first[0].k if first else 64)
-    if min(lighting_change(image, ref.image) for ref in site.references) <= policy.change:
-        return None
     refs = site.references
-    if len(refs) >= policy.max_references:
-        oldest = next((i for i, ref in enumerate(refs) if ref.adapted), None)
-        if oldest is None:
-            return None  # full of references learned by hand
+    if len(refs) >= policy.max_references:  # full: the oldest adapted one gives way (wanted: there is one)
+        oldest = next(i for i, ref in enumerate(refs) if ref.adapted)
         refs = refs[:oldest] + refs[oldest + 1:]
         sites_map = replace(sites_map, sites={**sites_map.sites, site.name: Site(site.name, refs)})
     return learn(sites_map, site.name, image, n=n, k=k, shift=shift, threshold=threshold, mode="add",

@@ -53,6 +53,7 @@ class Params:
     agree: int = 8  # strict: pixels within which matched templates' shifts must agree (a 1.3 deg
     #   heading error moves templates 100 px apart by 4.5 px relative to each other)
     features: Features = DEFAULT_FEATURES  # what is correlated (robot.sites.features)
+    contest: bool = True  # strict: no site while another site's distinctive template matches as well
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -238,4 +239,12 @@ class Recognizer:
             if (first.score or 0.0) - (second.score or 0.0) < self.params.margin:
                 return Recognition(None, scores, f"ambiguous: {first.name} {first.score:.3f}, "
                                                  f"{second.name} {second.score:.3f}", details)
+        if self.params.rule == "strict" and self.params.contest and self.params.method != "F":
+            for d in details:
+                if d.name == first.name:
+                    continue
+                seen = [t.rho for t in d.templates if t.distinct and t.why in ("", "inconsistent")]
+                if seen and max(seen) > (first.score or 0.0) - self.params.margin:
+                    return Recognition(None, scores, f"contested: {first.name} {first.score:.3f}, a template only "
+                                                     f"{d.name} has {max(seen):.3f}", details)
         return Recognition(first.name, scores, "", details)

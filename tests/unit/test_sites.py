@@ -260,3 +260,22 @@ def test_coarse_to_fine_search_never_beats_the_exhaustive_one(big: U8) -> None:
         assert fine is not None and full is not None
         assert fine.rho <= full.rho + 1e-5  # float32 sums over windows of other sizes
         assert (fine.x - x, fine.y - y) == (full.x - x, full.y - y) == (dx, dy)  # easy case: the same peak
+
+
+def test_a_site_contested_by_another_sites_own_template_is_no_site(big: U8) -> None:
+    """The strict rule names a only while no other site's distinctive template matches the view
+    as well: here b is NIL (1 of its 3 templates) but that one shows b's own fixture, exactly."""
+    q = view(big, 200, 200)
+    other = world(7)
+    a_ref = view(big, 200, 200, noise=12.0, seed=3)
+    a_ref[150:214, 220:284] = other[0:64, 0:64]  # a does not have what b has at (220, 150)
+    b_ref = view(other, 300, 300)
+    b_ref[150:214, 220:284] = q[150:214, 220:284]
+    m = SitesMap().learned("a", Reference(image=a_ref, templates=(Template(20, 20, 64), Template(120, 30, 64),
+                                                                   Template(20, 150, 64))))
+    m = m.learned("b", Reference(image=b_ref, templates=(Template(220, 150, 64), Template(20, 20, 64),
+                                                          Template(120, 30, 64))))
+    plain = Recognizer(m, Params(contest=False)).recognize(q)
+    assert plain.site == "a" and plain.scores["b"] is None
+    result = Recognizer(m, Params()).recognize(q)
+    assert result.site is None and result.reason.startswith("contested: a")

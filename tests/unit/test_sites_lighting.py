@@ -233,3 +233,32 @@ def test_scene_keys_have_off_values() -> None:
     SimScene(lamp_level=1.0, failing_lamp=-1, flicker=0.0, day_swing=0.0, auto_exposure=False, lighting="C8")
     with pytest.raises(ConfigError, match="flicker"):
         SimScene(flicker=1.5)
+
+
+def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Path) -> None:
+    """robot.site_service: a site taught under C1, seen confidently at dusk: the map on disk gets
+    an adapted reference (learned in its own thread, joined here), and no more under the same light."""
+    from robot.config import SitesConfig
+    from robot.hardware import Frame
+    from robot.site_service import SiteService
+
+    service = SiteService(SitesConfig(map=str(tmp_path / "m")), camera_name="r1")
+    for i, name in enumerate(("s5", "s6")):
+        service.keep(Frame(views.render(SPOTS[name], "C1", None, auto_exposure=AutoExposure()), i, i))
+        service.learn(name)
+    dusk = views.render(SPOTS["s5"], "C8", None, auto_exposure=AutoExposure())
+    service.keep(Frame(dusk, 10, 10))
+    assert service.recognize(lost=True).site == "s5"
+    assert service._adapting is not None
+    service._adapting.join(30.0)
+    on_disk = store.load(tmp_path / "m")
+    assert [r.adapted for r in on_disk.sites["s5"].references] == [False, True]
+    assert on_disk.sites["s5"].references[1].camera == "r1"
+    service.keep(Frame(dusk, 11, 11))
+    assert service.recognize(lost=True).site == "s5"
+    if service._adapting is not None:
+        service._adapting.join(30.0)
+    assert len(store.load(tmp_path / "m").sites["s5"].references) == 2
+    off = SiteService(SitesConfig(map=str(tmp_path / "m"), max_references=1))
+    off.keep(Frame(views.render(SPOTS["s6"], "C8", None, auto_exposure=AutoExposure()), 12, 12))
+    assert off.recognize(lost=True).site == "s6" and off._adapting is None
