@@ -132,3 +132,33 @@ def test_errors_are_one_line(sites_dir: Path, images: dict[str, str], tmp_path: 
     assert [x["site"] for x in lines] == ["s2", None, None] and "error" in lines[1] and "error" in lines[2]
     assert "invalid choice" in one_line_error("recognize", str(sites_dir), images["s1"], "--method", "X", code=2)
     assert "threshold" in one_line_error("recognize", str(sites_dir), images["s1"], "--threshold", "2")
+
+
+def test_adapt_learns_references_under_new_lighting_and_list_counts_them(images: dict[str, str],
+                                                                          tmp_path: Path) -> None:
+    """recognize --adapt: a confident answer under lighting unlike the site's references adds the
+    image as a reference (written to the map); list shows each site's count; the cap holds."""
+    from swarm.sim.render import AutoExposure
+
+    folder = tmp_path / "hall"
+    for site in ("s1", "s2", "s4"):
+        ok_json("learn", str(folder), site, images[site])
+    views = default_site_views(seed=0)
+    dusk, dim, sun = (str(tmp_path / f"{n}.png") for n in ("dusk", "dim", "sun"))
+    cv2.imwrite(dusk, views.render(SPOTS["s2"], "C8", auto_exposure=AutoExposure()))
+    cv2.imwrite(dim, views.render(SPOTS["s2"], "C6"))
+    cv2.imwrite(sun, views.render(SPOTS["s2"], "C7", auto_exposure=AutoExposure()))
+    lines = ok_json("recognize", str(folder), dusk, dusk, images["unknown"], dim, sun, "--adapt",
+                    "--max-references", "3")
+    assert [x["site"] for x in lines] == ["s2", "s2", None, "s2", "s2"]
+    assert lines[0]["adapted"] is True and lines[0]["references"] == 2
+    assert "adapted" not in lines[1] and "adapted" not in lines[2]  # the same lighting again; no site
+    assert [x.get("references") for x in lines] == [2, None, None, 3, 3]  # the last one replaced dusk's
+    counts = {x["site"]: (x["references"], x["adapted"]) for x in ok_json("list", str(folder))}
+    assert counts["s1"] == (1, 0) and counts["s4"] == (1, 0)
+    assert counts["s2"] == (3, 2)  # capped at 3, the hand-learned one kept
+    index = json.loads((folder / "sites.json").read_text())
+    refs = next(s for s in index["sites"] if s["name"] == "s2")["references"]
+    assert [r["adapted"] for r in refs] == [False, True, True]
+    assert [r["source"] for r in refs[1:]] == [dim, sun]
+    assert "not a sites map" in one_line_error("list", str(tmp_path / "nothing"))
