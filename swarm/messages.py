@@ -303,7 +303,7 @@ class SiteLearned(Schema):
 
 @dataclass(frozen=True)
 class SimLighting(Schema):
-    """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C5, swarm.sim.ceilings)."""
+    """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C8, swarm.sim.ceilings)."""
 
     t: Time = field(metadata=TIME)
     lighting: str = field(metadata=length(8))

@@ -288,7 +288,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
           swarm echo '{p}/robot/*/pose/global' {zflags}
           swarm send r1 stop {zflags}
   sites:  swarm echo '{p}/robot/*/site' {zflags}     ({explorer_id(args) or 'no robot'} explores beyond the beacon)
-          swarm get '{p}/sim/lighting?set=C3' {zflags}     (C1..C5: the paper's lighting)
+          swarm get '{p}/sim/lighting?set=C3' {zflags}     (C1..C5: the paper's lighting; C6..C8 beyond)
           swarm get '{p}/robot/r1/site/learn?name=here' {zflags}
   page:   {page}   (the observer's live view)
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
