@@ -63,8 +63,8 @@ def structure_image(image: U8Image, kind: Features) -> U8Image:
 
 
 def _local_mean(f: np.ndarray, sigma: float) -> np.ndarray:
-    """A Gaussian mean of sigma ``sigma`` px, computed at a quarter of the resolution (it is smooth
-    at that scale) and brought back: 4 times cheaper than at full resolution, for the same ranking."""
+    """A Gaussian mean of sigma ``sigma`` px; from 8 px on computed at a quarter of the resolution
+    (it is smooth at that scale) and brought back by linear interpolation, which is cheaper."""
     h, w = f.shape
     step = 4 if sigma >= 8 else 1
     if step == 1:
