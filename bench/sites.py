@@ -14,7 +14,9 @@ under the project's strict rule and the paper's rule (mean of the non-NIL templa
 the default features, and with S2 on every kind of features (robot.sites.features, the map
 learned with each): the alternatives the default was chosen among. Then a robot touring every
 case twice while learning references on its own (robot.sites.adapt), and, when present, the
-independent renders of ../shared/data/sites scored as their README says (skipped otherwise).
+independent renders of ../shared/data/sites scored as their README says (skipped otherwise), and
+the sim's second building: a hall of repeated tubes (swarm.sim.ceilings.HALL_SPOTS), as those
+renders' halls and labs.
 
 Costs (one core: OpenCV on one thread): time per recognition among 4, 8 and 20 sites with 3
 templates each (20 sites learned at seeded poses over the ceiling), beside the paper's 2.8 s
@@ -54,6 +56,8 @@ from robot.sites.recognition import DEFAULT_FEATURES, METHODS, Method, Params, R
 from robot.sites.store import read_grey  # noqa: E402
 from swarm.geometry import Pose2  # noqa: E402
 from swarm.sim.ceilings import (  # noqa: E402
+    HALL_SPOTS,
+    HALL_UNKNOWN,
     LIGHTINGS,
     PAPER_LIGHTINGS,
     SPOTS,
@@ -175,13 +179,31 @@ def query(views: SiteViews, case: Case, pose: Pose2, rng: np.random.Generator) -
 Query = tuple[str, str | None, np.ndarray]  # case, the true site (None: an unknown place), the frame
 
 
-def queries(views: SiteViews, repeats: int, rng: np.random.Generator) -> list[Query]:
+def queries(views: SiteViews, repeats: int, rng: np.random.Generator, spots: dict[str, Pose2] = SPOTS,
+            unknown: dict[str, Pose2] = UNKNOWN) -> list[Query]:
     out: list[Query] = []
     for case in CASES:
-        for name, pose in SPOTS.items():
+        for name, pose in spots.items():
             out += [(case.name, name, query(views, case, pose, rng)) for _ in range(repeats)]
-        for pose in UNKNOWN.values():
+        for pose in unknown.values():
             out += [(case.name, None, query(views, case, pose, rng)) for _ in range(2)]
+    return out
+
+
+def hall_table(seed: int, repeats: int, rng: np.random.Generator) -> dict[str, dict[str, Counts]]:
+    """The hall of repeated tubes (swarm.sim.ceilings.HALL_SPOTS: tubes that all but vanish when
+    off, sites told apart by one small detail, unknown places under the same tubes): S2, strict
+    rule, by kind of features; and the paper's rule on the default."""
+    views = default_site_views(seed, hall=True)
+    frames = learning_frames(views, HALL_SPOTS, rng)
+    qs = queries(views, repeats, rng, HALL_SPOTS, HALL_UNKNOWN)
+    out: dict[str, dict[str, Counts]] = {}
+    runs: list[tuple[str, Rule, Features]] = [(f, "strict", f) for f in FEATURES]
+    runs.append((f"{DEFAULT_FEATURES}, paper", "paper", DEFAULT_FEATURES))
+    for label, rule, features in runs:
+        rec = Recognizer(learn_map(frames, features), Params(rule=rule, features=features))
+        for case, truth, image in qs:
+            out.setdefault(label, {}).setdefault(case, Counts()).add(truth, rec.recognize(image).site)
     return out
 
 
@@ -317,7 +339,8 @@ def print_table(title: str, columns: list[tuple[str, dict[str, Counts]]], rows: 
 
 
 def print_report(t1: dict[Key, Counts], c: dict[str, Any], adapted: tuple[dict[str, Counts], dict[str, int]],
-                 indep: dict[Features, dict[str, Counts] | None], meta: dict[str, Any], repeats: int) -> None:
+                 indep: dict[Features, dict[str, Counts] | None], hall: dict[str, dict[str, Counts]],
+                 meta: dict[str, Any], repeats: int) -> None:
     n_sites = len(SPOTS)
     print(f"Table I on simulated sites: {n_sites} sites x {repeats} self-positionings per lighting case, "
           f"{len(UNKNOWN)} unknown places x 2; 320x240, T 0.6, D 32, 3 templates of 64 px; learned under C1")
@@ -336,6 +359,9 @@ def print_report(t1: dict[Key, Counts], c: dict[str, Any], adapted: tuple[dict[s
     for rule in ("strict", "paper"):
         print_table(f"S2 under the {rule} rule, by what is correlated (robot.sites.features)",
                     [(f, col(rule, "S2", f)) for f in FEATURES], rows)
+    print_table(f"the hall of repeated tubes ({len(HALL_SPOTS)} sites x {repeats}, {len(HALL_UNKNOWN)} unknown places "
+                f"x 2 per case; S2 under the strict rule by features, and the paper's rule)",
+                list(hall.items()), rows)
     counts, refs = adapted
     print_table(f"S2, strict, learning references on its own (robot.sites.adapt): {ADAPT_ROUNDS} tours, "
                 f"each through every case in turn", [("adapting", counts)], rows)
@@ -376,6 +402,7 @@ def main(*, repeats: int, seed: int, as_json: bool, threads: int) -> int:
     frames = learning_frames(views, SPOTS, rng)
     t1 = table_one(frames, queries(views, repeats, rng))
     adapted = adapting(learn_map(frames), views, ADAPT_ROUNDS, rng)
+    hall = hall_table(seed, repeats, rng)
     indep = {f: independent(f) for f in (DEFAULT_FEATURES,)}
     c = costs(views, rng)
     meta = {"opencv": cv2.__version__, "cv_threads": cv2.getNumThreads(), "cpus": os.cpu_count(), "seed": seed,
@@ -385,10 +412,12 @@ def main(*, repeats: int, seed: int, as_json: bool, threads: int) -> int:
                           "adapting": {k: vars(x) for k, x in adapted[0].items()}, "references": adapted[1],
                           "independent": {f: None if t is None else {k: vars(x) for k, x in t.items()}
                                           for f, t in indep.items()},
+                          "hall": {label: {k: vars(x) for k, x in t.items()} for label, t in hall.items()},
                           "costs": c, "meta": meta}, indent=1))
     else:
-        print_report(t1, c, adapted, indep, meta, repeats)
+        print_report(t1, c, adapted, indep, hall, meta, repeats)
     strict = [x for (r, mt, f, _), x in t1.items() if r == "strict" and mt == "S2" and f == DEFAULT_FEATURES]
+    strict += list(hall[DEFAULT_FEATURES].values())
     ok = sum(x.recognised for x in strict) / sum(x.asked for x in strict)
     held = (all(x.wrong == 0 and x.unknown_accepted == 0 for x in strict) and ok >= 0.9
             and c["S2_8_ms"] <= 8.0 and c["gain_8"] >= 5.0)

@@ -8,6 +8,9 @@ with fixtures painted in) times an illumination field, plus the lamps' own light
 - sites (``SPOTS``): robot poses in G near the arena's walls, outside the beacon's area, each with
   its own group of fixtures; s1/s4 and s2/s3 are look-alikes (the same fixtures, one detail
   differs) and ``DECOYS`` are unknown places with the look-alikes' common fixtures;
+- a second building for benches and tests (``HALL_SPOTS``, ``hall_fixtures``,
+  ``default_site_views(hall=True)``): one array of bare tubes on the tile grid (off, a tube all
+  but vanishes), sites told apart by one small detail each, unknown places under the same tubes;
 - lighting (``LIGHTINGS``), the paper's five configurations: C1 every lamp on, curtains closed;
   C2 every lamp on plus daylight; C3 only the eastern lamps (x > 1.5 m); C4 only the western
   ones; C5 every lamp off, daylight only; and beyond the paper: C6 every lamp dimmed to 35 %,
@@ -39,7 +42,7 @@ from swarm.sim.render import AutoExposure, CeilingRenderer
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]
 LAMP_ON_LEVEL = 250.0
-FixtureKind = Literal["lamp", "grille", "panel", "detector", "duct", "sign"]
+FixtureKind = Literal["lamp", "tube", "grille", "panel", "detector", "duct", "sign"]
 
 
 @dataclass(frozen=True)
@@ -187,6 +190,27 @@ def default_fixtures() -> list[Fixture]:
     return f
 
 
+# A second building: a hall under one array of tubes on one tile grid, as the independent renders'
+# halls and labs, where sites differ by a small detail and a place between them shows the same array.
+HALL_EXTENT = (0.0, 0.0, 6.0, 4.0)
+HALL_SPOTS: dict[str, Pose2] = {"h1": Pose2(1.2, 1.5, 0.0), "h2": Pose2(3.6, 1.5, 0.0), "h3": Pose2(2.4, 2.5, 0.0)}
+HALL_UNKNOWN: dict[str, Pose2] = {
+    "hu1": Pose2(2.4, 1.5, 0.0),  # between h1 and h2: the same tubes, no detail
+    "hu2": Pose2(4.8, 2.5, 0.0),  # the same tubes, no detail
+    "hu3": Pose2(1.2, 2.0, 0.0),  # 0.5 m from h1
+    "hu4": Pose2(3.6, 1.5, math.pi),  # h2's place, the opposite heading
+}
+
+
+def hall_fixtures() -> list[Fixture]:
+    """Tubes every 1.2 m along x and 1.0 m along y over the hall, and each site's one small detail."""
+    f = [Fixture("tube", 0.6 + 1.2 * i, 0.5 + 1.0 * j, 1.0, 0.12) for i in range(5) for j in range(4)]
+    f += _group(HALL_SPOTS["h1"], [("grille", -0.3, 0.35, 0.3, 0.3, 0.0)])
+    f += _group(HALL_SPOTS["h2"], [("detector", 0.35, -0.3, 0.1, 0.1, 0.0), ("panel", -0.5, -0.4, 0.3, 0.3, 0.0)])
+    f += _group(HALL_SPOTS["h3"], [("sign", 0.0, -0.35, 0.3, 0.15, 0.0)])
+    return f
+
+
 def _polygon(fx: Fixture, length: float, width: float) -> npt.NDArray[np.float64]:
     c, s = math.cos(fx.theta), math.sin(fx.theta)
     half = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=np.float64) * [length / 2, width / 2]
@@ -212,7 +236,7 @@ class CeilingScene:
         for fx in self.fixtures:
             self._paint(albedo, fx)
         self.albedo = albedo
-        self.lamps = [fx for fx in self.fixtures if fx.kind == "lamp"]  # LightState.failing indexes these
+        self.lamps = [fx for fx in self.fixtures if fx.kind in ("lamp", "tube")]  # LightState.failing indexes these
         self._cache: dict[tuple[str, float, float, int, float], U8Image] = {}
 
     def _px(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
@@ -230,6 +254,9 @@ class CeilingScene:
         if fx.kind == "lamp":
             self._rect(a, fx, fx.length, fx.width, 0.45)  # housing
             self._rect(a, fx, fx.length - 0.04, fx.width - 0.04, 1.25)  # diffuser, unlit
+        elif fx.kind == "tube":  # a bare tube in a white batten: off, it all but vanishes into the tiles
+            self._rect(a, fx, fx.length, fx.width, 1.08)
+            self._rect(a, fx, fx.length - 0.04, fx.width - 0.04, 1.15)
         elif fx.kind == "grille":
             self._rect(a, fx, fx.length, fx.width, 0.5)
             slots = max(2, int(fx.width / 0.05))
@@ -357,8 +384,9 @@ class SiteViews:
         return out
 
 
-def default_site_views(seed: int = 0) -> SiteViews:
-    """The default sim's robot camera (reference 640x480), ceiling, beacon and fixtures."""
+def default_site_views(seed: int = 0, *, hall: bool = False) -> SiteViews:
+    """The default sim's robot camera (reference 640x480), ceiling, beacon and fixtures; with
+    ``hall``, the camera under the hall of repeated tubes instead (``HALL_SPOTS``, no beacon)."""
     from swarm.beacon import BeaconGeometry
     from swarm.camera import CameraInfo, UpwardCamera
     from swarm.sim.config import SimConfig
@@ -366,5 +394,5 @@ def default_site_views(seed: int = 0) -> SiteViews:
     b = SimConfig().beacon
     renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=SimConfig().ceiling,
                                geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
-                               extent=SimConfig().arena, seed=seed)
-    return SiteViews(renderer)
+                               extent=HALL_EXTENT if hall else SimConfig().arena, seed=seed, show_beacon=not hall)
+    return SiteViews(renderer, scene_for(renderer, hall_fixtures()) if hall else None)

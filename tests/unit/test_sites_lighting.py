@@ -262,3 +262,25 @@ def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Pat
     off = SiteService(SitesConfig(map=str(tmp_path / "m"), max_references=1))
     off.keep(Frame(views.render(SPOTS["s6"], "C8", None, auto_exposure=AutoExposure()), 12, 12))
     assert off.recognize(lost=True).site == "s6" and off._adapting is None
+
+
+def test_the_hall_of_repeated_tubes_with_its_tubes_off() -> None:
+    """The second building: every site under the same array of tubes, told apart by one detail;
+    learned with every tube on, recognised with some or all off (the tubes then all but vanish),
+    and the places between the sites, under the same tubes, rejected."""
+    from swarm.sim.ceilings import HALL_SPOTS, HALL_UNKNOWN
+
+    views = default_site_views(seed=2, hall=True)
+    rng = np.random.default_rng(2)
+    m = SitesMap()
+    for name, pose in HALL_SPOTS.items():
+        m = learn(m, name, views.render(jitter(pose, rng), "C1", SIZE, auto_exposure=AutoExposure()),
+                  n=3, k=64, shift=32).map
+    rec = Recognizer(m, Params())
+    for lighting in ("C3", "C4", "C5", "C8"):
+        for name, pose in HALL_SPOTS.items():
+            assert rec.recognize(views.render(jitter(pose, rng), lighting, SIZE,
+                                              auto_exposure=AutoExposure())).site == name, (lighting, name)
+        for name, pose in HALL_UNKNOWN.items():
+            result = rec.recognize(views.render(jitter(pose, rng), lighting, SIZE, auto_exposure=AutoExposure()))
+            assert result.site is None, (lighting, name, result.scores)
