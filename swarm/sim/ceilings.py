@@ -193,10 +193,11 @@ def default_fixtures() -> list[Fixture]:
 # A second building: a hall under one array of tubes on one tile grid, as the independent renders'
 # halls and labs, where sites differ by a small detail and a place between them shows the same array.
 HALL_EXTENT = (0.0, 0.0, 6.0, 4.0)
-HALL_SPOTS: dict[str, Pose2] = {"h1": Pose2(1.2, 1.5, 0.0), "h2": Pose2(3.6, 1.5, 0.0), "h3": Pose2(2.4, 2.5, 0.0)}
+HALL_SPOTS: dict[str, Pose2] = {"h1": Pose2(1.2, 1.5, 0.0), "h2": Pose2(3.6, 1.5, 0.0), "h3": Pose2(2.4, 2.5, 0.0),
+                                "h4": Pose2(4.8, 1.5, 0.0)}  # h4: a 6 cm detector is all it has
 HALL_UNKNOWN: dict[str, Pose2] = {
     "hu1": Pose2(2.4, 1.5, 0.0),  # between h1 and h2: the same tubes, no detail
-    "hu2": Pose2(4.8, 2.5, 0.0),  # the same tubes, no detail
+    "hu2": Pose2(4.8, 2.5, 0.0),  # 1 m from h4: the same tubes, no detail
     "hu3": Pose2(1.2, 2.0, 0.0),  # 0.5 m from h1
     "hu4": Pose2(3.6, 1.5, math.pi),  # h2's place, the opposite heading
 }
@@ -208,6 +209,7 @@ def hall_fixtures() -> list[Fixture]:
     f += _group(HALL_SPOTS["h1"], [("grille", -0.3, 0.35, 0.3, 0.3, 0.0)])
     f += _group(HALL_SPOTS["h2"], [("detector", 0.35, -0.3, 0.1, 0.1, 0.0), ("panel", -0.5, -0.4, 0.3, 0.3, 0.0)])
     f += _group(HALL_SPOTS["h3"], [("sign", 0.0, -0.35, 0.3, 0.15, 0.0)])
+    f += _group(HALL_SPOTS["h4"], [("detector", 0.2, 0.25, 0.06, 0.06, 0.0)])
     return f
 
 
