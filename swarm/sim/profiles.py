@@ -28,6 +28,8 @@ PROFILES = ("realistic", "ideal")
 # per config section of SimConfig: effect key -> its 'off' value
 EFFECTS_OFF: dict[str, dict[str, Any]] = {
     "overhead": {k: v for k, v in OVERHEAD_OFF.items() if k != "close_passes"},  # a clip's, not the sim's
+    # the ceiling's lighting effects and the robots' cameras' auto-exposure (swarm.sim.ceilings, render)
+    "scene": {"lamp_level": 1.0, "failing_lamp": -1, "day_swing": 0.0, "auto_exposure": False},
 }
 
 

@@ -33,6 +33,8 @@ def test_the_ideal_profile_switches_every_effect_off_and_overrides_still_win() -
         assert getattr(cfg.overhead, key) == off, key
     assert world_from(cfg.overhead, IDEAL) == IDEAL
     assert world_from(cfg.overhead) == dataclasses.replace(IDEAL, close_passes=REALISTIC.close_passes)
+    for key, off in EFFECTS_OFF["scene"].items():  # the ceiling's lighting effects and auto-exposure too
+        assert getattr(cfg.scene, key) == off and getattr(layer_sim_config().scene, key) != off, key
     mixed = layer_sim_config(overrides=["profile=ideal", "overhead.jpeg_quality=70"])
     assert mixed.overhead.jpeg_quality == 70 and mixed.overhead.drop_rate == 0.0
     assert apply_profile(SimConfig(), "ideal").overhead.distortion == OVERHEAD_OFF["distortion"]
