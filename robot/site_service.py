@@ -73,6 +73,9 @@ class SiteService:
     def recognize(self, *, lost: bool) -> SiteRecognition:
         """The newest view's answer; SitesError when there is no map or no frame yet."""
         with self._lock:
+            if self._recognizer is None and self.config.map and store.exists(self.folder):
+                self.map = store.load(self.folder)  # a map that appeared since start-up (learned meanwhile)
+                self._recognizer = self._recognizer_for(self.map)
             if self._recognizer is None:
                 raise SitesError(f"no site learned yet (map {self.folder})")
             if self._frame is None:

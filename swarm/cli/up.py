@@ -17,6 +17,9 @@ Each daemon's log is in the log directory printed at start.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import multiprocessing
+import os
 import socket
 import sys
 import tempfile
@@ -124,6 +127,17 @@ def explorer_id(args: argparse.Namespace) -> str | None:
     if args.explorer is not None:
         return str(args.explorer)
     return "r2" if args.robots >= 2 else "r1"
+
+
+def learn_sites_map_niced(folder: Path, seed: int) -> None:
+    """``learn_sites_map`` at low CPU priority (a spawned process's target); a failure is one line on
+    stderr: the robots then simply know no site."""
+    with contextlib.suppress(OSError):
+        os.nice(10)
+    try:
+        learn_sites_map(folder, seed)
+    except Exception as exc:
+        print(f"swarm up: warning: could not learn the demo's sites map: {exc}", file=sys.stderr, flush=True)
 
 
 def learn_sites_map(folder: Path, seed: int) -> None:
@@ -266,26 +280,18 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     host_id = host_name()
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout, host=host_id)
-    learning_failed: list[BaseException] = []
 
-    def learn_in_background() -> None:
-        try:
-            learn_sites_map(log_dir / "sites", args.seed)
-        except BaseException as exc:  # reported in the main thread
-            learning_failed.append(exc)
-
-    learning = threading.Thread(target=learn_in_background, name="sites-map", daemon=True)
-    learning.start()  # while the router, the sim and the navigator start
+    # the demo's sites map is learned in a process of its own at low priority (about 10 s of a core):
+    # the daemons start meanwhile, and the robots take the map when it is there
+    learning = multiprocessing.get_context("spawn").Process(target=learn_sites_map_niced,
+                                                           args=(log_dir / "sites", args.seed), daemon=True)
+    learning.start()
     sup.start(sup.children[0])
     reporter = None
     try:
         wait_for_port(host, port, 15.0, sup)
         for child in sup.children[1:]:
-            if child.spec.name.startswith("robot ") and learning.is_alive():
-                learning.join()
-            if learning_failed:
-                raise SupervisionError(f"could not learn the demo's sites map: {learning_failed[0]}")
-            sup.start(child)
+            sup.start(child)  # robots take the sites map when it is ready (learning takes ~10 s)
         reporter = report_on_zenoh(sup, ZenohOptions(connect=(args.listen,), prefix=args.prefix), host_id)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
@@ -306,4 +312,6 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
   stop:   Ctrl-C""", flush=True)
         supervise(sup, reporter, stop)
     finally:
+        if learning.is_alive():
+            learning.terminate()
         shut_down(sup, reporter, log_dir)

@@ -19,7 +19,9 @@ import numpy as np
 import pytest
 import zenoh
 
-from observer.homography import apply_homography, load_homography
+from observer.homography import load_homography
+from observer.image_plane import ImagePlane
+from swarm.camera import load_camera_info
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.messages import Truth
@@ -80,6 +82,11 @@ def fetch(url: str) -> bytes:
 def robots(swarm: dict[str, Any]) -> dict[str, dict[str, Any]]:
     doc = json.loads(fetch(swarm["base"] + "/state.json") or b"{}")
     return {r["id"]: r for r in doc.get("robots", [])}
+
+
+def image_plane(swarm: dict[str, Any], H: np.ndarray) -> ImagePlane:
+    """The observer's pixels <-> world through the sim camera's lens (swarm up passes it to the observer)."""
+    return ImagePlane(H_image_to_world=H, lens=load_camera_info(Path(swarm["logs"]) / "overhead_camera.yaml"))
 
 
 def page_point(page: Any, swarm: dict[str, Any], u: float, v: float) -> tuple[float, float]:
@@ -222,7 +229,7 @@ def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[st
             here, centre = np.array([r2["x"], r2["y"]]), np.array([1.5, 1.5])
             towards = centre - here
             target = here + 0.3 * towards / max(float(np.linalg.norm(towards)), 1e-9)
-            u, v = apply_homography(np.linalg.inv(H), target[None, :])[0]
+            u, v = image_plane(swarm, H).to_image(target[None, :])[0]
             x0, y0 = page_point(page, swarm, r2["u"], r2["v"])
             x1, y1 = page_point(page, swarm, float(u), float(v))
             page.mouse.move(x0, y0)
@@ -259,12 +266,11 @@ def test_calibrating_from_clicked_points_and_setting_the_origin(page: Any, swarm
     truths = Truths(swarm["session"])
     H_file = Path(swarm["logs"]) / "homography.yaml"
     H = load_homography(H_file)
-    H_inv = np.linalg.inv(H)
     shift = np.array([1.0, 0.5])
     try:
         page.locator("#calPick").click()
         world = np.array([[0.3, 0.3], [2.7, 0.3], [2.7, 2.7], [0.3, 2.7]])
-        for i, (u, v) in enumerate(apply_homography(H_inv, world)):
+        for i, (u, v) in enumerate(image_plane(swarm, H).to_image(world)):  # where they show in the frames
             page.mouse.click(*page_point(page, swarm, float(u), float(v)))
             row = page.locator("#calTable tr").nth(i)
             row.locator("input.calx").fill(f"{world[i, 0] + shift[0]:.3f}")
@@ -288,7 +294,7 @@ def test_calibrating_from_clicked_points_and_setting_the_origin(page: Any, swarm
         wait_until(lambda: served_offset(shift), 10.0, "robots served in the moved world frame")
 
         # put the frame back: the old origin is at (1, 0.5) in the new frame; drag along the old +x
-        o_px, x_px = apply_homography(H_inv, np.array([[0.0, 0.0], [1.5, 0.0]]))
+        o_px, x_px = image_plane(swarm, H).to_image(np.array([[0.0, 0.0], [1.5, 0.0]]))
         page.locator("#calOrigin").click()
         x0, y0 = page_point(page, swarm, *map(float, o_px))
         x1, y1 = page_point(page, swarm, *map(float, x_px))
