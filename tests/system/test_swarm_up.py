@@ -426,8 +426,8 @@ def test_square_trajectory_closes(swarm: tuple[SwarmProcess, str, zenoh.Session]
 def test_sigterm_stops_everything_cleanly(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     up, _, session = swarm
 
-    def daemons() -> list[int]:  # the supervised children (not the sites map's learner, which ends by itself)
-        return [k for k in children_of(up.pid) if b"multiprocessing" not in cmdline(k)]
+    def daemons() -> list[int]:  # the supervised children, `python -m swarm ROLE` (not the sites map's learner)
+        return [k for k in children_of(up.pid) if b"-m\x00swarm\x00" in cmdline(k)]
 
     wait_until(lambda: len(daemons()) == 8, 30.0, "router, sim, navigator, observer and 4 robots running")
     # and each of them up (its liveliness token declared: its SIGTERM handler is in place by then)
@@ -440,4 +440,5 @@ def test_sigterm_stops_everything_cleanly(swarm: tuple[SwarmProcess, str, zenoh.
     assert code == 0, up.output()[-3000:]
     assert elapsed < 5.0
     assert "not every daemon exited cleanly" not in up.output()
-    assert not [k for k in kids if pid_alive(k)]
+    # every child gone: the daemons before swarm up exits, multiprocessing's helper just after it
+    wait_until(lambda: not [k for k in kids if pid_alive(k)], 5.0, "every child of swarm up gone")
