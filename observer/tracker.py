@@ -870,12 +870,6 @@ class IdentityTracker:
         e = self._expected_share(rows)
         return np.where(e == 1.0, 1, np.where(e == 0.0, -1, 0)).astype(np.int8)
 
-    def tqi(self, rows: IntArray) -> FloatArray:
-        """Share of the frames each track lived (within the window) in which it was seen."""
-        T = self.table
-        lived = np.minimum(self.slot - T.birth[rows] + 1, self.params.window)
-        return np.asarray(np.isfinite(T.share_hist[rows]).sum(axis=1) / np.maximum(lived, 1))
-
     def force_swap(self, uid_a: int, uid_b: int) -> None:
         """Swap the identities of two tracks (for tests of identity correction)."""
         T = self.table
