@@ -162,8 +162,8 @@ def match_runs(sides: npt.ArrayLike, durations: npt.ArrayLike, blue: npt.ArrayLi
     signed = d - expected / rho[:, None]  # (K, m)
     if offset is None:
         blue_runs = side[0] > 0
-        r_blue = np.median(signed[:, blue_runs], axis=1) if blue_runs.any() else np.zeros(k)
-        r_green = np.median(signed[:, ~blue_runs], axis=1) if (~blue_runs).any() else np.zeros(k)
+        r_blue = _row_median(signed[:, blue_runs]) if blue_runs.any() else np.zeros(k)
+        r_green = _row_median(signed[:, ~blue_runs]) if (~blue_runs).any() else np.zeros(k)
         off = np.clip(0.5 * (r_green - r_blue), -params.max_offset, params.max_offset)
     else:
         off = np.asarray(offset, dtype=np.float64).reshape(k)
@@ -179,6 +179,14 @@ def match_runs(sides: npt.ArrayLike, durations: npt.ArrayLike, blue: npt.ArrayLi
     cost = SLIP_COST * n_slip + CONFLICT_COST * n_conf + RATE_COST * out_of_bounds
     return RunMatch(cost=cost.astype(np.int64), rate=rho, offset=off, agree=n_agree.astype(np.int64),
                     slips=n_slip.astype(np.int64), conflicts=n_conf.astype(np.int64))
+
+
+def _row_median(values: FloatArray) -> FloatArray:
+    """The median of each row of ``values`` (K, n), n >= 1 (np.median's overhead is several
+    times the work on a few runs)."""
+    v = np.sort(values, axis=1)
+    n = v.shape[1]
+    return np.asarray(0.5 * (v[:, (n - 1) // 2] + v[:, n // 2]))
 
 
 def run_cost(side: int, duration: float, blue: int, green: int, rate: float, offset: float,

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.distance import cdist  # type: ignore[import-untyped]
 
 from swarm.errors import ConfigError
 
@@ -134,7 +135,8 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     unclipped = np.maximum(np.maximum(patch[..., 0], patch[..., 1]), patch[..., 2]) < SATURATED
     disk = (d2 <= (COLOUR_RADII * r) ** 2) & unclipped
     if len(cu) > 1:  # a neighbour's halo is its own: pixels nearer another spot's centre are left out
-        gap = np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :])
+        centres = np.column_stack([cu, cv])
+        gap = cdist(centres, centres)
         np.fill_diagonal(gap, np.inf)
         nearest = gap.argmin(axis=1)
         close = np.flatnonzero(gap[np.arange(len(cu)), nearest] <= 2 * COLOUR_RADII * r)

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment  # type: ignore[import-untyped]
+from scipy.spatial.distance import cdist  # type: ignore[import-untyped]
 
 from observer import kalman
 from observer.blink import (
@@ -328,7 +329,7 @@ class IdentityTracker:
         T = self.table
         if len(T) < 2:
             return np.zeros(len(T), dtype=bool)
-        d = np.hypot(T.x[:, None, 0] - T.x[None, :, 0], T.x[:, None, 1] - T.x[None, :, 1])
+        d = cdist(T.x[:, :2], T.x[:, :2])
         np.fill_diagonal(d, np.inf)
         d[:, (T.key < 0) & (T.missed > 0)] = np.inf  # a candidate that lost its light is no other light
         return np.asarray(d.min(axis=1) <= self.params.crowd_px)
@@ -344,7 +345,7 @@ class IdentityTracker:
             return out
         spot = np.full(len(T), -1, dtype=np.int64)
         spot[rows] = cols
-        d = np.hypot(T.x[idx, None, 0] - T.x[None, :, 0], T.x[idx, None, 1] - T.x[None, :, 1])
+        d = cdist(T.x[idx, :2], T.x[:, :2])
         d[np.arange(len(idx)), idx] = np.inf
         partner = d.argmin(axis=1)
         for i, j in zip(idx.tolist(), partner.tolist()):
@@ -374,7 +375,7 @@ class IdentityTracker:
         lonely = np.flatnonzero(~took & near & (T.key >= 0))
         if len(lonely) == 0 or len(rows) == 0:
             return empty, empty
-        d = np.hypot(T.x[lonely, None, 0] - z[None, cols, 0], T.x[lonely, None, 1] - z[None, cols, 1])
+        d = cdist(T.x[lonely, :2], z[cols])
         ok = d.min(axis=1) <= self.params.crowd_px
         return lonely[ok].astype(np.int64), cols[d.argmin(axis=1)[ok]].astype(np.int64)
 
@@ -382,7 +383,7 @@ class IdentityTracker:
         """Spots with another spot within ``colour_crowd_px``: two lights' cores overlap there."""
         if len(z) < 2:
             return np.zeros(len(z), dtype=bool)
-        d = np.hypot(z[:, None, 0] - z[None, :, 0], z[:, None, 1] - z[None, :, 1])
+        d = cdist(z, z)
         np.fill_diagonal(d, np.inf)
         return np.asarray(d.min(axis=1) <= self.params.colour_crowd_px)
 
@@ -392,7 +393,7 @@ class IdentityTracker:
         empty = np.zeros(0, dtype=np.int64)
         if len(T) == 0 or len(z) == 0:
             return empty, empty
-        d = np.hypot(T.x[:, None, 0] - z[None, :, 0], T.x[:, None, 1] - z[None, :, 1])
+        d = cdist(T.x[:, :2], z)
         gate = np.minimum(np.maximum(p.gate_sigmas * kalman.innovation_sigma(T.P, self.r), p.gate_px),
                           p.max_gate_px)
         allowed = d <= gate[:, None]
@@ -405,8 +406,8 @@ class IdentityTracker:
             return empty, empty
         ri = np.flatnonzero(any_row)
         ci = np.flatnonzero(allowed.any(axis=0))
-        sub_allowed = allowed[np.ix_(ri, ci)]
-        cost = d[np.ix_(ri, ci)]
+        sub_allowed = allowed.take(ri, axis=0).take(ci, axis=1)  # (np.ix_ costs several times more)
+        cost = d.take(ri, axis=0).take(ci, axis=1)
         expected = expected_all[ri]  # NaN where no colour is predicted with confidence
         sure = np.isfinite(expected)
         if sure.any():
@@ -673,7 +674,7 @@ class IdentityTracker:
         blind = ident[(T.unseen[ident] > p.max_blind_frames) & (T.missed[ident] == 0)]
         w = p.window
         last = (self.slot - np.arange(p.impure_frames)) % w
-        recent = T.share_hist[np.ix_(ident, last)]
+        recent = T.share_hist.take(ident, axis=0).take(last, axis=1)
         with np.errstate(invalid="ignore"):
             impure = np.isfinite(recent) & (recent > p.pure_share) & (recent < 1.0 - p.pure_share)
         with np.errstate(invalid="ignore"):

@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass, field
 from typing import IO, TYPE_CHECKING
 
+from swarm.cli.frames_ahead import FramesAhead
 from swarm.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -123,9 +124,6 @@ class Annotator:
         return out
 
 
-POS_MSEC = 0  # cv2.CAP_PROP_POS_MSEC (cv2 is imported lazily)
-
-
 class VideoClock:
     """Capture times of a video's frames (s): the container's time stamps where it has them (a gap
     in them is frames the camera dropped), else frame index / fps. A stamp that is missing, not
@@ -153,31 +151,31 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
                   annotate: Annotator | None = None) -> ObserveSummary:
     """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
 
+    Frames are decoded ahead on another thread (``FramesAhead``), so decoding overlaps tracking.
     ``annotated``: an opened cv2.VideoWriter that gets every frame as drawn by ``annotate``.
     The summary's ``seconds`` include decoding, tracking and writing.
     """
     summary = ObserveSummary()
-    read = cap.read  # type: ignore[attr-defined]
     clock = VideoClock(fps)
     write = out.write
     start = time.perf_counter()
     frame_no = 0
-    while stop is None or not stop.is_set():
-        ok, frame = read()
-        if not ok:
-            break
-        reports = observer.process(frame, clock.time(frame_no, cap.get(POS_MSEC)))  # type: ignore[attr-defined]
-        for r in reports:
-            if r.identified:
-                write(track_line(frame_no, r))
-                summary.lines += 1
-                summary.identified.add(str(r.id))
-        if annotated is not None:
-            drawn = annotate(frame, reports) if annotate is not None else frame
-            annotated.write(drawn)  # type: ignore[attr-defined]
-        frame_no += 1
-        if progress is not None:
-            progress.step()
+    with FramesAhead(cap) as frames:
+        for frame, pos_msec in frames:
+            if stop is not None and stop.is_set():
+                break
+            reports = observer.process(frame, clock.time(frame_no, pos_msec))
+            for r in reports:
+                if r.identified:
+                    write(track_line(frame_no, r))
+                    summary.lines += 1
+                    summary.identified.add(str(r.id))
+            if annotated is not None:
+                drawn = annotate(frame, reports) if annotate is not None else frame
+                annotated.write(drawn)  # type: ignore[attr-defined]
+            frame_no += 1
+            if progress is not None:
+                progress.step()
     summary.frames = frame_no
     summary.seconds = time.perf_counter() - start
     return summary
