@@ -111,7 +111,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     r = params.led_radius_px
     big = np.flatnonzero(np.maximum(boxes[:, 2], boxes[:, 3]) * s > params.split_factor * r)
     if len(big):  # a lamp, a glow, or lights so close that their halos merged: split them at a higher level
-        extra = [_split(frame_bgr, boxes[i], s, threshold) for i in big]
+        extra = [_split(frame_bgr, boxes[i], s, threshold, params) for i in big]
         keep = np.ones(len(centre), dtype=bool)
         keep[big] = False
         centre = np.vstack([centre[keep], *extra])
@@ -128,15 +128,31 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     safe = np.where(ok, total, 1.0)
     cu = np.where(ok, (weight.sum(axis=1) * cols).sum(axis=1) / safe, centre[:, 0])
     cv = np.where(ok, (weight.sum(axis=2) * rows).sum(axis=1) / safe, centre[:, 1])
+    # once more from the pixels within 1.5 LED radii of that centre: a glare's slope or a neighbour in
+    # the window pulls the centre less (a mean shift's step)
+    near = ((cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2) <= (1.5 * r) ** 2
+    weight = weight * near
+    total = weight.sum(axis=(1, 2))
+    ok2 = total > 0
+    safe = np.where(ok2, total, 1.0)
+    cu = np.where(ok2, (weight.sum(axis=1) * cols).sum(axis=1) / safe, cu)
+    cv = np.where(ok2, (weight.sum(axis=2) * rows).sum(axis=1) / safe, cv)
+    gap = cdist(np.column_stack([cu, cv]), np.column_stack([cu, cv])) if len(cu) > 1 else None
+    if gap is not None:
+        # one light found twice (its own component, and a core in the window of a large one next to
+        # it, a glare's): centres that converged within half an LED radius are one spot, the first kept
+        dup = np.triu(gap < 0.5 * r, k=1).any(axis=0)
+        if dup.any():
+            keep = ~dup
+            patch, cols, rows, boxes = patch[keep], cols[keep], rows[keep], boxes[keep]
+            peak, cu, cv, gap = peak[keep], cu[keep], cv[keep], gap[keep][:, keep]
     d2 = (cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2
     # the colour from the pixels no channel of which is clipped: light adds, so their mean is linear in
     # the mix of colours an exposure saw (a saturated core is white whatever the mix)
     # (the max of three slices: numpy's reduce over a last axis of 3 costs several times more)
     unclipped = np.maximum(np.maximum(patch[..., 0], patch[..., 1]), patch[..., 2]) < SATURATED
     disk = (d2 <= (COLOUR_RADII * r) ** 2) & unclipped
-    if len(cu) > 1:  # a neighbour's halo is its own: pixels nearer another spot's centre are left out
-        centres = np.column_stack([cu, cv])
-        gap = cdist(centres, centres)
+    if gap is not None and len(cu) > 1:  # a neighbour's halo is its own: its nearer pixels are left out
         np.fill_diagonal(gap, np.inf)
         nearest = gap.argmin(axis=1)
         close = np.flatnonzero(gap[np.arange(len(cu)), nearest] <= 2 * COLOUR_RADII * r)
@@ -155,9 +171,13 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
                  area=area, threshold=threshold)
 
 
-def _split(frame: U8Image, box: FloatArray, s: int, threshold: float) -> FloatArray:
-    """Centres (M, 2) of the bright cores inside one large coarse box, found at full resolution at
-    a level halfway between the threshold and the box's peak (at least one: the box's centre)."""
+def _split(frame: U8Image, box: FloatArray, s: int, threshold: float, params: SpotParams) -> FloatArray:
+    """Centres (M, 2) of the bright cores inside one large coarse box, at full resolution (at least
+    one: the box's centre): the components at a level halfway between the threshold and the box's
+    peak (a lamp's or a glare's core, or each of two lights whose halos touch), and every light
+    the size of an LED standing ``min_contrast / 2`` above its surroundings (a white top-hat: the
+    grey level above the window's opening by a disk wider than an LED), which finds an LED on a
+    glare's slope that the halfway level drowns in the glare."""
     height, width = frame.shape[:2]
     x0, y0 = max(int(box[0]) * s - s, 0), max(int(box[1]) * s - s, 0)
     x1, y1 = min(int(box[0] + box[2]) * s + s, width), min(int(box[1] + box[3]) * s + s, height)
@@ -168,6 +188,17 @@ def _split(frame: U8Image, box: FloatArray, s: int, threshold: float) -> FloatAr
     contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     found = [(x0 + x + w / 2 - 0.5, y0 + y + h / 2 - 0.5) for x, y, w, h in map(cv2.boundingRect, contours)
              if w * h >= 2]
+    size = 2 * math.ceil(1.5 * params.led_radius_px) + 1
+    tophat = cv2.morphologyEx(grey, cv2.MORPH_TOPHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+    _, small = cv2.threshold(tophat, 0.5 * params.min_contrast, 255, cv2.THRESH_BINARY)
+    _, bright = cv2.threshold(grey, threshold, 255, cv2.THRESH_BINARY)  # and bright in its own right
+    small = cv2.bitwise_and(small, bright)
+    contours, _ = cv2.findContours(small, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    reach = params.led_radius_px
+    for x, y, w, h in map(cv2.boundingRect, contours):
+        u, v = x0 + x + w / 2 - 0.5, y0 + y + h / 2 - 0.5
+        if w * h >= 2 and all(math.hypot(u - fu, v - fv) > reach for fu, fv in found):
+            found.append((u, v))
     if not found:
         return np.array([[x0 + (x1 - x0) / 2 - 0.5, y0 + (y1 - y0) / 2 - 0.5]])
     return np.array(found, dtype=np.float64)

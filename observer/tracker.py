@@ -147,6 +147,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_), "confirming": ((), np.int64),
         "coasted": ((), np.bool_),  # unconfirmed, and never moved since by a spot that may be another's
+        "met_slot": ((), np.int64), "met_t": ((), np.float64),  # its latest close encounter's frame and time
         "hazy": ((), np.bool_),  # its last two frames impure: withheld until a pure one
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
@@ -278,6 +279,8 @@ class IdentityTracker:
         # a robot passing close by may have taken this track's light: its id waits for colours that say whose
         newly = ambiguous & (T.key >= 0) & ~T.unconfirmed
         T.unconfirmed[ambiguous & (T.key >= 0)] = True
+        T.met_slot[ambiguous] = self.slot
+        T.met_t[ambiguous] = t
         T.confirming[ambiguous] = 0
         T.coasted[newly] = True  # so far it went on by its own motion...
         moved = np.zeros(len(T), dtype=bool)
@@ -319,7 +322,7 @@ class IdentityTracker:
         self._expire_lost()
         just = np.concatenate([just, np.zeros(len(T) - len(just), dtype=bool)])  # new tracks closed nothing
         cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & just)
-        if len(cand) and self.lost:
+        if len(cand) and (self.lost or (T.unconfirmed & (T.key >= 0)).any()):
             self._reacquire(cand)
         self._identify(cand)
 
@@ -690,8 +693,12 @@ class IdentityTracker:
                 self._release(int(row))
 
     def _release(self, row: int) -> None:
-        T = self.table
+        """The track loses its identity; its robot is remembered as lost where the track last saw it."""
         self._remember(row)
+        self._drop_identity(row)
+
+    def _drop_identity(self, row: int) -> None:
+        T = self.table
         T.key[row] = -1
         T.fresh_run[row] = T.n_runs[row]  # the runs that failed it may not name it again
         T.strikes[row] = 0
@@ -780,15 +787,35 @@ class IdentityTracker:
         T.identified_slot[row] = self.slot
         self.lost.pop(key, None)
 
+    def _contested(self) -> list[tuple[LostRobot, int]]:
+        """Identities whose track is unconfirmed since a close encounter, as robots lost at that
+        encounter (the track may have followed the other robot's light away): each with its row.
+        Where the encounter was is not kept: the reach counts from where the track is now, twice
+        over (both lights moved apart since)."""
+        T = self.table
+        out = []
+        for row in np.flatnonzero(T.unconfirmed & (T.key >= 0)).tolist():
+            elapsed = max(0.0, (self.t or 0.0) - float(T.met_t[row]))
+            uv = (float(T.x[row, 0]), float(T.x[row, 1]))
+            xy = self.plane.to_world(np.array([uv]))[0]
+            rec = LostRobot(key=int(T.key[row]), rate=float(T.rate[row]), offset=float(T.offset[row]),
+                            slot=int(T.met_slot[row]), t=(self.t or 0.0) - 2.0 * elapsed, uv=uv,
+                            xy=(float(xy[0]), float(xy[1])))
+            out.append((rec, row))
+        return out
+
     def _reacquire(self, cand: IntArray) -> None:
         """Give lost robots their identity back: a candidate near where one was lost whose first runs
-        fit its key and no other free key as well."""
+        fit its key and no other free key as well. An identity held by a track unconfirmed since a
+        close encounter counts as lost there too: a candidate that shows its code takes it over."""
         p = self.params
         b = p.blink
         T = self.table
-        records = list(self.lost.values())
-        lost_keys = np.array([rec.key for rec in records], dtype=np.int64)
+        contested = self._contested()
+        records = [*self.lost.values(), *(rec for rec, _ in contested)]
+        holders = [-1] * len(self.lost) + [int(T.uid[row]) for _, row in contested]
         xy = self.plane.to_world(T.seen_uv[cand])
+        free = ~self._held()
         claims: dict[int, list[int]] = {}
         for i, row in enumerate(cand):
             # its latest runs only: the first ones back may be cut short by the edge of what hid it
@@ -796,7 +823,6 @@ class IdentityTracker:
             if len(durs) < b.reacquire_runs or len(set(sides.tolist())) < min(2, b.reacquire_runs):
                 continue
             m = match_runs(sides, durs, self.key_blue, self.key_green, b)
-            free = ~self._held()
             for j, rec in enumerate(records):
                 if T.birth[row] < rec.slot - p.max_missed_identified and T.identified_slot[row] < 0:
                     continue  # a light seen all along while the robot was tracked elsewhere is not a robot
@@ -809,9 +835,17 @@ class IdentityTracker:
                     claims.setdefault(j, []).append(int(row))
         taken: set[int] = set()
         for j, rows in claims.items():
-            if len(rows) != 1 or rows[0] in taken or lost_keys[j] not in self.lost:
-                continue  # two candidates for one robot: wait until one of them is sure
             rec = records[j]
+            if len(rows) != 1 or rows[0] in taken:
+                continue  # two candidates for one robot: wait until one of them is sure
+            if holders[j] < 0:
+                if rec.key not in self.lost:
+                    continue
+            else:  # take it from the unconfirmed track, if that still holds it
+                held = np.flatnonzero((T.uid == holders[j]) & (T.key == rec.key) & T.unconfirmed)
+                if len(held) == 0:
+                    continue
+                self._drop_identity(int(held[0]))
             taken.add(rows[0])
             self._claim(rows[0], rec.key, rec.rate, rec.offset, 1.0)
             self.counters["reacquisitions"] += 1

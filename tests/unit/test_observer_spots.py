@@ -60,3 +60,31 @@ def test_threshold_follows_the_exposure() -> None:
         scaled = np.clip(frame.astype(np.float32) * gain, 0, 255).astype(np.uint8)
         spots = find_spots(scaled, SpotParams())
         assert len(spots) == len(LEDS), gain
+
+
+@pytest.mark.parametrize(("gap_m", "tol_px"), [(0.14, 4.0), (0.16, 4.0), (0.2, 0.5), (0.25, 0.5), (0.3, 0.5)])
+def test_an_led_beside_a_glare_is_one_spot(gap_m: float, tol_px: float) -> None:
+    """An LED in a glare's halo is found once: as its own component, not again as a core of the
+    glare's large one (a twin spot made two tracks fight over one light). Touching the glare's
+    saturated core (0.14-0.16 m), it is still found, its centre within an LED radius."""
+    cam = default_overhead_camera()
+    renderer = OverheadRenderer(cam, seed=4)
+    led = Led(1.2, 1.0, "green")
+    glare = Distractor("glare", 1.2 + gap_m, 1.0 - 0.5 * gap_m, size=3.0, brightness=1.2)
+    spots = find_spots(renderer.render([led], distractors=[glare]), SpotParams(led_radius_px=renderer.led_radius_px))
+    at_led = np.linalg.norm(spots.uv - cam.world_to_image([[led.x, led.y]])[0], axis=1)
+    assert (at_led < 2 * renderer.led_radius_px).sum() == 1, np.round(spots.uv, 1)
+    assert at_led.min() < tol_px
+
+
+def test_a_light_inside_a_large_components_box_is_not_found_twice() -> None:
+    """A glare that merged with one LED spans a box that holds another LED's own component: the
+    split of the large box finds that LED again, and the twin is dropped."""
+    cam = default_overhead_camera()
+    renderer = OverheadRenderer(cam, seed=4)
+    leds = [Led(1.62, 1.0, "green"), Led(1.68, 1.2, "blue")]
+    glare = Distractor("glare", 1.5, 1.0, size=3.0, brightness=1.2)
+    spots = find_spots(renderer.render(leds, distractors=[glare]), SpotParams(led_radius_px=renderer.led_radius_px))
+    at_b = np.linalg.norm(spots.uv - cam.world_to_image([[leds[1].x, leds[1].y]])[0], axis=1)
+    assert (at_b < 2 * renderer.led_radius_px).sum() == 1, np.round(spots.uv, 1)
+    assert at_b.min() < 0.5

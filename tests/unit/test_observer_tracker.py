@@ -281,3 +281,37 @@ def test_a_glare_that_takes_a_robots_light_gets_no_id_line() -> None:
     on_glare = [int(k) for k, x in zip(T.key, T.x) if k >= 0 and math.hypot(x[0] - glare_path[299][0],
                                                                              x[1] - glare_path[299][1]) < 6]
     assert on_glare == []
+
+
+def test_a_light_showing_the_code_of_an_unconfirmed_id_takes_it_over() -> None:
+    """After a close encounter a track may follow the other robot's light away, holding an identity
+    it is not sure of; the robot's own light, tracked anew nearby, takes the identity back on its
+    first runs (as a robot lost at the encounter would), without waiting for a full identification."""
+    tr = make()
+    a, b = spread(2, seed=3)
+    run(tr, [a, b], range(60))
+    T = tr.table
+    row_a = int(np.flatnonzero(T.key == a.key)[0])
+    # the encounter: the track of a is unconfirmed, and from now on b's light is where a's track
+    # expects a's; a's own light is 30 px off (a new track); b's own track loses its light
+    T.unconfirmed[row_a] = True
+    T.met_slot[row_a] = tr.slot
+    T.met_t[row_a] = tr.t
+    rng = np.random.default_rng(5)
+    took = None
+    for f in range(60, 60 + 2 * KEYS[a.key].period + 12):
+        ua, va = a.at(f)
+        spots = [(ua + 30.0, va, a.share(f)), (ua, va, b.share(f))]
+        tr.step(f / FPS, 1, np.array([p[:2] for p in spots]), np.array([logit(p[2], rng) for p in spots]),
+                np.zeros((2, 3)))
+        T = tr.table
+        holder = np.flatnonzero(T.key == a.key)
+        if took is None and len(holder) and abs(T.x[holder[0], 0] - (ua + 30.0)) < 3:
+            took = f
+    assert took is not None and took <= 60 + 2 * KEYS[a.key].period  # its first two runs (released and re-found: 71)
+    assert tr.counters["reacquisitions"] >= 1
+    # the light that took a's code holds it; b's light, where a's track was, does not
+    T = tr.table
+    ua, va = a.at(f)
+    at_b = np.flatnonzero(np.hypot(T.x[:, 0] - ua, T.x[:, 1] - va) < 3)
+    assert all(T.key[at_b] != a.key)
