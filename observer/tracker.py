@@ -438,9 +438,15 @@ class IdentityTracker:
         changed = ~first & (new_side != side)
         broken = (T.unseen[rows] + missing) >= 2  # two frames in a row unseen: a short run could hide there
         adjacent = T.prev_slot[rows] == self.slot - 1
-        old_before = np.where(side > 0, T.prev_share[rows], 1.0 - T.prev_share[rows])
+        # two mixed frames in a row: an exposure of at most a frame mixes one frame per switch, so a frame
+        # went missing at a switch (a drop the time stamps did not show) and the runs there are unknown
+        pure = self.params.pure_share
+        prev = T.prev_share[rows]
+        blurred = adjacent & (beta > pure) & (beta < 1.0 - pure) & (prev > pure) & (prev < 1.0 - pure)
+        broken |= blurred
+        old_before = np.where(side > 0, prev, 1.0 - prev)
         old_now = np.where(side > 0, beta, 1.0 - beta)
-        tsw = np.where(adjacent, switch_time(self.slot - 1, old_before, old_now), np.nan)
+        tsw = np.where(adjacent & ~blurred, switch_time(self.slot - 1, old_before, old_now), np.nan)
         c = rows[changed]
         if len(c):
             dur = tsw[changed] - T.run_start[c]

@@ -315,3 +315,24 @@ def test_a_light_showing_the_code_of_an_unconfirmed_id_takes_it_over() -> None:
     ua, va = a.at(f)
     at_b = np.flatnonzero(np.hypot(T.x[:, 0] - ua, T.x[:, 1] - va) < 3)
     assert all(T.key[at_b] != a.key)
+
+
+def test_a_switch_lost_in_two_mixed_frames_keeps_the_identity() -> None:
+    """A frame dropped at a switch, unseen in the time stamps, leaves two mixed frames in a row where a
+    short green run was: no run there is read (no LED of ours mixes two frames in a row), so the
+    identity is neither doubted for a blue run that seems twice its length nor released."""
+    tr = make()
+    robot = spread(4, seed=1)[3]  # r4: blue 4, green 2
+    run(tr, [robot], range(60))
+    start = next(f for f in range(70, 90) if robot.share(f) < 0.5 <= robot.share(f - 1))
+    blurred = {start - 1: 0.45, start: 0.55, start + 1: 0.45}  # the green run, two mixed frames around it
+
+    class Blurred(Robot):
+        def share(self, f: float) -> float:
+            return blurred.get(int(f), super().share(f))
+
+    seen = run(tr, [Blurred(robot.key, robot.start, robot.vel, robot.phase, robot.rate)], range(60, 130))
+    assert tr.counters["releases"] == 0
+    shown = [f for f, ids in enumerate(seen, 60) if ids.get(0) == KEYS[robot.key].id]
+    assert len(shown) >= len(seen) - len(blurred) - 1  # withheld at most in the mixed frames and the next
+    assert {ids.get(0) for ids in seen} <= {KEYS[robot.key].id, None}
