@@ -27,7 +27,9 @@ frame 60 on). Skipped, saying so, when absent.
 Speed at 640x480, 8 and 40 robots, each world: frames per second of the whole offline pipeline as
 ``swarm observe`` runs it (decoding, spots, tracking, identification, JSON lines) beside a floor
 measured in the same run on the same video: decoding plus one grey conversion, threshold and
-contour pass per frame. Best of ``--repeats`` runs, alternating floor and pipeline.
+contour pass per frame. ``swarm observe`` decodes ahead on a second thread (OpenCV decodes
+without the GIL); the same pipeline with each frame decoded in turn on one thread is shown beside
+it. Best of ``--repeats`` runs, alternating floor and pipelines.
 
     .venv/bin/python bench/observe.py [--repeats 3] [--frames 600] [--json]     # about 3 min
 """
@@ -100,13 +102,14 @@ def floor_fps(path: Path) -> float:
     return n / elapsed
 
 
-def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens: CameraInfo | None
-                 ) -> tuple[float, list[list[dict[str, float]]]]:
-    """Pipeline fps and the lines of every frame, as ``swarm observe`` writes them."""
+def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens: CameraInfo | None,
+                 ahead: bool = True) -> tuple[float, list[list[dict[str, float]]]]:
+    """Pipeline fps and the lines of every frame, as ``swarm observe`` writes them (``ahead``:
+    decoding on a thread of its own, as it does; else each frame in turn on one thread)."""
     cap = cv2.VideoCapture(str(path))
     observer = Observer(keys=keys, H_image_to_world=H, params=ObserverParams(fps=fps), lens=lens)  # type: ignore[arg-type]
     out = io.StringIO()
-    summary = observe_video(cap, observer, out, fps=fps)
+    summary = observe_video(cap, observer, out, fps=fps, ahead=ahead)
     cap.release()
     lines: list[list[dict[str, float]]] = [[] for _ in range(summary.frames)]
     for text in out.getvalue().splitlines():
@@ -186,13 +189,17 @@ def main() -> int:
                 path = write(clip, folder / f"{wname}-{n}-{seed}.avi")
                 results[wname].append((f"{wname} {n} robots seed {seed}", clip_quality(clip, path)))
                 if seed in (1, 4):  # the speed cases: 8 and 40 robots
-                    best_floor = best_pipe = 0.0
+                    best_floor = best_pipe = best_one = 0.0
                     for _ in range(args.repeats):
                         best_floor = max(best_floor, floor_fps(path))
                         fps, _ = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
                         best_pipe = max(best_pipe, fps)
+                        fps, _ = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip),
+                                              ahead=False)
+                        best_one = max(best_one, fps)
                     speed[f"{wname} {n} robots"] = {"pipeline_fps": best_pipe, "floor_fps": best_floor,
-                                                    "ratio": best_pipe / best_floor}
+                                                    "ratio": best_pipe / best_floor, "one_thread_fps": best_one,
+                                                    "one_thread_ratio": best_one / best_floor}
     independent = independent_quality()
     print(f"observe benchmark: MJPG clips of {args.frames} frames at 640x480, 30 fps (quality), best of "
           f"{args.repeats} runs (speed)")
@@ -212,9 +219,11 @@ def main() -> int:
             t = totals([q for name, q in results[wname] if f" {n} robots" in name])
             print(f"  {f'{wname}, {n} robots':<34}{t['max_frames_to_id']!s:>6}{100 * t['recall']:>9.2f}"  # type: ignore[operator]
                   f"{100 * t['wrong_rate']:>9.3f}{t['at_distractors']:>7}")  # type: ignore[operator]
-    print(f"  {'speed':<34}{'pipeline fps':>14}{'floor fps':>11}{'ratio':>8}")
+    print(f"  {'speed':<34}{'pipeline fps':>14}{'floor fps':>11}{'ratio':>8}{'one thread':>12}{'ratio':>8}")
     for name, sp in speed.items():
-        print(f"  {name:<34}{sp['pipeline_fps']:>14.0f}{sp['floor_fps']:>11.0f}{sp['ratio']:>8.2f}")
+        print(f"  {name:<34}{sp['pipeline_fps']:>14.0f}{sp['floor_fps']:>11.0f}{sp['ratio']:>8.2f}"
+              f"{sp['one_thread_fps']:>12.0f}{sp['one_thread_ratio']:>8.2f}")
+    print("  (pipeline: swarm observe, decoding ahead on a second thread; one thread: each frame decoded in turn)")
     print("  targets")
     groups = {w: totals([q for _, q in results[w]]) for w in WORLDS}
     if independent is not None:

@@ -20,14 +20,16 @@ not identified (yet).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import IO, TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, Any
 
-from swarm.cli.frames_ahead import FramesAhead
+from swarm.cli.frames_ahead import POS_MSEC, FramesAhead
 from swarm.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -146,12 +148,26 @@ class VideoClock:
         return t
 
 
+@contextlib.contextmanager
+def _frames_in_turn(cap: object) -> Iterator[Iterator[tuple[Any, float]]]:
+    """``(frame, pos_msec)`` of an opened capture, each decoded when asked for (as FramesAhead yields them)."""
+    def frames() -> Iterator[tuple[Any, float]]:
+        while True:
+            ok, frame = cap.read()  # type: ignore[attr-defined]
+            if not ok:
+                return
+            yield frame, float(cap.get(POS_MSEC))  # type: ignore[attr-defined]
+
+    yield frames()
+
+
 def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, stop: threading.Event | None = None,
                   progress: Progress | None = None, annotated: object | None = None,
-                  annotate: Annotator | None = None) -> ObserveSummary:
+                  annotate: Annotator | None = None, ahead: bool = True) -> ObserveSummary:
     """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
 
-    Frames are decoded ahead on another thread (``FramesAhead``), so decoding overlaps tracking.
+    Frames are decoded ahead on another thread (``FramesAhead``), so decoding overlaps tracking;
+    ``ahead=False`` decodes each frame in turn on this one (what one core gives).
     ``annotated``: an opened cv2.VideoWriter that gets every frame as drawn by ``annotate``.
     The summary's ``seconds`` include decoding, tracking and writing.
     """
@@ -160,7 +176,7 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
     write = out.write
     start = time.perf_counter()
     frame_no = 0
-    with FramesAhead(cap) as frames:
+    with FramesAhead(cap) if ahead else _frames_in_turn(cap) as frames:
         for frame, pos_msec in frames:
             if stop is not None and stop.is_set():
                 break
