@@ -857,6 +857,11 @@ class IdentityTracker:
             self.counters["reacquisitions"] += 1
 
     def _identify(self, cand: IntArray) -> None:
+        """Name candidates whose runs fit one free key unambiguously: the latest runs spanning
+        ``min_span`` frames (``min_runs`` of them at least, both colours) at no cost; or, failing
+        that, all its latest runs (up to ``max_runs``, at least ``min_runs + 1``) with one slip at
+        most (a frame dropped or doubled inside the shortest span would otherwise hold the name back
+        until that run is out of it), every other key at least 2 dearer either way."""
         b = self.params.blink
         T = self.table
         cand = cand[(T.key[cand] < 0) & (T.n_runs[cand] >= b.min_runs)]
@@ -869,10 +874,16 @@ class IdentityTracker:
             if len(durs) < b.min_runs or float(durs.sum()) < b.min_span or len(set(sides.tolist())) < 2:
                 continue
             m = match_runs(sides, durs, self.key_blue, self.key_green, b)
-            max_cost = SLIP_COST if len(durs) >= b.min_runs + 2 else 0
-            k = best_key(m, ~self._held(), max_cost=max_cost)
+            k = best_key(m, ~self._held(), max_cost=SLIP_COST if len(durs) >= b.min_runs + 1 else 0)
             if k is None:
-                continue
+                more_sides, more = self.last_runs(row, limit=b.max_runs)
+                if len(more) <= len(durs) or len(more) < b.min_runs + 1:
+                    continue
+                sides, durs = more_sides, more
+                m = match_runs(sides, durs, self.key_blue, self.key_green, b)
+                k = best_key(m, ~self._held(), max_cost=SLIP_COST)
+                if k is None:
+                    continue
             self._claim(row, k, float(m.rate[k]), float(m.offset[k]), 1.0 - float(m.cost[k]) / len(durs))
             self.counters["identifications"] += 1
 
