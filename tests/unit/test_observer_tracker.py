@@ -336,3 +336,32 @@ def test_a_switch_lost_in_two_mixed_frames_keeps_the_identity() -> None:
     shown = [f for f, ids in enumerate(seen, 60) if ids.get(0) == KEYS[robot.key].id]
     assert len(shown) >= len(seen) - len(blurred) - 1  # withheld at most in the mixed frames and the next
     assert {ids.get(0) for ids in seen} <= {KEYS[robot.key].id, None}
+
+
+@pytest.mark.parametrize("phase", [0.3, 2.5, 5.0, 9.7, 13.1])
+def test_a_long_code_with_a_slip_in_its_first_runs_is_named_within_two_seconds(phase: float) -> None:
+    """A frame dropped inside the 4th run of an (8, 8) code of a 40-key set: the shortest span of
+    runs holds the slip, so the name comes from all the latest runs, one slip allowed (it waited
+    until the slipped run left the span: 67-72 frames)."""
+    keys = generate_keys(40)
+    idx = next(i for i, k in enumerate(keys) if (k.blue, k.green) == (8, 8))
+    k = keys[idx]
+    tr = IdentityTracker(keys=keys, H_image_to_world=H, px_per_m=140.0)
+    rate = 1.004
+
+    def share(f: int) -> float:
+        return blue_share(k.blue, k.green, phase + f * rate, rate)
+
+    switches = [f for f in range(1, 120) if (share(f) >= 0.5) != (share(f - 1) >= 0.5)]
+    drop = (switches[3] + switches[4]) // 2
+    rng = np.random.default_rng(0)
+    named = None
+    for f in range(120):
+        if f == drop:
+            continue
+        tr.step(f / FPS, 1, np.array([[300.0 + f / 3, 200.0 + f / 6]]), np.array([logit(share(f), rng)]),
+                np.zeros((1, 3)))
+        if named is None and tr.table.key[0] >= 0:
+            named = f
+    assert named is not None and named <= 60
+    assert int(tr.table.key[0]) == idx
