@@ -134,6 +134,7 @@ class LostRobot:
     t: float
     uv: tuple[float, float]
     xy: tuple[float, float]
+    sure_slot: int = -1  # the last frame its light was seen with its identity sure (confirmed, no doubt)
 
 
 # per-track arrays: name -> (trailing shape, dtype); rows are tracks
@@ -148,6 +149,7 @@ def _fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_), "confirming": ((), np.int64),
         "coasted": ((), np.bool_),  # unconfirmed, and never moved since by a spot that may be another's
         "met_slot": ((), np.int64), "met_t": ((), np.float64),  # its latest close encounter's frame and time
+        "sure_slot": ((), np.int64),  # the last frame it was seen identified, confirmed and not in doubt
         "hazy": ((), np.bool_),  # its last two frames impure: withheld until a pure one
         "share": ((), np.float64), "logit": ((), np.float64), "bgr": ((3,), np.float64),
         "corr": ((), np.float64), "seen_uv": ((2,), np.float64), "identified_slot": ((), np.int64),
@@ -292,14 +294,15 @@ class IdentityTracker:
             for s in range(self.slot - min(gap, p.window) + 1, self.slot):
                 T.share_hist[:, s % p.window] = np.nan
                 T.logit_hist[:, s % p.window] = np.nan
+        # a light with another one close by shows a mixture of both: its colour says nothing this frame
+        # (nor of the light's own levels)
+        clear = ~crowded[cols] & ~ambiguous[rows]
         T.logit_hist[:, col] = np.nan
-        T.logit_hist[rows, col] = logit[cols]
+        T.logit_hist[rows[clear], col] = logit[cols[clear]]
         T.share[:] = np.nan
         if self.slot % LEVEL_EVERY == 0:
             self._levels()
         T.share[rows] = np.clip((logit[cols] - T.level_green[rows]) / (T.level_blue[rows] - T.level_green[rows]), 0, 1)
-        # a light with another one close by shows a mixture of both: its colour says nothing this frame
-        clear = ~crowded[cols] & ~ambiguous[rows]
         rows_c, cols_c = rows[clear], cols[clear]
         T.bgr[rows] = col_bgr[cols]
         T.seen_uv[rows] = z[cols]
@@ -311,6 +314,7 @@ class IdentityTracker:
         del cols_c
         self._verify(closed)
         self._check_blind_and_impure()
+        T.sure_slot[(T.missed == 0) & (T.key >= 0) & ~T.unconfirmed & ~T.doubt & ~T.hazy] = self.slot
         just = np.zeros(len(T), dtype=bool)  # a candidate's evidence changes only when it completes a run
         just[closed] = True
         kept = self._drop()
@@ -717,7 +721,8 @@ class IdentityTracker:
         xy = self.plane.to_world(np.array([uv]))[0]
         k = int(T.key[row])
         self.lost[k] = LostRobot(key=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
-                                 t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])))
+                                 t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])),
+                                 sure_slot=int(T.sure_slot[row]))
 
     def _drop(self) -> npt.NDArray[np.bool_] | None:
         """Drop candidates and identified tracks missed too long; the mask of the rows kept, None if all."""
@@ -868,24 +873,37 @@ class IdentityTracker:
         if len(cand) == 0:
             return
         cand = cand[self._led_like(cand)]
+        held = self._held()
         for r in cand.tolist():
             row = int(r)
+            free = ~held & ~self._seen_elsewhere(row)
             sides, durs = self.last_runs(row, span=b.min_span)
             if len(durs) < b.min_runs or float(durs.sum()) < b.min_span or len(set(sides.tolist())) < 2:
                 continue
             m = match_runs(sides, durs, self.key_blue, self.key_green, b)
-            k = best_key(m, ~self._held(), max_cost=SLIP_COST if len(durs) >= b.min_runs + 1 else 0)
+            k = best_key(m, free, max_cost=SLIP_COST if len(durs) >= b.min_runs + 1 else 0)
             if k is None:
                 more_sides, more = self.last_runs(row, limit=b.max_runs)
                 if len(more) <= len(durs) or len(more) < b.min_runs + 1:
                     continue
                 sides, durs = more_sides, more
                 m = match_runs(sides, durs, self.key_blue, self.key_green, b)
-                k = best_key(m, ~self._held(), max_cost=SLIP_COST)
+                k = best_key(m, free, max_cost=SLIP_COST)
                 if k is None:
                     continue
             self._claim(row, k, float(m.rate[k]), float(m.offset[k]), 1.0 - float(m.cost[k]) / len(durs))
+            held[k] = True
             self.counters["identifications"] += 1
+
+    def _seen_elsewhere(self, row: int) -> npt.NDArray[np.bool_]:
+        """Keys whose robot was seen surely elsewhere while this light was already seen: not this
+        light's (one robot, one light). Known while the lost robot is remembered."""
+        out = np.zeros(len(self.keys), dtype=bool)
+        birth = int(self.table.birth[row])
+        for k, rec in self.lost.items():
+            if birth < rec.sure_slot - self.params.max_missed_identified:
+                out[k] = True
+        return out
 
     # --- reading the state ----------------------------------------------------------------------
 

@@ -365,3 +365,20 @@ def test_a_long_code_with_a_slip_in_its_first_runs_is_named_within_two_seconds(p
             named = f
     assert named is not None and named <= 60
     assert int(tr.table.key[0]) == idx
+
+
+def test_a_light_seen_while_a_robot_was_tracked_elsewhere_never_takes_its_id() -> None:
+    """A foreign light that shows a robot's code (a blinker whose intervals fall within the
+    tolerance of a key) while that robot is tracked elsewhere is not the robot: when the robot is
+    lost, the light still gets no id (one robot, one light)."""
+    tr = make()
+    a, b = spread(2, seed=7)
+    copy = Robot(b.key, (520.0, 400.0), (0.0, 0.0), b.phase + 1.3, b.rate)  # b's code, far from b
+
+    def hidden(f: int, i: int) -> bool:
+        return (i == 1 and f >= 60) or (i == 2 and f < 40)  # the copy shows up at 40; b leaves the view at 60
+
+    seen = run(tr, [a, b, copy], range(200), hidden)
+    assert seen[59].get(1) == KEYS[b.key].id
+    assert all(ids.get(2) is None for ids in seen[40:])  # the copy: never an id
+    assert tr.counters["robots_lost"] == 1
