@@ -111,7 +111,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     r = params.led_radius_px
     big = np.flatnonzero(np.maximum(boxes[:, 2], boxes[:, 3]) * s > params.split_factor * r)
     if len(big):  # a lamp, a glow, or lights so close that their halos merged: split them at a higher level
-        extra = [_split(frame_bgr, boxes[i], s, threshold, params) for i in big]
+        extra = [_split(frame_bgr, grey, boxes[i], s, threshold, params) for i in big]
         keep = np.ones(len(centre), dtype=bool)
         keep[big] = False
         centre = np.vstack([centre[keep], *extra])
@@ -171,13 +171,15 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
                  area=area, threshold=threshold)
 
 
-def _split(frame: U8Image, box: FloatArray, s: int, threshold: float, params: SpotParams) -> FloatArray:
+def _split(frame: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: float, params: SpotParams
+           ) -> FloatArray:
     """Centres (M, 2) of the bright cores inside one large coarse box, at full resolution (at least
     one: the box's centre): the components at a level halfway between the threshold and the box's
     peak (a lamp's or a glare's core, or each of two lights whose halos touch), and every light
     the size of an LED standing ``min_contrast / 2`` above its surroundings (a white top-hat: the
-    grey level above the window's opening by a disk wider than an LED), which finds an LED on a
-    glare's slope that the halfway level drowns in the glare."""
+    grey level above the window's opening by a disk wider than an LED, on the coarse frame
+    ``coarse``: the same disk costs a tenth there), which finds an LED on a glare's slope that the
+    halfway level drowns in the glare."""
     height, width = frame.shape[:2]
     x0, y0 = max(int(box[0]) * s - s, 0), max(int(box[1]) * s - s, 0)
     x1, y1 = min(int(box[0] + box[2]) * s + s, width), min(int(box[1] + box[3]) * s + s, height)
@@ -188,16 +190,18 @@ def _split(frame: U8Image, box: FloatArray, s: int, threshold: float, params: Sp
     contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     found = [(x0 + x + w / 2 - 0.5, y0 + y + h / 2 - 0.5) for x, y, w, h in map(cv2.boundingRect, contours)
              if w * h >= 2]
-    size = 2 * math.ceil(1.5 * params.led_radius_px) + 1
-    tophat = cv2.morphologyEx(grey, cv2.MORPH_TOPHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+    size = 2 * math.ceil(1.5 * params.led_radius_px / s) + 1
+    cx0, cy0 = max(int(box[0]) - 1, 0), max(int(box[1]) - 1, 0)
+    window = coarse[cy0:int(box[1] + box[3]) + 1, cx0:int(box[0] + box[2]) + 1]
+    tophat = cv2.morphologyEx(window, cv2.MORPH_TOPHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
     _, small = cv2.threshold(tophat, 0.5 * params.min_contrast, 255, cv2.THRESH_BINARY)
-    _, bright = cv2.threshold(grey, threshold, 255, cv2.THRESH_BINARY)  # and bright in its own right
+    _, bright = cv2.threshold(window, threshold, 255, cv2.THRESH_BINARY)  # and bright in its own right
     small = cv2.bitwise_and(small, bright)
     contours, _ = cv2.findContours(small, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     reach = params.led_radius_px
     for x, y, w, h in map(cv2.boundingRect, contours):
-        u, v = x0 + x + w / 2 - 0.5, y0 + y + h / 2 - 0.5
-        if w * h >= 2 and all(math.hypot(u - fu, v - fv) > reach for fu, fv in found):
+        u, v = (cx0 + x + w / 2) * s - 0.5, (cy0 + y + h / 2) * s - 0.5  # a coarse pixel i covers [i s, i s + s)
+        if all(math.hypot(u - fu, v - fv) > reach for fu, fv in found):
             found.append((u, v))
     if not found:
         return np.array([[x0 + (x1 - x0) / 2 - 0.5, y0 + (y1 - y0) / 2 - 0.5]])
