@@ -90,7 +90,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     s = params.stride
     coarse = cv2.resize(frame_bgr, (width // s, height // s), interpolation=cv2.INTER_NEAREST) if s > 1 \
         else frame_bgr
-    grey = cv2.cvtColor(coarse, cv2.COLOR_BGR2GRAY)
+    grey = np.asarray(cv2.cvtColor(coarse, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     # rows of the coarse frame: the median for the background, neighbours' differences for the
     # noise (a textured floor must not count as noise)
     sample = grey[:: max(1, grey.shape[0] // 12), :: max(1, grey.shape[1] // 160)].astype(np.int16)
