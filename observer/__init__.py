@@ -9,8 +9,12 @@ The offline core is pure (arrays and times in, reports out); import from its mod
 - ``observer.colours``    blue/green logistic regression on (B, G), its default and its file
 - ``observer.blink``      blink codes of LEDs on their own clocks: blue shares, switch times, runs
                           matched to keys (agree, slip, conflict) at each LED's own rate
-- ``observer.tracker``    candidate and identified tracks: Kalman filters, colour-aware gated optimal
-                          association, identification by runs, continuous re-verification, re-identification
+- ``observer.tracker``    candidate and identified tracks, one online loop (``IdentityTracker.step``) over:
+  ``track_state``         the per-track arrays and lost robots; ``tracker_params`` its tuning
+  ``association``         Kalman-gated, colour-aware optimal assignment; close encounters
+  ``runs``                each track's switches and runs, what its code predicts, its colour levels
+  ``naming``              identification by runs, re-identification of lost robots
+  ``verification``        continuous re-verification of every identity against its key
 - ``observer.heading``    heading from the instant velocity vector fused with odometry
 - ``observer.keys``       the keys file (conventions.md) and a generator of one-slip-distinct keys
 - ``observer.homography`` the H_image_to_world file, calibration from points, origin/direction adjustment
