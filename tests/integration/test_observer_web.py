@@ -95,7 +95,8 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     plan = Viz(t=1, frame="robot", items=[VizItem(wkt="LINESTRING (0 0, 0.6 0.3)", style={"width": 4},
                                                   label="plan")])
     wait_until(lambda: (viz_pub.put(encode(plan)), "plan" in web.state()["classes"])[1], TIMEOUT, "the viz layer")
-    wait_until(lambda: (log_pub.put(encode(Log(t=2, text="hello"))), web._logs.get("r1"))[1], TIMEOUT, "the log")
+    wait_until(lambda: (log_pub.put(encode(Log(t=2, text="hello"))), web.cache.snapshot().logs.get("r1"))[1],
+               TIMEOUT, "the log")
     wait_until(lambda: (bad_pub.put(b"\x93not a map"), web.bad.total > 0)[1], TIMEOUT, "bad input counted")
 
     # the page
