@@ -52,8 +52,11 @@ def rig(spawn: Callable[..., SwarmProcess]) -> Iterator[tuple[ObserverWeb, zenoh
     spawn("router", "--listen", endpoint)
     session, probe = open_client(endpoint), open_client(endpoint)
     keys = Keys("swarm")
-    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=free_port())
+    # port 0: the kernel picks a free port at bind and web.port reads it back (a port picked
+    # beforehand by free_port() could be taken by another test before the server binds it)
+    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=0)
     web.start()
+    assert web.port != 0 and web.url == f"http://127.0.0.1:{web.port}/"
     try:
         yield web, probe, keys
     finally:
@@ -192,7 +195,7 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
     path = tmp_path / "H.yaml"
     save_homography(path, H)
     handed: list[np.ndarray] = []
-    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=free_port(),
+    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=0,
                       homography_file=str(path), on_homography=handed.append)
     web.start()
     try:
