@@ -167,12 +167,15 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     finally:
         sub.undeclare()
 
-    # refusals
+    # refusals: a bad body is a 400 counted as bad input; a robot not ready (409) or a wrong path is not
+    before = web.bad.total
     assert post(web, "/waypoint", {"id": "r2", "u": 10.0, "v": 10.0})[0] == 409  # no heading yet
     assert post(web, "/waypoint", {"id": "r9", "u": 10.0, "v": 10.0})[0] == 409  # not tracked
-    assert post(web, "/command", {"id": "r1", "kind": "dance"})[0] == 400
+    status, doc = post(web, "/command", {"id": "r1", "kind": "dance"})
+    assert status == 400 and doc == {"ok": False, "error": "kind must be stop or resume, got 'dance'"}
     assert post(web, "/command", {"id": "../x", "kind": "stop"})[0] == 400
     assert post(web, "/nowhere", {})[0] == 404
+    assert web.bad.total == before + 2 and web.bad.snapshot()["http /command"] == 2
 
 
 def read_part_headers(stream: Any) -> tuple[dict[str, str], bytes]:
