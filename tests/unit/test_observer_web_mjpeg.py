@@ -3,8 +3,10 @@ latest frame shared between the observer and its viewers, and the page's own fil
 
 from __future__ import annotations
 
+import fnmatch
 import io
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,3 +51,12 @@ def test_the_page_files_are_package_data() -> None:
     assert b'href="app.css"' in html and b'src="app.js"' in html and b"stream.mjpg" in html
     assert files["/app.js"][1].startswith("text/javascript") and b"state.json" in files["/app.js"][0]
     assert files["/app.css"][1].startswith("text/css") and b"#video" in files["/app.css"][0]
+
+
+def test_every_static_file_is_in_the_package_data() -> None:
+    """A file added to static/ but not to pyproject's package-data works in an editable install only."""
+    tomllib = pytest.importorskip("tomllib")
+    root = Path(__file__).parents[2]
+    globs = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["observer.web"]
+    for path in (root / "observer" / "web" / "static").iterdir():
+        assert any(fnmatch.fnmatch(f"static/{path.name}", g) for g in globs), f"{path.name} is not package data"
