@@ -15,8 +15,12 @@ The offline core is pure (arrays and times in, reports out); import from its mod
 - ``observer.keys``       the keys file (conventions.md) and a generator of one-slip-distinct keys
 - ``observer.homography`` the H_image_to_world file, calibration from points, origin/direction adjustment
 - ``observer.evaluate``   quality against ground truth (simulated clips)
+- ``observer.overlay``    the augmented view, one pass per kind of thing (``overlay_style``: classes and
+                          colours; ``overlay_canvas``: the OpenCV primitives)
+- ``observer.web``        the live page: HTTP server, typed actions, MJPEG, the robots' zenoh cache
 - ``observer.cli``        ``swarm observer calibrate | calibrate-colors | keys | run``
 
 ``swarm observe VIDEO`` (swarm/cli/observe.py) runs it over a video file; the simulated overhead
-camera is ``swarm.sim.overhead``. Nothing here imports zenoh: the live daemon adapts it.
+camera is ``swarm.sim.overhead``. The offline core imports no zenoh: the live daemon and the page
+(``observer.web``) adapt it.
 """
