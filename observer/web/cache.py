@@ -77,20 +77,21 @@ class RobotCache:
             return None
 
     def _on_viz(self, sample: zenoh.Sample) -> None:
-        got = self._decode("viz", sample, Viz)
-        if got is not None:
-            ids, msg = got
-            self._seen_class(ids["layer"])
-            with self._lock:
-                self._viz[(ids["robot"], ids["layer"])] = msg
+        self._keep_layer("viz", sample, Viz, self._viz)
 
     def _on_symbol(self, sample: zenoh.Sample) -> None:
-        got = self._decode("symbol", sample, Symbol)
+        self._keep_layer("symbol", sample, Symbol, self._symbols)
+
+    def _keep_layer(self, what: str, sample: zenoh.Sample, schema: type[Any],
+                    into: dict[tuple[str, str], Any]) -> None:
+        """Keep a viz layer or symbol as the newest of its (robot, name); its name is a class."""
+        got = self._decode(what, sample, schema)
         if got is not None:
             ids, msg = got
-            self._seen_class(ids["layer"])
+            if self.on_class is not None:
+                self.on_class(ids["layer"])
             with self._lock:
-                self._symbols[(ids["robot"], ids["layer"])] = msg
+                into[(ids["robot"], ids["layer"])] = msg
 
     def _on_log(self, sample: zenoh.Sample) -> None:
         got = self._decode("log", sample, Log)
@@ -98,10 +99,6 @@ class RobotCache:
             ids, msg = got
             with self._lock:
                 self._logs.setdefault(ids["robot"], deque(maxlen=LOG_LINES)).append(msg)
-
-    def _seen_class(self, name: str) -> None:
-        if self.on_class is not None:
-            self.on_class(name)
 
 
 class CommandSender:

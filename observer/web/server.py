@@ -129,6 +129,7 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
                               client=self.client_address[0])
             try:
                 request = self._with_body(request)
+                # the one place every request passes: a check on all of them (issue 14) goes here
                 response = server.handle(request)
             except PageError as exc:
                 if server.on_refused is not None:
