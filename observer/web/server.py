@@ -16,7 +16,7 @@ import json
 import logging
 import threading
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from email.message import Message
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -150,8 +150,7 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
             if not 0 <= length <= server.max_body:
                 self.close_connection = True  # the body was not read: the connection cannot be reused
                 raise RequestError(f"a JSON body of at most {server.max_body // 1024} KiB")
-            return Request(method=request.method, path=request.path, headers=request.headers,
-                           body=self.rfile.read(length), client=request.client)
+            return replace(request, body=self.rfile.read(length))
 
         def _send(self, response: Response) -> None:
             self.send_response(response.status)
