@@ -52,8 +52,11 @@ def rig(spawn: Callable[..., SwarmProcess]) -> Iterator[tuple[ObserverWeb, zenoh
     spawn("router", "--listen", endpoint)
     session, probe = open_client(endpoint), open_client(endpoint)
     keys = Keys("swarm")
-    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=free_port())
+    # port 0: the kernel picks a free port at bind and web.port reads it back (a port picked
+    # beforehand by free_port() could be taken by another test before the server binds it)
+    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=0)
     web.start()
+    assert web.port != 0 and web.url == f"http://127.0.0.1:{web.port}/"
     try:
         yield web, probe, keys
     finally:
@@ -95,7 +98,8 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     plan = Viz(t=1, frame="robot", items=[VizItem(wkt="LINESTRING (0 0, 0.6 0.3)", style={"width": 4},
                                                   label="plan")])
     wait_until(lambda: (viz_pub.put(encode(plan)), "plan" in web.state()["classes"])[1], TIMEOUT, "the viz layer")
-    wait_until(lambda: (log_pub.put(encode(Log(t=2, text="hello"))), web._logs.get("r1"))[1], TIMEOUT, "the log")
+    wait_until(lambda: (log_pub.put(encode(Log(t=2, text="hello"))), web.cache.snapshot().logs.get("r1"))[1],
+               TIMEOUT, "the log")
     wait_until(lambda: (bad_pub.put(b"\x93not a map"), web.bad.total > 0)[1], TIMEOUT, "bad input counted")
 
     # the page
@@ -163,12 +167,15 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     finally:
         sub.undeclare()
 
-    # refusals
+    # refusals: a bad body is a 400 counted as bad input; a robot not ready (409) or a wrong path is not
+    before = web.bad.total
     assert post(web, "/waypoint", {"id": "r2", "u": 10.0, "v": 10.0})[0] == 409  # no heading yet
     assert post(web, "/waypoint", {"id": "r9", "u": 10.0, "v": 10.0})[0] == 409  # not tracked
-    assert post(web, "/command", {"id": "r1", "kind": "dance"})[0] == 400
+    status, doc = post(web, "/command", {"id": "r1", "kind": "dance"})
+    assert status == 400 and doc == {"ok": False, "error": "kind must be stop or resume, got 'dance'"}
     assert post(web, "/command", {"id": "../x", "kind": "stop"})[0] == 400
     assert post(web, "/nowhere", {})[0] == 404
+    assert web.bad.total == before + 2 and web.bad.snapshot()["http /command"] == 2
 
 
 def read_part_headers(stream: Any) -> tuple[dict[str, str], bytes]:
@@ -191,7 +198,7 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
     path = tmp_path / "H.yaml"
     save_homography(path, H)
     handed: list[np.ndarray] = []
-    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=free_port(),
+    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=0,
                       homography_file=str(path), on_homography=handed.append)
     web.start()
     try:
