@@ -46,6 +46,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -118,11 +119,42 @@ def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens
     return summary.fps, lines
 
 
-def clip_quality(clip: Clip, path: Path) -> Quality:
+def clip_quality(clip: Clip, path: Path) -> tuple[Quality, Quality, int]:
+    """The clip's quality, the same over the LEDs not washed out by a glare, and how many robot-frames were."""
     _, lines = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
     lines += [[] for _ in range(len(clip) - len(lines))]
     distractors = [clip.distractor_px_at(i) for i in range(len(clip))]
-    return evaluate(lines[:len(clip)], clip.truth, distractors)
+    seen, washed = washed_out(path, clip.truth)
+    return (evaluate(lines[:len(clip)], clip.truth, distractors), evaluate(lines[:len(clip)], seen, distractors),
+            washed)
+
+
+def washed_out(path: Path, truth: Sequence[Sequence[Any]], radius_px: float = 6.0, level: float = 245.0
+               ) -> tuple[list[list[Truth]], int]:
+    """The truth with every LED washed out by a glare made invisible, and how many robot-frames were:
+    measured on the video itself, an LED is washed out when most of a circle of ``radius_px``
+    (1.5 LED radii) around it is saturated (grey >= ``level``): no camera sees a light there."""
+    cap = cv2.VideoCapture(str(path))
+    ring = np.exp(1j * np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False))
+    out: list[list[Truth]] = []
+    washed = 0
+    for rows in truth:
+        ok, frame = cap.read()
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if ok else None
+        kept = []
+        for r in rows:
+            visible = bool(r.visible)
+            if visible and grey is not None:
+                h, w = grey.shape
+                u = np.clip(np.rint(r.u + radius_px * ring.real), 0, w - 1).astype(int)
+                v = np.clip(np.rint(r.v + radius_px * ring.imag), 0, h - 1).astype(int)
+                if float(np.mean(grey[v, u] >= level)) >= 0.5:
+                    visible = False
+                    washed += 1
+            kept.append(Truth(r.id, r.u, r.v, r.x, r.y, visible))
+        out.append(kept)
+    cap.release()
+    return out, washed
 
 
 def independent_quality() -> Quality | None:
@@ -180,6 +212,7 @@ def main() -> int:
     figures: dict[str, object] = {}
     results: dict[str, list[tuple[str, Quality]]] = {w: [] for w in WORLDS}
     speed: dict[str, dict[str, float]] = {}
+    seen: dict[str, tuple[Quality, int]] = {}
     with tempfile.TemporaryDirectory(prefix="bench-observe-") as tmp:
         folder = Path(tmp)
         for wname, world in WORLDS.items():
@@ -187,7 +220,9 @@ def main() -> int:
             for n, seed in cases:
                 clip = make_clip(n, args.frames, seed=seed, world=world)
                 path = write(clip, folder / f"{wname}-{n}-{seed}.avi")
-                results[wname].append((f"{wname} {n} robots seed {seed}", clip_quality(clip, path)))
+                q, q_seen, washed = clip_quality(clip, path)
+                results[wname].append((f"{wname} {n} robots seed {seed}", q))
+                seen[f"{wname} {n} robots seed {seed}"] = (q_seen, washed)
                 if seed in (1, 4):  # the speed cases: 8 and 40 robots
                     best_floor = best_pipe = best_one = 0.0
                     for _ in range(args.repeats):
@@ -203,22 +238,26 @@ def main() -> int:
     independent = independent_quality()
     print(f"observe benchmark: MJPG clips of {args.frames} frames at 640x480, 30 fps (quality), best of "
           f"{args.repeats} runs (speed)")
-    print(f"  {'clip':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}{'err mm':>8}")
+    print(f"  {'clip':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}{'err mm':>8}{'seen%':>8}{'washed':>8}")
     for wname in WORLDS:
         for name, q in results[wname]:
-            print(row(name, q))
+            q_seen, washed = seen[name]
+            print(f"{row(name, q)}{100 * q_seen.recall:>8.2f}{washed:>8}")
     if independent is not None:
         print(row("independent observer-async *", independent))
         print("  * ../shared/data/observer-async (other code's renders), recall over every visible robot-frame "
               "from frame 60")
     else:
         print(f"  (independent data not found at {INDEPENDENT}: skipped)")
-    print(f"  {'totals':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}")
+    print("  seen%: recall over the LEDs not washed out by a glare (most of a circle of 1.5 LED radii around the\n"
+          "  LED saturated in the video); washed: robot-frames the clip's truth counts visible that were")
+    print(f"  {'totals':<34}{'f2id':>6}{'recall%':>9}{'wrong%':>9}{'@dist':>7}{'seen%':>16}")
     for wname in WORLDS:
         for n in (8, 40):
             t = totals([q for name, q in results[wname] if f" {n} robots" in name])
+            ts = totals([seen[name][0] for name, _ in results[wname] if f" {n} robots" in name])
             print(f"  {f'{wname}, {n} robots':<34}{t['max_frames_to_id']!s:>6}{100 * t['recall']:>9.2f}"  # type: ignore[operator]
-                  f"{100 * t['wrong_rate']:>9.3f}{t['at_distractors']:>7}")  # type: ignore[operator]
+                  f"{100 * t['wrong_rate']:>9.3f}{t['at_distractors']:>7}{100 * ts['recall']:>16.2f}")  # type: ignore[operator]
     print(f"  {'speed':<34}{'pipeline fps':>14}{'floor fps':>11}{'ratio':>8}{'one thread':>12}{'ratio':>8}")
     for name, sp in speed.items():
         print(f"  {name:<34}{sp['pipeline_fps']:>14.0f}{sp['floor_fps']:>11.0f}{sp['ratio']:>8.2f}"
@@ -243,7 +282,8 @@ def main() -> int:
         print(f"    [{mark(r40 >= TARGETS['ratio_40']):>6}] {wname}: 40 robots at least 0.4x the floor: {r40:.2f}")
     print(f"  (whole run {time.perf_counter() - t_start:.0f} s)")
     if args.json:
-        figures["quality"] = {name: q.as_dict() for w in WORLDS for name, q in results[w]}
+        figures["quality"] = {name: {**q.as_dict(), "recall_seen": seen[name][0].recall, "washed": seen[name][1]}
+                              for w in WORLDS for name, q in results[w]}
         if independent is not None:
             figures["independent"] = independent.as_dict()
         figures["speed"] = speed
