@@ -178,7 +178,9 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
 
     sub = session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)
     try:
-        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 400, 40.0,
+        # about 12 s of tracks (4 robots at 30 fps): long enough that one brief swap as two robots pass
+        # is the rare event the bound below allows, not 5 % of a 3-second sample
+        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 1500, 60.0,
                    "tracks of every robot from the observer")
     finally:
         sub.undeclare()
@@ -193,7 +195,7 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
             true = truth.at(robot, track.t)
             if true is not None:
                 errors.append(math.hypot(track.x - true.x, track.y - true.y))
-    assert len(errors) >= 300
+    assert len(errors) >= 1200
     errors.sort()
     assert errors[len(errors) // 2] < 0.01 and errors[int(0.95 * len(errors))] < 0.02  # median 1 cm, p95 2 cm
     # a track far from its robot is a wrong id (a swap, a light that is not the robot): rare and brief
