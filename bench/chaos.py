@@ -56,6 +56,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench.spine import free_port  # noqa: E402
+from swarm.errors import BenchError  # noqa: E402
 from swarm.keys import Keys  # noqa: E402
 from swarm.messages import HostStatus, PoseGlobal, SwarmState, Track  # noqa: E402
 from swarm.schema import decode  # noqa: E402
@@ -66,10 +67,6 @@ T = TypeVar("T")
 KEYS = Keys()
 FRESH_S = 0.5  # a pose younger than this in swarm/state is "fresh"
 MAX_RUNS = 4  # the supervisor leaves a daemon down after 5 exits in 60 s (a crash loop)
-
-
-class BenchError(RuntimeError):
-    pass
 
 
 def say(msg: str) -> None:

@@ -24,7 +24,7 @@ from dataclasses import astuple, dataclass
 from enum import IntEnum, IntFlag
 from typing import ClassVar
 
-from swarm.errors import SwarmError
+from swarm.errors import ProtocolError
 
 START = 0xA5
 VERSION = 1
@@ -34,10 +34,6 @@ MAX_PAYLOAD = 64
 MAX_FRAME = HEADER_LEN + MAX_PAYLOAD + CRC_LEN
 REPLY_BIT = 0x80
 ERROR_CLASSES = ("crc", "partial", "bad_length", "bad_version", "unknown_type")
-
-
-class ProtocolError(SwarmError):
-    """A message cannot be encoded (a value out of its wire range)."""
 
 
 class MsgType(IntEnum):

@@ -29,7 +29,7 @@ import shapely.wkt
 import zenoh
 from shapely.geometry.base import BaseGeometry
 
-from swarm.errors import SwarmError
+from swarm.errors import VizError
 from swarm.geometry import FloatArray
 from swarm.keys import Keys
 from swarm.messages import Log, Symbol, Viz, VizItem
@@ -38,10 +38,6 @@ from swarm.schema import encode
 
 KINDS = ("Point", "LineString", "Polygon", "MultiPoint", "MultiLineString", "MultiPolygon", "GeometryCollection")
 COLOUR_RE = re.compile(r"^#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})$")
-
-
-class VizError(SwarmError):
-    """Geometry or style that cannot be shown (invalid WKT, a bad colour, ...)."""
 
 
 @dataclass(frozen=True)

@@ -1,14 +1,26 @@
-"""The one error hierarchy of the runtime.
+"""The one error hierarchy of the runtime: every error it raises on purpose is one of these.
 
     SwarmError                  anything the runtime raises on purpose
     ├── ConfigError             a bad config file, flag or KEY=VALUE override
-    │   └── CameraFileError     an unreadable or invalid camera_info YAML
-    ├── KeyExprError            a key that is not one of contract.md's keys
+    │   ├── CameraFileError     an unreadable or invalid camera_info YAML
+    │   └── DeploymentError     an invalid deployment file (names the file and the field's path)
+    ├── KeyExprError            a key that is not one of docs/keys-and-messages.md's keys
     ├── SchemaError             a message that fails validation (names key, field, value)
     ├── SitesError              a sites map or image that place recognition cannot use
-    └── ConnectError            no zenoh router/peer reachable
+    ├── ConnectError            no zenoh router/peer reachable
+    ├── NoReply                 a query (`swarm get`) that nothing answered
+    ├── ImageError              images a command cannot use
+    │   ├── UnreadableImages    `swarm locate`: an image OpenCV cannot read
+    │   └── CalibrationError    `swarm calibrate`: unreadable, mixed sizes, too few boards found
+    ├── SupervisionError        `swarm up`: a child that did not start or stop cleanly
+    ├── VizError                geometry or style a robot cannot show (invalid WKT, bad colour)
+    ├── ProtocolError           a motor-controller message that cannot be encoded
+    ├── CommandRefused          a robot command that cannot be carried out now (not localized, ...)
+    ├── WaitTimeout             swarm.testing: a condition not met before its deadline (tests, benches)
+    └── BenchError              a benchmark (bench/) that cannot set up what it measures
 
-Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, exit 1.
+Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, exit 1
+(``swarm.runtime.run_main``). Messages say the cause and, where there is one, the fix.
 """
 
 from __future__ import annotations
@@ -28,8 +40,12 @@ class CameraFileError(ConfigError):
     """A camera_info YAML cannot be read or is invalid."""
 
 
+class DeploymentError(ConfigError):
+    """A deployment file is invalid; the message names the file and the field's path."""
+
+
 class KeyExprError(SwarmError):
-    """A key expression does not match any key of the contract."""
+    """A key expression does not match any key of the contract (docs/keys-and-messages.md)."""
 
 
 class SitesError(SwarmError):
@@ -39,6 +55,46 @@ class SitesError(SwarmError):
 
 class ConnectError(SwarmError):
     """Zenoh could not open a session (no router or peer reachable)."""
+
+
+class NoReply(SwarmError):
+    """A query got no reply (nothing serves the key, or every answer was an error)."""
+
+
+class ImageError(SwarmError):
+    """Images a command cannot use."""
+
+
+class UnreadableImages(ImageError):
+    """``swarm locate``: one or more images cannot be read."""
+
+
+class CalibrationError(ImageError):
+    """The images do not allow a calibration (unreadable, mixed sizes, too few boards found)."""
+
+
+class SupervisionError(SwarmError):
+    """``swarm up``: a supervised child did not start, or did not exit cleanly."""
+
+
+class VizError(SwarmError):
+    """Geometry or style that cannot be shown (invalid WKT, a bad colour, ...)."""
+
+
+class ProtocolError(SwarmError):
+    """A motor-controller message cannot be encoded (a value out of its wire range)."""
+
+
+class CommandRefused(SwarmError):
+    """A robot command that cannot be carried out now; the message says why (not localized, no beacon pose)."""
+
+
+class WaitTimeout(SwarmError):
+    """A condition was not met before its deadline (``swarm.testing.wait_until``)."""
+
+
+class BenchError(SwarmError):
+    """A benchmark cannot set up what it measures (a daemon exited, a command failed)."""
 
 
 class SchemaError(SwarmError):

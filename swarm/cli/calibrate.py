@@ -22,17 +22,13 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from swarm.errors import ConfigError, SwarmError
+from swarm.errors import CalibrationError, ConfigError
 
 if TYPE_CHECKING:
     import numpy as np
     import numpy.typing as npt
 
 MIN_VIEWS = 3  # fewer views leave the principal point and distortion poorly determined
-
-
-class CalibrationError(SwarmError):
-    """The images do not allow a calibration (unreadable, mixed sizes, too few boards found)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -23,8 +23,9 @@ from pathlib import Path
 import yaml
 
 from swarm.deploy.render import HostPlan, render_host
-from swarm.deploy.schema import Deployment, DeploymentError, load_deployment
+from swarm.deploy.schema import Deployment, load_deployment
 from swarm.deploy.secrets import generate_passwords, parse_passwords
+from swarm.errors import DeploymentError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

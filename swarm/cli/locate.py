@@ -21,14 +21,10 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from swarm.errors import CameraFileError, ConfigError, SwarmError
+from swarm.errors import CameraFileError, ConfigError, UnreadableImages
 
 if TYPE_CHECKING:
     from robot.locators import Locator
-
-
-class UnreadableImages(SwarmError):
-    pass
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

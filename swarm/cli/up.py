@@ -29,16 +29,12 @@ from pathlib import Path
 
 import zenoh
 
-from swarm.errors import ConfigError, SwarmError
+from swarm.errors import ConfigError, SupervisionError
 from swarm.host_status import HostReporter
 from swarm.keys import Keys
 from swarm.runtime import host_name
 from swarm.session import DEFAULT_ENDPOINT, ZenohOptions, open_session
 from swarm.supervisor import ChildSpec, Supervisor
-
-
-class SupervisionError(SwarmError):
-    pass
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

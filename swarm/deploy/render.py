@@ -20,8 +20,8 @@ import yaml
 
 from swarm.config import apply_mapping
 from swarm.deploy.acl import access_control, router_zid
-from swarm.deploy.schema import Deployment, DeploymentError, Device, Endpoint, Navigator, Robot, Sim, principal
-from swarm.errors import ConfigError
+from swarm.deploy.schema import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
+from swarm.errors import ConfigError, DeploymentError
 from swarm.session import DEFAULT_LEASE_MS, RECONNECT
 
 PACKAGED_CAMERA = Path(__file__).resolve().parent.parent / "data" / "reference_640x480.yaml"

@@ -21,7 +21,7 @@ from typing import Any, Literal, TypeVar
 
 import yaml
 
-from swarm.errors import ConfigError
+from swarm.errors import DeploymentError
 from swarm.keys import ID_RE, PREFIX_RE
 
 SecurityMode = Literal["off", "password", "mtls"]
@@ -29,10 +29,6 @@ SECURITY_MODES: tuple[SecurityMode, ...] = ("off", "password", "mtls")
 ENDPOINT_RE = re.compile(r"^(tcp|tls)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 HOSTNAME_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,253}$")
 T = TypeVar("T")
-
-
-class DeploymentError(ConfigError):
-    """A deployment file is invalid; the message names the file and the field's path."""
 
 
 @dataclass(frozen=True)

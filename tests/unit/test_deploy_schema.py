@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 from swarm.deploy.render import render_host
-from swarm.deploy.schema import DeploymentError, load_deployment, parse_deployment
+from swarm.deploy.schema import load_deployment, parse_deployment
+from swarm.errors import DeploymentError
 from tests.conftest import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"

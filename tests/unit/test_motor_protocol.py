@@ -21,7 +21,6 @@ from robot.motor_protocol import (
     HeartbeatAck,
     Message,
     MsgType,
-    ProtocolError,
     ReadEncoders,
     ReadStatus,
     SetWheels,
@@ -33,6 +32,7 @@ from robot.motor_protocol import (
     encode,
     encode_raw,
 )
+from swarm.errors import ProtocolError
 
 EXAMPLES: list[Message] = [
     SetWheels(120_000, -36_000),

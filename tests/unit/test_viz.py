@@ -10,7 +10,8 @@ import shapely.wkt
 
 from robot.behaviour import Drive
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
-from robot.viz import Style, VizError, ellipse_polygon, item, parse_wkt
+from robot.viz import Style, ellipse_polygon, item, parse_wkt
+from swarm.errors import VizError
 from swarm.geometry import Pose2
 
 
