@@ -1,5 +1,5 @@
 """The observer: a fixed camera over the arena that identifies robots by their LED blink codes and
-tracks them (issue 4); the overlay and the live daemon come next (issue 5).
+tracks them; ``observer.overlay`` draws on its frames and ``observer.daemon`` runs it live.
 
 The offline core is pure (arrays and times in, reports out); import from its modules:
 

@@ -1,6 +1,6 @@
 """Identification quality of observer output against ground truth (simulated clips): pure bookkeeping.
 
-Input: per frame, the lines the observer wrote ({"id", "u", "v", "x", "y"}, contract.md) and
+Input: per frame, the lines the observer wrote ({"id", "u", "v", "x", "y"}, as `swarm observe` writes them) and
 the true robots (id, u, v, x, y, visible), plus the distractors' pixels. A line is *right* when
 its robot's true LED is within ``radius_px`` of it in that frame, *wrong* otherwise.
 

@@ -25,7 +25,7 @@ ROLES = ("robot", "navigator", "observer", "sim", "router", "host")  # host: a s
 
 # kind -> template below the prefix. Slots: {robot} {layer} {beacon} {observer} {role} {id} {navigator}.
 KEY_PATTERNS: dict[str, str] = {
-    # contract.md
+    # the contract (docs/keys-and-messages.md)
     "robot_pose_beacon": "robot/{robot}/pose/beacon",
     "robot_pose_global": "robot/{robot}/pose/global",
     "robot_odom": "robot/{robot}/odom",

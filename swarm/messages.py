@@ -1,4 +1,4 @@
-"""Typed message schemas of every key in contract.md, plus the runtime's additions.
+"""Typed message schemas of every key in docs/keys-and-messages.md, the contract and the runtime's additions.
 
 Every value on the wire is a msgpack map with string keys (zenoh encoding
 ``application/msgpack``) carrying ``t``: the capture time of the data it describes, integer ns

@@ -10,7 +10,7 @@ Rules:
 - int fields reject bools and floats;
 - a missing required field, a wrong type or a value out of bounds raises SchemaError naming the
   key, the field (dotted path) and the value;
-- fields the schema does not know are ignored (newer producers may add fields, contract.md);
+- fields the schema does not know are ignored (newer producers may add fields, docs/keys-and-messages.md);
 - ``_v`` is the schema version (not ``v``, which is a speed in several messages): absent means 1;
   any version the class does not support is an error;
 - the payload's size is capped per class (``MAX_BYTES``) before it is unpacked.

@@ -1,6 +1,6 @@
 """A blinking LED on its own clock, as a camera exposure sees it (pure).
 
-The model the simulator and the observer's decoder share (issue 12): an LED blinking a (blue,
+The model the simulator and the observer's decoder share: an LED blinking a (blue,
 green) key has a rate factor ``1 + eps`` against the camera's nominal frame rate and a continuous
 phase ``phi`` in [0, P), P = blue + green, in LED "frames". Its pattern position at camera time
 ``t`` (seconds) is

@@ -1,4 +1,4 @@
-"""How real the simulated overhead camera's world is: one switch per effect (issue 12).
+"""How real the simulated overhead camera's world is: one switch per effect.
 
 ``OverheadWorld`` holds every effect of a real camera and real LEDs that the simulator renders;
 ``REALISTIC`` (the default everywhere) has them all on, ``IDEAL`` all off (frame-locked LEDs, every

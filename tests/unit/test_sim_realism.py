@@ -1,4 +1,4 @@
-"""swarm.sim realism (issue 12): LED clocks, exposures mixing colours, capture jitter, dropped and
+"""swarm.sim realism: LED clocks, exposures mixing colours, capture jitter, dropped and
 doubled frames, and the ideal world that switches them all off."""
 
 from __future__ import annotations
