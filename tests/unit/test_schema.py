@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import inspect
 import math
-from typing import Any
+from typing import Any, get_args
 
 import msgpack
 import numpy as np
 import pytest
 
+import swarm.messages
 from swarm.errors import SchemaError
 from swarm.messages import (
-    SCHEMA_BY_KIND,
     Beacon,
     CameraFrame,
+    ChildStatus,
     Command,
+    CommandKind,
     Encoders,
+    HostStatus,
     Log,
     Odom,
     PoseBeacon,
@@ -59,6 +63,7 @@ EXAMPLES: list[Schema] = [
     Command(t=T, kind="waypoint", x=0.3, y=-0.2, frame="beacon"),
     Command(t=T, kind="stop"),
     Command(t=T, kind="resume"),
+    Command(t=T, kind="trajectory", shape="square", size=0.5, frame="global", direction="right"),
     Status(
         t=T,
         id="r1",
@@ -81,6 +86,11 @@ EXAMPLES: list[Schema] = [
     SiteRecognition(t=T, site=None, scores={"hall-1": 0.81, "hall-2": 0.79}, reason="ambiguous"),
     SiteLearned(t=T, site="hall-3", templates=[[10, 20, 64], [200, 100, 64]], references=2, rechosen=["hall-1"]),
     SimLighting(t=T, lighting="C3", description="eastern lamps only"),
+    HostStatus(t=T, host="room1", pid=4242, uptime=30.5, children=[
+        ChildStatus(name="robot r1", role="robot", id="r1", state="running", pid=4243, uptime=29.0, restarts=1,
+                    last_exit=-9, alive=True, frozen=False, log="/tmp/logs/robot-r1.log"),
+        ChildStatus(name="router main", role="router", id="main", state="backoff"),
+    ]),
     SwarmState(
         t=T,
         navigator="nav1",
@@ -95,8 +105,10 @@ EXAMPLES: list[Schema] = [
 
 
 def test_examples_cover_every_schema_class() -> None:
-    assert set(SCHEMA_BY_KIND.values()) <= {type(m) for m in EXAMPLES}
-    assert {m.kind for m in EXAMPLES if isinstance(m, Command)} == {"velocity", "waypoint", "stop", "resume"}
+    every = {cls for _, cls in inspect.getmembers(swarm.messages, inspect.isclass)
+             if issubclass(cls, Schema) and cls is not Schema}
+    assert every - {type(m) for m in EXAMPLES} == set()
+    assert {m.kind for m in EXAMPLES if isinstance(m, Command)} == set(get_args(CommandKind))
 
 
 @pytest.mark.parametrize("msg", EXAMPLES, ids=lambda m: type(m).__name__)
