@@ -1,4 +1,4 @@
-"""`swarm calibrate camera` per contract.md, on synthetic chessboard views of a known camera.
+"""`swarm calibrate camera` as README.md's "Real hardware" says, on synthetic chessboard views of a known camera.
 
 A planar board is posed in front of the camera (seeded poses, kept whole in view by checking its
 corners through cv2.projectPoints) and drawn by warping a board image through the homography
@@ -22,7 +22,7 @@ import yaml
 
 from swarm.camera import load_camera_info
 from swarm.cli.calibrate import find_corners
-from tests.conftest import ROOT, swarm_cli
+from swarm.testing import ROOT, swarm_cli
 
 BOARD = (9, 6)  # inner corners
 SQUARE = 0.025  # m

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import swarm_cli
+from swarm.testing import free_port, swarm_cli
 
 
 @pytest.mark.parametrize(
@@ -60,7 +60,6 @@ def test_bad_camera_file_content(tmp_path: Path) -> None:
 
 
 def test_client_without_router_fails_clearly() -> None:
-    from tests.conftest import free_port
 
     result = swarm_cli("ls", "--connect", f"tcp/127.0.0.1:{free_port()}", timeout=30)
     assert result.returncode == 1

@@ -9,7 +9,7 @@ import cv2
 import pytest
 
 from swarm.camera import CameraInfo, dump_camera_info
-from tests.conftest import swarm_cli
+from swarm.testing import swarm_cli
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,4 +1,5 @@
-"""`swarm locate` per contract.md: JSON lines in input order, ms per image, exit codes, clear errors."""
+"""`swarm locate` as README.md's "Offline: locate the beacon in images" says: JSON lines in input
+order, ms per image, exit codes, clear errors."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera, default_camera_file
 from swarm.geometry import Pose2
 from swarm.sim.render import CeilingRenderer
-from tests.conftest import swarm_cli
+from swarm.testing import swarm_cli
 
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
 CAMERA = str(default_camera_file())

@@ -15,7 +15,7 @@ from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.messages import MSGPACK, PoseBeacon
 from swarm.schema import encode, to_map
-from tests.conftest import SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_GLOBAL = Pose2(1.5, 1.5, 0.5236)  # NavigatorConfig's default

@@ -1,4 +1,4 @@
-"""`swarm observe` per contract.md on a simulated video (encoded, decoded by OpenCV), and the
+"""`swarm observe` as README.md's observer section says, on a simulated video (encoded, decoded by OpenCV), and the
 `swarm observer calibrate`, `calibrate-colors` and `run` subcommands."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from observer.evaluate import evaluate
 from observer.homography import apply_homography, load_homography, save_homography
 from observer.keys import dump_keys
 from swarm.sim.overhead import IDEAL, Clip, make_clip
-from tests.conftest import swarm_cli
+from swarm.testing import swarm_cli
 
 FRAMES = 150
 
@@ -24,7 +24,7 @@ FRAMES = 150
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Clip]:
     folder = tmp_path_factory.mktemp("observe")
-    clip = make_clip(6, FRAMES, seed=5, world=IDEAL)  # realistic world: see issue 12 observer work
+    clip = make_clip(6, FRAMES, seed=5, world=IDEAL)  # the realistic world's figures: bench/observe.py
     (folder / "keys.yaml").write_text(dump_keys(clip.keys))  # type: ignore[arg-type]
     save_homography(folder / "H.yaml", clip.camera.H_image_to_world)
     for name, fourcc in (("clip.mp4", "mp4v"), ("clip.avi", "MJPG")):  # the first this OpenCV reads back

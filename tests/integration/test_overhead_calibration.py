@@ -14,7 +14,7 @@ from swarm.camera import load_camera_info, undistort_pixels
 from swarm.sim.chessboard import chessboard_views
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.profiles import layer_sim_config
-from tests.conftest import swarm_cli
+from swarm.testing import swarm_cli
 
 
 def test_calibrating_the_sim_overhead_camera_recovers_its_lens(tmp_path: Path) -> None:

@@ -28,7 +28,7 @@ from swarm.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Vi
 from swarm.runtime import BadInput
 from swarm.schema import decode, encode
 from swarm.sim.render import CeilingRenderer
-from tests.conftest import SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)

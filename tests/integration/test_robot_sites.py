@@ -32,7 +32,7 @@ from swarm.messages import SiteLearned, SiteRecognition
 from swarm.runtime import BadInput
 from swarm.schema import decode
 from swarm.sim.ceilings import SPOTS, SiteViews, default_site_views
-from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, open_client, wait_until
 from tests.integration.test_robot_daemon import RecordingMotors, ScriptedCamera
 
 KEYS = Keys()

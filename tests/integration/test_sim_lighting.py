@@ -13,7 +13,7 @@ import zenoh
 from swarm.keys import Keys
 from swarm.messages import CameraFrame
 from swarm.schema import decode
-from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, open_client, wait_until
 
 KEYS = Keys()
 

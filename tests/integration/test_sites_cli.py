@@ -1,4 +1,4 @@
-"""`swarm sites learn / recognize` per contract.md: JSON lines, defaults scaled with the image's
+"""`swarm sites learn / recognize` as docs/sites.md's "Use" says: JSON lines, defaults scaled with the image's
 width, the map on disk, and every error case as one line on stderr with a non-zero exit."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 
 from swarm.geometry import Pose2
 from swarm.sim.ceilings import SPOTS, UNKNOWN, default_site_views
-from tests.conftest import swarm_cli
+from swarm.testing import swarm_cli
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,8 @@ random bytes, random msgpack trees (wrong types, NaN, infinities, non-string key
 valid messages with one field broken or dropped, truncated messages and oversized payloads;
 every queryable asked with odd selectors and payloads. Properties: no daemon crashes or stops
 answering, and every payload its schema rejects is counted in the status of each daemon that
-subscribes to it (a payload the schema accepts may be used, and is then not counted)."""
+subscribes to it, exactly once; a payload the schema accepts is used and not counted, but for a
+wheel command to a robot the simulator does not have (r9), which the simulator drops and counts."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from swarm.errors import SchemaError
 from swarm.keys import Keys
 from swarm.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem, WheelCommand
 from swarm.schema import Schema, decode, to_map
-from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, open_client, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -133,17 +134,18 @@ def test_every_rejected_payload_is_counted_and_nothing_crashes(swarm: dict[str, 
         except SchemaError:
             for d in subscribers:
                 expected[d] += 1
+        else:
+            if key == KEYS.sim_wheels("r9"):
+                expected[("sim", "sim")] += 1  # valid, but for no simulated robot
         swarm["pubs"][key].put(payload)
 
     def counted() -> bool:
         now = drops(session)
         return all(now[d] - before[d] >= expected[d] for d in DAEMONS)
 
-    wait_until(counted, 10.0, f"every rejected payload counted (expected at least {expected})")
-    total = {d: sum(1 for k, _ in batch if d in TARGETS[k][2]) for d in DAEMONS}
+    wait_until(counted, 10.0, f"every rejected payload counted (expected {expected})")
     now = drops(session)
-    for d in DAEMONS:
-        assert now[d] - before[d] <= total[d] + 0, (d, now[d] - before[d], total[d])  # never counted twice
+    assert {d: now[d] - before[d] for d in DAEMONS} == expected  # none counted twice, no valid one counted
 
 
 def test_queryables_survive_odd_selectors_and_payloads(swarm: dict[str, Any]) -> None:

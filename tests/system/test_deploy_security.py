@@ -26,7 +26,7 @@ import zenoh
 from swarm.keys import Keys
 from swarm.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
 from swarm.schema import decode, encode
-from tests.conftest import SwarmProcess, free_port, get_json, swarm_cli, wait_until
+from swarm.testing import SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -47,7 +47,7 @@ class Lab:
 
 
 def open_conf(conf: dict[str, Any]) -> zenoh.Session:
-    return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
+    return open_config(conf, timeout=0.0)  # one attempt: a refusal must show at once
 
 
 def refused(conf: dict[str, Any]) -> bool:

@@ -23,7 +23,7 @@ import zenoh
 from swarm.keys import Keys
 from swarm.messages import PoseGlobal, SwarmState
 from swarm.schema import decode
-from tests.conftest import SwarmProcess, free_port, open_client, swarm_cli, wait_until
+from swarm.testing import SwarmProcess, free_port, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()

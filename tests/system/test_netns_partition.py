@@ -24,7 +24,7 @@ from typing import Any
 import pytest
 
 from swarm.sim.netlab import FAR, NEAR, NetLab
-from tests.conftest import ROOT, SwarmProcess, wait_until
+from swarm.testing import ROOT, SwarmProcess, wait_until
 
 pytestmark = pytest.mark.system
 LAB = NetLab(tag=f"{os.getpid() % 100000}", subnet="10.213.0")

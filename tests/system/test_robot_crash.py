@@ -10,7 +10,7 @@ from collections.abc import Callable
 import pytest
 
 from swarm.keys import Keys
-from tests.conftest import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+from swarm.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 

@@ -1,6 +1,8 @@
 """System tests: the real `swarm up` (router, sim, navigator, 4 robots, each its own process).
 
-One `swarm up` serves the module's tests in order; the last test stops it with SIGTERM.
+One `swarm up` serves the module's tests, in any order: each test starts once every robot is
+localized, and gives back the robots it commanded; the SIGTERM test stops it, and a test that comes
+after that gets a new one.
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import shlex
 import signal
 import subprocess
 import sys
-import threading
 import time
 import urllib.request
 from collections.abc import Iterator
@@ -28,8 +29,7 @@ from swarm.cli.inspect_ls import alive
 from swarm.geometry import Pose2, angle_diff, interpolate_pose
 from swarm.keys import Keys
 from swarm.messages import PoseGlobal, SiteRecognition, Track, Truth
-from swarm.schema import decode
-from tests.conftest import ROOT, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+from swarm.testing import ROOT, SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 ROBOTS = ["r1", "r2", "r3", "r4"]
@@ -64,22 +64,45 @@ def pid_alive(pid: int) -> bool:
     return state != "Z"
 
 
-@pytest.fixture(scope="module")
-def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[SwarmProcess, str, zenoh.Session]]:
-    tmp = tmp_path_factory.mktemp("up")
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    http = f"127.0.0.1:{free_port()}"
-    up = SwarmProcess(["up", "--listen", endpoint, "--log-dir", str(tmp / "logs"), "--http", http], tmp / "up.log")
-    session = open_client(endpoint)
-    up.http = http  # type: ignore[attr-defined]
-    try:
-        yield up, endpoint, session
-    finally:
-        session.close()
-        up.stop()
-        print(f"===== swarm up\n{up.output()[-6000:]}")
-        for log in sorted((tmp / "logs").glob("*.log")):
+class Up:
+    """A `swarm up` (router, sim, navigator, observer, 4 robots) and a client session to it."""
+
+    def __init__(self, tmp: Path) -> None:
+        self.tmp = tmp
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        http = f"127.0.0.1:{free_port()}"
+        self.proc = SwarmProcess(["up", "--listen", self.endpoint, "--log-dir", str(tmp / "logs"), "--http", http],
+                                 tmp / "up.log")
+        self.proc.http = http  # type: ignore[attr-defined]
+        self.session = open_client(self.endpoint)
+
+    def close(self) -> None:
+        self.session.close()
+        self.proc.stop()
+        print(f"===== swarm up\n{self.proc.output()[-6000:]}")
+        for log in sorted((self.tmp / "logs").glob("*.log")):
             print(f"===== {log.name}\n{log.read_text()[-2000:]}")
+
+
+@pytest.fixture(scope="module")
+def ups(tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[Up]]:
+    """The module's `swarm up`s: one, unless a test stopped it."""
+    made: list[Up] = []
+    try:
+        yield made
+    finally:
+        for up in made:
+            up.close()
+
+
+@pytest.fixture
+def swarm(ups: list[Up], tmp_path_factory: pytest.TempPathFactory) -> tuple[SwarmProcess, str, zenoh.Session]:
+    """The running `swarm up` (a new one if the last was stopped), once r1..r4 are localized."""
+    if not ups or ups[-1].proc.proc.poll() is not None:
+        ups.append(Up(tmp_path_factory.mktemp("up")))
+    up = ups[-1]
+    wait_until(lambda: all_localized(up.session), 60.0, "swarm/state to list r1..r4 localized")
+    return up.proc, up.endpoint, up.session
 
 
 def state(session: zenoh.Session) -> dict:
@@ -87,39 +110,29 @@ def state(session: zenoh.Session) -> dict:
     return replies[0] if replies else {}
 
 
+def all_localized(session: zenoh.Session) -> bool:
+    robots = state(session).get("robots", {})
+    return all(r in robots and robots[r]["x"] is not None and not robots[r]["lost"] for r in ROBOTS)
+
+
 def test_state_lists_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     _, _, session = swarm
-
-    def all_fresh() -> bool:
-        robots = state(session).get("robots", {})
-        return all(r in robots and robots[r]["x"] is not None and not robots[r]["lost"] for r in ROBOTS)
-
-    wait_until(all_fresh, 40.0, "swarm/state to list r1..r4 with poses")
     entry = state(session)["robots"]["r1"]
     assert entry["alive"] is True
     assert 0.0 <= entry["age"] < 1.0  # served with its age, and fresh
 
 
-class TruthTable:
+class TruthTable(SampleRecorder[Truth]):
     """Every robot's sim truth by time, recorded as it comes; ``at`` interpolates between samples."""
 
     def __init__(self, session: zenoh.Session) -> None:
-        self.by_robot: dict[str, dict[int, Pose2]] = {r: {} for r in ROBOTS}
-        self.lock = threading.Lock()
-        self.sub = session.declare_subscriber(KEYS.pattern("sim_truth"), self._on)
-
-    def _on(self, sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        msg = decode(Truth, sample.payload.to_bytes(), key)
-        with self.lock:
-            self.by_robot[KEYS.parse(key).ids["robot"]][msg.t] = Pose2(msg.x, msg.y, msg.theta)
+        super().__init__(session, KEYS.pattern("sim_truth"), Truth, keys=KEYS)
 
     def at(self, robot: str, t: int) -> Pose2 | None:
-        with self.lock:
-            samples = self.by_robot[robot]
-            if t in samples:
-                return samples[t]
-            times = sorted(samples)
+        samples = {m.t: Pose2(m.x, m.y, m.theta) for m in self.values(robot)}
+        if t in samples:
+            return samples[t]
+        times = sorted(samples)
         before = [s for s in times if s < t]
         after = [s for s in times if s > t]
         if not before or not after:
@@ -127,37 +140,22 @@ class TruthTable:
         t0, t1 = before[-1], after[0]
         return interpolate_pose(samples[t0], t0, samples[t1], t1, t)
 
-    def close(self) -> None:
-        self.sub.undeclare()
-
 
 def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     _, _, session = swarm
     truth = TruthTable(session)
-    poses: list[tuple[str, PoseGlobal]] = []
-    lock = threading.Lock()
-
-    def on_pose(sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        with lock:
-            poses.append((KEYS.parse(key).ids["robot"], decode(PoseGlobal, sample.payload.to_bytes(), key)))
-
-    sub = session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)
-    try:
-        wait_until(lambda: len({r for r, _ in poses}) == 4 and len(poses) >= 120, 30.0, "120 global poses")
-    finally:
-        sub.undeclare()
-        truth.close()
+    with truth, SampleRecorder(session, KEYS.pattern("robot_pose_global"), PoseGlobal) as poses:
+        wait_until(lambda: poses.ids() == set(ROBOTS) and len(poses) >= 120, 30.0, "120 global poses")
     checked = 0
-    with lock:
-        for robot, pose in poses:
-            true = truth.at(robot, pose.t)
-            if true is None:
-                continue
-            err = math.hypot(pose.x - true.x, pose.y - true.y)
-            assert err < 0.05, f"{robot} at t={pose.t}: position error {err:.3f} m"
-            assert abs(math.degrees(angle_diff(pose.theta, true.theta))) < 2.0, f"{robot}: heading error"
-            checked += 1
+    for rec in poses.snapshot():
+        robot, pose = rec.id, rec.value
+        true = truth.at(robot, pose.t)
+        if true is None:
+            continue
+        err = math.hypot(pose.x - true.x, pose.y - true.y)
+        assert err < 0.05, f"{robot} at t={pose.t}: position error {err:.3f} m"
+        assert abs(math.degrees(angle_diff(pose.theta, true.theta))) < 2.0, f"{robot}: heading error"
+        checked += 1
     assert checked >= 100
 
 
@@ -168,31 +166,18 @@ def test_observer_identifies_and_tracks_every_robot(swarm: tuple[SwarmProcess, s
     id would be far from its robot)."""
     _, _, session = swarm
     truth = TruthTable(session)
-    tracks: list[tuple[str, Track]] = []
-    lock = threading.Lock()
-
-    def on_track(sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        with lock:
-            tracks.append((KEYS.parse(key).ids["robot"], decode(Track, sample.payload.to_bytes(), key)))
-
-    sub = session.declare_subscriber(KEYS.pattern("observer_track", observer="o1"), on_track)
-    try:
-        wait_until(lambda: {r for r, _ in tracks} == set(ROBOTS) and len(tracks) >= 400, 40.0,
+    with truth, SampleRecorder(session, KEYS.pattern("observer_track", observer="o1"), Track) as tracks:
+        wait_until(lambda: tracks.ids() == set(ROBOTS) and len(tracks) >= 400, 40.0,
                    "tracks of every robot from the observer")
-    finally:
-        sub.undeclare()
-        truth.close()
     status = wait_until(lambda: (get_json(session, "swarm/observer/o1/status?format=json") or [None])[0], 10.0,
                         "the observer's status")
     after = status["config"]["identified_after_s"]
     assert set(after) == set(ROBOTS) and max(after.values()) <= 5.0, after
     errors = []
-    with lock:
-        for robot, track in tracks:
-            true = truth.at(robot, track.t)
-            if true is not None:
-                errors.append(math.hypot(track.x - true.x, track.y - true.y))
+    for rec in tracks.snapshot():
+        true = truth.at(rec.id, rec.value.t)
+        if true is not None:
+            errors.append(math.hypot(rec.value.x - true.x, rec.value.y - true.y))
     assert len(errors) >= 300
     errors.sort()
     assert errors[len(errors) // 2] < 0.01 and errors[int(0.95 * len(errors))] < 0.02  # median 1 cm, p95 2 cm
@@ -241,20 +226,10 @@ def test_explorer_recognizes_sites_beyond_the_beacon(swarm: tuple[SwarmProcess, 
     """r2 tours sites s1 and s7, beyond the beacon's area: without a fix it publishes robot/r2/site
     and names the site it stands at, and never another one."""
     _, _, session = swarm
-    got: list[SiteRecognition] = []
-    lock = threading.Lock()
-
-    def on_site(sample: zenoh.Sample) -> None:
-        with lock:
-            got.append(decode(SiteRecognition, sample.payload.to_bytes(), str(sample.key_expr)))
-
-    sub = session.declare_subscriber(KEYS.robot_site("r2"), on_site)
-    try:
-        wait_until(lambda: any(m.site for m in got), 90.0, "r2 to recognize a site beyond the beacon")
-    finally:
-        sub.undeclare()
-    with lock:
-        assert {m.site for m in got} <= {None, "s1", "s7"} and all(m.lost for m in got)
+    with SampleRecorder(session, KEYS.robot_site("r2"), SiteRecognition) as sites:
+        wait_until(lambda: any(m.site for m in sites.values()), 90.0, "r2 to recognize a site beyond the beacon")
+    got = sites.values()
+    assert {m.site for m in got} <= {None, "s1", "s7"} and all(m.lost for m in got)
 
 
 def test_inspection_commands(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
@@ -274,15 +249,7 @@ def test_inspection_commands(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> 
 
 def test_stop_command_halts_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
     _, endpoint, session = swarm
-    samples: list[tuple[int, Pose2]] = []
-    lock = threading.Lock()
-
-    def on_truth(sample: zenoh.Sample) -> None:
-        m = decode(Truth, sample.payload.to_bytes(), KEYS.sim_truth("r1"))
-        with lock:
-            samples.append((m.t, Pose2(m.x, m.y, m.theta)))
-
-    sub = session.declare_subscriber(KEYS.sim_truth("r1"), on_truth)
+    log = TruthLog(session, "r1")
     try:
         sent = swarm_cli("send", "r1", "stop", "--connect", endpoint)
         assert sent.returncode == 0, sent.stderr
@@ -290,8 +257,7 @@ def test_stop_command_halts_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]
 
         def standing_still() -> bool:
             # truth over the last 0.5 s of sim time, all of it after the stop was sent, does not move
-            with lock:
-                recent = [(t, p) for t, p in samples if t > sent_at]
+            recent = log.since(sent_at + 1)
             if not recent or (recent[-1][0] - recent[0][0]) < 0.5e9:
                 return False
             window = [p for t, p in recent if t >= recent[-1][0] - 0.5e9]
@@ -300,10 +266,10 @@ def test_stop_command_halts_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]
                        for p in window)
 
         wait_until(standing_still, 5.0, "r1's sim truth to stop moving after `swarm send r1 stop`")
-        resumed = swarm_cli("send", "r1", "resume", "--connect", endpoint)
-        assert resumed.returncode == 0, resumed.stderr
     finally:
-        sub.undeclare()
+        resumed = swarm_cli("send", "r1", "resume", "--connect", endpoint)
+        log.close()
+    assert resumed.returncode == 0, resumed.stderr
 
 
 def test_supervisor_restarts_a_killed_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
@@ -321,23 +287,14 @@ def test_supervisor_restarts_a_killed_robot(swarm: tuple[SwarmProcess, str, zeno
     assert "robot r4 exited with code -9; restarting" in up.output()
 
 
-class TruthLog:
+class TruthLog(SampleRecorder[Truth]):
     """One robot's sim truth, recorded as it comes (t ns, pose)."""
 
     def __init__(self, session: zenoh.Session, robot: str) -> None:
-        self.samples: list[tuple[int, Pose2]] = []
-        self.lock = threading.Lock()
-        self.key = KEYS.sim_truth(robot)
-        self.sub = session.declare_subscriber(self.key, self._on)
-
-    def _on(self, sample: zenoh.Sample) -> None:
-        m = decode(Truth, sample.payload.to_bytes(), self.key)
-        with self.lock:
-            self.samples.append((m.t, Pose2(m.x, m.y, m.theta)))
+        super().__init__(session, KEYS.sim_truth(robot), Truth, keys=KEYS)
 
     def since(self, t_ns: int) -> list[tuple[int, Pose2]]:
-        with self.lock:
-            return [(t, p) for t, p in self.samples if t >= t_ns]
+        return [(m.t, Pose2(m.x, m.y, m.theta)) for m in self.values() if m.t >= t_ns]
 
     def stopped_at(self, after_ns: int, still_for: float = 0.5) -> float | None:
         """Seconds from ``after_ns`` to when the robot stopped and stayed still ``still_for`` s; None if not."""
@@ -350,8 +307,6 @@ class TruthLog:
                 return (t0 - after_ns) * 1e-9
         return None
 
-    def close(self) -> None:
-        self.sub.undeclare()
 
 
 def robot_status(session: zenoh.Session, robot: str) -> dict:
@@ -373,8 +328,8 @@ def test_motors_stop_when_velocity_commands_stop(swarm: tuple[SwarmProcess, str,
         stop = log.stopped_at(killed)
         assert stop is not None and stop < 0.5, f"stopped {stop} s after its commander died"
         print(f"r2 stopped {stop:.3f} s after the commanding process was killed")
-        swarm_cli("send", "r2", "resume", "--connect", endpoint)
     finally:
+        swarm_cli("send", "r2", "resume", "--connect", endpoint)
         sender.kill()
         sender.wait()
         log.close()
@@ -418,8 +373,8 @@ def test_square_trajectory_closes(swarm: tuple[SwarmProcess, str, zenoh.Session]
         print(f"square 0.5 m: closes within {100 * closing:.2f} cm (farthest point {far:.3f} m)")
         assert far > 0.6  # the diagonal of the square was driven
         assert closing < 0.05
-        swarm_cli("send", "r4", "resume", "--connect", endpoint)
     finally:
+        swarm_cli("send", "r4", "resume", "--connect", endpoint)
         log.close()
 
 

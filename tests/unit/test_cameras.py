@@ -22,7 +22,7 @@ from robot.cameras import (
 )
 from robot.hardware import Frame
 from swarm.errors import ConfigError
-from tests.conftest import wait_until
+from swarm.testing import wait_until
 
 
 @pytest.mark.parametrize(

@@ -5,12 +5,14 @@ from __future__ import annotations
 import datetime as dt
 import ipaddress
 
+import pytest
 from cryptography import x509
+from cryptography.exceptions import InvalidSignature
 from cryptography.x509.oid import ExtendedKeyUsageOID
 
 from swarm.deploy.certs import common_name, deployment_certs, make_ca
 from swarm.deploy.schema import load_deployment
-from tests.conftest import ROOT
+from swarm.testing import ROOT
 
 NOW = dt.datetime(2026, 1, 1, tzinfo=dt.timezone.utc)
 
@@ -36,12 +38,15 @@ def test_every_principal_gets_a_certificate_signed_by_the_ca() -> None:
 
 
 def test_another_ca_does_not_verify() -> None:
+    """Even under our CA's very name, another CA's certificate fails on its signature."""
     dep = load_deployment(ROOT / "deploy" / "examples" / "lab.yaml")
-    ours, theirs = make_ca("ours", now=NOW), make_ca("theirs", now=NOW)
-    foreign = deployment_certs(dep, theirs, now=NOW)["robot-r1"]
-    try:
-        x509.load_pem_x509_certificate(foreign.cert_pem).verify_directly_issued_by(
-            x509.load_pem_x509_certificate(ours.cert_pem))
-    except Exception:
-        return
-    raise AssertionError("a certificate of another CA verified against ours")
+    ours, impostor, other = make_ca("ours", now=NOW), make_ca("ours", now=NOW), make_ca("theirs", now=NOW)
+    ours_cert = x509.load_pem_x509_certificate(ours.cert_pem)
+    x509.load_pem_x509_certificate(deployment_certs(dep, ours, now=NOW)["robot-r1"].cert_pem
+                                   ).verify_directly_issued_by(ours_cert)  # the control: ours verifies
+    forged = x509.load_pem_x509_certificate(deployment_certs(dep, impostor, now=NOW)["robot-r1"].cert_pem)
+    with pytest.raises(InvalidSignature):
+        forged.verify_directly_issued_by(ours_cert)
+    foreign = x509.load_pem_x509_certificate(deployment_certs(dep, other, now=NOW)["robot-r1"].cert_pem)
+    with pytest.raises(ValueError, match="does not match certificate issuer"):
+        foreign.verify_directly_issued_by(ours_cert)

@@ -13,7 +13,7 @@ import zenoh
 from swarm.deploy.acl import ALL, READ, access_control, grants, router_zid
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import Deployment, parse_deployment
-from tests.conftest import ROOT
+from swarm.testing import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 

@@ -12,7 +12,7 @@ import yaml
 from swarm.deploy.render import render_host
 from swarm.deploy.schema import load_deployment, parse_deployment
 from swarm.errors import DeploymentError
-from tests.conftest import ROOT
+from swarm.testing import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 

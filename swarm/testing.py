@@ -1,0 +1,238 @@
+"""What the test tiers and the benchmarks share: waiting on conditions, free ports, loopback zenoh
+configs, real ``swarm`` child processes and sample recorders. One copy, used by tests and benches.
+
+No sleeps as synchronisation: ``wait_until`` polls a condition until a deadline and raises
+``WaitTimeout`` (a failed test, a failed benchmark step) saying what it waited for. Children are
+real ``python -m swarm ...`` processes with their output in a log file, to print when a test fails.
+zenoh configs keep traffic on loopback with scouting off (zenoh facts, shared/notes).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from contextlib import suppress
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Generic, Literal, TypeVar
+
+import zenoh
+
+from swarm.errors import KeyExprError, WaitTimeout
+from swarm.keys import Keys
+from swarm.schema import Schema, decode
+from swarm.session import RECONNECT
+
+T = TypeVar("T")
+S = TypeVar("S", bound=Schema)
+ROOT = Path(__file__).resolve().parent.parent  # the repository (children run from here)
+
+
+def wait_until(predicate: Callable[[], T], timeout: float, what: str, interval: float = 0.05) -> T:
+    """Poll ``predicate`` until it returns a truthy value, and return that value.
+
+    Raises ``WaitTimeout`` naming ``what`` when ``timeout`` seconds pass first.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise WaitTimeout(f"timed out after {timeout:g} s waiting for {what}")
+        time.sleep(interval)  # the polling period, not a synchronisation
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free now, for a child process to listen on.
+
+    The OS picks it (port 0); in-process listeners should bind port 0 themselves instead.
+    """
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def listening(port: int, host: str = "127.0.0.1") -> bool:
+    """True when something accepts TCP connections on ``host:port``."""
+    try:
+        with socket.create_connection((host, port), timeout=0.1):
+            return True
+    except OSError:
+        return False
+
+
+# ------------------------------------------------------------------ zenoh on loopback
+
+def loopback_config(*, mode: Literal["client", "peer"] = "client", connect: Sequence[str] = (),
+                    listen: Sequence[str] = ()) -> dict[str, Any]:
+    """A zenoh config document: the given endpoints only, scouting off, reconnecting quickly."""
+    return {"mode": mode, "connect": {"endpoints": list(connect), "retry": RECONNECT},
+            "listen": {"endpoints": list(listen)},
+            "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}}}
+
+
+def client_config(endpoint: str) -> zenoh.Config:
+    """A client's zenoh.Config connecting to ``endpoint`` only."""
+    return zenoh.Config.from_json5(json.dumps(loopback_config(connect=[endpoint])))
+
+
+def open_config(conf: dict[str, Any], timeout: float = 10.0) -> zenoh.Session:
+    """A zenoh session of config document ``conf``, retrying while its router starts."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
+        except Exception:  # zenoh raises its own ZError; a client fails at once with no router
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)  # the retry period while the router starts
+
+
+def open_client(endpoint: str, timeout: float = 10.0) -> zenoh.Session:
+    """A zenoh client session to ``endpoint``, retrying while the router starts. Close it."""
+    return open_config(loopback_config(connect=[endpoint]), timeout)
+
+
+def get_json(session: zenoh.Session, selector: str, timeout: float = 2.0) -> list[Any]:
+    """The JSON replies to ``selector`` (which should ask ``format=json``)."""
+    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(selector, timeout=timeout) if r.ok is not None]
+
+
+def get_one(session: zenoh.Session, cls: type[S], key: str, timeout: float = 1.0) -> S | None:
+    """The first reply to ``key``, decoded as ``cls``; None when nothing answers."""
+    for r in session.get(key, timeout=timeout):
+        if r.ok is not None:
+            return decode(cls, r.ok.payload.to_bytes(), str(r.ok.key_expr))
+    return None
+
+
+# ------------------------------------------------------------------ real processes
+
+def swarm_command(*args: str) -> list[str]:
+    """The command line of ``swarm ARGS`` run by this interpreter."""
+    return [sys.executable, "-m", "swarm", *args]
+
+
+def swarm_cli(*args: str, timeout: float = 20.0) -> subprocess.CompletedProcess[str]:
+    """Run a short-lived ``swarm`` command and return its result."""
+    return subprocess.run(swarm_command(*args), capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+                          stdin=subprocess.DEVNULL)
+
+
+class SwarmProcess:
+    """A child process, ``swarm ARGS`` unless ``command`` is given, its output in a log file.
+
+    ``prefix`` runs it through a command (``ip netns exec NS``); ``new_session`` puts it in its own
+    process group, so Ctrl-C reaches only us and the SIGKILL fallback of ``stop`` reaches its children.
+    """
+
+    def __init__(self, args: list[str], log_path: Path, env: dict[str, str] | None = None,
+                 prefix: list[str] | None = None, *, command: list[str] | None = None,
+                 new_session: bool = False) -> None:
+        self.args = args
+        self.log_path = log_path
+        self.new_session = new_session
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = open(log_path, "w")  # noqa: SIM115 - closed in stop()
+        self.proc = subprocess.Popen(
+            [*(prefix or []), *(command or swarm_command(*args))], stdout=self._log, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}, cwd=ROOT,
+            start_new_session=new_session,
+        )
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def output(self) -> str:
+        if not self._log.closed:
+            self._log.flush()
+        return self.log_path.read_text()
+
+    def stop(self, sig: int = signal.SIGTERM, timeout: float = 5.0) -> int:
+        """Send ``sig`` and wait up to ``timeout`` s, then SIGKILL (its group, with ``new_session``)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                if self.new_session:
+                    with suppress(ProcessLookupError):
+                        os.killpg(self.proc.pid, signal.SIGKILL)
+                else:
+                    self.proc.kill()
+                self.proc.wait()
+        self._log.close()
+        return self.proc.returncode
+
+
+# ------------------------------------------------------------------ recording samples
+
+@dataclass(frozen=True)
+class Recorded(Generic[S]):
+    """One sample: its key, the robot (or other first id) it names, its decoded value, when it came."""
+
+    key: str
+    id: str
+    value: S
+    received: float  # time.monotonic() on arrival
+
+
+class SampleRecorder(Generic[S]):
+    """Subscribes to ``key_expr`` and keeps every sample, decoded as ``cls`` (a context manager).
+
+    ``id`` is the key's robot id (or its first id) when the key is one of the contract's, else "".
+    """
+
+    def __init__(self, session: zenoh.Session, key_expr: str, cls: type[S], *, keys: Keys | None = None) -> None:
+        self.keys = keys or Keys()
+        self.cls = cls
+        self.lock = threading.Lock()
+        self.samples: list[Recorded[S]] = []
+        self._sub = session.declare_subscriber(key_expr, self._on)
+
+    def _on(self, sample: zenoh.Sample) -> None:
+        now = time.monotonic()
+        key = str(sample.key_expr)
+        value = decode(self.cls, sample.payload.to_bytes(), key)
+        try:
+            ids = self.keys.parse(key).ids
+            id_ = ids.get("robot") or next(iter(ids.values()), "")
+        except KeyExprError:  # a key outside the contract: recorded without an id
+            id_ = ""
+        with self.lock:
+            self.samples.append(Recorded(key, id_, value, now))
+
+    def snapshot(self) -> list[Recorded[S]]:
+        with self.lock:
+            return list(self.samples)
+
+    def values(self, id_: str | None = None) -> list[S]:
+        """The decoded values so far (of robot ``id_`` only, if given), in arrival order."""
+        return [r.value for r in self.snapshot() if id_ is None or r.id == id_]
+
+    def ids(self) -> set[str]:
+        return {r.id for r in self.snapshot()}
+
+    def __len__(self) -> int:
+        with self.lock:
+            return len(self.samples)
+
+    def close(self) -> None:
+        self._sub.undeclare()
+
+    def __enter__(self) -> SampleRecorder[S]:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
