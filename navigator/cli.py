@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import argparse
 import threading
+from typing import TYPE_CHECKING
 
 from navigator.config import NavigatorConfig
 from swarm.beacon import BeaconGeometry
 from swarm.config import layer_config
+from swarm.daemon import run_daemon
 from swarm.keys import Keys, check_id
 from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.session import add_zenoh_arguments, zenoh_options_from_args
+
+if TYPE_CHECKING:
+    import zenoh
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -33,14 +38,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     BeaconGeometry(config.a, config.b, config.r)  # a bad geometry fails here, before connecting
     zopts = zenoh_options_from_args(args)
     log = configure_logging(f"navigator.{config.id}", args.log_level)
-    with open_session(zopts, "navigator") as session:
-        daemon = NavigatorDaemon(session=session, config=config, keys=Keys(zopts.prefix),
-                                 bad_input=BadInput(log), log=log)
-        try:
-            daemon.start()
-            log.info("navigator %s running: beacon %s at %s in G, ceiling %.2f m", config.id, config.beacon_id,
-                     config.beacon_pose, config.ceiling)
-            daemon.run(stop)
-        finally:
-            daemon.close()
-            log.info("navigator %s stopped", config.id)
+
+    def make(session: zenoh.Session) -> NavigatorDaemon:
+        return NavigatorDaemon(session=session, config=config, keys=Keys(zopts.prefix), bad_input=BadInput(log),
+                               log=log)
+
+    run_daemon(stop, role="navigator", zopts=zopts, log=log, make=make,
+               running=f"navigator {config.id} running: beacon {config.beacon_id} at {config.beacon_pose} in G, "
+                       f"ceiling {config.ceiling:.2f} m")

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import threading
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import zenoh
@@ -22,15 +21,14 @@ from navigator.config import NavigatorConfig
 from navigator.swarm_state import SwarmStateTable
 from swarm.beacon import BeaconGeometry
 from swarm.config import to_dict
+from swarm.daemon import Daemon, Monotonic, WallClock
 from swarm.errors import KeyExprError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
-from swarm.messages import Beacon, PoseBeacon, PoseGlobal, Status, SwarmState
-from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
+from swarm.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState
+from swarm.runtime import BadInput, reply
 from swarm.schema import decode, encode
-
-Clock = Callable[[], int]
 
 
 def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
@@ -49,18 +47,17 @@ class Event:
     present: bool = True  # for "alive": PUT (True) or DELETE (False)
 
 
-class NavigatorDaemon:
+class NavigatorDaemon(Daemon):
+    role = "navigator"
+
     def __init__(
         self, *, session: zenoh.Session, config: NavigatorConfig, keys: Keys, bad_input: BadInput,
-        log: logging.Logger, clock: Clock = time.time_ns,
+        log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic,
     ) -> None:
         BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
-        self.session = session
+        super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
+                         monotonic=monotonic)
         self.config = config
-        self.keys = keys
-        self.bad = bad_input
-        self.log = log
-        self.clock = clock
         self.beacon_in_global = Pose2(*config.beacon_pose)
         self.table = SwarmStateTable(stale_after=config.stale_after)
         self._events: Mailbox[Event] = Mailbox(4096)
@@ -68,33 +65,18 @@ class NavigatorDaemon:
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self._lock = threading.Lock()
         self._pub_global: dict[str, zenoh.Publisher] = {}
-        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
-        self.started = time.monotonic()
-        self.next_announce = time.monotonic()
+        self.next_announce = monotonic()
         self.converted = 0
         self.ignored = 0
 
-    def start(self) -> None:
+    def declare(self) -> None:
         k, c = self.keys, self.config
-        self.pub_beacon = msgpack_publisher(self.session, k.beacon(c.beacon_id))
-        self._declared.append(self.pub_beacon)
-        self._declared.append(self.session.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query))
-        self._declared.append(self.session.declare_queryable(k.state(), self._on_state_query))
-        self._declared.append(self.session.declare_queryable(k.navigator_status(c.id), self._on_status_query))
-        self._declared.append(self.session.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose))
-        self._declared.append(self.session.liveliness().declare_subscriber(
-            k.pattern("alive", role="robot"), self._on_alive, history=True))
-        self._declared.append(self.session.liveliness().declare_token(k.alive("navigator", c.id)))
-
-    def close(self) -> None:
-        for entity in reversed(self._declared + list(self._pub_global.values())):
-            entity.undeclare()
-        self._declared.clear()
-        self._pub_global.clear()
-
-    def run(self, stop: threading.Event) -> None:
-        while not stop.is_set():
-            self.step()
+        self.pub_beacon = self.declare_publisher(k.beacon(c.beacon_id))
+        self.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query)
+        self.declare_queryable(k.state(), self._on_state_query)
+        self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
+        self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
+        self.on_close(self._pub_global.clear)
 
     # --- callbacks: post only ---------------------------------------------------------------------
 
@@ -110,13 +92,10 @@ class NavigatorDaemon:
     def _on_beacon_query(self, query: zenoh.Query) -> None:
         reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())
 
-    def _on_status_query(self, query: zenoh.Query) -> None:
-        reply(query, self.keys.navigator_status(self.config.id), self.status())
-
     # --- the work ---------------------------------------------------------------------------------
 
     def step(self) -> None:
-        wait = max(0.0, min(self.next_announce - time.monotonic(), 0.1))
+        wait = max(0.0, min(self.next_announce - self.monotonic(), 0.1))
         event = self._events.get(wait)
         events = self._liveliness.drain() + ([event] if event is not None else []) + self._events.drain()
         for ev in events:
@@ -124,9 +103,9 @@ class NavigatorDaemon:
                 self.apply_pose(ev.key, ev.payload)
             else:
                 self.apply_alive(ev.key, ev.present)
-        if time.monotonic() >= self.next_announce:
+        if self.monotonic() >= self.next_announce:
             self.pub_beacon.put(encode(self.beacon_message()))
-            self.next_announce = time.monotonic() + self.config.announce_period
+            self.next_announce = self.monotonic() + self.config.announce_period
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         try:
@@ -156,7 +135,7 @@ class NavigatorDaemon:
         )
         pub = self._pub_global.get(robot_id)
         if pub is None:
-            pub = self._pub_global[robot_id] = msgpack_publisher(self.session, self.keys.robot_pose_global(robot_id))
+            pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
         pub.put(encode(out))
         self.converted += 1
         return out
@@ -183,9 +162,7 @@ class NavigatorDaemon:
                 self.clock(), navigator=self.config.id, beacon=self.config.beacon_id, dropped=self.bad.snapshot()
             )
 
-    def status(self) -> Status:
-        c = self.config
+    def status_fields(self) -> dict[str, Any]:
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped}
-        return Status(t=self.clock(), id=c.id, role="navigator", uptime=time.monotonic() - self.started,
-                      config=to_dict(c), counters=counters, mode="serving", host=host_name(), pid=os.getpid())
+        return {"config": to_dict(self.config), "counters": counters, "mode": "serving"}

@@ -50,10 +50,15 @@ import sys
 import threading
 from typing import TYPE_CHECKING
 
+from swarm.daemon import run_daemon
 from swarm.errors import ConfigError
-from swarm.session import add_zenoh_arguments
+from swarm.keys import Keys, check_id
+from swarm.runtime import BadInput, configure_logging
+from swarm.session import add_zenoh_arguments, zenoh_options_from_args
 
 if TYPE_CHECKING:
+    import zenoh
+
     from swarm.camera import CameraInfo
 
 
@@ -144,9 +149,6 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     from observer.homography import load_homography
     from observer.keys import load_keys
     from observer.observer import Observer
-    from swarm.keys import Keys, check_id
-    from swarm.runtime import BadInput, configure_logging
-    from swarm.session import open_session, zenoh_options_from_args
 
     check_id(args.id, "observer id")
     keys = load_keys(args.keys)
@@ -161,7 +163,8 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     zopts = zenoh_options_from_args(args)
     log = configure_logging(f"observer.{args.id}", args.log_level)
     bad = BadInput(log)
-    with open_session(zopts, "observer") as session:
+
+    def make(session: zenoh.Session) -> ObserverDaemon:
         kx = Keys(zopts.prefix)
         camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
         web = None
@@ -176,15 +179,11 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
                               on_homography=observer.set_homography, lens=lens)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
-        daemon = ObserverDaemon(session=session, config=config, camera=camera, observer=observer,
-                                keys=kx, bad_input=bad, log=log, web=web)
-        try:
-            daemon.start()
-            log.info("observer %s running: %d keys, camera %s", args.id, len(keys), args.camera)
-            daemon.run(stop)
-        finally:
-            daemon.close()
-            log.info("observer %s stopped: %s", args.id, dict(daemon.counters))
+        return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,
+                              keys=kx, bad_input=bad, log=log, web=web)
+
+    run_daemon(stop, role="observer", zopts=zopts, log=log, make=make,
+               running=f"observer {args.id} running: {len(keys)} keys, camera {args.camera}")
 
 
 def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:

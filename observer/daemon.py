@@ -10,22 +10,22 @@ turns in place. Holds ``alive/observer/{id}`` and serves ``observer/{id}/status`
 from __future__ import annotations
 
 import logging
-import os
-import threading
 import time
 from collections import Counter
 from dataclasses import dataclass
+from typing import Any
 
 import zenoh
 
 from observer.observer import Observer, TrackReport
 from observer.web import ObserverWeb
 from robot.sim_hardware import ZenohCamera
+from swarm.daemon import Daemon, Monotonic, WallClock
 from swarm.errors import KeyExprError, SchemaError
 from swarm.keys import Keys
 from swarm.mailbox import Mailbox
-from swarm.messages import Odom, Status, Track
-from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
+from swarm.messages import Odom, Track
+from swarm.runtime import BadInput
 from swarm.schema import decode, encode
 
 
@@ -47,46 +47,36 @@ class SimOverheadCamera(ZenohCamera):
                          colour=True, what="overhead frame")
 
 
-class ObserverDaemon:
+class ObserverDaemon(Daemon):
+    role = "observer"
+
     def __init__(self, *, session: zenoh.Session, config: ObserverConfig, camera: SimOverheadCamera,
                  observer: Observer, keys: Keys, bad_input: BadInput, log: logging.Logger,
-                 web: ObserverWeb | None = None) -> None:
+                 web: ObserverWeb | None = None, clock: WallClock = time.time_ns,
+                 monotonic: Monotonic = time.monotonic) -> None:
+        super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
+                         monotonic=monotonic)
         self.web = web
-        self.session = session
         self.config = config
         self.camera = camera
         self.observer = observer
-        self.keys = keys
-        self.bad = bad_input
-        self.log = log
+        self.on_close(camera.close)
         self.counters: Counter[str] = Counter()
         self.identified: dict[str, float] = {}  # robot -> seconds from the first frame to its first identification
         self._first_frame_t: float | None = None
-        self.started = time.monotonic()
         self._odom: Mailbox[tuple[str, Odom]] = Mailbox(1024)
         self._pubs: dict[str, zenoh.Publisher] = {}
-        self._declared: list[zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
 
-    def start(self) -> None:
-        k, oid = self.keys, self.config.id
-        self._declared.append(self.session.declare_subscriber(k.pattern("robot_odom"), self._on_odom))
-        self._declared.append(self.session.declare_queryable(k.observer_status(oid), self._on_status))
-        self._declared.append(self.session.liveliness().declare_token(k.alive("observer", oid)))
+    def declare(self) -> None:
+        self.declare_subscriber(self.keys.pattern("robot_odom"), self._on_odom)
+        self.on_close(self._pubs.clear)
 
     def close(self) -> None:
-        if self.web is not None:
-            self.web.close()
-        for entity in reversed(self._declared):
-            entity.undeclare()
-        self._declared.clear()
-        for pub in self._pubs.values():
-            pub.undeclare()
-        self._pubs.clear()
-        self.camera.close()
-
-    def run(self, stop: threading.Event) -> None:
-        while not stop.is_set():
-            self.step()
+        try:
+            if self.web is not None:
+                self.web.close()  # first: its page may command robots through this session
+        finally:
+            super().close()
 
     def _on_odom(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -94,9 +84,6 @@ class ObserverDaemon:
             self._odom.put((self.keys.parse(key).ids["robot"], decode(Odom, sample.payload.to_bytes(), key)))
         except (SchemaError, KeyExprError) as exc:
             self.bad.record("odometry", exc)
-
-    def _on_status(self, query: zenoh.Query) -> None:
-        reply(query, self.keys.observer_status(self.config.id), self.status())
 
     def step(self) -> list[TrackReport]:
         frame = self.camera.read(0.1)
@@ -120,17 +107,19 @@ class ObserverDaemon:
                               self.identified[r.id])
             pub = self._pubs.get(r.id)
             if pub is None:
-                pub = self._pubs[r.id] = msgpack_publisher(self.session, self.keys.observer_track(self.config.id, r.id))
+                pub = self._pubs[r.id] = self.declare_publisher(self.keys.observer_track(self.config.id, r.id))
             pub.put(encode(Track(t=frame.t_ns, u=r.u, v=r.v, x=r.x, y=r.y, theta=r.theta)))
             self.counters["tracks_published"] += 1
         return reports
 
-    def status(self) -> Status:
+    def status_fields(self) -> dict[str, Any]:
         stats = {k: int(v) for k, v in self.observer.stats().items() if isinstance(v, (int, float))}
         counters = {**stats, **self.counters, "bad_input": self.bad.total}
-        return Status(t=time.time_ns(), id=self.config.id, role="observer", uptime=time.monotonic() - self.started,
-                      config={"camera": self.config.camera, "keys_file": self.config.keys_file,
-                              "camera_file": self.config.camera_file, "homography_file": self.config.homography_file,
-                              "identified": sorted(self.identified),
-                              "identified_after_s": {r: round(s, 3) for r, s in sorted(self.identified.items())}},
-                      counters=counters, mode="tracking", host=host_name(), pid=os.getpid())
+        c = self.config
+        return {"config": {"camera": c.camera, "keys_file": c.keys_file, "camera_file": c.camera_file,
+                           "homography_file": c.homography_file, "identified": sorted(self.identified),
+                           "identified_after_s": {r: round(s, 3) for r, s in sorted(self.identified.items())}},
+                "counters": counters, "mode": "tracking"}
+
+    def farewell(self) -> str:
+        return f"observer {self.id} stopped: {dict(self.counters)}"

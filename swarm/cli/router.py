@@ -7,16 +7,36 @@ Holds the liveliness token ``alive/router/{id}`` and answers ``router/{id}/statu
 from __future__ import annotations
 
 import argparse
-import os
 import threading
-import time
+from typing import Any
 
 import zenoh
 
+from swarm.daemon import Daemon, run_daemon
 from swarm.keys import Keys, check_id
-from swarm.messages import Status
-from swarm.runtime import configure_logging, host_name, reply
-from swarm.session import add_zenoh_arguments, open_session, resolve, zenoh_options_from_args
+from swarm.runtime import BadInput, configure_logging
+from swarm.session import add_zenoh_arguments, resolve, zenoh_options_from_args
+
+
+class RouterDaemon(Daemon):
+    """The router's shell: routing is zenoh's own work; this holds the token and answers status."""
+
+    role = "router"
+
+    def __init__(self, *, connect: list[str], listen: list[str], **parts: Any) -> None:
+        super().__init__(**parts)
+        self.connect = connect
+        self.listen = listen
+
+    def step(self) -> None:
+        """Nothing to do between zenoh's own threads."""
+
+    def run(self, stop: threading.Event) -> None:
+        while not stop.wait(0.2):
+            pass
+
+    def status_fields(self) -> dict[str, Any]:
+        return {"config": {"listen": self.listen, "connect": self.connect}, "mode": "routing"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,23 +50,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     zopts = zenoh_options_from_args(args)
     log = configure_logging("router", args.log_level)
     _, connect, listen = resolve(zopts, "router")
-    keys = Keys(zopts.prefix)
-    started = time.monotonic()
 
-    def on_status(query: zenoh.Query) -> None:
-        reply(query, keys.router_status(args.id), Status(
-            t=time.time_ns(), id=args.id, role="router", uptime=time.monotonic() - started,
-            config={"listen": listen, "connect": connect}, mode="routing", host=host_name(), pid=os.getpid()))
+    def make(session: zenoh.Session) -> RouterDaemon:
+        return RouterDaemon(session=session, keys=Keys(zopts.prefix), id=args.id, bad_input=BadInput(log), log=log,
+                            connect=connect, listen=listen)
 
-    with open_session(zopts, "router") as session:
-        status = session.declare_queryable(keys.router_status(args.id), on_status)
-        token = session.liveliness().declare_token(keys.alive("router", args.id))
-        try:
-            log.info("router %s listening on %s%s", args.id, ", ".join(listen) or "(config)",
-                     f", connected to {', '.join(connect)}" if connect else "")
-            while not stop.wait(0.2):
-                pass
-        finally:
-            token.undeclare()
-            status.undeclare()
-            log.info("router %s stopped", args.id)
+    run_daemon(stop, role="router", zopts=zopts, log=log, make=make,
+               running=f"router {args.id} listening on {', '.join(listen) or '(config)'}"
+                       + (f", connected to {', '.join(connect)}" if connect else ""))

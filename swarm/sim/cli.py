@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import argparse
 import threading
+from typing import TYPE_CHECKING
 
+from swarm.daemon import run_daemon
 from swarm.keys import Keys
 from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.session import add_zenoh_arguments, zenoh_options_from_args
 from swarm.sim.profiles import layer_sim_config
+
+if TYPE_CHECKING:
+    import zenoh
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,14 +45,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     camera_info = load_camera(config.camera_file)
     zopts = zenoh_options_from_args(args)
     log = configure_logging("sim", args.log_level)
-    with open_session(zopts, "sim") as session:
-        daemon = SimDaemon(session=session, config=config, camera_info=camera_info, keys=Keys(zopts.prefix),
-                           bad_input=BadInput(log), log=log)
-        try:
-            daemon.start()
-            log.info("sim %s running (%s world): robots %s, arena %s, beacon at %s", config.id, config.profile,
-                     ", ".join(config.robots), config.arena, config.beacon.pose)
-            daemon.run(stop)
-        finally:
-            daemon.close()
-            log.info("sim stopped after %d ticks, %d frame sets", daemon.ticks, daemon.frames)
+
+    def make(session: zenoh.Session) -> SimDaemon:
+        return SimDaemon(session=session, config=config, camera_info=camera_info, keys=Keys(zopts.prefix),
+                         bad_input=BadInput(log), log=log)
+
+    run_daemon(stop, role="sim", zopts=zopts, log=log, make=make,
+               running=f"sim {config.id} running ({config.profile} world): robots {', '.join(config.robots)}, "
+                       f"arena {config.arena}, beacon at {config.beacon.pose}")

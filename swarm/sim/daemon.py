@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import threading
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -30,13 +30,14 @@ import zenoh
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
+from swarm.daemon import Daemon
 from swarm.errors import ConfigError, KeyExprError, SchemaError
 from swarm.geometry import Pose2
 from swarm.keys import Keys
 from swarm.kinematics import body_speeds
 from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Encoders, SimLighting, Status, Truth, WheelCommand
-from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
+from swarm.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
+from swarm.runtime import BadInput, reply
 from swarm.schema import decode, encode
 from swarm.sim.ceilings import CeilingScene, light_at, lighting, scene_for
 from swarm.sim.config import SimConfig
@@ -139,16 +140,17 @@ class OverheadFeed:
         return cap.k, self.start + cap.t, [image, image] if doubled else [image]
 
 
-class SimDaemon:
+class SimDaemon(Daemon):
+    """The simulated world in real time (the host's monotonic clock: it drives the motor controllers too)."""
+
+    role = "sim"
+
     def __init__(
         self, *, session: zenoh.Session, config: SimConfig, camera_info: CameraInfo, keys: Keys,
         bad_input: BadInput, log: logging.Logger,
     ) -> None:
-        self.session = session
+        super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log)
         self.config = config
-        self.keys = keys
-        self.bad = bad_input
-        self.log = log
         arena = Arena(*config.arena)
         self.world = World(
             arena=arena, robots=initial_poses(config), wheel_base=config.wheel_base,
@@ -181,25 +183,22 @@ class SimDaemon:
         self._world_lock = threading.Lock()  # the motor controllers' thread drives and reads the world too
         self._positions = {rid: (r.pose.x, r.pose.y) for rid, r in self.world.robots.items()}
         self.world_time = time.monotonic()
-        self._declared: list[zenoh.Publisher | zenoh.Subscriber | zenoh.Queryable | zenoh.LivelinessToken] = []
         self.frames = 0
         self.ticks = 0
-        self.started = time.monotonic()
+        self._last = self._next_tick = self._next_frame = 0.0
 
-    def start(self) -> None:
+    def declare(self) -> None:
         k = self.keys
-        self.pub_truth = {rid: msgpack_publisher(self.session, k.sim_truth(rid)) for rid in self.world.robots}
-        self.pub_enc = {rid: msgpack_publisher(self.session, k.sim_encoders(rid)) for rid in self.world.robots}
-        self.pub_cam = {rid: msgpack_publisher(self.session, k.sim_camera(rid)) for rid in self.world.robots}
-        for pubs in (self.pub_truth, self.pub_enc, self.pub_cam):
-            self._declared += list(pubs.values())
+        self.pub_truth = {rid: self.declare_publisher(k.sim_truth(rid)) for rid in self.world.robots}
+        self.pub_enc = {rid: self.declare_publisher(k.sim_encoders(rid)) for rid in self.world.robots}
+        self.pub_cam = {rid: self.declare_publisher(k.sim_camera(rid)) for rid in self.world.robots}
         if self.overhead is not None:
-            self.pub_overhead = msgpack_publisher(self.session, k.sim_overhead(self.config.overhead.id))
-            self._declared.append(self.pub_overhead)
-        self._declared.append(self.session.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels))
-        self._declared.append(self.session.declare_queryable(k.sim_lighting(), self._on_lighting))
+            self.pub_overhead = self.declare_publisher(k.sim_overhead(self.config.overhead.id))
+        self.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels)
+        self.declare_queryable(k.sim_lighting(), self._on_lighting)
         if self.config.motor_ports:
             self.motor_server = MotorControllerServer(log=self.log)
+            self.on_close(self.motor_server.close)
             for rid, port in zip(self.config.robots, self.config.motor_ports):
                 on_wheels, read_encoders = self._controller_callbacks(rid)
                 served = self.motor_server.serve(port, name=rid, timeout=0.3, on_wheels=on_wheels,
@@ -208,20 +207,16 @@ class SimDaemon:
             # its own thread: replies come at once, so the driver maps controller time to host time
             # within a fraction of a millisecond, and the fused pose inherits that timing
             self.motor_server.start()
-        self._declared.append(self.session.declare_queryable(k.sim_status(self.config.id), self._on_status))
-        self._declared.append(self.session.liveliness().declare_token(k.alive("sim", self.config.id)))
 
-    def _on_status(self, query: zenoh.Query) -> None:
-        reply(query, self.keys.sim_status(self.config.id), self.status())
+    def status_fields(self) -> dict[str, Any]:
+        c = self.config
+        return {"config": {"robots": list(c.robots), "seed": c.seed, "profile": c.profile, "camera_hz": c.camera_hz},
+                "counters": {"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total,
+                             **self._overhead_counters()},
+                "mode": "running"}
 
-    def status(self) -> Status:
-        return Status(t=time.time_ns(), id=self.config.id, role="sim", uptime=time.monotonic() - self.started,
-                      config={"robots": list(self.config.robots), "seed": self.config.seed,
-                              "profile": self.config.profile,
-                              "camera_hz": self.config.camera_hz},
-                      counters={"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total,
-                                **self._overhead_counters()},
-                      mode="running", host=host_name(), pid=os.getpid())
+    def farewell(self) -> str:
+        return f"sim stopped after {self.ticks} ticks, {self.frames} frame sets"
 
     def _overhead_counters(self) -> dict[str, int]:
         o = self.overhead
@@ -257,13 +252,6 @@ class SimDaemon:
         if dt > 0:
             self.world.step(now, min(dt, max_dt))
             self.world_time = now
-
-    def close(self) -> None:
-        if self.motor_server is not None:
-            self.motor_server.close()
-        for entity in reversed(self._declared):
-            entity.undeclare()
-        self._declared.clear()
 
     def _on_lighting(self, query: zenoh.Query) -> None:
         """``sim/lighting`` answers the lighting; ``?set=C3`` switches to C3 from the next frame on."""
@@ -358,26 +346,31 @@ class SimDaemon:
             )))
 
     def run(self, stop: threading.Event) -> None:
-        tick_period = 1.0 / self.config.physics_hz
-        frame_period = 1.0 / self.config.camera_hz
-        last = time.monotonic()
-        next_tick = next_frame = last
-        if self.overhead is not None:
-            self.overhead.start = last
+        self.begin()
         while not stop.is_set():
-            next_overhead = self.overhead.due if self.overhead is not None else math.inf
-            stop.wait(max(0.0, min(next_tick, next_overhead) - time.monotonic()))
-            now = time.monotonic()
-            if now >= next_tick:
-                render = now >= next_frame
-                self.tick(now, min(now - last, 0.1), time.time_ns(), render)
-                last = now
-                next_tick = max(next_tick + tick_period, now - tick_period)
-                if render:
-                    next_frame = max(next_frame + frame_period, now)
-            if self.overhead is not None and now >= self.overhead.due:
-                # the camera's own clock: captures at start + k / fps (+ jitter); a late one is
-                # rendered late, and one more than a frame late is lost, as a busy camera loses it
-                while self.overhead.due < now - 1.0 / self.overhead.fps:
-                    self.overhead.skip()
-                self.render_overhead()
+            self.step(stop.wait)
+
+    def begin(self) -> None:
+        """The clocks start now: the first tick, frame and overhead capture are due at once."""
+        self._last = self._next_tick = self._next_frame = time.monotonic()
+        if self.overhead is not None:
+            self.overhead.start = self._last
+
+    def step(self, wait: Callable[[float], object] = time.sleep) -> None:
+        """Wait (with ``wait``) for the next tick or overhead capture, and do what is due."""
+        next_overhead = self.overhead.due if self.overhead is not None else math.inf
+        wait(max(0.0, min(self._next_tick, next_overhead) - time.monotonic()))
+        now = time.monotonic()
+        if now >= self._next_tick:
+            render = now >= self._next_frame
+            self.tick(now, min(now - self._last, 0.1), time.time_ns(), render)
+            self._last = now
+            self._next_tick = max(self._next_tick + 1.0 / self.config.physics_hz, now - 1.0 / self.config.physics_hz)
+            if render:
+                self._next_frame = max(self._next_frame + 1.0 / self.config.camera_hz, now)
+        if self.overhead is not None and now >= self.overhead.due:
+            # the camera's own clock: captures at start + k / fps (+ jitter); a late one is
+            # rendered late, and one more than a frame late is lost, as a busy camera loses it
+            while self.overhead.due < now - 1.0 / self.overhead.fps:
+                self.overhead.skip()
+            self.render_overhead()

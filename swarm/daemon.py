@@ -1,0 +1,160 @@
+"""The shell every ``swarm`` daemon shares: declared zenoh entities, status, liveliness, lifecycle.
+
+    with RobotDaemon(session=..., ...) as daemon:   # start(): declare(), status queryable, token
+        daemon.run(stop)                            # step() until stop is set
+                                                    # close(): everything undeclared in reverse
+
+A daemon declares its entities through ``declare_*`` in its ``declare()`` hook; each goes on one
+``contextlib.ExitStack``, so ``close()`` undeclares them in reverse order, whatever failed on the
+way (a callback left declared keeps the process alive at exit: zenoh-python#434). The shell then
+declares ``{role}/{id}/status`` (answered with ``status()``: the common ``host``, ``pid``, ``uptime``
+and the daemon's own ``status_fields()``) and, last, the liveliness token ``alive/{role}/{id}``:
+when the token shows, the daemon is ready. Time comes from the injected ``clock`` (ns since the
+Unix epoch, for ``t`` on the wire) and ``monotonic`` (s, for periods and time-outs).
+
+``run_daemon`` is the main of every daemon CLI: open the session, build, start, run until stopped.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+from collections.abc import Callable
+from contextlib import ExitStack
+from types import TracebackType
+from typing import Any, ClassVar, TypeVar
+
+import zenoh
+
+from swarm.keys import Keys
+from swarm.messages import Status
+from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
+from swarm.session import ZenohOptions, open_session
+
+WallClock = Callable[[], int]  # ns since the Unix epoch
+Monotonic = Callable[[], float]  # s, only differences matter
+D = TypeVar("D", bound="Daemon")
+
+
+class Daemon:
+    """Base of the daemons: keyword-only parts, ``start``/``close`` (or ``with``), ``step``, ``run``."""
+
+    role: ClassVar[str] = ""  # robot, navigator, observer, sim, router
+
+    def __init__(self, *, session: zenoh.Session, keys: Keys, id: str, bad_input: BadInput,
+                 log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic) -> None:
+        self.session = session
+        self.keys = keys
+        self.id = id
+        self.bad = bad_input
+        self.log = log
+        self.clock = clock
+        self.monotonic = monotonic
+        self.started = monotonic()
+        self._stack = ExitStack()
+
+    # --- lifecycle --------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Declare the daemon's entities, then its status queryable, then its liveliness token."""
+        try:
+            self.declare()
+            self.declare_queryable(self.keys.status(self.role, self.id), self._on_status)
+            self.declare_token(self.keys.alive(self.role, self.id))
+        except BaseException:
+            self.close()
+            raise
+        self.on_started()
+
+    def declare(self) -> None:
+        """Hook: declare the daemon's publishers, subscribers and queryables (``declare_*``)."""
+
+    def on_started(self) -> None:
+        """Hook: the first work once everything is declared and the token shows."""
+
+    def close(self) -> None:
+        """Undeclare everything and run every ``on_close`` callback, in reverse order; idempotent."""
+        self._stack.close()
+
+    def __enter__(self: D) -> D:
+        self.start()
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    def step(self) -> object:
+        """One round of work (tests call it); waits a short while at most."""
+        raise NotImplementedError
+
+    def run(self, stop: threading.Event) -> None:
+        """Step until ``stop`` is set (SIGTERM, SIGINT)."""
+        while not stop.is_set():
+            self.step()
+
+    # --- declaring: each entity is undeclared by close(), in reverse ------------------------------
+
+    def on_close(self, callback: Callable[[], object]) -> None:
+        """Run ``callback`` at ``close()``, before whatever was registered earlier."""
+        self._stack.callback(callback)
+
+    def declare_publisher(self, key: str, *, block: bool = False) -> zenoh.Publisher:
+        pub = msgpack_publisher(self.session, key, block=block)
+        self.on_close(pub.undeclare)
+        return pub
+
+    def declare_subscriber(self, key: str, handler: Callable[[zenoh.Sample], Any]) -> zenoh.Subscriber:
+        sub = self.session.declare_subscriber(key, handler)
+        self.on_close(sub.undeclare)
+        return sub
+
+    def declare_liveliness_subscriber(self, key: str, handler: Callable[[zenoh.Sample], Any], *,
+                                      history: bool = False) -> zenoh.Subscriber:
+        sub = self.session.liveliness().declare_subscriber(key, handler, history=history)
+        self.on_close(sub.undeclare)
+        return sub
+
+    def declare_queryable(self, key: str, handler: Callable[[zenoh.Query], Any]) -> zenoh.Queryable:
+        queryable = self.session.declare_queryable(key, handler)
+        self.on_close(queryable.undeclare)
+        return queryable
+
+    def declare_token(self, key: str) -> zenoh.LivelinessToken:
+        token = self.session.liveliness().declare_token(key)
+        self.on_close(token.undeclare)
+        return token
+
+    # --- status -----------------------------------------------------------------------------------
+
+    def _on_status(self, query: zenoh.Query) -> None:
+        reply(query, self.keys.status(self.role, self.id), self.status())
+
+    def status(self) -> Status:
+        """``{role}/{id}/status``: the common fields and the daemon's own (``status_fields``)."""
+        return Status(t=self.clock(), id=self.id, role=self.role, uptime=self.monotonic() - self.started,
+                      host=host_name(), pid=os.getpid(), **self.status_fields())
+
+    def status_fields(self) -> dict[str, Any]:
+        """Hook: the daemon's ``config``, ``counters``, ``mode`` (and the robot's ``last_fix``)."""
+        return {}
+
+    def farewell(self) -> str:
+        """The line logged when the daemon has stopped."""
+        return f"{self.role} {self.id} stopped"
+
+
+def run_daemon(stop: threading.Event, *, role: str, zopts: ZenohOptions, log: logging.Logger,
+               make: Callable[[zenoh.Session], Daemon], running: str) -> None:
+    """A daemon CLI's main: open the session, ``make`` the daemon, start it, log ``running``, run it
+    until ``stop``, close it (also when starting fails) and log its farewell; then close the session."""
+    with open_session(zopts, role) as session:
+        daemon = make(session)
+        try:
+            with daemon:
+                log.info("%s", running)
+                daemon.run(stop)
+        finally:
+            log.info("%s", daemon.farewell())
