@@ -8,10 +8,11 @@ from typing import TYPE_CHECKING
 
 from robot.config import RobotConfig
 from swarm.config import layer_config
+from swarm.daemon import run_daemon
 from swarm.errors import ConfigError
 from swarm.keys import Keys, check_id
 from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.session import add_zenoh_arguments, zenoh_options_from_args
 
 if TYPE_CHECKING:  # the daemon's modules (OpenCV, numpy) load only when the daemon runs
     import zenoh
@@ -88,16 +89,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     keys = Keys(zopts.prefix)
     log = configure_logging(f"robot.{config.id}", args.log_level)
     bad = BadInput(log)
-    with open_session(zopts, "robot") as session:
+
+    def make(session: zenoh.Session) -> RobotDaemon:
         camera, motors = make_hardware(config, session, keys, bad, camera_info)
-        daemon = RobotDaemon(
-            session=session, config=config, camera_info=camera_info, camera=camera, motors=motors,
-            keys=keys, bad_input=bad, log=log,
-        )
-        try:
-            daemon.start()
-            log.info("robot %s running (camera %s, motors %s)", config.id, config.camera, config.motors)
-            daemon.run(stop)
-        finally:
-            daemon.close()
-            log.info("robot %s stopped", config.id)
+        return RobotDaemon(session=session, config=config, camera_info=camera_info, camera=camera, motors=motors,
+                           keys=keys, bad_input=bad, log=log)
+
+    run_daemon(stop, role="robot", zopts=zopts, log=log, make=make,
+               running=f"robot {config.id} running (camera {config.camera}, motors {config.motors})")

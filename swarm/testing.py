@@ -70,6 +70,23 @@ def listening(port: int, host: str = "127.0.0.1") -> bool:
         return False
 
 
+class FakeClock:
+    """A clock that moves only when told: ``clock()`` in seconds (a monotonic clock), ``clock.ns()``
+    in ns (a wall clock), the same instant; inject both to make time-outs deterministic."""
+
+    def __init__(self, start: float = 1_000.0) -> None:
+        self.t = start
+
+    def __call__(self) -> float:
+        return self.t
+
+    def ns(self) -> int:
+        return round(self.t * 1e9)
+
+    def advance(self, seconds: float) -> None:
+        self.t += seconds
+
+
 # ------------------------------------------------------------------ zenoh on loopback
 
 def loopback_config(*, mode: Literal["client", "peer"] = "client", connect: Sequence[str] = (),

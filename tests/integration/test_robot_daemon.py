@@ -110,7 +110,7 @@ def test_poses_fuse_fixes_and_are_never_stale(rig: Rig) -> None:
                           Frame(render(far), t4, 4)]
         daemon.step()
         daemon.step()
-        assert daemon.last_reason.startswith("no beacon: ")  # the far frame, with why
+        assert daemon.localizer.last_reason.startswith("no beacon: ")  # the far frame, with why
         daemon.step()
         daemon.step()
         wait_until(lambda: len(poses) >= 3, 5.0, "three poses")
@@ -157,8 +157,8 @@ def test_velocity_commands_hold_only_while_fresh(rig: Rig) -> None:
         # too fast: clamped to the limits, keeping the turning radius
         pub.put(encode(Command(t=time.time_ns(), kind="velocity", v=0.5, w=0.5)))
         step_until(daemon, lambda: daemon.mode == "manual", 5.0, "manual mode")
-        step_until(daemon, lambda: daemon.last_drive.state == "manual", 2.0, "a manual control tick")
-        v, w = daemon.last_drive.v, daemon.last_drive.w
+        step_until(daemon, lambda: daemon.modes.last_drive.state == "manual", 2.0, "a manual control tick")
+        v, w = daemon.modes.last_drive.v, daemon.modes.last_drive.w
         assert v == pytest.approx(0.12) and w == pytest.approx(0.12)
 
         # malformed commands are counted, not obeyed
@@ -231,7 +231,7 @@ def test_a_bad_beacon_announcement_is_counted_not_fatal(rig: Rig) -> None:
         probe.put(KEYS.beacon("b1"), encode(Beacon(t=time.time_ns(), ceiling=ceiling, a=a, b=b, r=0.04,
                                                   pose=[1.5, 1.5, 0.5])), encoding=enc)
     step_until(daemon, lambda: daemon.bad.total == before + 2, 5.0, "two refused announcements")
-    assert daemon.geometry == BeaconGeometry() and daemon.ceiling == 2.70
+    assert daemon.localizer.geometry == BeaconGeometry() and daemon.localizer.ceiling == 2.70
 
 
 def test_absurd_waypoints_never_reach_the_robot(rig: Rig) -> None:

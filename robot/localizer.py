@@ -1,0 +1,182 @@
+"""Where the robot is in the beacon frame B: verified beacon fixes fused with wheel odometry, and how fresh.
+
+Pure: frames, encoder readings and beacon announcements in, ``PoseBeacon`` messages out; no zenoh.
+Time comes from the frames' capture stamps and the injected ``clock`` (ns since the Unix epoch, the
+stamps' clock), so a test drives freshness with a fake clock.
+
+Each frame's fix is carried forward by odometry from the frame's exposure to now and fused in an
+extended Kalman filter (``robot.pose_filter``); the pose published for the frame is the filter's
+carried back to the exposure. A pose is published only while the last fix is younger than
+``localization.max_fix_age``: never a stale pose.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter, deque
+from typing import Any
+
+import numpy as np
+
+from robot.beacon_locator import BeaconFix
+from robot.config import RobotConfig
+from robot.hardware import EncoderReading, Frame
+from robot.locators import Locator, make_locator
+from robot.odometry import Odometry
+from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
+from swarm.beacon import BeaconGeometry
+from swarm.camera import UpwardCamera
+from swarm.daemon import WallClock
+from swarm.errors import CommandRefused
+from swarm.geometry import Pose2
+from swarm.messages import Beacon, Command, PoseBeacon
+
+
+class Localizer:
+    """Fixes, odometry, the filter and freshness of one robot; ``counters`` may be shared with its daemon."""
+
+    def __init__(self, *, config: RobotConfig, upward: UpwardCamera, clock: WallClock = time.time_ns,
+                 counters: Counter[str] | None = None) -> None:
+        self.config = config
+        self.loc = config.localization
+        self.upward = upward
+        self.clock = clock
+        self.counters: Counter[str] = Counter() if counters is None else counters
+        b = config.beacon
+        self.beacon_id = b.id
+        self.beacon_in_global: Pose2 | None = None  # from the navigator's announcement
+        self.geometry = BeaconGeometry(b.a, b.b, b.r)
+        self.ceiling = b.ceiling
+        self.locator: Locator = make_locator(self.loc.method, camera=upward, geometry=self.geometry,
+                                             ceiling_height=self.ceiling)
+        self.odometry = Odometry(wheel_base=config.drive.wheel_base)
+        self.filter = PoseFilter(FilterParams(trans_noise=self.loc.trans_noise, rot_noise=self.loc.rot_noise))
+        self.filter_odom = Pose2()  # odometry pose the filter has been predicted up to
+        self.last_fix_t: int | None = None  # capture time (ns) of the last accepted fix
+        self.last_fix_pose: Pose2 | None = None
+        self.last_quality = 0.0
+        self.last_reason = ""  # why the last frame gave no fix ("" when it did)
+        self.fix_times: deque[int] = deque(maxlen=64)
+        self.seq = 0
+
+    # --- inputs -----------------------------------------------------------------------------------
+
+    def odometry_update(self, reading: EncoderReading) -> None:
+        self.odometry.update(reading)
+
+    def apply_beacon(self, msg: Beacon) -> bool:
+        """Take a navigator's announcement; True when the beacon's geometry or ceiling changed.
+
+        Raises ConfigError or ValueError for one that cannot be used (the old beacon is kept).
+        """
+        beacon_in_global = Pose2(*msg.pose)
+        geometry = BeaconGeometry(msg.a, msg.b, msg.r)
+        locator = None
+        if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
+            locator = make_locator(self.loc.method, camera=self.upward, geometry=geometry, ceiling_height=msg.ceiling)
+        self.beacon_in_global = beacon_in_global
+        if locator is None:
+            return False
+        self.geometry, self.ceiling, self.locator = geometry, msg.ceiling, locator
+        return True
+
+    def locate(self, frame: Frame) -> PoseBeacon | None:
+        """Locate the beacon in ``frame``, fuse the fix; the pose at the frame's time, or None when stale."""
+        self.counters["frames"] += 1
+        result = self.locator.locate(frame.image)
+        self.estimate()
+        # odometry from the frame's exposure to now: fixes are carried forward by it, and the
+        # published pose is carried back by it to the exposure time
+        odom_at = self.odometry.pose_at(frame.t_ns) or self.odometry.pose
+        since_frame = odom_at.inverse().compose(self.odometry.pose)
+        fixed = False
+        if isinstance(result, BeaconFix):
+            self.counters["fixes"] += 1
+            cov = fix_covariance(result.quality, self.footprint(), self.geometry.a, self.loc.fix_sigma_px)
+            if self.filter.update(result.robot_in_beacon.compose(since_frame), cov):
+                fixed = True
+                self.last_fix_t = frame.t_ns
+                self.last_fix_pose = result.robot_in_beacon
+                self.last_quality = result.quality
+                self.fix_times.append(frame.t_ns)
+                self.last_reason = ""
+            else:
+                self.counters["fixes_refused"] += 1
+                self.last_reason = "fix refused: too far from the filter's prediction"
+        else:
+            self.counters["no_beacon"] += 1
+            self.last_reason = result.reason
+        now_pose = self.filter.pose
+        if now_pose is None or self.last_fix_t is None:
+            return None
+        age = (frame.t_ns - self.last_fix_t) * 1e-9
+        if age > self.loc.max_fix_age:
+            self.counters["stale_not_published"] += 1
+            return None  # never a stale pose: the robot does not know where it is any more
+        pose = now_pose.compose(since_frame.inverse())
+        self.seq += 1
+        # a predicted pose is worth less the older its last fix
+        decay = 1.0 if fixed else max(0.0, 1.0 - age / self.loc.max_fix_age)
+        return PoseBeacon(
+            t=frame.t_ns, beacon=self.beacon_id, x=pose.x, y=pose.y, theta=pose.theta, q=self.last_quality * decay,
+            seq=self.seq, cov=[float(v) for v in self.filter.P.ravel()], fix=fixed, age=age,
+            rate=self.fix_rate(frame.t_ns),
+        )
+
+    # --- answers ----------------------------------------------------------------------------------
+
+    def estimate(self) -> Pose2 | None:
+        """The filter's pose of R in B now (at the latest odometry), predicted up to date."""
+        delta = self.filter_odom.inverse().compose(self.odometry.pose)
+        self.filter.predict(delta)
+        self.filter_odom = self.odometry.pose
+        return self.filter.pose
+
+    def fix_age(self) -> float | None:
+        """Seconds since the last accepted fix's capture (by ``clock``); None before the first."""
+        return None if self.last_fix_t is None else (self.clock() - self.last_fix_t) * 1e-9
+
+    def lost(self) -> bool:
+        """No accepted fix for longer than ``localization.max_fix_age`` (or never)."""
+        age = self.fix_age()
+        return age is None or age > self.loc.max_fix_age
+
+    def fix_rate(self, now_ns: int, window: float = 2.0) -> float:
+        """Accepted fixes per second over the last ``window`` seconds."""
+        return sum(1 for t in self.fix_times if now_ns - t <= window * 1e9) / window
+
+    def footprint(self) -> float:
+        """Ceiling metres per pixel near the optical axis."""
+        k = self.upward.K
+        return (self.ceiling - self.upward.h_cam) / float(np.sqrt(k[0, 0] * k[1, 1]))
+
+    def goal_in_beacon(self, cmd: Command) -> tuple[float, float]:
+        """A waypoint command's goal in B; CommandRefused when its frame cannot be reached from here."""
+        if cmd.x is None or cmd.y is None:  # excluded by Command.check; narrows the types
+            raise CommandRefused("waypoint refused: no x, y")
+        if cmd.frame == "beacon":
+            return (cmd.x, cmd.y)
+        if cmd.frame == "robot":
+            here = self.estimate()
+            if here is None:
+                raise CommandRefused("waypoint in the robot frame refused: not localized yet")
+            # relative to the robot's pose at the command's t (an observer's click refers to the frame
+            # it saw): carried back from now by odometry while its history covers t, else now
+            then = self.odometry.pose_at(cmd.t)
+            if then is not None:
+                here = here.compose(self.odometry.pose.inverse().compose(then))
+            x, y = here.apply((cmd.x, cmd.y))
+            return (float(x), float(y))
+        if self.beacon_in_global is None:
+            raise CommandRefused("waypoint in the global frame refused: no navigator announced the beacon")
+        x, y = self.beacon_in_global.inverse().apply((cmd.x, cmd.y))
+        return (float(x), float(y))
+
+    def last_fix(self) -> dict[str, Any] | None:
+        """The last accepted fix as the status reports it."""
+        if self.last_fix_t is None or self.last_fix_pose is None:
+            return None
+        now, p = self.clock(), self.last_fix_pose
+        return {"t": self.last_fix_t, "x": p.x, "y": p.y, "theta": p.theta, "q": self.last_quality,
+                "age": (now - self.last_fix_t) * 1e-9, "beacon": self.beacon_id, "rate": self.fix_rate(now),
+                "reason": self.last_reason}

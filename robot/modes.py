@@ -1,0 +1,154 @@
+"""The robot's mode, and what it drives in each: pure, on an injected monotonic clock.
+
+Modes: ``auto`` (the configured behaviour: wander, tour or idle), ``manual`` (velocity commands),
+``waypoint`` (go to a point in B), ``trajectory`` (the source paper's straight, square or
+semicircle), ``stopped`` (after ``stop``, an expired velocity command, an arrival or a lost
+localization; ``resume`` returns to ``auto``).
+
+Safety: a velocity command holds for ``drive.cmd_timeout`` only, then the robot stops; waypoints and
+trajectories stop when the last fix is older than ``localization.max_fix_age``; in ``auto`` the
+robot holds still while it has no fix for ``localization.lost_after``. Every mode change is told
+to ``say(level, text)`` (the daemon logs and publishes it).
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from collections.abc import Callable
+from typing import Literal
+
+from robot.behaviour import Drive, Tour, Wander, go_to
+from robot.config import RobotConfig
+from robot.trajectories import TrajectoryRunner, plan
+from swarm.daemon import Monotonic
+from swarm.errors import CommandRefused, ConfigError
+from swarm.geometry import Pose2
+from swarm.kinematics import DriveLimits
+
+Say = Callable[[str, str], None]  # (level, text)
+STILL = Drive(0.0, 0.0, "stopped")
+
+
+def _quiet(level: str, text: str) -> None:
+    del level, text
+
+
+class ModeController:
+    """Commands in, mode changes out; ``control`` gives the (clamped) drive of this control tick."""
+
+    def __init__(self, *, config: RobotConfig, limits: DriveLimits, monotonic: Monotonic = time.monotonic,
+                 say: Say = _quiet) -> None:
+        self.config = config
+        self.limits = limits
+        self.monotonic = monotonic
+        self.say = say
+        seed = config.seed * 1_000_003 + zlib.crc32(config.id.encode())
+        self.wander = Wander(config.wander, seed)
+        self.tour = Tour(config.tour, config.goto)
+        self.mode = "auto"
+        self.manual: tuple[float, float] = (0.0, 0.0)
+        self.manual_until = 0.0
+        self.goal_in_beacon: tuple[float, float] | None = None
+        self.trajectory: TrajectoryRunner | None = None
+        self.trajectory_start: Pose2 | None = None
+        self.behaviour_state = ""
+        self.last_drive = Drive(0.0, 0.0, "")
+        self.started = monotonic()
+
+    # --- commands ---------------------------------------------------------------------------------
+
+    def set_mode(self, mode: str, why: str) -> None:
+        if mode != self.mode:
+            self.say("info", f"mode {self.mode} -> {mode} ({why})")
+            self.mode = mode
+
+    def stop(self, why: str = "stop command") -> None:
+        self.set_mode("stopped", why)
+
+    def resume(self) -> None:
+        self.set_mode("auto", "resume command")
+
+    def velocity(self, v: float, w: float) -> None:
+        """Drive at (v, w), clamped to the limits, for ``drive.cmd_timeout`` from now."""
+        self.manual = self.limits.clamp(v, w)
+        self.manual_until = self.monotonic() + self.config.drive.cmd_timeout
+        self.set_mode("manual", "velocity command")
+
+    def go_to(self, goal_in_beacon: tuple[float, float]) -> None:
+        self.goal_in_beacon = goal_in_beacon
+        self.set_mode("waypoint", f"waypoint ({goal_in_beacon[0]:.3f}, {goal_in_beacon[1]:.3f}) in the beacon frame")
+
+    def follow(self, shape: str, size: float, direction: Literal["left", "right"], frame: str, here: Pose2 | None,
+               beacon_in_global: Pose2 | None) -> None:
+        """Plan the paper's ``shape`` from ``here`` (R in B), in B or G; CommandRefused saying why not."""
+        frame = "global" if frame in ("global", "world") else "beacon"
+        if here is None:
+            raise CommandRefused("trajectory refused: not localized")
+        if frame == "global":
+            if beacon_in_global is None:
+                raise CommandRefused("trajectory refused: no navigator announced the beacon's pose in G")
+            start = beacon_in_global.compose(here)
+        else:
+            start = here
+        try:
+            path = plan(shape, size, start, frame=frame, direction=direction)
+        except ConfigError as exc:
+            raise CommandRefused(f"trajectory refused: {exc}") from None
+        self.trajectory = TrajectoryRunner(path, limits=self.limits)
+        self.trajectory_start = start
+        self.set_mode("trajectory", f"{shape} of {size} m in the {frame} frame")
+
+    def manual_expired(self) -> bool:
+        """Velocity commands stopped coming: the daemon controls at once rather than at the next tick."""
+        return self.mode == "manual" and self.monotonic() > self.manual_until
+
+    # --- one control tick -------------------------------------------------------------------------
+
+    def control(self, here: Pose2 | None, fix_age: float | None, beacon_in_global: Pose2 | None = None) -> Drive:
+        """The drive now, given the pose of R in B (None: unknown) and the last fix's age (s, None: never)."""
+        now = self.monotonic()
+        loc = self.config.localization
+        if self.mode == "manual" and now > self.manual_until:
+            self.set_mode("stopped", "velocity commands stopped")
+        if self.mode in ("waypoint", "trajectory") and (fix_age is None or fix_age > loc.max_fix_age):
+            self.set_mode("stopped", f"localization lost (no fix for {loc.max_fix_age:.1f} s)")
+        never_fixed_for = now - self.started if fix_age is None else 0.0
+        if self.mode == "auto" and ((fix_age is not None and fix_age > loc.lost_after)
+                                    or never_fixed_for > loc.lost_after):
+            drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
+        elif self.mode == "auto":
+            drive = self._behaviour(here, now)
+        elif self.mode == "manual":
+            drive = Drive(*self.manual, "manual")
+        elif self.mode == "trajectory" and self.trajectory is not None:
+            pose = here
+            if here is not None and self.trajectory.path.frame == "global" and beacon_in_global is not None:
+                pose = beacon_in_global.compose(here)
+            drive = self.trajectory.step(pose, now)
+            if self.trajectory.done:
+                self.set_mode("stopped", "trajectory done")
+                drive = STILL
+        elif self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
+            drive = go_to(here, self.goal_in_beacon, self.config.goto)
+            if drive.state == "arrived":
+                self.set_mode("stopped", "waypoint reached")
+        else:
+            drive = STILL
+        if drive.state != self.behaviour_state and self.mode == "auto":
+            self.say("info", f"behaviour {self.behaviour_state or 'start'} -> {drive.state}")
+        self.behaviour_state = drive.state
+        v, w = self.limits.clamp(drive.v, drive.w)
+        self.last_drive = Drive(v, w, drive.state)
+        return self.last_drive
+
+    def _behaviour(self, here: Pose2 | None, now: float) -> Drive:
+        if self.config.behaviour == "wander":
+            return self.wander.step(here, now)
+        if self.config.behaviour == "tour":
+            return self.tour.step(here, now)
+        return Drive(0.0, 0.0, "idle")
+
+    def shown(self) -> str:
+        """The mode as the robot shows it: its behaviour's state in ``auto``."""
+        return self.mode if self.mode != "auto" else self.behaviour_state or "auto"

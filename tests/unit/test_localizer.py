@@ -1,0 +1,84 @@
+"""robot.localizer on a fake clock and rendered frames: fixes fused and published at the frame's
+time, freshness and staleness by the clock, goals in B from every frame, bad announcements refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+import pytest
+
+from robot.config import RobotConfig
+from robot.hardware import Frame
+from robot.localizer import Localizer
+from swarm.beacon import BeaconGeometry
+from swarm.camera import CameraInfo, UpwardCamera
+from swarm.errors import CommandRefused, ConfigError
+from swarm.geometry import Pose2
+from swarm.messages import Beacon, Command
+from swarm.sim.render import CeilingRenderer
+from swarm.testing import FakeClock
+
+BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
+HERE, FAR = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # FAR: the beacon out of view
+
+
+@pytest.fixture(scope="module")
+def frames() -> dict[str, npt.NDArray[np.uint8]]:
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=BeaconGeometry(), beacon_in_world=BEACON_IN_WORLD, extent=(0, 0, 3, 3), seed=3)
+    return {"here": renderer.render(HERE), "far": renderer.render(FAR)}
+
+
+def localizer() -> tuple[Localizer, FakeClock]:
+    clock = FakeClock()
+    return Localizer(config=RobotConfig(id="r1"), upward=UpwardCamera(CameraInfo.reference()), clock=clock.ns), clock
+
+
+def test_a_fix_is_published_at_its_frame_and_goes_stale_by_the_clock(frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    loc, clock = localizer()
+    assert loc.lost() and loc.fix_age() is None
+    fixed = loc.locate(Frame(frames["here"], clock.ns(), 1))
+    assert fixed is not None and fixed.fix and fixed.t == clock.ns() and fixed.seq == 1
+    truth = BEACON_IN_WORLD.inverse().compose(HERE)
+    assert math.hypot(fixed.x - truth.x, fixed.y - truth.y) < 0.005
+    max_age = loc.loc.max_fix_age
+    clock.advance(0.8 * max_age)
+    predicted = loc.locate(Frame(frames["far"], clock.ns(), 2))
+    assert predicted is not None and not predicted.fix and predicted.age == pytest.approx(0.8 * max_age)
+    assert predicted.q < fixed.q and loc.last_reason.startswith("no beacon")
+    assert not loc.lost() and loc.fix_age() == pytest.approx(0.8 * max_age)
+    clock.advance(0.4 * max_age)
+    assert loc.lost()
+    assert loc.locate(Frame(frames["far"], clock.ns(), 3)) is None  # never a stale pose
+    assert loc.counters == {"frames": 3, "fixes": 1, "no_beacon": 2, "stale_not_published": 1}
+    assert loc.last_fix() is not None and loc.last_fix()["age"] == pytest.approx(1.2 * max_age)  # type: ignore[index]
+
+
+def test_goals_in_the_beacon_frame_from_every_frame(frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    loc, clock = localizer()
+    t = clock.ns()
+    assert loc.goal_in_beacon(Command(t=t, kind="waypoint", x=0.3, y=0.1, frame="beacon")) == (0.3, 0.1)
+    with pytest.raises(CommandRefused, match="not localized"):
+        loc.goal_in_beacon(Command(t=t, kind="waypoint", x=0.3, y=0.1, frame="robot"))
+    with pytest.raises(CommandRefused, match="no navigator announced"):
+        loc.goal_in_beacon(Command(t=t, kind="waypoint", x=1.5, y=1.5, frame="global"))
+    assert loc.locate(Frame(frames["here"], t, 1)) is not None
+    here = loc.estimate()
+    assert here is not None
+    gx, gy = loc.goal_in_beacon(Command(t=t, kind="waypoint", x=0.2, y=0.0, frame="robot"))
+    assert (gx, gy) == pytest.approx(tuple(here.apply((0.2, 0.0))))
+    b = BEACON_IN_WORLD
+    assert loc.apply_beacon(Beacon(t=t, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[b.x, b.y, b.theta])) is False
+    assert loc.goal_in_beacon(Command(t=t, kind="waypoint", x=1.5, y=1.5, frame="global")) == pytest.approx(
+        (0.0, 0.0), abs=1e-9)
+
+
+def test_an_announcement_that_cannot_be_used_keeps_the_old_beacon() -> None:
+    loc, clock = localizer()
+    with pytest.raises((ConfigError, ValueError)):
+        loc.apply_beacon(Beacon(t=clock.ns(), ceiling=2.7, a=0.26, b=0.30, r=0.04, pose=[1.5, 1.5, 0.5]))
+    assert loc.geometry == BeaconGeometry() and loc.ceiling == 2.70 and loc.beacon_in_global is None
+    assert loc.apply_beacon(Beacon(t=clock.ns(), ceiling=2.5, a=0.45, b=0.3, r=0.04, pose=[1.5, 1.5, 0.5])) is True
+    assert loc.ceiling == 2.5 and loc.beacon_in_global == Pose2(1.5, 1.5, 0.5)

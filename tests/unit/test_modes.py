@@ -1,0 +1,85 @@
+"""robot.modes on a fake clock: command time-outs stop the motors (safety), modes change as commands
+and localization say, and every change is told."""
+
+from __future__ import annotations
+
+import pytest
+
+from robot.behaviour import Drive
+from robot.config import RobotConfig
+from robot.modes import ModeController
+from swarm.errors import CommandRefused
+from swarm.geometry import Pose2
+from swarm.kinematics import DriveLimits
+from swarm.testing import FakeClock
+
+HERE = Pose2(0.1, -0.2, 0.3)
+
+
+def controller(behaviour: str = "idle") -> tuple[ModeController, FakeClock, list[tuple[str, str]]]:
+    config = RobotConfig(id="r1", behaviour=behaviour)
+    d = config.drive
+    clock, said = FakeClock(), []
+    modes = ModeController(config=config, limits=DriveLimits(wheel_base=d.wheel_base, v_max=d.v_max, w_max=d.w_max),
+                           monotonic=clock, say=lambda level, text: said.append((level, text)))
+    return modes, clock, said
+
+
+def test_a_velocity_command_holds_for_its_timeout_then_the_motors_stop() -> None:
+    modes, clock, said = controller()
+    timeout = modes.config.drive.cmd_timeout
+    modes.velocity(0.05, 0.5)
+    assert modes.control(HERE, 0.0) == Drive(0.05, 0.5, "manual")
+    clock.advance(timeout - 0.01)
+    assert not modes.manual_expired() and modes.control(HERE, 0.0).state == "manual"
+    clock.advance(0.02)
+    assert modes.manual_expired()  # the daemon controls at once, not at the next tick
+    drive = modes.control(HERE, 0.0)
+    assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
+    assert ("info", "mode manual -> stopped (velocity commands stopped)") in said
+
+
+def test_a_repeated_velocity_command_extends_the_hold() -> None:
+    modes, clock, _ = controller()
+    for _ in range(5):
+        modes.velocity(0.05, 0.0)
+        clock.advance(0.8 * modes.config.drive.cmd_timeout)
+        assert modes.control(HERE, 0.0).state == "manual"
+
+
+def test_velocity_is_clamped_keeping_the_turning_radius() -> None:
+    modes, _, _ = controller()
+    modes.velocity(0.5, 0.5)
+    drive = modes.control(HERE, 0.0)
+    assert drive.v == pytest.approx(0.12) and drive.w == pytest.approx(0.12)
+
+
+def test_a_waypoint_stops_when_the_fix_is_too_old() -> None:
+    modes, _, said = controller()
+    modes.go_to((1.0, 0.0))
+    max_age = modes.config.localization.max_fix_age
+    assert modes.control(HERE, max_age - 0.1).state != "stopped"
+    drive = modes.control(HERE, max_age + 0.1)
+    assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
+    assert said[-1] == ("info", f"mode waypoint -> stopped (localization lost (no fix for {max_age:.1f} s))")
+
+
+def test_auto_holds_still_while_never_localized_then_stop_and_resume() -> None:
+    modes, clock, said = controller("wander")
+    clock.advance(modes.config.localization.lost_after + 0.1)
+    assert modes.control(None, None) == Drive(0.0, 0.0, "lost")
+    modes.stop()
+    assert modes.mode == "stopped" and modes.control(HERE, 0.0) == Drive(0.0, 0.0, "stopped")
+    modes.resume()
+    assert modes.mode == "auto" and said[-1] == ("info", "mode stopped -> auto (resume command)")
+
+
+def test_a_trajectory_is_refused_unless_localized_and_runs_from_here() -> None:
+    modes, _, _ = controller()
+    with pytest.raises(CommandRefused, match="not localized"):
+        modes.follow("square", 0.5, "left", "beacon", None, None)
+    with pytest.raises(CommandRefused, match="beacon's pose in G"):
+        modes.follow("square", 0.5, "left", "global", HERE, None)
+    modes.follow("square", 0.5, "left", "beacon", HERE, None)
+    assert modes.mode == "trajectory" and modes.trajectory_start == HERE
+    assert modes.control(HERE, 0.0).state != "stopped"
