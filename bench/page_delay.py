@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
-import subprocess
 import sys
 import tempfile
 import threading
@@ -32,16 +30,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import zenoh
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.spine import client, free_port, pct  # noqa: E402
-from observer.web import read_mjpeg_part  # noqa: E402
-from swarm.keys import Keys  # noqa: E402
-from swarm.messages import CameraFrame  # noqa: E402
-from swarm.schema import decode  # noqa: E402
+from bench.spine import pct
+from observer.web import read_mjpeg_part
+from swarm.keys import Keys
+from swarm.messages import CameraFrame
+from swarm.testing import SampleRecorder, SwarmProcess, free_port, open_client, wait_until
 
 
 def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threading.Event) -> None:
@@ -54,17 +50,14 @@ def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threadi
             out.append((int(part[0]["x-frame-time"]), time.time_ns()))
 
 
-def wait_page(base: str, deadline: float) -> None:
-    while time.monotonic() < deadline:
-        try:
-            with urllib.request.urlopen(base + "/state.json", timeout=2) as r:
-                doc = json.loads(r.read())
-            if doc.get("frames", 0) > 0 and len(doc.get("robots", [])) > 0:
-                return
-        except OSError:
-            pass
-        time.sleep(0.2)  # polling a process we started, with a deadline
-    raise SystemExit("page_delay: the observer page did not come up within 60 s")
+def page_up(base: str) -> bool:
+    """The observer page serves frames and robots."""
+    try:
+        with urllib.request.urlopen(base + "/state.json", timeout=2) as r:
+            doc = json.loads(r.read())
+    except OSError:
+        return False
+    return bool(doc.get("frames", 0) > 0 and len(doc.get("robots", [])) > 0)
 
 
 def main() -> int:
@@ -83,38 +76,27 @@ def main() -> int:
     endpoint, http = args.connect, args.http
     if endpoint is None:
         endpoint, http = f"tcp/127.0.0.1:{free_port()}", f"127.0.0.1:{free_port()}"
-        logs = tempfile.mkdtemp(prefix="bench-page-")
-        up = subprocess.Popen([sys.executable, "-m", "swarm", "up", "--listen", endpoint, "--http", http, "--quiet",
-                               "--robots", str(args.robots), "--log-dir", logs],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, cwd=ROOT)
+        logs = Path(tempfile.mkdtemp(prefix="bench-page-"))
+        up = SwarmProcess(["up", "--listen", endpoint, "--http", http, "--quiet", "--robots", str(args.robots),
+                           "--log-dir", str(logs)], logs / "up.log", new_session=True)
     base = f"http://{http}"
-    raw: list[tuple[int, int]] = []
     parts: list[tuple[int, int]] = []
-    lock = threading.Lock()
-
-    def on_frame(sample: zenoh.Sample) -> None:
-        now = time.time_ns()
-        key = str(sample.key_expr)
-        m = decode(CameraFrame, sample.payload.to_bytes(), key)
-        with lock:
-            raw.append((m.t, now))
-
-    session = client(endpoint)
+    session = open_client(endpoint, timeout=15.0)
     stop = threading.Event()
     try:
-        wait_page(base, time.monotonic() + 60)
-        sub = session.declare_subscriber(keys.sim_overhead(args.observer), on_frame)
-        until = time.monotonic() + args.seconds
-        reader = threading.Thread(target=read_parts, args=(base + "/stream.mjpg", until, parts, stop), daemon=True)
-        reader.start()
-        reader.join(args.seconds + 15)
-        stop.set()
-        sub.undeclare()
+        wait_until(lambda: page_up(base), 60.0, "the observer page", interval=0.2)
+        with SampleRecorder(session, keys.sim_overhead(args.observer), CameraFrame, keys=keys) as frames:
+            until = time.monotonic() + args.seconds
+            reader = threading.Thread(target=read_parts, args=(base + "/stream.mjpg", until, parts, stop),
+                                      daemon=True)
+            reader.start()
+            reader.join(args.seconds + 15)
+            stop.set()
+        raw = [(r.value.t, r.received_ns) for r in frames.snapshot()]
     finally:
         session.close()
         if up is not None:
-            up.send_signal(signal.SIGTERM)
-            up.wait(15)
+            up.stop(timeout=15.0)
     figures = summarise(raw, parts)
     f = figures
     print(f"observer page delay: {f['parts']} MJPEG parts and {f['camera_frames']} camera frames in "

@@ -17,48 +17,26 @@ listens for ``--seconds``, and prints:
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import math
-import signal
-import socket
-import subprocess
 import sys
 import tempfile
 import threading
 import time
+from contextlib import suppress
 from pathlib import Path
 
 import numpy as np
 import zenoh
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from swarm.geometry import Pose2, angle_diff, interpolate_pose  # noqa: E402
-from swarm.keys import Keys  # noqa: E402
-from swarm.messages import PoseBeacon, PoseGlobal, SwarmState, Truth  # noqa: E402
-from swarm.schema import decode  # noqa: E402
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def client(endpoint: str) -> zenoh.Session:
-    conf = zenoh.Config.from_json5(json.dumps({
-        "mode": "client", "connect": {"endpoints": [endpoint]}, "listen": {"endpoints": []},
-        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
-    }))
-    deadline = time.monotonic() + 15
-    while True:
-        try:
-            return zenoh.open(conf)
-        except Exception:
-            if time.monotonic() > deadline:
-                raise
-            time.sleep(0.1)
+from swarm.errors import WaitTimeout
+from swarm.geometry import Pose2, angle_diff, interpolate_pose
+from swarm.keys import Keys
+from swarm.messages import PoseBeacon, PoseGlobal, SwarmState, Truth
+from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_one, open_client, wait_until
 
 
 def pct(values: list[float], q: float) -> float:
@@ -66,32 +44,15 @@ def pct(values: list[float], q: float) -> float:
 
 
 class Recorder:
-    def __init__(self, keys: Keys) -> None:
-        self.keys = keys
+    """What the bench listens to: sim truth, both poses, and the baseline's hops (raw stamped bytes)."""
+
+    def __init__(self, session: zenoh.Session, keys: Keys) -> None:
+        self.truth = SampleRecorder(session, keys.pattern("sim_truth"), Truth, keys=keys)
+        self.global_poses = SampleRecorder(session, keys.pattern("robot_pose_global"), PoseGlobal, keys=keys)
+        self.beacon_poses = SampleRecorder(session, keys.pattern("robot_pose_beacon"), PoseBeacon, keys=keys)
         self.lock = threading.Lock()
-        self.truth: dict[str, dict[int, Pose2]] = {}
-        self.global_poses: list[tuple[str, PoseGlobal, int]] = []
-        self.beacon_latency: list[float] = []
         self.hops: dict[str, list[float]] = {"64 B": [], "frame": []}
-
-    def on_truth(self, s: zenoh.Sample) -> None:
-        key = str(s.key_expr)
-        m = decode(Truth, s.payload.to_bytes(), key)
-        with self.lock:
-            self.truth.setdefault(self.keys.parse(key).ids["robot"], {})[m.t] = Pose2(m.x, m.y, m.theta)
-
-    def on_global(self, s: zenoh.Sample) -> None:
-        now = time.time_ns()
-        key = str(s.key_expr)
-        m = decode(PoseGlobal, s.payload.to_bytes(), key)
-        with self.lock:
-            self.global_poses.append((self.keys.parse(key).ids["robot"], m, now))
-
-    def on_beacon_pose(self, s: zenoh.Sample) -> None:
-        now = time.time_ns()
-        m = decode(PoseBeacon, s.payload.to_bytes(), str(s.key_expr))
-        with self.lock:
-            self.beacon_latency.append((now - m.t) * 1e-6)
+        self.hop_sub = session.declare_subscriber("bench/hop", self.on_hop)
 
     def on_hop(self, s: zenoh.Sample) -> None:
         now = time.time_ns()
@@ -100,23 +61,40 @@ class Recorder:
         with self.lock:
             self.hops["64 B" if len(data) <= 64 else "frame"].append((now - sent) * 1e-6)
 
+    def close(self) -> None:
+        for rec in (self.truth, self.global_poses, self.beacon_poses):
+            rec.close()
+        self.hop_sub.undeclare()
+
+    def beacon_latency(self) -> list[float]:
+        return [(r.received_ns - r.value.t) * 1e-6 for r in self.beacon_poses.snapshot()]
+
     def errors(self) -> tuple[list[float], list[float]]:
+        truth: dict[str, dict[int, Pose2]] = {}
+        for r in self.truth.snapshot():
+            truth.setdefault(r.id, {})[r.value.t] = Pose2(r.value.x, r.value.y, r.value.theta)
+        times = {robot: sorted(by_t) for robot, by_t in truth.items()}
         pos, ang = [], []
-        with self.lock:
-            for robot, pose, _ in self.global_poses:
-                truth = self.truth.get(robot, {})
-                if pose.t in truth:
-                    true = truth[pose.t]
-                else:
-                    times = sorted(truth)
-                    before = [t for t in times if t < pose.t]
-                    after = [t for t in times if t > pose.t]
-                    if not before or not after:
-                        continue
-                    true = interpolate_pose(truth[before[-1]], before[-1], truth[after[0]], after[0], pose.t)
-                pos.append(math.hypot(pose.x - true.x, pose.y - true.y) * 100)
-                ang.append(abs(math.degrees(angle_diff(pose.theta, true.theta))))
+        for rec in self.global_poses.snapshot():
+            robot, pose = rec.id, rec.value
+            samples = truth.get(robot, {})
+            if pose.t in samples:
+                true = samples[pose.t]
+            else:
+                at = bisect.bisect_left(times.get(robot, []), pose.t)
+                if at == 0 or at >= len(times.get(robot, [])):
+                    continue
+                t0, t1 = times[robot][at - 1], times[robot][at]
+                true = interpolate_pose(samples[t0], t0, samples[t1], t1, pose.t)
+            pos.append(math.hypot(pose.x - true.x, pose.y - true.y) * 100)
+            ang.append(abs(math.degrees(angle_diff(pose.theta, true.theta))))
         return pos, ang
+
+
+def localized(session: zenoh.Session, keys: Keys, robots: int) -> bool:
+    """Every robot has a global pose in swarm/state."""
+    state = get_one(session, SwarmState, keys.state(), timeout=2.0)
+    return state is not None and len([r for r in state.robots.values() if r.x is not None]) >= robots
 
 
 def main() -> int:
@@ -133,27 +111,14 @@ def main() -> int:
     endpoint = args.connect
     if endpoint is None:
         endpoint = f"tcp/127.0.0.1:{free_port()}"
-        logs = tempfile.mkdtemp(prefix="bench-spine-")
-        up = subprocess.Popen([sys.executable, "-m", "swarm", "up", "--listen", endpoint, "--quiet",
-                               "--robots", str(args.robots), "--explorer", "none", "--log-dir", logs, *args.up_arg],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, cwd=ROOT)
-    rec = Recorder(keys)
-    listener, sender = client(endpoint), client(endpoint)
+        logs = Path(tempfile.mkdtemp(prefix="bench-spine-"))
+        up = SwarmProcess(["up", "--listen", endpoint, "--quiet", "--robots", str(args.robots), "--explorer", "none",
+                           "--log-dir", str(logs), *args.up_arg], logs / "up.log", new_session=True)
+    listener, sender = open_client(endpoint, timeout=15.0), open_client(endpoint, timeout=15.0)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:  # wait until every robot has a global pose
-            replies = [r.ok for r in listener.get(keys.state(), timeout=2.0) if r.ok is not None]
-            if replies:
-                state = decode(SwarmState, replies[0].payload.to_bytes(), keys.state())
-                if len([r for r in state.robots.values() if r.x is not None]) >= args.robots:
-                    break
-            time.sleep(0.2)
-        subs = [
-            listener.declare_subscriber(keys.pattern("sim_truth"), rec.on_truth),
-            listener.declare_subscriber(keys.pattern("robot_pose_global"), rec.on_global),
-            listener.declare_subscriber(keys.pattern("robot_pose_beacon"), rec.on_beacon_pose),
-            listener.declare_subscriber("bench/hop", rec.on_hop),
-        ]
+        with suppress(WaitTimeout):  # measured anyway, as before: fewer robots then
+            wait_until(lambda: localized(listener, keys, args.robots), 60.0, "every robot's global pose", 0.2)
+        rec = Recorder(listener, keys)
         small = sender.declare_publisher("bench/hop")
         frame_pad = bytes(640 * 480)
         end = time.monotonic() + args.seconds
@@ -166,23 +131,22 @@ def main() -> int:
             i += 1
             time.sleep(0.01)  # pacing of the baseline probe, not synchronisation
         time.sleep(0.3)  # let in-flight samples land before counting
-        for s in subs:
-            s.undeclare()
+        rec.close()
         small.undeclare()
     finally:
         listener.close()
         sender.close()
         if up is not None:
-            up.send_signal(signal.SIGTERM)
-            up.wait(10)
+            up.stop(timeout=10.0)
     pos, ang = rec.errors()
-    glob_lat = [(recv - p.t) * 1e-6 for _, p, recv in rec.global_poses]
+    glob_lat = [(r.received_ns - r.value.t) * 1e-6 for r in rec.global_poses.snapshot()]
     hop_small, hop_frame = rec.hops["64 B"], rec.hops["frame"]
+    beacon_lat = rec.beacon_latency()
     figures = {
-        "global_poses": len(rec.global_poses), "matched": len(pos),
+        "global_poses": len(glob_lat), "matched": len(pos),
         "pos_err_cm_median": pct(pos, 50), "pos_err_cm_p95": pct(pos, 95), "pos_err_cm_max": max(pos, default=0),
         "head_err_deg_median": pct(ang, 50), "head_err_deg_p95": pct(ang, 95),
-        "latency_beacon_ms_median": pct(rec.beacon_latency, 50), "latency_beacon_ms_p95": pct(rec.beacon_latency, 95),
+        "latency_beacon_ms_median": pct(beacon_lat, 50), "latency_beacon_ms_p95": pct(beacon_lat, 95),
         "latency_global_ms_median": pct(glob_lat, 50), "latency_global_ms_p95": pct(glob_lat, 95),
         "zenoh_hop_64B_ms_median": pct(hop_small, 50), "zenoh_hop_64B_ms_p95": pct(hop_small, 95),
         "zenoh_hop_frame_ms_median": pct(hop_frame, 50), "zenoh_hop_frame_ms_p95": pct(hop_frame, 95),

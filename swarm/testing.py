@@ -202,6 +202,7 @@ class Recorded(Generic[S]):
     id: str
     value: S
     received: float  # time.monotonic() on arrival
+    received_ns: int  # time.time_ns() on arrival: the clock of the messages' t, for latencies
 
 
 class SampleRecorder(Generic[S]):
@@ -218,7 +219,7 @@ class SampleRecorder(Generic[S]):
         self._sub = session.declare_subscriber(key_expr, self._on)
 
     def _on(self, sample: zenoh.Sample) -> None:
-        now = time.monotonic()
+        now, now_ns = time.monotonic(), time.time_ns()
         key = str(sample.key_expr)
         value = decode(self.cls, sample.payload.to_bytes(), key)
         try:
@@ -227,7 +228,7 @@ class SampleRecorder(Generic[S]):
         except KeyExprError:  # a key outside the contract: recorded without an id
             id_ = ""
         with self.lock:
-            self.samples.append(Recorded(key, id_, value, now))
+            self.samples.append(Recorded(key, id_, value, now, now_ns))
 
     def snapshot(self) -> list[Recorded[S]]:
         with self.lock:
