@@ -1,4 +1,4 @@
-"""Typed message schemas of every key in docs/keys-and-messages.md, the contract and the runtime's additions.
+"""Typed message schemas of every key in docs/keys-and-messages.md: the contract and the runtime's additions.
 
 Every value on the wire is a msgpack map with string keys (zenoh encoding
 ``application/msgpack``) carrying ``t``: the capture time of the data it describes, integer ns
@@ -9,35 +9,16 @@ its schema, which is how generic tools decode whatever they receive.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 from swarm.errors import SchemaError
-from swarm.schema import INT64_MAX, Schema
+from swarm.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Schema, length, within
 
-PI = math.pi
 MSGPACK = "application/msgpack"
 JSON = "application/json"
 
 Time = int  # ns since the Unix epoch
-
-
-# field metadata understood by swarm.schema (plain dataclasses.field, so type checkers see defaults)
-TIME = {"lo": 0, "hi": INT64_MAX}
-ANGLE = {"lo": -PI - 1e-9, "hi": PI + 1e-9}
-COUNT = {"lo": 0, "hi": INT64_MAX}
-POS = {"lo": -1e4, "hi": 1e4}  # metres: a position farther than 10 km is a bug, not a place
-SPEED = {"lo": -100.0, "hi": 100.0}  # m/s or rad/s
-PIXEL = {"lo": -1e6, "hi": 1e6}
-
-
-def length(n: int) -> dict[str, int]:
-    return {"max_len": n}
-
-
-def within(lo: float, hi: float) -> dict[str, float]:
-    return {"lo": lo, "hi": hi}
 
 
 def _check_cov(key: str, cov: list[float] | None) -> None:

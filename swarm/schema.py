@@ -32,6 +32,23 @@ DEFAULT_MAX_BYTES = 64 * 1024
 DEFAULT_MAX_STR = 4096
 DEFAULT_MAX_ITEMS = 1024
 INT64_MAX = 2**63 - 1
+
+# field metadata for the schemas (plain dataclasses.field, so type checkers see defaults)
+TIME = {"lo": 0, "hi": INT64_MAX}  # ns since the Unix epoch
+ANGLE = {"lo": -math.pi - 1e-9, "hi": math.pi + 1e-9}
+COUNT = {"lo": 0, "hi": INT64_MAX}
+POS = {"lo": -1e4, "hi": 1e4}  # metres: a position farther than 10 km is a bug, not a place
+SPEED = {"lo": -100.0, "hi": 100.0}  # m/s or rad/s
+PIXEL = {"lo": -1e6, "hi": 1e6}
+
+
+def length(n: int) -> dict[str, int]:
+    """At most ``n`` items (a list, dict or string) or bytes."""
+    return {"max_len": n}
+
+
+def within(lo: float, hi: float) -> dict[str, float]:
+    return {"lo": lo, "hi": hi}
 VERSION_FIELD = "_v"
 
 
