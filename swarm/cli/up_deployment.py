@@ -18,8 +18,8 @@ from pathlib import Path
 
 from swarm.cli.deploy import plan_for, write_plan
 from swarm.cli.up import report_on_zenoh, shut_down, supervise
+from swarm.deploy.model import Deployment, principal
 from swarm.deploy.render import HostPlan
-from swarm.deploy.schema import Deployment, principal
 from swarm.errors import SupervisionError
 from swarm.session import ZenohOptions
 from swarm.supervisor import ChildSpec, Supervisor

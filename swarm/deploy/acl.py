@@ -28,7 +28,7 @@ import hashlib
 from dataclasses import dataclass
 from typing import Any
 
-from swarm.deploy.schema import Deployment, Observer, principal
+from swarm.deploy.model import Deployment, Observer, principal
 
 READ = ["declare_subscriber", "query", "declare_liveliness_subscriber", "liveliness_query"]
 ALL = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",

@@ -21,7 +21,7 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-from swarm.deploy.schema import Deployment, principal
+from swarm.deploy.model import Deployment, principal
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ import yaml
 
 from swarm.config import apply_mapping
 from swarm.deploy.acl import access_control, router_zid
-from swarm.deploy.schema import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
+from swarm.deploy.model import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
 from swarm.errors import ConfigError, DeploymentError
 from swarm.session import DEFAULT_LEASE_MS, RECONNECT
 

@@ -11,8 +11,9 @@ import yaml
 import zenoh
 
 from swarm.deploy.acl import ALL, READ, access_control, grants, router_zid
+from swarm.deploy.model import Deployment
 from swarm.deploy.render import HostPlan, render_host
-from swarm.deploy.schema import Deployment, parse_deployment
+from swarm.deploy.schema import parse_deployment
 from swarm.testing import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
