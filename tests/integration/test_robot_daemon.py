@@ -28,7 +28,7 @@ from swarm.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Vi
 from swarm.runtime import BadInput
 from swarm.schema import decode, encode
 from swarm.sim.render import CeilingRenderer
-from swarm.testing import SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
@@ -95,15 +95,7 @@ def test_poses_fuse_fixes_and_are_never_stale(rig: Rig) -> None:
     """A frame with a fix publishes the fused pose; a frame without one publishes the prediction
     (fix false) while the last fix is younger than max_fix_age (1 s), and nothing after that."""
     daemon, camera, _, probe = rig
-    poses: list[PoseBeacon] = []
-    lock = threading.Lock()
-
-    def on_pose(s: zenoh.Sample) -> None:
-        with lock:
-            poses.append(decode(PoseBeacon, s.payload.to_bytes(), str(s.key_expr)))
-
-    sub = probe.declare_subscriber(KEYS.robot_pose_beacon("rt"), on_pose)
-    try:
+    with SampleRecorder(probe, KEYS.robot_pose_beacon("rt"), PoseBeacon, keys=KEYS) as recorder:
         here, far = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # far: the beacon is out of view
         t1, t2, t3, t4 = 1_000_000_000, 1_800_000_000, 3_000_000_000, 4_500_000_000
         camera.frames += [Frame(render(here), t1, 1), Frame(render(far), t2, 2), Frame(render(here), t3, 3),
@@ -113,23 +105,21 @@ def test_poses_fuse_fixes_and_are_never_stale(rig: Rig) -> None:
         assert daemon.localizer.last_reason.startswith("no beacon: ")  # the far frame, with why
         daemon.step()
         daemon.step()
-        wait_until(lambda: len(poses) >= 3, 5.0, "three poses")
+        wait_until(lambda: len(recorder) >= 3, 5.0, "three poses")
         assert daemon.counters["frames"] == 4 and daemon.counters["no_beacon"] == 2
         assert daemon.counters["stale_not_published"] == 1  # t4: 1.5 s after the last fix
-        with lock:
-            assert [p.t for p in poses] == [t1, t2, t3] and [p.seq for p in poses] == [1, 2, 3]
-            assert [p.fix for p in poses] == [True, False, True]
-            assert poses[1].age == pytest.approx(0.8) and poses[0].age == 0.0 and poses[1].q < poses[0].q
-            truth = BEACON_IN_WORLD.inverse().compose(here)
-            for p in poses:
-                assert math.hypot(p.x - truth.x, p.y - truth.y) < 0.005
-                assert abs(p.theta - truth.theta) < math.radians(0.2)
-                assert p.beacon == "b1" and p.cov is not None
-                cov = np.array(p.cov).reshape(3, 3)
-                assert np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > 0)
-            assert poses[1].cov[0] > poses[0].cov[0]  # type: ignore[index]  # prediction: less certain
-    finally:
-        sub.undeclare()
+    poses = recorder.values()
+    assert [p.t for p in poses] == [t1, t2, t3] and [p.seq for p in poses] == [1, 2, 3]
+    assert [p.fix for p in poses] == [True, False, True]
+    assert poses[1].age == pytest.approx(0.8) and poses[0].age == 0.0 and poses[1].q < poses[0].q
+    truth = BEACON_IN_WORLD.inverse().compose(here)
+    for p in poses:
+        assert math.hypot(p.x - truth.x, p.y - truth.y) < 0.005
+        assert abs(p.theta - truth.theta) < math.radians(0.2)
+        assert p.beacon == "b1" and p.cov is not None
+        cov = np.array(p.cov).reshape(3, 3)
+        assert np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > 0)
+    assert poses[1].cov[0] > poses[0].cov[0]  # type: ignore[index]  # prediction: less certain
 
 
 def step_until(daemon: RobotDaemon, predicate: Callable[[], bool], timeout: float, what: str) -> None:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -26,7 +25,7 @@ import zenoh
 from swarm.keys import Keys
 from swarm.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
 from swarm.schema import decode, encode
-from swarm.testing import SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
+from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -124,26 +123,18 @@ def both_localized(lab: Lab) -> bool:
     return all(r in robots and robots[r]["x"] is not None and not robots[r]["lost"] for r in ("r1", "r2"))
 
 
-class Truth2:
-    """r2's sim truth as it comes: (t ns, x, y, theta)."""
+class Truth2(SampleRecorder[Truth]):
+    """r2's sim truth as it comes."""
 
     def __init__(self, session: zenoh.Session) -> None:
-        self.samples: list[tuple[int, float, float, float]] = []
-        self.lock = threading.Lock()
-        self.sub = session.declare_subscriber(KEYS.sim_truth("r2"), self._on)
+        super().__init__(session, KEYS.sim_truth("r2"), Truth, keys=KEYS)
 
-    def _on(self, sample: zenoh.Sample) -> None:
-        m = decode(Truth, sample.payload.to_bytes(), KEYS.sim_truth("r2"))
-        with self.lock:
-            self.samples.append((m.t, m.x, m.y, m.theta))
-
-    def since(self, t_ns: int) -> list[tuple[int, float, float, float]]:
-        with self.lock:
-            return [s for s in self.samples if s[0] >= t_ns]
+    def since(self, t_ns: int) -> list[Truth]:
+        return [m for m in self.values() if m.t >= t_ns]
 
     def moved(self, t_ns: int) -> float:
         seq = self.since(t_ns)
-        return max((math.hypot(x - seq[0][1], y - seq[0][2]) for _, x, y, _ in seq), default=0.0)
+        return max((math.hypot(m.x - seq[0].x, m.y - seq[0].y) for m in seq), default=0.0)
 
 
 def test_sessions_without_valid_credentials_are_refused(lab: Lab) -> None:
@@ -211,7 +202,7 @@ def test_a_robots_credentials_cannot_command_another_robot_or_change_state(lab: 
         fake_state.undeclare()
         attacker.close()
         sub.undeclare()
-        truth.sub.undeclare()
+        truth.close()
     assert served and all(len(replies) == 1 and replies[0]["navigator"] == "n1" for replies in served), \
         "swarm/state answered by someone other than the navigator"
     for replies in served:
@@ -240,4 +231,4 @@ def test_the_operator_can_command(lab: Lab) -> None:
         pub.put(encode(Command(t=time.time_ns(), kind="resume")))
     finally:
         pub.undeclare()
-        truth.sub.undeclare()
+        truth.close()

@@ -10,8 +10,6 @@ import json
 import math
 import os
 import signal
-import socket
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,9 +19,9 @@ import pytest
 import zenoh
 
 from swarm.keys import Keys
-from swarm.messages import PoseGlobal, SwarmState
+from swarm.messages import PoseGlobal, SwarmState, Track
 from swarm.schema import decode
-from swarm.testing import SwarmProcess, free_port, open_client, swarm_cli, wait_until
+from swarm.testing import SampleRecorder, SwarmProcess, free_port, listening, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -140,62 +138,41 @@ def test_sigkilled_navigator_serves_its_state_within_1s_of_restart(lab: dict[str
 def test_sigkilled_observer_is_restarted_and_tracks_again(lab: dict[str, Any]) -> None:
     session = lab["session"]
     old = ps(lab)[("observer", "o1")]
-    tracks: list[str] = []
-    lock = threading.Lock()
-
-    def on_track(sample: zenoh.Sample) -> None:
-        with lock:
-            tracks.append(KEYS.parse(str(sample.key_expr)).ids["robot"])
-
     os.kill(old["pid"], signal.SIGKILL)
     wait_until(lambda: ps(lab)[("observer", "o1")]["pid"] not in (None, old["pid"]), 10.0, "a new observer")
-    sub = session.declare_subscriber(KEYS.pattern("observer_track"), on_track)
-    try:
-        wait_until(lambda: set(ROBOTS) <= set(tracks), 20.0, "every robot tracked by the restarted observer")
-    finally:
-        sub.undeclare()
+    with SampleRecorder(session, KEYS.pattern("observer_track"), Track, keys=KEYS) as tracks:
+        wait_until(lambda: set(ROBOTS) <= tracks.ids(), 20.0, "every robot tracked by the restarted observer")
     assert ps(lab)[("observer", "o1")]["restarts"] == 1
 
 
 def test_sigkilled_router_under_load_every_client_back_within_1s(lab: dict[str, Any]) -> None:
     session = lab["session"]
     old = ps(lab)[("router", "main")]
-    last: dict[str, float] = {}
-    lock = threading.Lock()
+    poses = SampleRecorder(session, KEYS.pattern("robot_pose_global"), PoseGlobal, keys=KEYS)
 
-    def on_pose(sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        decode(PoseGlobal, sample.payload.to_bytes(), key)
-        with lock:
-            last[KEYS.parse(key).ids["robot"]] = time.monotonic()
+    def last_received() -> dict[str, float]:
+        return {r.id: r.received for r in poses.snapshot()}
 
-    sub = session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)
     try:
-        wait_until(lambda: set(ROBOTS) <= set(last), 10.0, "global poses flowing")
+        wait_until(lambda: set(ROBOTS) <= set(last_received()), 10.0, "global poses flowing")
         log = Path(lab["logs"]) / "supervisor.log"
         frozen_before = log.read_text().count("is frozen") if log.exists() else 0
         os.kill(old["pid"], signal.SIGKILL)
         killed_at = time.monotonic()
-
-        def listening() -> bool:
-            try:
-                with socket.create_connection(("127.0.0.1", lab["port"]), timeout=0.1):
-                    return True
-            except OSError:
-                return False
-
-        wait_until(lambda: not listening(), 2.0, "the router gone", interval=0.01)
-        wait_until(listening, 10.0, "the router restarted by the supervisor", interval=0.01)
+        wait_until(lambda: not listening(lab["port"]), 2.0, "the router gone", interval=0.01)
+        wait_until(lambda: listening(lab["port"]), 10.0, "the router restarted by the supervisor", interval=0.01)
         back_at = time.monotonic()
         # every robot's pose through the navigator to this client again: robots, navigator and
         # this session all reconnected
-        wait_until(lambda: all(last.get(rid, 0) > back_at for rid in ROBOTS), 5.0, "poses again from every robot")
-        took = max(last[rid] for rid in ROBOTS) - back_at
+        wait_until(lambda: all(last_received().get(rid, 0) > back_at for rid in ROBOTS), 5.0,
+                   "poses again from every robot")
+        took = max(min(r.received for r in poses.snapshot() if r.id == rid and r.received > back_at)
+                   for rid in ROBOTS) - back_at
         print(f"router restarted {back_at - killed_at:.2f} s after SIGKILL; every robot's pose back "
               f"{took * 1000:.0f} ms after it listened again")
         assert took < 1.0
     finally:
-        sub.undeclare()
+        poses.close()
     row = wait_until(lambda: ps(lab).get(("router", "main")), 5.0, "the router in swarm ps")
     assert row["pid"] != old["pid"] and row["restarts"] == 1
     st = wait_until(lambda: (lambda s: s if all_fresh(s) else None)(state(session)), 10.0, "the state whole")
