@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 import zenoh
 
+from observer.keys import generate_keys, load_keys
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.beacon import BeaconGeometry
 from swarm.camera import CameraInfo, UpwardCamera
@@ -41,7 +42,12 @@ from swarm.runtime import BadInput, reply
 from swarm.schema import decode, encode
 from swarm.sim.ceilings import CeilingScene, light_at, lighting, scene_for
 from swarm.sim.config import SimConfig
+from swarm.sim.distractors import DistractorScene, distractor_scene
+from swarm.sim.frame_timing import FrameFaults
+from swarm.sim.led_clock import LedClock
+from swarm.sim.overhead import Led, OverheadRenderer
 from swarm.sim.overhead_camera import sim_overhead_camera
+from swarm.sim.realism import world_from
 from swarm.sim.render import AutoExposure, CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
 
@@ -67,12 +73,6 @@ class OverheadFeed:
     it the positions at each capture."""
 
     def __init__(self, config: SimConfig, *, seed: int, start: float = 0.0) -> None:
-        from observer.keys import generate_keys, load_keys
-        from swarm.sim.distractors import DistractorScene, distractor_scene
-        from swarm.sim.frame_timing import FrameFaults
-        from swarm.sim.led_clock import LedClock
-        from swarm.sim.overhead import OverheadRenderer
-        from swarm.sim.realism import world_from
 
         o = config.overhead
         if o.keys_file:
@@ -109,8 +109,6 @@ class OverheadFeed:
     def render(self, positions: dict[str, tuple[float, float]], tau: float | None = None) -> npt.NDArray[np.uint8]:
         """The frame whose exposure starts at ``tau`` (nominal frames from the start; default: the
         next rendered frame's number) with the robots at ``positions``."""
-        from swarm.sim.overhead import Led
-
         tau = float(self.frame) if tau is None else tau
         span = self.world.exposure_frac
         leds = []
