@@ -1,0 +1,81 @@
+"""swarm.daemon on a real zenoh session (a peer on loopback, alone): what every daemon gets from the
+shell. Status with host, pid and uptime on the injected clock; the token last; all undone in reverse."""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+import zenoh
+
+from swarm.daemon import Daemon
+from swarm.keys import Keys
+from swarm.messages import Status
+from swarm.runtime import BadInput, host_name
+from swarm.testing import FakeClock, get_one, loopback_config, open_config
+
+KEYS = Keys()
+LOG = logging.getLogger("test.shell")
+
+
+class Probe(Daemon):
+    role = "sim"
+
+    def __init__(self, session: zenoh.Session, clock: FakeClock, fail: bool = False) -> None:
+        super().__init__(session=session, keys=KEYS, id="t1", bad_input=BadInput(LOG), log=LOG, clock=clock.ns,
+                         monotonic=clock)
+        self.fail = fail
+        self.events: list[str] = []
+        self.steps = 0
+
+    def declare(self) -> None:
+        self.on_close(lambda: self.events.append("first registered, last closed"))
+        self.declare_publisher(KEYS.sim_truth("r1"))
+        self.on_close(lambda: self.events.append("last registered, first closed"))
+        if self.fail:
+            raise RuntimeError("declare failed half way")
+
+    def step(self) -> None:
+        self.steps += 1
+
+    def status_fields(self) -> dict[str, Any]:
+        return {"mode": "probing", "counters": {"steps": self.steps}}
+
+
+@pytest.fixture
+def session() -> Iterator[zenoh.Session]:
+    s = open_config(loopback_config(mode="peer"))
+    yield s
+    s.close()
+
+
+def alive(session: zenoh.Session) -> list[str]:
+    return [str(r.ok.key_expr) for r in session.liveliness().get(KEYS.pattern("alive"), timeout=1.0)
+            if r.ok is not None]
+
+
+def test_status_token_and_reverse_undeclaring(session: zenoh.Session) -> None:
+    clock = FakeClock()
+    with Probe(session, clock) as daemon:
+        clock.advance(12.5)
+        daemon.step()
+        st = get_one(session, Status, KEYS.sim_status("t1"))
+        assert st is not None
+        assert (st.id, st.role, st.mode, st.counters) == ("t1", "sim", "probing", {"steps": 1})
+        assert (st.host, st.pid, st.uptime, st.t) == (host_name(), os.getpid(), 12.5, clock.ns())
+        assert alive(session) == [KEYS.alive("sim", "t1")]
+    assert daemon.events == ["last registered, first closed", "first registered, last closed"]
+    assert get_one(session, Status, KEYS.sim_status("t1")) is None and alive(session) == []
+    daemon.close()  # idempotent
+    assert len(daemon.events) == 2
+
+
+def test_a_failed_start_undoes_what_it_declared(session: zenoh.Session) -> None:
+    daemon = Probe(session, FakeClock(), fail=True)
+    with pytest.raises(RuntimeError, match="half way"), daemon:
+        pass
+    assert daemon.events == ["last registered, first closed", "first registered, last closed"]
+    assert alive(session) == []
