@@ -21,9 +21,8 @@ import zenoh
 
 from bench.chaos.common import FRESH_S, KEYS, POLL, say
 from swarm.messages import SwarmState
-from swarm.schema import decode
 from swarm.sim.netlab import FAR, NEAR, NetLab
-from swarm.testing import ROOT, SwarmProcess, loopback_config, open_config, wait_until
+from swarm.testing import ROOT, SwarmProcess, get_one, loopback_config, open_config, wait_until
 
 
 def on_sigterm(*_: Any) -> None:
@@ -93,13 +92,10 @@ def watch_main(endpoint: str, ids: list[str]) -> int:
     try:
         session.declare_subscriber(KEYS.pattern("robot_pose_global"), on_pose)
         while True:
-            robots: dict[str, Any] = {}
-            for r in session.get(KEYS.state(), timeout=1.0):
-                if r.ok is not None:
-                    st = decode(SwarmState, r.ok.payload.to_bytes(), KEYS.state())
-                    robots = {rid: {"fresh": e.alive and not e.lost and e.age is not None and e.age < FRESH_S,
-                                    "lost": e.lost or not e.alive} for rid, e in st.robots.items()}
-                    break
+            st = get_one(session, SwarmState, KEYS.state())
+            robots: dict[str, Any] = {} if st is None else {
+                rid: {"fresh": e.alive and not e.lost and e.age is not None and e.age < FRESH_S,
+                      "lost": e.lost or not e.alive} for rid, e in st.robots.items()}
             with lock:
                 poses = dict(counts)
             print(json.dumps({"t": time.monotonic(), "robots": robots, "poses": poses}), flush=True)

@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 import zenoh
 
+from swarm.cli import inspect_ls
 from swarm.daemon import Daemon
 from swarm.keys import Keys
 from swarm.messages import Status
@@ -52,9 +53,8 @@ def session() -> Iterator[zenoh.Session]:
     s.close()
 
 
-def alive(session: zenoh.Session) -> list[str]:
-    return [str(r.ok.key_expr) for r in session.liveliness().get(KEYS.pattern("alive"), timeout=1.0)
-            if r.ok is not None]
+def alive(session: zenoh.Session) -> list[tuple[str, str]]:
+    return inspect_ls.alive(session, KEYS, 1.0)
 
 
 def test_status_token_and_reverse_undeclaring(session: zenoh.Session) -> None:
@@ -66,7 +66,7 @@ def test_status_token_and_reverse_undeclaring(session: zenoh.Session) -> None:
         assert st is not None
         assert (st.id, st.role, st.mode, st.counters) == ("t1", "sim", "probing", {"steps": 1})
         assert (st.host, st.pid, st.uptime, st.t) == (host_name(), os.getpid(), 12.5, clock.ns())
-        assert alive(session) == [KEYS.alive("sim", "t1")]
+        assert alive(session) == [("sim", "t1")]
     assert daemon.events == ["last registered, first closed", "first registered, last closed"]
     assert get_one(session, Status, KEYS.sim_status("t1")) is None and alive(session) == []
     daemon.close()  # idempotent

@@ -23,7 +23,7 @@ from swarm.errors import SchemaError
 from swarm.keys import Keys
 from swarm.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem, WheelCommand
 from swarm.schema import Schema, decode, to_map
-from swarm.testing import SwarmProcess, free_port, open_client, wait_until
+from swarm.testing import SwarmProcess, free_port, get_one, open_client, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -102,11 +102,7 @@ def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
 
 
 def status(session: zenoh.Session, daemon: tuple[str, str]) -> Status | None:
-    key = KEYS.status(*daemon)
-    for r in session.get(key, timeout=1.0):
-        if r.ok is not None:
-            return decode(Status, r.ok.payload.to_bytes(), key)
-    return None
+    return get_one(session, Status, KEYS.status(*daemon))
 
 
 def drops(session: zenoh.Session) -> dict[tuple[str, str], int]:

@@ -20,8 +20,16 @@ import zenoh
 
 from swarm.keys import Keys
 from swarm.messages import PoseGlobal, SwarmState, Track
-from swarm.schema import decode
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, listening, open_client, swarm_cli, wait_until
+from swarm.testing import (
+    SampleRecorder,
+    SwarmProcess,
+    free_port,
+    get_one,
+    listening,
+    open_client,
+    swarm_cli,
+    wait_until,
+)
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -48,10 +56,7 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
 
 
 def state(session: zenoh.Session) -> SwarmState | None:
-    for r in session.get(KEYS.state(), timeout=1.0):
-        if r.ok is not None:
-            return decode(SwarmState, r.ok.payload.to_bytes(), KEYS.state())
-    return None
+    return get_one(session, SwarmState, KEYS.state())
 
 
 def all_fresh(st: SwarmState | None, max_age: float = 0.5) -> bool:

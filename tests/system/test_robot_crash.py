@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 import pytest
 
+from swarm.cli.inspect_ls import alive
 from swarm.keys import Keys
 from swarm.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
@@ -63,8 +64,7 @@ def test_daemons_exit_0_on_sigint(spawn: Callable[..., SwarmProcess]) -> None:
         navigator = spawn("navigator", "--id", "n1", *z)
         robot = spawn("robot", "--id", "r1", *z, name="robot-r1")
         keys = Keys()
-        wait_until(lambda: len([r for r in session.liveliness().get(f"{keys.prefix}/alive/**", timeout=1.0)
-                                if r.ok is not None]) >= 3, 20.0, "router, navigator and robot alive")
+        wait_until(lambda: len(alive(session, keys, 1.0)) >= 3, 20.0, "router, navigator and robot alive")
         assert robot.stop(signal.SIGINT) == 0, robot.output()
         assert navigator.stop(signal.SIGINT) == 0, navigator.output()
     finally:
