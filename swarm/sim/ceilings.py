@@ -42,6 +42,11 @@ from swarm.sim.render import AutoExposure, CeilingRenderer
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]
 LAMP_ON_LEVEL = 250.0
+# A lit tube's near field: the ceiling beside a lamp gets light at grazing incidence from its
+# whole length, which falls off within a few tens of cm of the fixture (the scalloping of a lit
+# ceiling). (amplitude relative to the far glow at the lamp, reach in m) by kind: a bare tube on a
+# batten lights the ceiling around it strongly, a recessed diffuser in its housing less.
+NEAR_FIELD: dict[str, tuple[float, float]] = {"tube": (6.0, 0.15), "lamp": (2.5, 0.15)}
 FixtureKind = Literal["lamp", "tube", "grille", "panel", "detector", "duct", "sign"]
 
 
@@ -213,6 +218,17 @@ def hall_fixtures() -> list[Fixture]:
     return f
 
 
+def _distance_to_box(gx: npt.NDArray[np.float64], gy: npt.NDArray[np.float64], fx: Fixture
+                     ) -> npt.NDArray[np.float64]:
+    """Distance (m) from the points (gx, gy) in G to the fixture's rectangle (0 inside it)."""
+    c, s = math.cos(fx.theta), math.sin(fx.theta)
+    along = (gx - fx.x) * c + (gy - fx.y) * s
+    across = -(gx - fx.x) * s + (gy - fx.y) * c
+    out: npt.NDArray[np.float64] = np.hypot(np.maximum(np.abs(along) - fx.length / 2, 0.0),
+                                            np.maximum(np.abs(across) - fx.width / 2, 0.0))
+    return out
+
+
 def _polygon(fx: Fixture, length: float, width: float) -> npt.NDArray[np.float64]:
     c, s = math.cos(fx.theta), math.sin(fx.theta)
     half = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=np.float64) * [length / 2, width / 2]
@@ -307,6 +323,8 @@ class CeilingScene:
         for fx, output in zip(self.lamps, outputs):
             d2 = (gx - fx.x) ** 2 + (gy - fx.y) ** 2
             glow = 1.0 / (1.0 + d2 / 1.5**2) + 0.6 * np.exp(-d2 / (2 * 0.35**2))
+            amplitude, reach = NEAR_FIELD[fx.kind]
+            glow += amplitude * np.exp(-_distance_to_box(gx, gy, fx) / reach)
             all_lamps += glow
             lamps += output * glow
         ax = (gx >= 0) & (gx <= 3) & (gy >= 0) & (gy <= 3)

@@ -213,6 +213,25 @@ def test_effects_change_the_ceiling_and_off_values_do_not(views: SiteViews) -> N
     assert float(morning.mean()) > 3 * float(dusk.mean())
 
 
+def test_lit_tubes_light_the_ceiling_beside_them_more_than_between_them() -> None:
+    """The near field of a lit tube (swarm.sim.ceilings.NEAR_FIELD): in the hall, tubes 1 m apart,
+    the ceiling beside a tube gets at least 1.25 times the light of the ceiling half-way between two
+    tubes (the independent renders show about 1.35), and with that tube off (C4: the western tubes
+    only, no daylight) the swing is gone."""
+    scene = default_site_views(seed=0, hall=True).scene
+    x0, y0 = scene.extent[0], scene.extent[1]
+
+    def light(field: npt.NDArray[np.float32], x: float, y: float) -> float:
+        return float(field[int((y - y0) / scene.mpp), int((x - x0) / scene.mpp)])
+
+    tube = next(fx for fx in scene.lamps if fx.kind == "tube" and abs(fx.x - 1.8) < 1e-6 and abs(fx.y - 1.5) < 1e-6)
+    beside, between = tube.y + tube.width / 2 + 0.05, tube.y + 0.5  # 5 cm from the batten; between two rows
+    lit = scene.illumination(LightState("C1"))
+    assert light(lit, tube.x, beside) > 1.25 * light(lit, tube.x, between)
+    off = scene.illumination(LightState("C4"))
+    assert light(off, tube.x, beside) == pytest.approx(light(off, tube.x, between), rel=0.05)
+
+
 def test_auto_exposure_settles_towards_its_target(views: SiteViews) -> None:
     ae = AutoExposure()
     dark = views.render(SPOTS["s3"], "C8", SIZE)
@@ -296,9 +315,11 @@ def test_the_hall_of_repeated_tubes_with_its_tubes_off(hall: tuple[SiteViews, Re
         assert result.site is None or name == "hu2", (lighting, name, result.scores)
 
 
-@pytest.mark.xfail(strict=True, reason="known limit (docs/sites.md): a place one tube period from a site "
-                                       "whose only detail is a 6 cm detector is taken for that site")
 def test_a_place_one_tube_period_from_a_dot_only_site_is_rejected(hall: tuple[SiteViews, Recognizer]) -> None:
+    """hu2 shows h4's tubes one period (1 m) away, without h4's 6 cm detector. Before the sim
+    rendered the tubes' near field this place was taken for h4 (a strict xfail); with the lit
+    ceiling's scalloping in the learning frame, h4's templates are chosen elsewhere and hu2 is
+    rejected (map seeds 0-5 measured). The limit behind it stands: docs/sites.md."""
     from swarm.sim.ceilings import HALL_UNKNOWN
 
     views, rec = hall
