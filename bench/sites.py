@@ -87,6 +87,10 @@ class Case:
     failing: str = ""  # the tube nearest the site: "dark" or "flicker"
     daylight: tuple[float, float] = (1.0, 1.0)  # the time of day: the daylight's factor, drawn
     lamp_level: float = 1.0
+    noise: float = 0.0  # extra sensor noise on the 320x240 query, grey levels (sigma): a noisier camera
+
+
+NOISY = 3.5  # grey levels at 320x240: the independent renders' noise (3.3-4.3 measured), the sim's is about 1
 
 
 CASES: tuple[Case, ...] = (
@@ -98,6 +102,8 @@ CASES: tuple[Case, ...] = (
     Case("flick", "C1, that tube flickering, exposure metered a frame before", "C1", True, failing="flicker"),
     Case("day", "C2 through the day (daylight x0.4..1.6), lamps at 90 %, auto-exposure", "C2", True,
          daylight=(0.4, 1.6), lamp_level=0.9),
+    Case("C3n", f"C3 through a noisier sensor (sigma {NOISY} grey levels at 320x240)", "C3", noise=NOISY),
+    Case("C5n", f"C5 through a noisier sensor (sigma {NOISY} grey levels at 320x240)", "C5", noise=NOISY),
 )
 
 
@@ -173,7 +179,12 @@ def query(views: SiteViews, case: Case, pose: Pose2, rng: np.random.Generator) -
         views.render(at, replace(state, failing_level=0.0 if lit else 1.0), SIZE, auto_exposure=ae)
         return views.render(at, replace(state, failing_level=1.0 if lit else 0.0), SIZE, auto_exposure=ae,
                             settle=False)
-    return views.render(at, state, SIZE, auto_exposure=AutoExposure() if case.auto_exposure else None)
+    frame = views.render(at, state, SIZE, auto_exposure=AutoExposure() if case.auto_exposure else None)
+    if case.noise <= 0.0:
+        return frame
+    noisy = frame.astype(np.float32) + rng.normal(0.0, case.noise, frame.shape).astype(np.float32)
+    out: np.ndarray = np.clip(noisy + 0.5, 0, 255).astype(np.uint8)
+    return out
 
 
 Query = tuple[str, str | None, np.ndarray]  # case, the true site (None: an unknown place), the frame
