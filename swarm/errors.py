@@ -16,6 +16,10 @@
     ├── VizError                geometry or style a robot cannot show (invalid WKT, bad colour)
     ├── ProtocolError           a motor-controller message that cannot be encoded
     ├── CommandRefused          a robot command that cannot be carried out now (not localized, ...)
+    ├── PageError               the observer's page: a request it could not serve (HTTP 500)
+    │   ├── RequestError        a malformed or invalid body (400); counted as bad input
+    │   ├── NotFoundError       no such page or action (404)
+    │   └── ConflictError       well-formed, but the robot is not tracked or has no heading yet (409)
     ├── WaitTimeout             swarm.testing: a condition not met before its deadline (tests, benches)
     └── BenchError              a benchmark (bench/) that cannot set up what it measures
 
@@ -25,6 +29,7 @@ Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, e
 
 from __future__ import annotations
 
+from http import HTTPStatus
 from typing import Any
 
 
@@ -113,3 +118,31 @@ class SchemaError(SwarmError):
         if len(shown) > 80:
             shown = shown[:77] + "..."
         super().__init__(f"{key}: field {field!r} = {shown}: {reason}")
+
+
+class PageError(SwarmError):
+    """A request the observer's page cannot serve; ``status`` is its HTTP status, the message one line
+    (the reason the JSON answer {ok: false, error} gives)."""
+
+    status = HTTPStatus.INTERNAL_SERVER_ERROR
+
+    def __init__(self, reason: object) -> None:
+        super().__init__(" ".join(str(reason).split()))  # one line, whatever the cause's text held
+
+
+class RequestError(PageError):
+    """An HTTP body that is not what the action takes: the message says what was wrong and what is allowed."""
+
+    status = HTTPStatus.BAD_REQUEST
+
+
+class NotFoundError(PageError):
+    """No such page or action."""
+
+    status = HTTPStatus.NOT_FOUND
+
+
+class ConflictError(PageError):
+    """A valid request the observer's state cannot serve now (the robot is not tracked, has no heading)."""
+
+    status = HTTPStatus.CONFLICT
