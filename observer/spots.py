@@ -23,6 +23,7 @@ of ``min_contrast`` and a multiple of the noise, so exposure needs no tuning.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -141,9 +142,9 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     if gap is not None:
         # one light found twice (its own component, and a core in the window of a large one next to
         # it, a glare's): centres that converged within half an LED radius are one spot, the first kept
-        dup = np.triu(gap < 0.5 * r, k=1).any(axis=0)
-        if dup.any():
-            keep = ~dup
+        twins = gap < 0.5 * r
+        if int(np.count_nonzero(twins)) > len(cu):  # beyond the diagonal (cheap: most frames have none)
+            keep = ~np.triu(twins, k=1).any(axis=0)
             patch, cols, rows, boxes = patch[keep], cols[keep], rows[keep], boxes[keep]
             peak, cu, cv, gap = peak[keep], cu[keep], cv[keep], gap[keep][:, keep]
     d2 = (cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2
@@ -193,7 +194,7 @@ def _split(frame: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: 
     size = 2 * math.ceil(1.5 * params.led_radius_px / s) + 1
     cx0, cy0 = max(int(box[0]) - 1, 0), max(int(box[1]) - 1, 0)
     window = coarse[cy0:int(box[1] + box[3]) + 1, cx0:int(box[0] + box[2]) + 1]
-    tophat = cv2.morphologyEx(window, cv2.MORPH_TOPHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+    tophat = cv2.morphologyEx(window, cv2.MORPH_TOPHAT, _disk(size))
     _, small = cv2.threshold(tophat, 0.5 * params.min_contrast, 255, cv2.THRESH_BINARY)
     _, bright = cv2.threshold(window, threshold, 255, cv2.THRESH_BINARY)  # and bright in its own right
     small = cv2.bitwise_and(small, bright)
@@ -206,6 +207,12 @@ def _split(frame: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: 
     if not found:
         return np.array([[x0 + (x1 - x0) / 2 - 0.5, y0 + (y1 - y0) / 2 - 0.5]])
     return np.array(found, dtype=np.float64)
+
+
+@functools.lru_cache(maxsize=8)
+def _disk(size: int) -> npt.NDArray[np.uint8]:
+    """An elliptical structuring element ``size`` pixels wide."""
+    return np.asarray(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)), dtype=np.uint8)
 
 
 def _median_of_small_ints(values: npt.NDArray[np.int16]) -> float:
