@@ -82,6 +82,8 @@ class RobotDaemon(Daemon):
         self.neighbours: dict[str, tuple[int, Pose2]] = {}
         self.next_report = monotonic()
         self.sites = SiteService(config.sites, camera_name=config.id) if config.sites.map else None
+        if self.sites is not None:
+            self.on_close(self.sites.close)  # a reference being learned ends before camera and motors close
         self.next_site = monotonic()
         self.last_site_reason = ""
 

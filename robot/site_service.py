@@ -94,6 +94,15 @@ class SiteService:
         return SiteRecognition(t=t_ns, site=result.site, scores=result.scores, method=self.config.method,
                                ms=ms, reason=result.reason, lost=lost)
 
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Wait (at most ``timeout_s``) for a reference being learned: a thread still inside OpenCV
+        when the interpreter exits can abort the process ("terminate called without an active
+        exception", seen once in 6 shutdowns of `swarm up`)."""
+        with self._lock:
+            adapting = self._adapting
+        if adapting is not None and adapting.is_alive():
+            adapting.join(timeout_s)
+
     def _adapt(self, base: SitesMap, result: Recognition, image: U8Image, t_ns: int, policy: AdaptPolicy) -> None:
         """One more reference of the recognised site when it was confident and the lighting differs
         (robot.sites.adapt), learned in its own thread (a second or so: the daemon's loop does not

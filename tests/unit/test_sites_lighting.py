@@ -256,7 +256,7 @@ def test_scene_keys_have_off_values() -> None:
 
 def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Path) -> None:
     """robot.site_service: a site taught under C1, seen confidently at dusk: the map on disk gets
-    an adapted reference (learned in its own thread, joined here), and no more under the same light."""
+    an adapted reference (learned in its own thread, waited for by close), and no more under the same light."""
     from robot.config import SitesConfig
     from robot.hardware import Frame
     from robot.site_service import SiteService
@@ -269,7 +269,8 @@ def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Pat
     service.keep(Frame(dusk, 10, 10))
     assert service.recognize(lost=True).site == "s5"
     assert service._adapting is not None
-    service._adapting.join(30.0)
+    service.close(timeout_s=30.0)  # waits for the reference being learned (the daemon's close does)
+    assert not service._adapting.is_alive()
     on_disk = store.load(tmp_path / "m")
     assert [r.adapted for r in on_disk.sites["s5"].references] == [False, True]
     assert on_disk.sites["s5"].references[1].camera == "r1"
