@@ -5,7 +5,7 @@
     server.close()
 
 ``handle(Request) -> Response`` is the only way in: every request, GET or POST, goes through
-``Handler._serve``, which is also where a check on every request (authentication, Origin: issue 14)
+``Handler._serve``, which is also where a check on every request (authentication, an Origin check)
 belongs. A ``PageError`` raised while reading or handling a request becomes the JSON answer
 {ok: false, error} with its status, and is reported to ``on_refused``.
 """
@@ -129,7 +129,7 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
                               client=self.client_address[0])
             try:
                 request = self._with_body(request)
-                # the one place every request passes: a check on all of them (issue 14) goes here
+                # the one place every request passes: a check on all of them (authentication, Origin) goes here
                 response = server.handle(request)
             except PageError as exc:
                 if server.on_refused is not None:

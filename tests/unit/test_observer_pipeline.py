@@ -18,7 +18,7 @@ from swarm.sim.overhead import IDEAL, Clip, make_clip
 
 @pytest.fixture(scope="module")
 def clip() -> Clip:
-    return make_clip(6, 150, seed=21, world=IDEAL)  # realistic world: see issue 12 observer work
+    return make_clip(6, 150, seed=21, world=IDEAL)  # the realistic world: bench/observe.py, test_swarm_up
 
 
 def run(clip: Clip, observer: Observer, odometry: bool = False) -> list[list[TrackReport]]:

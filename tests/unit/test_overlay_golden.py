@@ -1,5 +1,5 @@
 """draw_overlay's composed output on two seeded scenes, pixel for pixel, against the output of the
-single-function draw_overlay it was split from (issue 13): the passes may be reorganised, the picture
+single-function draw_overlay it was split from: the passes may be reorganised, the picture
 may not change.
 
 The references are PNGs (lossless) in tests/unit/data/. They depend on OpenCV's rasteriser: after an
