@@ -21,6 +21,7 @@ up: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check swarm robot navigator observer tests bench
 	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports --no-cache
 
 # Debian's chromium for the browser test (installed where we may; the test says so if it is missing)
 browser:

@@ -11,7 +11,7 @@ Detection: ``cv2.aruco.ArucoDetector`` (DICT_4X4_50, default parameters plus
 
 - ``"fit"`` (the default): back-project the corners onto the ceiling with the camera model
   (``UpwardCamera.pixels_to_ceiling``: distortion and mount corrected, at the known H), then a
-  least-squares rigid fit to the corners' known positions (``swarm.geometry.fit_rigid_2d``);
+  least-squares rigid fit to the corners' known positions (``swarm.core.geometry.fit_rigid_2d``);
 - ``"pnp"``: ``cv2.solvePnP(SOLVEPNP_IPPE_SQUARE)`` with K and the distortion, the marker's 6-DoF
   pose taken into R through the mount, then projected to the floor plane. It does not use the
   known ceiling height, so its depth error becomes a position error proportional to the
@@ -33,8 +33,8 @@ import numpy.typing as npt
 
 from robot.beacon_locator import BeaconFix, NoBeacon
 from robot.blobs import to_grey
-from swarm.camera import UpwardCamera
-from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
+from swarm.core.camera import UpwardCamera
+from swarm.core.geometry import FloatArray, Pose2, fit_rigid_2d
 
 Solver = Literal["fit", "pnp"]
 SOLVERS: tuple[Solver, ...] = ("fit", "pnp")

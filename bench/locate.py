@@ -43,9 +43,9 @@ sys.path.insert(0, str(ROOT))
 from bench.aruco_baseline import ArucoLocator, Solver  # noqa: E402
 from robot.beacon_locator import BeaconFix, LocatorParams, NoBeacon  # noqa: E402
 from robot.locators import DEFAULT_METHOD, make_locator  # noqa: E402
-from swarm.beacon import BeaconGeometry  # noqa: E402
-from swarm.camera import CameraInfo, Mount, UpwardCamera, dump_camera_info, load_camera_info  # noqa: E402
-from swarm.geometry import FloatArray, Pose2, angle_diff  # noqa: E402
+from swarm.core.beacon import BeaconGeometry  # noqa: E402
+from swarm.core.camera import CameraInfo, Mount, UpwardCamera, dump_camera_info, load_camera_info  # noqa: E402
+from swarm.core.geometry import FloatArray, Pose2, angle_diff  # noqa: E402
 from swarm.sim.config import SimConfig  # noqa: E402
 from swarm.sim.render import ArucoMarker, CeilingRenderer, Clutter, RenderParams  # noqa: E402
 

@@ -58,8 +58,8 @@ from observer.evaluate import Quality, evaluate  # noqa: E402
 from observer.homography import load_homography  # noqa: E402
 from observer.keys import load_keys  # noqa: E402
 from observer.observer import Observer, ObserverParams  # noqa: E402
-from swarm.camera import CameraInfo  # noqa: E402
-from swarm.cli.observe import observe_video  # noqa: E402
+from observer.video import observe_video  # noqa: E402
+from swarm.core.camera import CameraInfo  # noqa: E402
 from swarm.sim.overhead import IDEAL, REALISTIC, Clip, OverheadWorld, make_clip  # noqa: E402
 
 WORLDS: dict[str, OverheadWorld] = {"ideal": IDEAL, "realistic": REALISTIC}

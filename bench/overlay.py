@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 from observer.observer import Observer  # noqa: E402
 from observer.overlay import OverlaySettings, draw_overlay  # noqa: E402
-from swarm.messages import Log, Symbol, Viz, VizItem  # noqa: E402
+from swarm.core.messages import Log, Symbol, Viz, VizItem  # noqa: E402
 from swarm.sim.overhead import make_clip  # noqa: E402
 
 T = 1_700_000_000_000_000_000

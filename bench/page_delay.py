@@ -35,9 +35,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bench.spine import pct
 from observer.web import read_mjpeg_part
-from swarm.keys import Keys
-from swarm.messages import CameraFrame
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, open_client, wait_until
+from swarm.core.keys import Keys
+from swarm.core.messages import CameraFrame
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, wait_until
 
 
 def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threading.Event) -> None:

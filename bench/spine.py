@@ -32,11 +32,11 @@ import zenoh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from swarm.errors import WaitTimeout
-from swarm.geometry import Pose2, angle_diff, interpolate_pose
-from swarm.keys import Keys
-from swarm.messages import PoseBeacon, PoseGlobal, SwarmState, Truth
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_one, open_client, wait_until
+from swarm.core.errors import WaitTimeout
+from swarm.core.geometry import Pose2, angle_diff, interpolate_pose
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseBeacon, PoseGlobal, SwarmState, Truth
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_one, open_client, wait_until
 
 
 def pct(values: list[float], q: float) -> float:

@@ -7,12 +7,13 @@ import threading
 from typing import TYPE_CHECKING
 
 from navigator.config import NavigatorConfig
-from swarm.beacon import BeaconGeometry
-from swarm.config import layer_config
-from swarm.daemon import run_daemon
-from swarm.keys import Keys, check_id
-from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, zenoh_options_from_args
+from navigator.daemon import NavigatorDaemon
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.config import layer_config
+from swarm.core.daemon import run_daemon
+from swarm.core.keys import Keys, check_id
+from swarm.core.runtime import BadInput, configure_logging
+from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
 
 if TYPE_CHECKING:
     import zenoh
@@ -29,8 +30,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from navigator.daemon import NavigatorDaemon
-
     check_id(args.id, "navigator id")
     config = layer_config(NavigatorConfig(), file=args.config,
                           flags={"id": args.id, "beacon_id": args.beacon_id}, overrides=args.overrides)

@@ -1,10 +1,10 @@
-"""The navigator daemon's configuration (layered by swarm.config)."""
+"""The navigator daemon's configuration (layered by swarm.core.config)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -19,16 +19,16 @@ import zenoh
 
 from navigator.config import NavigatorConfig
 from navigator.swarm_state import SwarmStateTable
-from swarm.beacon import BeaconGeometry
-from swarm.config import to_dict
-from swarm.daemon import Daemon, Monotonic, WallClock
-from swarm.errors import KeyExprError, SchemaError
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.mailbox import Mailbox
-from swarm.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState
-from swarm.runtime import BadInput, reply
-from swarm.schema import decode, encode
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.config import to_dict
+from swarm.core.daemon import Daemon, Monotonic, WallClock
+from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.mailbox import Mailbox
+from swarm.core.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState
+from swarm.core.runtime import BadInput, reply
+from swarm.core.schema import decode, encode
 
 
 def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from swarm.geometry import Pose2
-from swarm.messages import RobotState, SwarmState
+from swarm.core.geometry import Pose2
+from swarm.core.messages import RobotState, SwarmState
 
 
 @dataclass(frozen=True)

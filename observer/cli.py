@@ -48,18 +48,36 @@ import argparse
 import json
 import sys
 import threading
+from pathlib import Path
 from typing import TYPE_CHECKING
 
-from swarm.daemon import run_daemon
-from swarm.errors import ConfigError
-from swarm.keys import Keys, check_id
-from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, zenoh_options_from_args
+import numpy as np
+
+from observer.colours import ColourClassifier, fit_colour_classifier, load_colours, save_colours
+from observer.daemon import ObserverConfig, ObserverDaemon, SimOverheadCamera
+from observer.homography import (
+    adjust_world_frame,
+    calibrate_homography,
+    calibration_errors,
+    load_homography,
+    save_homography,
+)
+from observer.keys import dump_keys, generate_keys, key_capacity, load_keys
+from observer.observer import Observer, ObserverParams
+from observer.video import open_video
+from observer.web import ObserverWeb, parse_http_address
+from swarm.core.camera import load_camera_info
+from swarm.core.daemon import run_daemon
+from swarm.core.errors import ConfigError
+from swarm.core.keys import Keys, check_id
+from swarm.core.progress import Progress
+from swarm.core.runtime import BadInput, configure_logging
+from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
 
 if TYPE_CHECKING:
     import zenoh
 
-    from swarm.camera import CameraInfo
+    from swarm.core.camera import CameraInfo
 
 
 def _pair(text: str, what: str) -> tuple[float, float]:
@@ -86,7 +104,6 @@ def load_lens(path: str | None) -> CameraInfo | None:
     """The lens of ``--camera-file``, or None."""
     if not path:
         return None
-    from swarm.camera import load_camera_info
 
     return load_camera_info(path)
 
@@ -144,12 +161,6 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _run(args: argparse.Namespace, stop: threading.Event) -> None:
-    from observer.colours import load_colours
-    from observer.daemon import ObserverConfig, ObserverDaemon, SimOverheadCamera
-    from observer.homography import load_homography
-    from observer.keys import load_keys
-    from observer.observer import Observer
-
     check_id(args.id, "observer id")
     keys = load_keys(args.keys)
     H = load_homography(args.homography)
@@ -170,7 +181,6 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
         web = None
         observer = Observer(keys=keys, H_image_to_world=H, colours=colours, lens=lens)
         if args.http:
-            from observer.web import ObserverWeb, parse_http_address
 
             host, port = parse_http_address(args.http)
             # a calibration clicked in the page is used at once and saved to the --homography file
@@ -187,9 +197,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
-    import numpy as np
 
-    from observer.homography import adjust_world_frame, calibrate_homography, calibration_errors, save_homography
 
     pts = np.array(args.points, dtype=np.float64)
     if args.direction is not None and args.origin is None:
@@ -205,9 +213,7 @@ def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
-    from pathlib import Path
 
-    from observer.keys import dump_keys, generate_keys, key_capacity
 
     del stop
     if args.fps is not None and not args.fps > 0:
@@ -228,14 +234,7 @@ def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:
-    import numpy as np
 
-    from observer.colours import ColourClassifier, fit_colour_classifier, save_colours
-    from observer.homography import load_homography
-    from observer.keys import load_keys
-    from observer.observer import Observer, ObserverParams
-    from swarm.cli.observe import open_video
-    from swarm.cli.progress import Progress
 
     keys = load_keys(args.keys)
     H = load_homography(args.homography)

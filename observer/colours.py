@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_WEIGHT = 12.0

@@ -19,14 +19,14 @@ import zenoh
 
 from observer.observer import Observer, TrackReport
 from observer.web import ObserverWeb
-from robot.sim_hardware import ZenohCamera
-from swarm.daemon import Daemon, Monotonic, WallClock
-from swarm.errors import KeyExprError, SchemaError
-from swarm.keys import Keys
-from swarm.mailbox import Mailbox
-from swarm.messages import Odom, Track
-from swarm.runtime import BadInput
-from swarm.schema import decode, encode
+from swarm.core.camera_feed import ZenohCamera
+from swarm.core.daemon import Daemon, Monotonic, WallClock
+from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.keys import Keys
+from swarm.core.mailbox import Mailbox
+from swarm.core.messages import Odom, Track
+from swarm.core.runtime import BadInput
+from swarm.core.schema import decode, encode
 
 
 @dataclass(frozen=True)

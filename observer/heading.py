@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from swarm.errors import ConfigError
-from swarm.geometry import wrap_angle
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import wrap_angle
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,8 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
-from swarm.config import read_yaml_map
-from swarm.errors import CameraFileError, ConfigError
+from swarm.core.config import read_yaml_map
+from swarm.core.errors import CameraFileError, ConfigError
 
 FloatArray = npt.NDArray[np.float64]
 

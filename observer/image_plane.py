@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from observer.homography import apply_homography, check_homography
-from swarm.camera import CameraInfo, distort_pixels, undistort_pixels
+from swarm.core.camera import CameraInfo, distort_pixels, undistort_pixels
 
 FloatArray = npt.NDArray[np.float64]
 

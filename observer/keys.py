@@ -20,8 +20,8 @@ from typing import Any
 
 import yaml
 
-from swarm.config import read_yaml_map
-from swarm.errors import ConfigError
+from swarm.core.config import read_yaml_map
+from swarm.core.errors import ConfigError
 
 ID_RE = re.compile(r"[A-Za-z0-9_-]{1,32}")
 MAX_FRAMES = 1000  # a key interval longer than this is surely a typo

@@ -39,8 +39,8 @@ from observer.image_plane import ImagePlane
 from observer.keys import Key, check_keys
 from observer.spots import SpotParams, find_spots
 from observer.tracker import IdentityTracker, TrackerParams, gap_from_times
-from swarm.camera import CameraInfo
-from swarm.errors import ConfigError
+from swarm.core.camera import CameraInfo
+from swarm.core.errors import ConfigError
 
 __all__ = ["Observer", "ObserverParams", "TrackReport", "adjust_world_frame", "calibrate_homography"]
 

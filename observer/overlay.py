@@ -56,9 +56,9 @@ from observer.overlay_style import (
     parse_colour,
     robot_colour,
 )
-from swarm.camera import CameraInfo
-from swarm.errors import ConfigError
-from swarm.messages import Log, Symbol, Viz, VizItem
+from swarm.core.camera import CameraInfo
+from swarm.core.errors import ConfigError
+from swarm.core.messages import Log, Symbol, Viz, VizItem
 
 __all__ = [
     "AXES", "BUILTIN_CLASSES", "HISTORY", "IDS", "LOG", "ClassStyle", "DrawStats", "OverlaySettings", "Tracked",

@@ -15,7 +15,7 @@ import shapely.wkt
 from shapely.geometry.base import BaseGeometry
 
 from observer.overlay_style import BGR
-from swarm.messages import Symbol
+from swarm.core.messages import Symbol
 
 FloatArray = npt.NDArray[np.float64]
 U8Image = npt.NDArray[np.uint8]

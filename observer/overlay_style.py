@@ -17,7 +17,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 BGR = tuple[int, int, int]
 

@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.distance import cdist  # type: ignore[import-untyped]
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 U8Image = npt.NDArray[np.uint8]
 FloatArray = npt.NDArray[np.float64]

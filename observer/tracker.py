@@ -40,8 +40,8 @@ from observer.runs import colour_levels, expected_share, extend_runs, last_runs
 from observer.track_state import IDENTITY, RING, FloatArray, I8Array, IntArray, LostRobot, TrackTable
 from observer.tracker_params import TrackerParams
 from observer.verification import check_blind_and_impure, check_colours, verify
-from swarm.camera import CameraInfo
-from swarm.errors import ConfigError
+from swarm.core.camera import CameraInfo
+from swarm.core.errors import ConfigError
 
 __all__ = ["IdentityTracker", "LostRobot", "TrackerParams", "gap_from_times"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from observer.blink import BlinkParams
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

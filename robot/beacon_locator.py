@@ -18,10 +18,10 @@ import numpy as np
 import numpy.typing as npt
 
 from robot.blobs import Blob, BlobParams, find_blobs, stride_for, to_grey
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray, Pose2, fit_rigid_2d
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray, Pose2, fit_rigid_2d
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarm.geometry import Pose2, angle_diff
+from swarm.core.geometry import Pose2, angle_diff
 
 
 @dataclass(frozen=True)

@@ -37,9 +37,10 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from robot.hardware import Camera, Frame
-from swarm.errors import ConfigError
-from swarm.mailbox import Mailbox
+from robot.hardware import Camera
+from swarm.core.camera_feed import Frame
+from swarm.core.errors import ConfigError
+from swarm.core.mailbox import Mailbox
 
 Clock = Callable[[], int]  # ns since the Unix epoch
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")

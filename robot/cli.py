@@ -6,19 +6,24 @@ import argparse
 import threading
 from typing import TYPE_CHECKING
 
+from robot.cameras import open_camera
 from robot.config import RobotConfig
-from swarm.config import layer_config
-from swarm.daemon import run_daemon
-from swarm.errors import ConfigError
-from swarm.keys import Keys, check_id
-from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, zenoh_options_from_args
+from robot.daemon import RobotDaemon
+from robot.serial_motors import SerialMotorController
+from robot.sim_hardware import SimCamera, SimMotorController
+from swarm.core.camera import load_camera
+from swarm.core.config import layer_config
+from swarm.core.daemon import run_daemon
+from swarm.core.errors import ConfigError
+from swarm.core.keys import Keys, check_id
+from swarm.core.runtime import BadInput, configure_logging
+from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
 
 if TYPE_CHECKING:  # the daemon's modules (OpenCV, numpy) load only when the daemon runs
     import zenoh
 
     from robot.hardware import Camera, MotorController
-    from swarm.camera import CameraInfo
+    from swarm.core.camera import CameraInfo
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -48,9 +53,6 @@ def make_hardware(
     wheels over zenoh) or a serial port URL for the motor controller protocol (``/dev/ttyUSB0``,
     ``socket://HOST:PORT`` such as the simulator's controllers, ``loop://``).
     """
-    from robot.cameras import open_camera
-    from robot.serial_motors import SerialMotorController
-    from robot.sim_hardware import SimCamera, SimMotorController
 
     camera: Camera
     motors: MotorController
@@ -70,9 +72,6 @@ def make_hardware(
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from robot.daemon import RobotDaemon
-    from swarm.camera import load_camera
-
     check_id(args.id, "robot id")
     config = layer_config(
         RobotConfig(),

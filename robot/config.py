@@ -1,4 +1,4 @@
-"""The robot daemon's configuration (layered by swarm.config: defaults, file, flags, KEY=VALUE)."""
+"""The robot daemon's configuration (layered by swarm.core.config: defaults, file, flags, KEY=VALUE)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from robot.behaviour import GoToParams, TourParams, WanderParams
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

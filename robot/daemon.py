@@ -2,7 +2,7 @@
 
 Wiring only: the pose comes from ``robot.localizer.Localizer`` (fixes, odometry, filter, freshness)
 and what the wheels do from ``robot.modes.ModeController`` (modes, command time-outs, behaviours),
-both pure and on the daemon's injected clocks; the zenoh shell is ``swarm.daemon.Daemon``.
+both pure and on the daemon's injected clocks; the zenoh shell is ``swarm.core.daemon.Daemon``.
 
 One thread owns the state: zenoh callbacks only post to mailboxes, ``step()`` does the work
 (tests call it directly), ``run()`` loops until stopped. Motors are commanded every
@@ -26,23 +26,24 @@ import zenoh
 
 from robot.behaviour import Drive
 from robot.config import RobotConfig
-from robot.hardware import Camera, Frame, MotorController
+from robot.hardware import Camera, MotorController
 from robot.localizer import Localizer
 from robot.modes import ModeController
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
 from robot.site_service import SiteService
 from robot.viz import RobotViz
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.config import to_dict
-from swarm.daemon import Daemon, Monotonic, WallClock
-from swarm.errors import CommandRefused, ConfigError, KeyExprError, SchemaError, SitesError, SwarmError
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.kinematics import DriveLimits, wheel_speeds
-from swarm.mailbox import Mailbox
-from swarm.messages import Beacon, Command, Log, Odom, PoseBeacon
-from swarm.runtime import BadInput, reply
-from swarm.schema import decode, encode
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.camera_feed import Frame
+from swarm.core.config import to_dict
+from swarm.core.daemon import Daemon, Monotonic, WallClock
+from swarm.core.errors import CommandRefused, ConfigError, KeyExprError, SchemaError, SitesError, SwarmError
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.kinematics import DriveLimits, wheel_speeds
+from swarm.core.mailbox import Mailbox
+from swarm.core.messages import Beacon, Command, Log, Odom, PoseBeacon
+from swarm.core.runtime import BadInput, reply
+from swarm.core.schema import decode, encode
 
 
 class RobotDaemon(Daemon):

@@ -10,17 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-import numpy as np
-import numpy.typing as npt
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One camera frame; ``t_ns`` is its capture (exposure) time, ns since the Unix epoch."""
-
-    image: npt.NDArray[np.uint8]
-    t_ns: int
-    seq: int
+from swarm.core.camera_feed import Frame
 
 
 @dataclass(frozen=True)

@@ -20,16 +20,17 @@ import numpy as np
 
 from robot.beacon_locator import BeaconFix
 from robot.config import RobotConfig
-from robot.hardware import EncoderReading, Frame
+from robot.hardware import EncoderReading
 from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.daemon import WallClock
-from swarm.errors import CommandRefused
-from swarm.geometry import Pose2
-from swarm.messages import Beacon, Command, PoseBeacon
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.camera_feed import Frame
+from swarm.core.daemon import WallClock
+from swarm.core.errors import CommandRefused
+from swarm.core.geometry import Pose2
+from swarm.core.messages import Beacon, Command, PoseBeacon
 
 
 class Localizer:

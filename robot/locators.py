@@ -13,13 +13,15 @@ from __future__ import annotations
 
 from typing import Protocol
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 
 from robot.beacon_locator import BeaconFix, BeaconLocator, NoBeacon
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.errors import ConfigError
+from robot.paper_locator import PaperLocator
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.errors import ConfigError
 
 DEFAULT_METHOD = "disks"
 
@@ -33,7 +35,6 @@ def make_locator(method: str, *, camera: UpwardCamera, geometry: BeaconGeometry,
     if method == "disks":
         return BeaconLocator(camera=camera, geometry=geometry, ceiling_height=ceiling_height)
     if method == "paper":
-        from robot.paper_locator import PaperLocator
 
         return PaperLocator(camera=camera, geometry=geometry, ceiling_height=ceiling_height)
     raise ConfigError(f"unknown locator method {method!r} (methods: {', '.join(METHODS)})")
@@ -44,7 +45,6 @@ METHODS = ("disks", "paper")
 
 def synthetic_frame(camera: UpwardCamera, geometry: BeaconGeometry, ceiling_height: float) -> npt.NDArray[np.uint8]:
     """A frame with the beacon drawn straight above the camera: to warm a locator up before timing it."""
-    import cv2
 
     info = camera.info
     image = np.full((info.height, info.width), 60, np.uint8)

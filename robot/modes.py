@@ -21,10 +21,10 @@ from typing import Literal
 from robot.behaviour import Drive, Tour, Wander, go_to
 from robot.config import RobotConfig
 from robot.trajectories import TrajectoryRunner, plan
-from swarm.daemon import Monotonic
-from swarm.errors import CommandRefused, ConfigError
-from swarm.geometry import Pose2
-from swarm.kinematics import DriveLimits
+from swarm.core.daemon import Monotonic
+from swarm.core.errors import CommandRefused, ConfigError
+from swarm.core.geometry import Pose2
+from swarm.core.kinematics import DriveLimits
 
 Say = Callable[[str, str], None]  # (level, text)
 STILL = Drive(0.0, 0.0, "stopped")

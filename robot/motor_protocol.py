@@ -24,7 +24,7 @@ from dataclasses import astuple, dataclass
 from enum import IntEnum, IntFlag
 from typing import ClassVar
 
-from swarm.errors import ProtocolError
+from swarm.core.errors import ProtocolError
 
 START = 0xA5
 VERSION = 1

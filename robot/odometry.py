@@ -11,8 +11,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from robot.hardware import EncoderReading
-from swarm.geometry import Pose2, interpolate_pose
-from swarm.kinematics import body_speeds, integrate_arc
+from swarm.core.geometry import Pose2, interpolate_pose
+from swarm.core.kinematics import body_speeds, integrate_arc
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,9 @@ import numpy.typing as npt
 
 from robot.beacon_locator import BeaconFix, NoBeacon
 from robot.blobs import to_grey
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.geometry import Pose2, fit_rigid_2d
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.geometry import Pose2, fit_rigid_2d
 
 NCC_MIN = 0.6  # template score below which a circle is not a beacon disk
 MIN_RADIUS_PX = 3  # the paper's noise limit

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarm.geometry import FloatArray, Pose2, angle_diff
+from swarm.core.geometry import FloatArray, Pose2, angle_diff
 
 
 @dataclass(frozen=True)

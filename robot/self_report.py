@@ -14,9 +14,9 @@ import numpy as np
 
 from robot.behaviour import Drive
 from robot.viz import Style, ellipse_polygon, item
-from swarm.geometry import FloatArray, Pose2
-from swarm.kinematics import integrate_arc
-from swarm.messages import VizItem
+from swarm.core.geometry import FloatArray, Pose2
+from swarm.core.kinematics import integrate_arc
+from swarm.core.messages import VizItem
 
 HORIZON_S = 3.0
 

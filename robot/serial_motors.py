@@ -53,7 +53,7 @@ from robot.motor_protocol import (
     WheelsAck,
     encode,
 )
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 Clock = Callable[[], int]  # ns since the Unix epoch
 EVENTS = ("connects", "reconnects", "open_failures", "disconnects", "silences", "tx_frames", "timeouts",

@@ -11,56 +11,17 @@ import logging
 import threading
 import time
 
-import numpy as np
 import zenoh
 
-from robot.hardware import EncoderReading, Frame
-from swarm.errors import SchemaError
-from swarm.keys import Keys
-from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Encoders, WheelCommand
-from swarm.runtime import BadInput, msgpack_publisher
-from swarm.schema import decode, encode
+from robot.hardware import EncoderReading
+from swarm.core.camera_feed import ZenohCamera
+from swarm.core.errors import SchemaError
+from swarm.core.keys import Keys
+from swarm.core.messages import Encoders, WheelCommand
+from swarm.core.runtime import BadInput, msgpack_publisher
+from swarm.core.schema import decode, encode
 
 log = logging.getLogger("robot.sim_hardware")
-
-
-class ZenohCamera:
-    """A camera port fed by CameraFrame messages on one zenoh key; keeps the newest ``keep`` frames.
-
-    ``colour``: frames come out (H, W, 3) BGR (a mono frame is repeated), else as sent.
-    """
-
-    def __init__(self, *, session: zenoh.Session, key: str, bad_input: BadInput, keep: int = 1,
-                 colour: bool = False, what: str = "camera frame") -> None:
-        self._key = key
-        self._frames: Mailbox[Frame] = Mailbox(keep)
-        self._bad = bad_input
-        self._colour = colour
-        self._what = what
-        self._sub = session.declare_subscriber(self._key, self._on_sample)
-
-    def _on_sample(self, sample: zenoh.Sample) -> None:
-        try:
-            msg = decode(CameraFrame, sample.payload.to_bytes(), self._key)
-        except SchemaError as exc:
-            self._bad.record(self._what, exc)
-            return
-        shape = (msg.height, msg.width) if msg.encoding == "mono8" else (msg.height, msg.width, 3)
-        image = np.frombuffer(msg.data, dtype=np.uint8).reshape(shape)
-        if self._colour and image.ndim == 2:
-            image = np.repeat(image[:, :, None], 3, axis=2)
-        self._frames.put(Frame(image=image, t_ns=msg.t, seq=msg.seq))
-
-    @property
-    def skipped(self) -> int:
-        return self._frames.dropped
-
-    def read(self, timeout: float) -> Frame | None:
-        return self._frames.get(timeout)
-
-    def close(self) -> None:
-        self._sub.undeclare()
 
 
 class SimCamera(ZenohCamera):

@@ -18,14 +18,14 @@ import numpy as np
 import numpy.typing as npt
 
 from robot.config import SitesConfig
-from robot.hardware import Frame
 from robot.sites import store
 from robot.sites.adapt import AdaptPolicy, adapt, wanted
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognition, Recognizer
-from swarm.errors import SitesError
-from swarm.messages import SiteLearned, SiteRecognition
+from swarm.core.camera_feed import Frame
+from swarm.core.errors import SitesError
+from swarm.core.messages import SiteLearned, SiteRecognition
 
 U8Image = npt.NDArray[np.uint8]
 

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 from robot.behaviour import Drive
-from swarm.errors import ConfigError
-from swarm.geometry import Pose2, angle_diff, wrap_angle
-from swarm.kinematics import DriveLimits
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import Pose2, angle_diff, wrap_angle
+from swarm.core.kinematics import DriveLimits
 
 SHAPES = ("straight", "square", "semicircle")
 Point = tuple[float, float]

@@ -29,12 +29,12 @@ import shapely.wkt
 import zenoh
 from shapely.geometry.base import BaseGeometry
 
-from swarm.errors import VizError
-from swarm.geometry import FloatArray
-from swarm.keys import Keys
-from swarm.messages import Log, Symbol, Viz, VizItem
-from swarm.runtime import msgpack_publisher
-from swarm.schema import encode
+from swarm.core.errors import VizError
+from swarm.core.geometry import FloatArray
+from swarm.core.keys import Keys
+from swarm.core.messages import Log, Symbol, Viz, VizItem
+from swarm.core.runtime import msgpack_publisher
+from swarm.core.schema import encode
 
 KINDS = ("Point", "LineString", "Polygon", "MultiPoint", "MultiLineString", "MultiPolygon", "GeometryCollection")
 COLOUR_RE = re.compile(r"^#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})$")

@@ -1,5 +1,5 @@
 """The test tiers' fixtures. The helpers themselves (free ports, ``wait_until``, real ``swarm``
-processes, zenoh sessions, sample recorders) live in ``swarm.testing``, shared with the benches;
+processes, zenoh sessions, sample recorders) live in ``swarm.core.testing``, shared with the benches;
 the names re-exported here are for modules that still import them from ``tests.conftest``.
 """
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from swarm.testing import (  # noqa: F401 - re-exported
+from swarm.core.testing import (  # noqa: F401 - re-exported
     ROOT,
     SwarmProcess,
     client_config,

@@ -22,7 +22,7 @@ from bench.chaos.linkcut import LAB, link_cut, on_sigterm, watch_main
 from bench.chaos.report import report
 from bench.chaos.security import security_cost
 from bench.chaos.swarm_up import Swarm
-from swarm.testing import wait_until
+from swarm.core.testing import wait_until
 
 
 def main() -> int:

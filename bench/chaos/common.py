@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
-from swarm.errors import BenchError, WaitTimeout
-from swarm.keys import Keys
+from swarm.core.errors import BenchError, WaitTimeout
+from swarm.core.keys import Keys
 
 KEYS = Keys()
 FRESH_S = 0.5  # a pose younger than this in swarm/state is "fresh"

@@ -12,7 +12,7 @@ import time
 
 from bench.chaos.common import POLL
 from bench.chaos.swarm_up import Swarm, listening, lost
-from swarm.testing import wait_until
+from swarm.core.testing import wait_until
 
 
 class Restart:

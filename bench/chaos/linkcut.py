@@ -20,9 +20,9 @@ from typing import Any
 import zenoh
 
 from bench.chaos.common import FRESH_S, KEYS, POLL, say
-from swarm.messages import SwarmState
+from swarm.core.messages import SwarmState
+from swarm.core.testing import ROOT, SwarmProcess, get_one, loopback_config, open_config, wait_until
 from swarm.sim.netlab import FAR, NEAR, NetLab
-from swarm.testing import ROOT, SwarmProcess, get_one, loopback_config, open_config, wait_until
 
 
 def on_sigterm(*_: Any) -> None:

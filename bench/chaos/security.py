@@ -16,8 +16,8 @@ import yaml
 import zenoh
 
 from bench.chaos.common import POLL, say
-from swarm.errors import BenchError, WaitTimeout
-from swarm.testing import ROOT, SwarmProcess, free_port, listening, open_config, swarm_command, wait_until
+from swarm.core.errors import BenchError, WaitTimeout
+from swarm.core.testing import ROOT, SwarmProcess, free_port, listening, open_config, swarm_command, wait_until
 
 
 def security_deployment(tmp: Path, mode: str, port: int) -> Path:

@@ -11,10 +11,10 @@ from pathlib import Path
 import zenoh
 
 from bench.chaos.common import FRESH_S, KEYS, POLL
-from swarm.errors import BenchError
-from swarm.messages import HostStatus, PoseGlobal, SwarmState, Track
-from swarm.schema import decode
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_one, listening, open_client, wait_until
+from swarm.core.errors import BenchError
+from swarm.core.messages import HostStatus, PoseGlobal, SwarmState, Track
+from swarm.core.schema import decode
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_one, listening, open_client, wait_until
 
 
 class Swarm:

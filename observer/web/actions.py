@@ -20,8 +20,8 @@ import numpy.typing as npt
 
 from observer.overlay_style import CLASS_RE, COLOUR_RE
 from observer.web.errors import NotFoundError, RequestError
-from swarm.errors import KeyExprError
-from swarm.keys import check_id
+from swarm.core.errors import KeyExprError
+from swarm.core.keys import check_id
 
 FloatArray = npt.NDArray[np.float64]
 Body = Mapping[str, Any]

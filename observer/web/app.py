@@ -37,11 +37,11 @@ from observer.web.cache import CommandSender, RobotCache
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
 from observer.web.mjpeg import CONTENT_TYPE, LatestFrame, encode_jpeg, mjpeg_stream
 from observer.web.server import HttpServer, Request, Response, json_response
-from swarm.camera import CameraInfo
-from swarm.errors import ConfigError, SchemaError
-from swarm.keys import Keys, check_id
-from swarm.messages import Command
-from swarm.runtime import BadInput
+from swarm.core.camera import CameraInfo
+from swarm.core.errors import ConfigError, SchemaError
+from swarm.core.keys import Keys, check_id
+from swarm.core.messages import Command
+from swarm.core.runtime import BadInput
 
 IDLE_AFTER_S = 3.0  # no viewer for this long: stop drawing the overlay (the poses are still kept)
 

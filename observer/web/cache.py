@@ -20,11 +20,11 @@ from typing import Any
 
 import zenoh
 
-from swarm.errors import KeyExprError, SchemaError
-from swarm.keys import Keys
-from swarm.messages import Command, Log, Symbol, Viz
-from swarm.runtime import BadInput, msgpack_publisher
-from swarm.schema import decode, encode
+from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.keys import Keys
+from swarm.core.messages import Command, Log, Symbol, Viz
+from swarm.core.runtime import BadInput, msgpack_publisher
+from swarm.core.schema import decode, encode
 
 LOG_LINES = 20  # per robot: the tooltip shows the last 10
 

@@ -1,6 +1,6 @@
-"""What the page asked for and cannot have: the page's errors, drawn in ``swarm.errors``' tree.
+"""What the page asked for and cannot have: the page's errors, drawn in ``swarm.core.errors``' tree.
 
-    SwarmError (swarm.errors)
+    SwarmError (swarm.core.errors)
     └── PageError           500: the request was fine, the observer could not do it (saving H failed)
         ├── RequestError    400: a malformed or invalid body; counted as bad input
         ├── NotFoundError   404: no such page or action
@@ -11,6 +11,6 @@ Each carries its HTTP status; its message is the one-line reason the JSON answer
 
 from __future__ import annotations
 
-from swarm.errors import ConflictError, NotFoundError, PageError, RequestError
+from swarm.core.errors import ConflictError, NotFoundError, PageError, RequestError
 
 __all__ = ["ConflictError", "NotFoundError", "PageError", "RequestError"]

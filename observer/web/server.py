@@ -23,7 +23,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
 from observer.web.errors import PageError, RequestError
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 MAX_BODY = 64 * 1024
 

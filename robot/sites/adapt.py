@@ -32,7 +32,7 @@ from robot.sites.features import DEFAULT_FEATURES, Features
 from robot.sites.learning import Learned, learn
 from robot.sites.model import Site, SitesMap
 from robot.sites.recognition import Recognition
-from swarm.errors import SitesError
+from swarm.core.errors import SitesError
 
 
 @dataclass(frozen=True)

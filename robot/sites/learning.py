@@ -19,7 +19,7 @@ from robot.sites.correlation import U8Image, window_match
 from robot.sites.features import DEFAULT_FEATURES, Features, structure_image
 from robot.sites.model import Reference, Site, SitesMap, Template
 from robot.sites.templates import choose_templates
-from swarm.errors import SitesError
+from swarm.core.errors import SitesError
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import SitesError
+from swarm.core.errors import SitesError
 
 U8Image = npt.NDArray[np.uint8]
 NAME_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")

@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from robot.sites.model import NAME_RE, Reference, Site, SitesMap, Template
-from swarm.errors import SitesError
+from swarm.core.errors import SitesError
 
 FORMAT = "swarm-sites"
 VERSION = 1

@@ -15,6 +15,7 @@ import os
 import threading
 from pathlib import Path
 
+from swarm.deploy.certs import Issued, deployment_certs, make_ca
 from swarm.deploy.schema import load_deployment
 
 
@@ -32,8 +33,6 @@ def _write(path: Path, data: bytes, secret: bool) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from swarm.deploy.certs import Issued, deployment_certs, make_ca  # cryptography loads only here
-
     dep = load_deployment(args.file)
     now = dt.datetime.now(dt.timezone.utc)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,7 @@ x/y_extent_m: full length of the area along B's x and y through its centroid ("c
 ellipse_axes_m: full major and minor axis lengths of the ellipse with the area's second moments,
 ellipse_angle its major axis from B's x (rad). With the reference camera at H = 2.70 m the
 full-turn area is about 2.0 x 2.1 m and the any-heading one 3.5 x 3.5 m; the paper measured an
-ellipse of about 3.0 x 2.4 m, in between (swarm.coverage's docstring says why).
+ellipse of about 3.0 x 2.4 m, in between (swarm.core.coverage's docstring says why).
 """
 
 from __future__ import annotations
@@ -26,11 +26,14 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from swarm.errors import ConfigError
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera, default_camera_file, load_camera
+from swarm.core.coverage import compute_coverage
+from swarm.core.errors import ConfigError
 
 if TYPE_CHECKING:  # numpy, OpenCV and matplotlib load only when the command runs
-    from swarm.beacon import BeaconGeometry
-    from swarm.coverage import CoverageResult
+    from swarm.core.beacon import BeaconGeometry
+    from swarm.core.coverage import CoverageResult
 
 DEFAULT_CEILING = 2.70  # m, the source paper's setting
 DEFAULT_BEACON = "0.45,0.30,0.04"
@@ -62,10 +65,6 @@ def _positive(name: str, value: float) -> float:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from swarm.beacon import BeaconGeometry
-    from swarm.camera import UpwardCamera, default_camera_file, load_camera
-    from swarm.coverage import compute_coverage
-
     ceiling = _positive("--ceiling", args.ceiling)
     step = _positive("--step", args.step)
     if args.cam_height is not None and not (math.isfinite(args.cam_height) and args.cam_height >= 0):

@@ -22,11 +22,11 @@ from pathlib import Path
 
 import yaml
 
+from swarm.core.errors import DeploymentError
 from swarm.deploy.model import Deployment
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import load_deployment
 from swarm.deploy.secrets import generate_passwords, parse_passwords
-from swarm.errors import DeploymentError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

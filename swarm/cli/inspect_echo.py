@@ -12,9 +12,11 @@ import sys
 import threading
 import time
 
+import zenoh
+
 from swarm.cli.jsonout import decode_payload, dumps
-from swarm.mailbox import Mailbox
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.core.mailbox import Mailbox
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -25,8 +27,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    import zenoh
-
     zopts = zenoh_options_from_args(args)
     box: Mailbox[zenoh.Sample] = Mailbox(10000)
     deadline = time.monotonic() + args.duration if args.duration > 0 else float("inf")

@@ -11,8 +11,8 @@ import sys
 import threading
 
 from swarm.cli.jsonout import decode_payload, dumps
-from swarm.errors import NoReply
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.core.errors import NoReply
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

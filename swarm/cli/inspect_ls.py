@@ -11,9 +11,9 @@ import threading
 import zenoh
 
 from swarm.cli.jsonout import dumps
-from swarm.errors import KeyExprError
-from swarm.keys import Keys
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.core.errors import KeyExprError
+from swarm.core.keys import Keys
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -8,7 +8,7 @@ from typing import Any
 
 import msgpack
 
-from swarm.messages import JSON, MSGPACK
+from swarm.core.messages import JSON, MSGPACK
 
 
 def jsonable(value: Any) -> Any:

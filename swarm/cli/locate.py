@@ -21,7 +21,16 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from swarm.errors import CameraFileError, ConfigError, UnreadableImages
+import cv2
+import numpy as np
+
+from robot.beacon_locator import BeaconFix
+from robot.locators import make_locator, synthetic_frame
+from swarm.cli.jsonout import dumps
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera, load_camera_info
+from swarm.core.errors import CameraFileError, ConfigError, UnreadableImages
+from swarm.core.progress import Progress
 
 if TYPE_CHECKING:
     from robot.locators import Locator
@@ -40,15 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    import cv2
-    import numpy as np
 
-    from robot.beacon_locator import BeaconFix
-    from robot.locators import make_locator, synthetic_frame
-    from swarm.beacon import BeaconGeometry
-    from swarm.camera import UpwardCamera, load_camera_info
-    from swarm.cli.jsonout import dumps
-    from swarm.cli.progress import Progress
 
     geometry = BeaconGeometry.parse(args.beacon)
     info = load_camera_info(args.camera)

@@ -1,7 +1,9 @@
 """``swarm``: entry point and subcommand dispatch.
 
 Every subcommand module offers ``add_arguments(parser)`` and ``main(args, stop)``; ``stop`` is
-set by SIGTERM or SIGINT. A SwarmError becomes one line on stderr and exit 1; a bad flag one
+set by SIGTERM or SIGINT. Only the subcommand asked for is imported (``swarm --help`` and each
+``swarm CMD`` stay fast: the roles, OpenCV and zenoh load only where they are used), so a
+subcommand module imports what it needs at its top. A SwarmError becomes one line on stderr and exit 1; a bad flag one
 line and exit 2.
 """
 
@@ -13,7 +15,7 @@ import sys
 from typing import NoReturn
 
 from swarm import __version__
-from swarm.runtime import run_main
+from swarm.core.runtime import run_main
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -45,7 +47,9 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser, with the full flags of ``command`` only (its module imported); every other
+    subcommand is listed with its one-line help. ``None``: all of them in full (docs, tests)."""
     parser = OneLineErrorParser(
         prog="swarm",
         description="Indoor swarm-robot runtime over zenoh: ceiling-beacon localization, navigator, "
@@ -55,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
     sub.required = True
     for name, (module_name, help_text) in COMMANDS.items():
+        if command is not None and name != command:
+            sub.add_parser(name, help=help_text, description=help_text)
+            continue
         module = importlib.import_module(module_name)
         sp = sub.add_parser(name, help=help_text, description=(module.__doc__ or help_text).strip(),
                             formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -63,8 +70,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def chosen_command(argv: list[str]) -> str:
+    """The subcommand ``argv`` names (its first word that is not a flag), or "" for none known."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in COMMANDS else ""
+    return ""
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    args = build_parser(chosen_command(words)).parse_args(words)
     code = run_main(lambda stop: args._main(args, stop))
     sys.stdout.flush()
     return code

@@ -20,25 +20,19 @@ not identified (yet).
 from __future__ import annotations
 
 import argparse
-import contextlib
-import math
 import sys
 import threading
-import time
-from collections.abc import Iterator
-from dataclasses import dataclass, field
-from typing import IO, TYPE_CHECKING, Any
 
-from swarm.cli.frames_ahead import POS_MSEC, FramesAhead
-from swarm.errors import ConfigError
+import cv2
 
-if TYPE_CHECKING:
-    import numpy as np
-    import numpy.typing as npt
-
-    from observer.observer import Observer, TrackReport
-    from swarm.camera import CameraInfo
-    from swarm.cli.progress import Progress
+from observer.cli import load_lens
+from observer.colours import load_colours
+from observer.homography import load_homography
+from observer.keys import load_keys
+from observer.observer import Observer, ObserverParams
+from observer.video import Annotator, observe_video, open_video
+from swarm.core.errors import ConfigError
+from swarm.core.progress import Progress
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -56,157 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "on undistorted pixels; u, v stay the video's own pixels")
 
 
-@dataclass
-class ObserveSummary:
-    frames: int = 0
-    seconds: float = 0.0
-    lines: int = 0
-    identified: set[str] = field(default_factory=set)
-
-    @property
-    def fps(self) -> float:
-        return self.frames / self.seconds if self.seconds > 0 else 0.0
-
-
-def track_line(frame: int, r: TrackReport) -> str:
-    """The contract's JSON line for one identified robot in one frame (ids need no escaping)."""
-    return (f'{{"frame":{frame},"id":"{r.id}","u":{r.u:.3f},"v":{r.v:.3f},'
-            f'"x":{r.x:.5f},"y":{r.y:.5f}}}\n')
-
-
-def open_video(path: str) -> tuple[object, float, int, tuple[int, int]]:
-    """An opened cv2.VideoCapture with its fps, frame count and size; ConfigError if unreadable."""
-    import os
-
-    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # FFmpeg's own complaints: the error below says it
-    import cv2
-
-    if not os.path.isfile(path):
-        raise ConfigError(f"{path}: no such video file")
-    cap = cv2.VideoCapture(path)
-    if not cap.isOpened():
-        raise ConfigError(f"{path}: cannot read video (not a video file OpenCV can decode)")
-    width, height = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-    if width <= 0 or height <= 0:
-        cap.release()
-        raise ConfigError(f"{path}: cannot read video (no frame size)")
-    return cap, float(cap.get(cv2.CAP_PROP_FPS) or 0.0), int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0), (width, height)
-
-
-class Annotator:
-    """Draws each frame of ``--annotated``: the observer's overlay (id labels, headings, the world
-    frame's axes, each robot's track history) plus a grey ring on every unidentified light."""
-
-    def __init__(self, H_image_to_world: npt.ArrayLike, history_length: int = 60,
-                 lens: CameraInfo | None = None) -> None:
-        from collections import deque
-
-        from observer.overlay import OverlaySettings
-
-        self.H = H_image_to_world
-        self.lens = lens
-        self.settings = OverlaySettings(history_length=history_length)
-        self._history: dict[str, deque[tuple[float, float]]] = {}
-        self._deque = deque
-
-    def __call__(self, frame: npt.NDArray[np.uint8], reports: list[TrackReport]) -> npt.NDArray[np.uint8]:
-        import cv2
-
-        from observer.overlay import draw_overlay
-
-        for r in reports:
-            if r.id is not None:
-                self._history.setdefault(r.id, self._deque(maxlen=self.settings.history_length)).append((r.u, r.v))
-        shown = [r for r in reports if r.id is not None]
-        out = draw_overlay(frame, H_image_to_world=self.H, robots=shown, settings=self.settings,
-                           history={rid: list(h) for rid, h in self._history.items()}, lens=self.lens)
-        for r in reports:
-            if r.id is None:
-                cv2.circle(out, (round(r.u), round(r.v)), 6, (128, 128, 128), 1, cv2.LINE_AA)
-        return out
-
-
-class VideoClock:
-    """Capture times of a video's frames (s): the container's time stamps where it has them (a gap
-    in them is frames the camera dropped), else frame index / fps. A stamp that is missing, not
-    finite or not after the previous one falls back to the index, kept after the last good stamp."""
-
-    def __init__(self, fps: float) -> None:
-        self.fps = fps
-        self._last: float | None = None
-        self.stamped = 0  # frames timed by the container
-
-    def time(self, index: int, pos_msec: float) -> float:
-        by_index = index / self.fps
-        t = pos_msec / 1e3
-        if index > 0 and math.isfinite(t) and t > 0 and (self._last is None or t > self._last):
-            self._last = t
-            self.stamped += 1
-            return t
-        t = by_index if self._last is None else max(by_index, self._last + 1.0 / self.fps)
-        self._last = t
-        return t
-
-
-@contextlib.contextmanager
-def _frames_in_turn(cap: object) -> Iterator[Iterator[tuple[Any, float]]]:
-    """``(frame, pos_msec)`` of an opened capture, each decoded when asked for (as FramesAhead yields them)."""
-    def frames() -> Iterator[tuple[Any, float]]:
-        while True:
-            ok, frame = cap.read()  # type: ignore[attr-defined]
-            if not ok:
-                return
-            yield frame, float(cap.get(POS_MSEC))  # type: ignore[attr-defined]
-
-    yield frames()
-
-
-def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, stop: threading.Event | None = None,
-                  progress: Progress | None = None, annotated: object | None = None,
-                  annotate: Annotator | None = None, ahead: bool = True) -> ObserveSummary:
-    """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
-
-    Frames are decoded ahead on another thread (``FramesAhead``), so decoding overlaps tracking;
-    ``ahead=False`` decodes each frame in turn on this one (what one core gives).
-    ``annotated``: an opened cv2.VideoWriter that gets every frame as drawn by ``annotate``.
-    The summary's ``seconds`` include decoding, tracking and writing.
-    """
-    summary = ObserveSummary()
-    clock = VideoClock(fps)
-    write = out.write
-    start = time.perf_counter()
-    frame_no = 0
-    with FramesAhead(cap) if ahead else _frames_in_turn(cap) as frames:
-        for frame, pos_msec in frames:
-            if stop is not None and stop.is_set():
-                break
-            reports = observer.process(frame, clock.time(frame_no, pos_msec))
-            for r in reports:
-                if r.identified:
-                    write(track_line(frame_no, r))
-                    summary.lines += 1
-                    summary.identified.add(str(r.id))
-            if annotated is not None:
-                drawn = annotate(frame, reports) if annotate is not None else frame
-                annotated.write(drawn)  # type: ignore[attr-defined]
-            frame_no += 1
-            if progress is not None:
-                progress.step()
-    summary.frames = frame_no
-    summary.seconds = time.perf_counter() - start
-    return summary
-
-
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    import cv2
-
-    from observer.cli import load_lens
-    from observer.colours import load_colours
-    from observer.homography import load_homography
-    from observer.keys import load_keys
-    from observer.observer import Observer, ObserverParams
-    from swarm.cli.progress import Progress
-
     keys = load_keys(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None

@@ -28,11 +28,11 @@ import zenoh
 
 from swarm.cli.inspect_ls import alive as alive_tokens
 from swarm.cli.jsonout import dumps
-from swarm.errors import KeyExprError, SchemaError
-from swarm.keys import Keys
-from swarm.messages import HostStatus, Status
-from swarm.schema import decode
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.keys import Keys
+from swarm.core.messages import HostStatus, Status
+from swarm.core.schema import decode
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 STATUS_KINDS = {"robot_status", "navigator_status", "observer_status", "sim_status", "router_status"}
 ROLE_ORDER = {"host": 0, "router": 1, "sim": 2, "navigator": 3, "observer": 4, "robot": 5}

@@ -12,10 +12,10 @@ from typing import Any
 
 import zenoh
 
-from swarm.daemon import Daemon, run_daemon
-from swarm.keys import Keys, check_id
-from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, resolve, zenoh_options_from_args
+from swarm.core.daemon import Daemon, run_daemon
+from swarm.core.keys import Keys, check_id
+from swarm.core.runtime import BadInput, configure_logging
+from swarm.core.session import add_zenoh_arguments, resolve, zenoh_options_from_args
 
 
 class RouterDaemon(Daemon):

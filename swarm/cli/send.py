@@ -17,10 +17,12 @@ import math
 import threading
 import time
 
-from swarm.errors import ConfigError
-from swarm.keys import Keys, check_id
-from swarm.messages import Command
-from swarm.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.core.errors import ConfigError
+from swarm.core.keys import Keys, check_id
+from swarm.core.messages import Command
+from swarm.core.runtime import msgpack_publisher
+from swarm.core.schema import encode
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -69,9 +71,6 @@ def build(args: argparse.Namespace, t_ns: int) -> Command:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from swarm.runtime import msgpack_publisher
-    from swarm.schema import encode
-
     check_id(args.id, "robot id")
     build(args, time.time_ns())  # validate before connecting
     if not args.rate >= 5.0:

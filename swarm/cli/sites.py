@@ -39,7 +39,17 @@ import threading
 import time
 from typing import Literal
 
-from swarm.errors import SitesError
+import cv2
+import numpy as np
+
+from robot.sites import store
+from robot.sites.adapt import AdaptPolicy, adapt
+from robot.sites.features import DEFAULT_FEATURES
+from robot.sites.learning import learn
+from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
+from robot.sites.recognition import Params, Recognizer
+from swarm.cli.jsonout import dumps
+from swarm.core.errors import SitesError
 
 FEATURE_KINDS = ["grey", "gradient", "local", "lograd"]  # robot.sites.features.FEATURES (not imported here: cv2)
 
@@ -104,11 +114,6 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _learn(args: argparse.Namespace, stop: threading.Event) -> None:
-    from robot.sites import store
-    from robot.sites.learning import learn
-    from robot.sites.model import DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
-    from swarm.cli.jsonout import dumps
-
     check_name(args.name)
     sites_map = store.load(args.sites_dir) if store.exists(args.sites_dir) else SitesMap()
     image = store.read_grey(args.image)
@@ -139,15 +144,7 @@ def _learn(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
-    import cv2
-    import numpy as np
 
-    from robot.sites import store
-    from robot.sites.adapt import AdaptPolicy, adapt
-    from robot.sites.features import DEFAULT_FEATURES
-    from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, scaled_default
-    from robot.sites.recognition import Params, Recognizer
-    from swarm.cli.jsonout import dumps
 
     sites_map = store.load(args.sites_dir)
     if sites_map.empty:
@@ -203,9 +200,6 @@ def _recognize(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
 def _list(args: argparse.Namespace, stop: threading.Event) -> None:
-    from robot.sites import store
-    from swarm.cli.jsonout import dumps
-
     sites_map = store.load(args.sites_dir)
     for name, site in sites_map.sites.items():
         print(dumps({"site": name, "references": len(site.references),

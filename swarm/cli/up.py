@@ -27,14 +27,23 @@ import threading
 import time
 from pathlib import Path
 
-import zenoh
-
-from swarm.errors import ConfigError, SupervisionError
-from swarm.host_status import HostReporter
-from swarm.keys import Keys
-from swarm.runtime import host_name
-from swarm.session import DEFAULT_ENDPOINT, ZenohOptions, open_session
-from swarm.supervisor import ChildSpec, Supervisor
+from observer.homography import save_homography
+from observer.keys import dump_keys, generate_keys
+from robot.sites import store
+from robot.sites.learning import learn
+from robot.sites.model import SitesMap
+from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
+from swarm.cli.up_deployment import run_deployment
+from swarm.core.camera import dump_camera_info
+from swarm.core.errors import ConfigError, SupervisionError
+from swarm.core.geometry import Pose2
+from swarm.core.runtime import host_name
+from swarm.core.session import DEFAULT_ENDPOINT, ZenohOptions
+from swarm.core.supervisor import ChildSpec, Supervisor
+from swarm.sim.ceilings import SPOTS, default_site_views
+from swarm.sim.config import SimConfig
+from swarm.sim.overhead_camera import sim_overhead_camera
+from swarm.sim.profiles import layer_sim_config
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -84,11 +93,6 @@ def observer_files(log_dir: Path, robots: int, profile: str = "realistic",
     its camera file (camera_info YAML: K and the lens' distortion), written for the sim and the
     observer to share (what a lab would calibrate with `swarm calibrate camera` and
     `swarm observer calibrate`): keys.yaml, homography.yaml, overhead_camera.yaml."""
-    from observer.homography import save_homography
-    from observer.keys import dump_keys, generate_keys
-    from swarm.camera import dump_camera_info
-    from swarm.sim.overhead_camera import sim_overhead_camera
-    from swarm.sim.profiles import layer_sim_config
 
     config = layer_sim_config(flags={"profile": profile}, overrides=sim_args or [])
     keys_path, h_path, cam_path = log_dir / "keys.yaml", log_dir / "homography.yaml", log_dir / "overhead_camera.yaml"
@@ -139,10 +143,6 @@ def learn_sites_map_niced(folder: Path, seed: int) -> None:
 def learn_sites_map(folder: Path, seed: int) -> None:
     """The sim's eight sites learned from its own renders (reference camera, lighting C1), as a
     robot would learn them self-positioned at each: the demo robots' sites map."""
-    from robot.sites import store
-    from robot.sites.learning import learn
-    from robot.sites.model import SitesMap
-    from swarm.sim.ceilings import SPOTS, default_site_views
 
     views = default_site_views(seed)
     sites_map = SitesMap()
@@ -155,9 +155,6 @@ def learn_sites_map(folder: Path, seed: int) -> None:
 def explorer_overrides() -> list[str]:
     """The explorer's config: a tour of sites beyond the beacon's area (driven on odometry where the
     beacon is out of view, so its own behaviour does not stop for a lost fix) and back."""
-    from swarm.geometry import Pose2
-    from swarm.sim.ceilings import SPOTS
-    from swarm.sim.config import SimConfig
 
     beacon_in_world = Pose2(*SimConfig().beacon.pose)
     stops = []
@@ -217,51 +214,8 @@ def wait_for_port(host: str, port: int, timeout: float, sup: Supervisor) -> None
     raise SupervisionError(f"the router did not listen on {host}:{port} within {timeout:.0f} s")
 
 
-class _Reporter:
-    """The supervisor's HostReporter with the zenoh session it owns."""
-
-    def __init__(self, session: zenoh.Session, reporter: HostReporter) -> None:
-        self.session, self.reporter = session, reporter
-
-    def poll(self) -> None:
-        self.reporter.poll()
-
-    def close(self) -> None:
-        self.reporter.close()
-        self.session.close()
-
-
-def report_on_zenoh(sup: Supervisor, zopts: ZenohOptions, host_id: str) -> _Reporter:
-    """``host/{host}/status`` and frozen-child detection for ``sup`` (see swarm.host_status)."""
-    session = open_session(zopts, "supervisor")
-    reporter = HostReporter(session=session, keys=Keys(zopts.prefix), supervisor=sup, host=host_id)
-    reporter.start()
-    return _Reporter(session, reporter)
-
-
-def supervise(sup: Supervisor, reporter: _Reporter | None, stop: threading.Event) -> None:
-    """Restart what exits and report frozen children until ``stop``."""
-    while not stop.wait(0.2):
-        sup.poll()
-        if reporter is not None:
-            reporter.poll()
-
-
-def shut_down(sup: Supervisor, reporter: _Reporter | None, log_dir: Path) -> None:
-    """Stop every child in waves (routers last); SupervisionError if one did not exit cleanly."""
-    print("swarm up: stopping", flush=True)
-    if reporter is not None:
-        reporter.close()
-    clean = sup.stop_all()
-    print("swarm up: stopped" if clean else "swarm up: stopped, but not every daemon exited cleanly", flush=True)
-    if not clean:
-        raise SupervisionError(f"some daemons did not exit cleanly on shutdown (logs: {log_dir})")
-
-
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
     if args.deployment is not None:
-        from swarm.cli.up_deployment import run_deployment
-
         if not args.host:
             raise ConfigError("swarm up FILE needs --host NAME (one of the file's hosts)")
         run_deployment(args, stop)

@@ -2,7 +2,7 @@
 
 Renders the host's plan (swarm.deploy.render) into LOG_DIR/config, starts its routers and waits
 until they listen, then everything else (clients retry while a remote router starts), and
-supervises them all (swarm.supervisor: restart with backoff, a log per daemon, crash loops
+supervises them all (swarm.core.supervisor: restart with backoff, a log per daemon, crash loops
 reported). SIGTERM or Ctrl-C stops them in order, routers last.
 """
 
@@ -17,12 +17,12 @@ import time
 from pathlib import Path
 
 from swarm.cli.deploy import plan_for, write_plan
-from swarm.cli.up import report_on_zenoh, shut_down, supervise
+from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
+from swarm.core.errors import SupervisionError
+from swarm.core.session import ZenohOptions
+from swarm.core.supervisor import ChildSpec, Supervisor
 from swarm.deploy.model import Deployment, principal
 from swarm.deploy.render import HostPlan
-from swarm.errors import SupervisionError
-from swarm.session import ZenohOptions
-from swarm.supervisor import ChildSpec, Supervisor
 
 
 def child_specs(plan: HostPlan) -> list[ChildSpec]:
@@ -53,7 +53,6 @@ def wait_listening(dep: Deployment, plan: HostPlan, sup: Supervisor, timeout: fl
 
 
 def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
-
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime(f"swarm-{args.host}-%Y%m%d-%H%M%S-")))
     config_dir = log_dir / "config"
     dep, plan = plan_for(args.deployment, args.host, config_dir)

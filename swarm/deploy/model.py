@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from swarm.errors import DeploymentError
+from swarm.core.errors import DeploymentError
 
 SecurityMode = Literal["off", "password", "mtls"]
 SECURITY_MODES: tuple[SecurityMode, ...] = ("off", "password", "mtls")

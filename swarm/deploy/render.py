@@ -10,6 +10,7 @@ injected ``read_text``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -18,13 +19,20 @@ from typing import Any
 
 import yaml
 
-from swarm.config import apply_mapping
+from navigator.config import NavigatorConfig
+from observer.homography import dump_homography
+from observer.keys import dump_keys, generate_keys
+from robot.config import RobotConfig
+from swarm.core.camera import default_camera_file, dump_camera_info
+from swarm.core.config import apply_mapping
+from swarm.core.errors import ConfigError, DeploymentError
+from swarm.core.session import DEFAULT_LEASE_MS, RECONNECT
 from swarm.deploy.acl import access_control, router_zid
 from swarm.deploy.model import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
-from swarm.errors import ConfigError, DeploymentError
-from swarm.session import DEFAULT_LEASE_MS, RECONNECT
+from swarm.sim.config import SimConfig
+from swarm.sim.overhead_camera import sim_overhead_camera
+from swarm.sim.profiles import apply_profile
 
-PACKAGED_CAMERA = Path(__file__).resolve().parent.parent / "data" / "reference_640x480.yaml"
 SCOUTING_OFF = {"multicast": {"enabled": False}, "gossip": {"enabled": False}}
 
 
@@ -111,7 +119,7 @@ def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapp
 
 
 def _liveness(conf: dict[str, Any]) -> dict[str, Any]:
-    """The lease and reconnect settings of swarm.session's defaults: a frozen process or a cut link is
+    """The lease and reconnect settings of swarm.core.session's defaults: a frozen process or a cut link is
     noticed within 3 s (zenoh's default: 10 s), and a session is back ~0.1 s after its router is."""
     conf.setdefault("transport", {}).setdefault("link", {})["tx"] = {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}
     conf["connect"]["retry"] = dict(RECONNECT)
@@ -145,9 +153,6 @@ def _nested(overrides: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
 
 def check_overrides(dep: Deployment) -> None:
     """Apply each device's ``config`` to its daemon's defaults: a bad key fails here, naming its field."""
-    from navigator.config import NavigatorConfig
-    from robot.config import RobotConfig
-    from swarm.sim.config import SimConfig
 
     groups: list[tuple[str, tuple[Robot | Navigator | Sim, ...], Any]] = [
         ("robots", dep.robots, RobotConfig()), ("navigators", dep.navigators, NavigatorConfig()),
@@ -168,14 +173,7 @@ def sim_robot_ids(dep: Deployment) -> list[str]:
 def _sim_observer_files(dep: Deployment) -> tuple[str, str, str]:
     """LED keys for the sim's robots, the sim overhead camera's H_IW (on undistorted pixels) and its
     camera file (K and the lens' distortion), as file texts."""
-    import dataclasses
 
-    from observer.homography import dump_homography
-    from observer.keys import dump_keys, generate_keys
-    from swarm.camera import dump_camera_info
-    from swarm.sim.config import SimConfig
-    from swarm.sim.overhead_camera import sim_overhead_camera
-    from swarm.sim.profiles import apply_profile
 
     ids = sim_robot_ids(dep)
     keys = [dataclasses.replace(k, id=rid) for k, rid in zip(generate_keys(len(ids)), ids)]
@@ -255,7 +253,7 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
         path = zconf("robot", rb.id, client_config(dep, "robot", rb, passwords=passwords))
         args = ["robot", "--id", rb.id, "--camera", rb.camera, "--motors", rb.serial, "--behaviour", rb.behaviour]
         if rb.mount is not None:
-            base = rb.camera_file or PACKAGED_CAMERA
+            base = rb.camera_file or default_camera_file()
             doc = yaml.safe_load(read_text(base))
             if not isinstance(doc, dict):
                 raise DeploymentError(f"{dep.source}: robot {rb.id}: camera file {base} is not a YAML map")

@@ -20,6 +20,8 @@ from typing import Any, TypeVar
 
 import yaml
 
+from swarm.core.errors import DeploymentError
+from swarm.core.keys import ID_RE, PREFIX_RE
 from swarm.deploy.model import (
     SECURITY_MODES,
     Deployment,
@@ -36,8 +38,6 @@ from swarm.deploy.model import (
     Security,
     Sim,
 )
-from swarm.errors import DeploymentError
-from swarm.keys import ID_RE, PREFIX_RE
 
 ENDPOINT_RE = re.compile(r"^(tcp|tls)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 HOSTNAME_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,253}$")

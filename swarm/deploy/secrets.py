@@ -11,7 +11,7 @@ import secrets
 from collections.abc import Iterable
 from typing import Any
 
-from swarm.errors import DeploymentError
+from swarm.core.errors import DeploymentError
 
 
 def parse_passwords(doc: Any, source: str, principals: Iterable[str]) -> dict[str, str]:

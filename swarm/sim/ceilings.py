@@ -35,8 +35,12 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import ConfigError
-from swarm.geometry import Pose2
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import Pose2
+from swarm.sim.config import SimConfig
+from swarm.sim.lighting import Lighting, lighting
 from swarm.sim.render import AutoExposure, CeilingRenderer
 
 U8Image = npt.NDArray[np.uint8]
@@ -60,29 +64,6 @@ class Fixture:
     length: float = 0.6
     width: float = 0.3
     theta: float = 0.0
-
-
-@dataclass(frozen=True)
-class Lighting:
-    name: str
-    description: str
-    east: bool  # lamps with x > 1.5 m on
-    west: bool  # lamps with x <= 1.5 m on
-    daylight: float  # brightness of the daylight through the windows, relative to the lamps' at C1
-    lamp_level: float = 1.0  # output of the lamps that are on, relative to C1's
-
-
-LIGHTINGS: tuple[Lighting, ...] = (
-    Lighting("C1", "all lamps on, curtains closed", True, True, 0.0),
-    Lighting("C2", "all lamps on, curtains open (daylight)", True, True, 0.9),
-    Lighting("C3", "eastern lamps only, curtains closed", True, False, 0.0),
-    Lighting("C4", "western lamps only, curtains closed", False, True, 0.0),
-    Lighting("C5", "all lamps off, daylight only", False, False, 0.9),
-    Lighting("C6", "all lamps dimmed to 35 %, curtains closed", True, True, 0.0, lamp_level=0.35),
-    Lighting("C7", "all lamps off, bright morning sun", False, False, 2.2),
-    Lighting("C8", "all lamps off, dusk", False, False, 0.25),
-)
-PAPER_LIGHTINGS = tuple(x.name for x in LIGHTINGS[:5])
 
 
 @dataclass(frozen=True)
@@ -124,13 +105,6 @@ def light_at(name: str, t_s: float, rng: np.random.Generator, *, lamp_level: flo
     day = 1.0 + day_swing * math.sin(2 * math.pi * t_s / day_period_s) if day_period_s > 0 else 1.0
     return LightState(name, lamp_level=lamp_level, daylight=max(0.0, day), failing=failing_lamp,
                       failing_level=failing_level)
-
-
-def lighting(name: str) -> Lighting:
-    for item in LIGHTINGS:
-        if item.name == name:
-            return item
-    raise ConfigError(f"lighting {name!r} is not one of {', '.join(x.name for x in LIGHTINGS)}")
 
 
 def _on(fx: Fixture, light: Lighting) -> bool:
@@ -333,7 +307,8 @@ class CeilingScene:
         field = 0.85 * lamps / norm + 0.15 * on_share  # direct light plus the room's reflections
         field += day * (0.25 + 0.75 * np.exp(-np.maximum(gy + 0.3, 0.0) / 1.5))
         field = np.maximum(field, 0.03)  # never pitch black: the camera's auto-exposure floor
-        out: F32Image = cv2.resize(field.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+        out: F32Image = np.asarray(cv2.resize(field.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR),
+                                   dtype=np.float32)
         return out
 
     def texture(self, state: str | LightState) -> U8Image:
@@ -407,10 +382,6 @@ class SiteViews:
 def default_site_views(seed: int = 0, *, hall: bool = False) -> SiteViews:
     """The default sim's robot camera (reference 640x480), ceiling, beacon and fixtures; with
     ``hall``, the camera under the hall of repeated tubes instead (``HALL_SPOTS``, no beacon)."""
-    from swarm.beacon import BeaconGeometry
-    from swarm.camera import CameraInfo, UpwardCamera
-    from swarm.sim.config import SimConfig
-
     b = SimConfig().beacon
     renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=SimConfig().ceiling,
                                geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),

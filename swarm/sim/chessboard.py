@@ -21,8 +21,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import ConfigError
-from swarm.sim.overhead_camera import OverheadCamera
+from swarm.core.calibration import parse_board
+from swarm.core.camera import dump_camera_info
+from swarm.core.errors import ConfigError
+from swarm.sim.overhead_camera import OverheadCamera, sim_overhead_camera
+from swarm.sim.profiles import layer_sim_config
 
 FloatArray = npt.NDArray[np.float64]
 U8Image = npt.NDArray[np.uint8]
@@ -108,11 +111,6 @@ def chessboard_views(camera: OverheadCamera, *, board: tuple[int, int] = (9, 6),
 
 
 def main(argv: list[str] | None = None) -> int:
-    from swarm.camera import dump_camera_info
-    from swarm.cli.calibrate import parse_board
-    from swarm.sim.overhead_camera import sim_overhead_camera
-    from swarm.sim.profiles import layer_sim_config
-
     p = argparse.ArgumentParser(prog="python -m swarm.sim.chessboard", description=(__doc__ or "").strip(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("out", type=Path, metavar="OUT_DIR")

@@ -6,10 +6,12 @@ import argparse
 import threading
 from typing import TYPE_CHECKING
 
-from swarm.daemon import run_daemon
-from swarm.keys import Keys
-from swarm.runtime import BadInput, configure_logging
-from swarm.session import add_zenoh_arguments, zenoh_options_from_args
+from swarm.core.camera import load_camera
+from swarm.core.daemon import run_daemon
+from swarm.core.keys import Keys
+from swarm.core.runtime import BadInput, configure_logging
+from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
+from swarm.sim.daemon import SimDaemon
 from swarm.sim.profiles import layer_sim_config
 
 if TYPE_CHECKING:
@@ -32,9 +34,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    from swarm.camera import load_camera
-    from swarm.sim.daemon import SimDaemon
-
     robots = None if args.robots is None else tuple(f"r{i}" for i in range(1, args.robots + 1))
     config = layer_sim_config(
         file=args.config,

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 from swarm.sim.overhead_camera import Arena
 
 FloatArray = npt.NDArray[np.float64]

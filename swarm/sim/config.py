@@ -1,12 +1,13 @@
-"""``swarm sim``'s configuration (layered by swarm.config)."""
+"""``swarm sim``'s configuration (layered by swarm.core.config)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Literal
 
-from swarm.errors import ConfigError
-from swarm.keys import check_id
+from swarm.core.errors import ConfigError
+from swarm.core.keys import check_id
+from swarm.sim.lighting import lighting
 from swarm.sim.realism import WEBCAM_DISTORTION, check_world_values
 
 
@@ -75,8 +76,6 @@ class SimScene:
     auto_exposure: bool = True  # the robots' cameras adapt their exposure (swarm.sim.render); off: false
 
     def __post_init__(self) -> None:
-        from swarm.sim.ceilings import lighting
-
         lighting(self.lighting)  # ConfigError naming the allowed ones
         if not (0.0 <= self.lamp_level <= 2.0 and 0.0 <= self.flicker <= 1.0 and 0.0 <= self.day_swing <= 1.0
                 and self.day_period > 0 and self.failing_lamp >= -1):

@@ -29,22 +29,23 @@ import zenoh
 
 from observer.keys import generate_keys, load_keys
 from robot.motor_controller_sim import MotorControllerServer
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.daemon import Daemon
-from swarm.errors import ConfigError, KeyExprError, SchemaError
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.kinematics import body_speeds
-from swarm.mailbox import Mailbox
-from swarm.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
-from swarm.runtime import BadInput, reply
-from swarm.schema import decode, encode
-from swarm.sim.ceilings import CeilingScene, light_at, lighting, scene_for
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.daemon import Daemon
+from swarm.core.errors import ConfigError, KeyExprError, SchemaError
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.kinematics import body_speeds
+from swarm.core.mailbox import Mailbox
+from swarm.core.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
+from swarm.core.runtime import BadInput, reply
+from swarm.core.schema import decode, encode
+from swarm.sim.ceilings import CeilingScene, light_at, scene_for
 from swarm.sim.config import SimConfig
 from swarm.sim.distractors import DistractorScene, distractor_scene
 from swarm.sim.frame_timing import FrameFaults
 from swarm.sim.led_clock import LedClock
+from swarm.sim.lighting import lighting
 from swarm.sim.overhead import Led, OverheadRenderer
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.realism import world_from
@@ -73,7 +74,6 @@ class OverheadFeed:
     it the positions at each capture."""
 
     def __init__(self, config: SimConfig, *, seed: int, start: float = 0.0) -> None:
-
         o = config.overhead
         if o.keys_file:
             by_id = {k.id: k for k in load_keys(o.keys_file)}

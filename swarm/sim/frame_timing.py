@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 Colour = Literal["blue", "green"]
 

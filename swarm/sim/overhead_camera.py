@@ -3,7 +3,7 @@
 World points are metres in G; the robots' LEDs sit on a plane ``led_height`` above the floor.
 ``OverheadCamera.H_image_to_world`` is the homography of conventions.md for that plane, on
 UNDISTORTED pixels: an image pixel is first undistorted (``undistort``: cv2.undistortPoints with
-P = K, swarm.camera.undistort_pixels), then mapped by H. Without distortion (``D`` all zero, the
+P = K, swarm.core.camera.undistort_pixels), then mapped by H. Without distortion (``D`` all zero, the
 default) undistorted pixels are the image's. A camera from ``default_overhead_camera`` also knows
 its intrinsics ``K`` and full projection ``P`` (world (x, y, z, 1) to undistorted pixels), so the
 floor is drawn on the floor plane and the tilt shows as perspective; ``camera_info()`` is its
@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from swarm.camera import CameraInfo, distort_pixels, undistort_pixels
-from swarm.errors import ConfigError
+from swarm.core.camera import CameraInfo, distort_pixels, undistort_pixels
+from swarm.core.errors import ConfigError
 from swarm.sim.realism import NO_DISTORTION
 
 if TYPE_CHECKING:

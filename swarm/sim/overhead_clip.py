@@ -14,7 +14,8 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import ConfigError
+from observer.keys import generate_keys
+from swarm.core.errors import ConfigError
 from swarm.sim.clip_motion import interpolate, simulate
 from swarm.sim.distractors import DistractorScene, distractor_scene
 from swarm.sim.frame_timing import Capture, FrameFaults
@@ -166,7 +167,6 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
     rng = np.random.default_rng(seed)
     cam = camera or default_overhead_camera(arena, distortion=world.distortion)
     if keys is None:
-        from observer.keys import generate_keys
 
         keys = generate_keys(n_robots)
     if len(keys) < n_robots:

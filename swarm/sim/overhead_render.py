@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 from swarm.sim.led_clock import Colour
 from swarm.sim.overhead_camera import Arena, OverheadCamera
 

@@ -18,8 +18,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from swarm.config import apply_mapping, layer_config
-from swarm.errors import ConfigError
+from swarm.core.config import apply_mapping, layer_config
+from swarm.core.errors import ConfigError
 from swarm.sim.config import SimConfig
 from swarm.sim.realism import OVERHEAD_OFF
 

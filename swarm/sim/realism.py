@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 # plumb_bob (k1, k2, p1, p2, k3) of a cheap wide-angle USB webcam lens: barrel distortion
 WEBCAM_DISTORTION = (-0.2, 0.05, 0.0008, -0.0006, 0.0)

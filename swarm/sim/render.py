@@ -36,11 +36,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray, Pose2
-from swarm.kinematics import integrate_arc
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray, Pose2
+from swarm.core.kinematics import integrate_arc
 
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from swarm.geometry import Pose2
-from swarm.kinematics import integrate_arc
+from swarm.core.geometry import Pose2
+from swarm.core.kinematics import integrate_arc
 
 
 @dataclass(frozen=True)

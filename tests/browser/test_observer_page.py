@@ -21,11 +21,11 @@ import zenoh
 
 from observer.homography import load_homography
 from observer.image_plane import ImagePlane
-from swarm.camera import load_camera_info
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.messages import Truth
-from swarm.schema import decode
+from swarm.core.camera import load_camera_info
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.messages import Truth
+from swarm.core.schema import decode
 from tests.conftest import SwarmProcess, free_port, open_client, wait_until
 
 pytestmark = pytest.mark.system

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 import yaml
 
-from swarm.camera import load_camera_info
-from swarm.cli.calibrate import find_corners
-from swarm.testing import ROOT, swarm_cli
+from swarm.core.calibration import find_corners
+from swarm.core.camera import load_camera_info
+from swarm.core.testing import ROOT, swarm_cli
 
 BOARD = (9, 6)  # inner corners
 SQUARE = 0.025  # m

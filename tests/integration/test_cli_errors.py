@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from swarm.testing import free_port, swarm_cli
+from swarm.core.testing import free_port, swarm_cli
 
 
 @pytest.mark.parametrize(
@@ -31,7 +31,7 @@ from swarm.testing import free_port, swarm_cli
         (["robot", "--id", "r1", "drive.control_period=-1"], 1, "drive.control_period must be positive"),
         (["robot", "--id", "r1", "beacon.ceiling=0.05"], 1, "must be above the camera"),
         (["send", "r1", "velocity", "0.1", "0", "--rate", "2"], 1, "--rate must be at least 5"),
-        (["locate", "x.png", "--camera", "swarm/data/reference_640x480.yaml", "--ceiling", "inf"], 1,
+        (["locate", "x.png", "--camera", "swarm/core/data/reference_640x480.yaml", "--ceiling", "inf"], 1,
          "--ceiling must be"),
         (["send", "r1", "velocity", "0.1"], 1, "takes V W"),
         (["up", "--robots", "0"], 1, "--robots must be between 1 and 64"),

@@ -8,8 +8,8 @@ from pathlib import Path
 import cv2
 import pytest
 
-from swarm.camera import CameraInfo, dump_camera_info
-from swarm.testing import swarm_cli
+from swarm.core.camera import CameraInfo, dump_camera_info
+from swarm.core.testing import swarm_cli
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,4 +1,4 @@
-"""swarm.daemon on a real zenoh session (a peer on loopback, alone): what every daemon gets from the
+"""swarm.core.daemon on a real zenoh session (a peer on loopback, alone): what every daemon gets from the
 shell. Status with host, pid and uptime on the injected clock; the token last; all undone in reverse."""
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import pytest
 import zenoh
 
 from swarm.cli import inspect_ls
-from swarm.daemon import Daemon
-from swarm.keys import Keys
-from swarm.messages import Status
-from swarm.runtime import BadInput, host_name
-from swarm.testing import FakeClock, get_one, loopback_config, open_config
+from swarm.core.daemon import Daemon
+from swarm.core.keys import Keys
+from swarm.core.messages import Status
+from swarm.core.runtime import BadInput, host_name
+from swarm.core.testing import FakeClock, get_one, loopback_config, open_config
 
 KEYS = Keys()
 LOG = logging.getLogger("test.shell")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from swarm.testing import ROOT, swarm_cli
+from swarm.core.testing import ROOT, swarm_cli
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 

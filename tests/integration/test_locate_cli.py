@@ -11,11 +11,11 @@ import cv2
 import numpy as np
 import pytest
 
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera, default_camera_file
-from swarm.geometry import Pose2
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera, default_camera_file
+from swarm.core.geometry import Pose2
+from swarm.core.testing import swarm_cli
 from swarm.sim.render import CeilingRenderer
-from swarm.testing import swarm_cli
 
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
 CAMERA = str(default_camera_file())

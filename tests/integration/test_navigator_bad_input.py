@@ -11,11 +11,11 @@ import msgpack
 import numpy as np
 import zenoh
 
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.messages import MSGPACK, PoseBeacon
-from swarm.schema import encode, to_map
-from swarm.testing import SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.messages import MSGPACK, PoseBeacon
+from swarm.core.schema import encode, to_map
+from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_GLOBAL = Pose2(1.5, 1.5, 0.5236)  # NavigatorConfig's default

@@ -15,8 +15,8 @@ from observer.colours import load_colours
 from observer.evaluate import evaluate
 from observer.homography import apply_homography, load_homography, save_homography
 from observer.keys import dump_keys
+from swarm.core.testing import swarm_cli
 from swarm.sim.overhead import IDEAL, Clip, make_clip
-from swarm.testing import swarm_cli
 
 FRAMES = 150
 

@@ -22,10 +22,10 @@ from observer.homography import calibrate_homography
 from observer.observer import TrackReport
 from observer.overlay import world_to_image, world_to_robot
 from observer.web import ObserverWeb, read_mjpeg_part
-from swarm.keys import Keys
-from swarm.messages import Command, Log, Viz, VizItem
-from swarm.runtime import msgpack_publisher
-from swarm.schema import decode, encode
+from swarm.core.keys import Keys
+from swarm.core.messages import Command, Log, Viz, VizItem
+from swarm.core.runtime import msgpack_publisher
+from swarm.core.schema import decode, encode
 from tests.conftest import SwarmProcess, free_port, open_client, wait_until
 
 H = calibrate_homography([[0.0, 0.0], [639.0, 0.0], [639.0, 479.0], [0.0, 479.0]],

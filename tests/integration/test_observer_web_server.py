@@ -15,7 +15,7 @@ import pytest
 
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
 from observer.web.server import HttpServer, Request, Response, json_response, parse_http_address
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 TIMEOUT = 5.0
 

@@ -1,6 +1,6 @@
 """`swarm calibrate camera` on chessboard views rendered through the simulated overhead camera's
 lens (swarm.sim.chessboard) recovers its distortion: the observer can calibrate the sim's camera
-as it would a real one, and undistort with the result (swarm.camera.undistort_pixels)."""
+as it would a real one, and undistort with the result (swarm.core.camera.undistort_pixels)."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from swarm.camera import load_camera_info, undistort_pixels
+from swarm.core.camera import load_camera_info, undistort_pixels
+from swarm.core.testing import swarm_cli
 from swarm.sim.chessboard import chessboard_views
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.profiles import layer_sim_config
-from swarm.testing import swarm_cli
 
 
 def test_calibrating_the_sim_overhead_camera_recovers_its_lens(tmp_path: Path) -> None:

@@ -18,17 +18,18 @@ import zenoh
 
 from robot.config import RobotConfig
 from robot.daemon import RobotDaemon
-from robot.hardware import EncoderReading, Frame
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.kinematics import wheel_speeds
-from swarm.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Viz
-from swarm.runtime import BadInput
-from swarm.schema import decode, encode
+from robot.hardware import EncoderReading
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.camera_feed import Frame
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.kinematics import wheel_speeds
+from swarm.core.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Viz
+from swarm.core.runtime import BadInput
+from swarm.core.schema import decode, encode
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 from swarm.sim.render import CeilingRenderer
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)

@@ -21,18 +21,18 @@ import zenoh
 
 from robot.config import RobotConfig, SitesConfig
 from robot.daemon import RobotDaemon
-from robot.hardware import Frame
 from robot.sites import store
 from robot.sites.learning import learn
 from robot.sites.model import SitesMap
-from swarm.camera import CameraInfo
-from swarm.geometry import Pose2
-from swarm.keys import Keys
-from swarm.messages import SiteLearned, SiteRecognition
-from swarm.runtime import BadInput
-from swarm.schema import decode
+from swarm.core.camera import CameraInfo
+from swarm.core.camera_feed import Frame
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.messages import SiteLearned, SiteRecognition
+from swarm.core.runtime import BadInput
+from swarm.core.schema import decode
+from swarm.core.testing import SwarmProcess, free_port, open_client, wait_until
 from swarm.sim.ceilings import SPOTS, SiteViews, default_site_views
-from swarm.testing import SwarmProcess, free_port, open_client, wait_until
 from tests.integration.test_robot_daemon import RecordingMotors, ScriptedCamera
 
 KEYS = Keys()

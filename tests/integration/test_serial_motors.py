@@ -27,7 +27,7 @@ import pytest
 
 from robot.motor_controller_sim import MotorControllerDevice
 from robot.serial_motors import SerialMotorController
-from swarm.testing import ROOT, wait_until
+from swarm.core.testing import ROOT, wait_until
 
 FAST = {"period": 0.02, "reply_timeout": 0.08, "slow_reply": 0.03, "backoff_min": 0.02, "backoff_max": 0.2}
 

@@ -11,8 +11,8 @@ import pytest
 
 from robot.motor_controller_sim import MotorControllerServer
 from robot.serial_motors import SerialMotorController
-from swarm.errors import ConfigError
-from swarm.testing import wait_until
+from swarm.core.errors import ConfigError
+from swarm.core.testing import wait_until
 from tests.integration.test_serial_motors import WheelLog, driver, fresh_reading_after, kill_commander_and_time_the_stop
 
 

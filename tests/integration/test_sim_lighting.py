@@ -10,10 +10,10 @@ from collections.abc import Callable
 import numpy as np
 import zenoh
 
-from swarm.keys import Keys
-from swarm.messages import CameraFrame
-from swarm.schema import decode
-from swarm.testing import SwarmProcess, free_port, open_client, wait_until
+from swarm.core.keys import Keys
+from swarm.core.messages import CameraFrame
+from swarm.core.schema import decode
+from swarm.core.testing import SwarmProcess, free_port, open_client, wait_until
 
 KEYS = Keys()
 

@@ -10,9 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
-from swarm.geometry import Pose2
+from swarm.core.geometry import Pose2
+from swarm.core.testing import swarm_cli
 from swarm.sim.ceilings import SPOTS, UNKNOWN, default_site_views
-from swarm.testing import swarm_cli
 
 
 @pytest.fixture(scope="module")

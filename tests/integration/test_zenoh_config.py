@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from swarm.testing import SwarmProcess, free_port, swarm_cli, wait_until
+from swarm.core.testing import SwarmProcess, free_port, swarm_cli, wait_until
 
 
 def test_router_and_tools_from_json5_files(spawn: Callable[..., SwarmProcess], tmp_path: Path) -> None:

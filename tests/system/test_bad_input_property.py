@@ -19,11 +19,11 @@ import zenoh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarm.errors import SchemaError
-from swarm.keys import Keys
-from swarm.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem, WheelCommand
-from swarm.schema import Schema, decode, to_map
-from swarm.testing import SwarmProcess, free_port, get_one, open_client, wait_until
+from swarm.core.errors import SchemaError
+from swarm.core.keys import Keys
+from swarm.core.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem, WheelCommand
+from swarm.core.schema import Schema, decode, to_map
+from swarm.core.testing import SwarmProcess, free_port, get_one, open_client, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()

@@ -15,7 +15,7 @@ import pytest
 import yaml
 import zenoh
 
-from swarm.testing import ROOT, SwarmProcess, free_port, get_json, swarm_cli, wait_until
+from swarm.core.testing import ROOT, SwarmProcess, free_port, get_json, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 ROBOTS = ("r1", "r2", "r3", "r4")

@@ -22,10 +22,10 @@ import pytest
 import yaml
 import zenoh
 
-from swarm.keys import Keys
-from swarm.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
-from swarm.schema import decode, encode
-from swarm.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
+from swarm.core.keys import Keys
+from swarm.core.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
+from swarm.core.schema import decode, encode
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 KEYS = Keys()

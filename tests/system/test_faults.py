@@ -18,9 +18,9 @@ from typing import Any
 import pytest
 import zenoh
 
-from swarm.keys import Keys
-from swarm.messages import PoseGlobal, SwarmState, Track
-from swarm.testing import (
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseGlobal, SwarmState, Track
+from swarm.core.testing import (
     SampleRecorder,
     SwarmProcess,
     free_port,

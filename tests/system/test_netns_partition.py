@@ -23,8 +23,8 @@ from typing import Any
 
 import pytest
 
+from swarm.core.testing import ROOT, SwarmProcess, wait_until
 from swarm.sim.netlab import FAR, NEAR, NetLab
-from swarm.testing import ROOT, SwarmProcess, wait_until
 
 pytestmark = pytest.mark.system
 LAB = NetLab(tag=f"{os.getpid() % 100000}", subnet="10.213.0")

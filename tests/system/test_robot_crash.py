@@ -10,8 +10,8 @@ from collections.abc import Callable
 import pytest
 
 from swarm.cli.inspect_ls import alive
-from swarm.keys import Keys
-from swarm.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+from swarm.core.keys import Keys
+from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 

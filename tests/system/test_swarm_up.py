@@ -26,10 +26,19 @@ import pytest
 import zenoh
 
 from swarm.cli.inspect_ls import alive
-from swarm.geometry import Pose2, angle_diff, interpolate_pose
-from swarm.keys import Keys
-from swarm.messages import PoseGlobal, SiteRecognition, Track, Truth
-from swarm.testing import ROOT, SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+from swarm.core.geometry import Pose2, angle_diff, interpolate_pose
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseGlobal, SiteRecognition, Track, Truth
+from swarm.core.testing import (
+    ROOT,
+    SampleRecorder,
+    SwarmProcess,
+    free_port,
+    get_json,
+    open_client,
+    swarm_cli,
+    wait_until,
+)
 
 pytestmark = pytest.mark.system
 ROBOTS = ["r1", "r2", "r3", "r4"]

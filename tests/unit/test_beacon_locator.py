@@ -16,10 +16,10 @@ import pytest
 
 from robot.beacon_locator import BeaconFix, BeaconLocator, NoBeacon
 from robot.blobs import Blob, find_blobs
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray, Pose2, angle_diff
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray, Pose2, angle_diff
 from swarm.sim.render import CeilingRenderer
 
 H = 2.70

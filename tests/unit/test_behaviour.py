@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from robot.behaviour import Drive, GoToParams, Wander, WanderParams, go_to
-from swarm.geometry import Pose2, angle_diff
-from swarm.kinematics import DriveLimits, integrate_arc, wheel_speeds
+from swarm.core.geometry import Pose2, angle_diff
+from swarm.core.kinematics import DriveLimits, integrate_arc, wheel_speeds
 
 LIMITS = DriveLimits()
 DT = 0.2

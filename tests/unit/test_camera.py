@@ -1,4 +1,4 @@
-"""swarm.camera: camera_info files and the upward camera's pixel <-> ceiling model (conventions.md)."""
+"""swarm.core.camera: camera_info files and the upward camera's pixel <-> ceiling model (conventions.md)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from swarm.camera import (
+from swarm.core.camera import (
     CameraInfo,
     Mount,
     UpwardCamera,
@@ -20,7 +20,7 @@ from swarm.camera import (
     load_camera,
     load_camera_info,
 )
-from swarm.errors import CameraFileError, ConfigError
+from swarm.core.errors import CameraFileError, ConfigError
 
 H = 2.70
 FX_REF = 2000.0 * 640 / 2592

@@ -20,9 +20,9 @@ from robot.cameras import (
     open_camera,
     parse_camera_spec,
 )
-from robot.hardware import Frame
-from swarm.errors import ConfigError
-from swarm.testing import wait_until
+from swarm.core.camera_feed import Frame
+from swarm.core.errors import ConfigError
+from swarm.core.testing import wait_until
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""swarm.config: defaults < file < flags < KEY=VALUE overrides, each layer validated."""
+"""swarm.core.config: defaults < file < flags < KEY=VALUE overrides, each layer validated."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from typing import Literal
 
 import pytest
 
-from swarm.config import apply_mapping, layer_config, load_config_file, parse_override, to_dict
-from swarm.errors import ConfigError
+from swarm.core.config import apply_mapping, layer_config, load_config_file, parse_override, to_dict
+from swarm.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""swarm.coverage: the effective localization area of a beacon (the paper's Fig. 7)."""
+"""swarm.core.coverage: the effective localization area of a beacon (the paper's Fig. 7)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, Mount, UpwardCamera
-from swarm.coverage import CoverageResult, compute_coverage, heading_order, rim_points_in_beacon, view_radii
-from swarm.errors import ConfigError
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, Mount, UpwardCamera
+from swarm.core.coverage import CoverageResult, compute_coverage, heading_order, rim_points_in_beacon, view_radii
+from swarm.core.errors import ConfigError
 
 H = 2.70
 H_CAM = 0.07

@@ -10,9 +10,9 @@ from cryptography import x509
 from cryptography.exceptions import InvalidSignature
 from cryptography.x509.oid import ExtendedKeyUsageOID
 
+from swarm.core.testing import ROOT
 from swarm.deploy.certs import common_name, deployment_certs, make_ca
 from swarm.deploy.schema import load_deployment
-from swarm.testing import ROOT
 
 NOW = dt.datetime(2026, 1, 1, tzinfo=dt.timezone.utc)
 

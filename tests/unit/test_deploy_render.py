@@ -10,11 +10,11 @@ from typing import Any
 import yaml
 import zenoh
 
+from swarm.core.testing import ROOT
 from swarm.deploy.acl import ALL, READ, access_control, grants, router_zid
 from swarm.deploy.model import Deployment
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import parse_deployment
-from swarm.testing import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 

@@ -9,10 +9,10 @@ from typing import Any
 import pytest
 import yaml
 
+from swarm.core.errors import DeploymentError
+from swarm.core.testing import ROOT
 from swarm.deploy.render import render_host
 from swarm.deploy.schema import load_deployment, parse_deployment
-from swarm.errors import DeploymentError
-from swarm.testing import ROOT
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 

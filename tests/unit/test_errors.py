@@ -1,4 +1,4 @@
-"""The one error tree: drawn in swarm.errors' docstring, every class there, none elsewhere."""
+"""The one error tree: drawn in swarm.core.errors' docstring, every class there, none elsewhere."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import inspect
 import re
 from pathlib import Path
 
-import swarm.errors
-from swarm.errors import SwarmError
+import swarm.core.errors
+from swarm.core.errors import SwarmError
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("swarm", "robot", "navigator", "observer", "bench")
@@ -18,7 +18,7 @@ def drawn_tree() -> dict[str, str | None]:
     """name -> parent name, from the tree in the module docstring."""
     parents: dict[str, str | None] = {}
     stack: list[str] = []
-    for line in (swarm.errors.__doc__ or "").splitlines():
+    for line in (swarm.core.errors.__doc__ or "").splitlines():
         m = re.match(r"^    ((?:[│ ]   )*)(?:[├└]── )?([A-Z]\w+)\s", line + " ")
         if not m or not m.group(2).endswith(("Error", "Refused", "Timeout", "Reply", "Images")):
             continue
@@ -30,7 +30,7 @@ def drawn_tree() -> dict[str, str | None]:
 
 
 def test_the_docstring_draws_every_class_with_its_parent() -> None:
-    classes = {name: cls for name, cls in inspect.getmembers(swarm.errors, inspect.isclass)
+    classes = {name: cls for name, cls in inspect.getmembers(swarm.core.errors, inspect.isclass)
                if issubclass(cls, SwarmError)}
     actual = {name: (None if cls is SwarmError else cls.__bases__[0].__name__) for name, cls in classes.items()}
     assert drawn_tree() == actual
@@ -40,7 +40,7 @@ def test_no_exception_class_is_defined_outside_swarm_errors() -> None:
     elsewhere = []
     for package in PACKAGES:
         for path in sorted((ROOT / package).rglob("*.py")):
-            if path == ROOT / "swarm" / "errors.py":
+            if path == ROOT / "swarm" / "core" / "errors.py":
                 continue
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.ClassDef):

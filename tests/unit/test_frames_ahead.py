@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from swarm.cli.frames_ahead import POS_MSEC, FramesAhead
+from observer.frames_ahead import POS_MSEC, FramesAhead
 
 
 class Capture:

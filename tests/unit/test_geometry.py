@@ -1,4 +1,4 @@
-"""swarm.geometry: SE(2) poses, the conventions.md frame chain, rigid fits, interpolation."""
+"""swarm.core.geometry: SE(2) poses, the conventions.md frame chain, rigid fits, interpolation."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from swarm.geometry import Pose2, angle_diff, fit_rigid_2d, interpolate_pose, wrap_angle
+from swarm.core.geometry import Pose2, angle_diff, fit_rigid_2d, interpolate_pose, wrap_angle
 
 PI = math.pi
 

@@ -1,4 +1,4 @@
-"""swarm.keys: every key of the contract built and parsed in one place."""
+"""swarm.core.keys: every key of the contract built and parsed in one place."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import re
 
 import pytest
 
-from swarm.errors import KeyExprError
-from swarm.keys import KEY_PATTERNS, ROLES, Keys, ParsedKey
+from swarm.core.errors import KeyExprError
+from swarm.core.keys import KEY_PATTERNS, ROLES, Keys, ParsedKey
 
 # a valid value for every slot name that appears in KEY_PATTERNS
 SLOT_VALUES = {

@@ -1,4 +1,4 @@
-"""swarm.kinematics: differential drive (paper eq. 1-4), exact arcs, speed limits."""
+"""swarm.core.kinematics: differential drive (paper eq. 1-4), exact arcs, speed limits."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from swarm.geometry import Pose2, angle_diff
-from swarm.kinematics import DriveLimits, body_speeds, integrate_arc, wheel_speeds
+from swarm.core.geometry import Pose2, angle_diff
+from swarm.core.kinematics import DriveLimits, body_speeds, integrate_arc, wheel_speeds
 
 L = 0.048  # wheel base of the SwarmBang robot
 

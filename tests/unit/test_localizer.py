@@ -10,15 +10,15 @@ import numpy.typing as npt
 import pytest
 
 from robot.config import RobotConfig
-from robot.hardware import Frame
 from robot.localizer import Localizer
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import CommandRefused, ConfigError
-from swarm.geometry import Pose2
-from swarm.messages import Beacon, Command
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.camera_feed import Frame
+from swarm.core.errors import CommandRefused, ConfigError
+from swarm.core.geometry import Pose2
+from swarm.core.messages import Beacon, Command
+from swarm.core.testing import FakeClock
 from swarm.sim.render import CeilingRenderer
-from swarm.testing import FakeClock
 
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)
 HERE, FAR = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # FAR: the beacon out of view

@@ -1,4 +1,4 @@
-"""swarm.mailbox: bounded, drop-oldest, with a timeout on get."""
+"""swarm.core.mailbox: bounded, drop-oldest, with a timeout on get."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from swarm.mailbox import Mailbox
+from swarm.core.mailbox import Mailbox
 
 
 def test_fifo_order() -> None:

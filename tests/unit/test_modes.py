@@ -8,10 +8,10 @@ import pytest
 from robot.behaviour import Drive
 from robot.config import RobotConfig
 from robot.modes import ModeController
-from swarm.errors import CommandRefused
-from swarm.geometry import Pose2
-from swarm.kinematics import DriveLimits
-from swarm.testing import FakeClock
+from swarm.core.errors import CommandRefused
+from swarm.core.geometry import Pose2
+from swarm.core.kinematics import DriveLimits
+from swarm.core.testing import FakeClock
 
 HERE = Pose2(0.1, -0.2, 0.3)
 

@@ -32,7 +32,7 @@ from robot.motor_protocol import (
     encode,
     encode_raw,
 )
-from swarm.errors import ProtocolError
+from swarm.core.errors import ProtocolError
 
 EXAMPLES: list[Message] = [
     SetWheels(120_000, -36_000),

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from observer.blink import BlinkParams, ShareScale, best_key, match_runs, switch_time
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 P = BlinkParams()
 BLUE = np.array([2, 3, 2, 4, 4])

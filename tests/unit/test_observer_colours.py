@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from observer.colours import ColourClassifier, fit_colour_classifier, load_colours, save_colours
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 
 def samples(rng: np.random.Generator, n: int, gains: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:

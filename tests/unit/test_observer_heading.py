@@ -8,7 +8,7 @@ import math
 import pytest
 
 from observer.heading import HeadingEstimator
-from swarm.geometry import angle_diff
+from swarm.core.geometry import angle_diff
 
 DT = 1 / 30
 

@@ -19,7 +19,7 @@ from observer.homography import (
     reprojection_errors,
     save_homography,
 )
-from swarm.errors import CameraFileError, ConfigError
+from swarm.core.errors import CameraFileError, ConfigError
 from swarm.sim.overhead import default_overhead_camera
 
 H_TRUE = default_overhead_camera().H_image_to_world

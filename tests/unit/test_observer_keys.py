@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from observer.keys import Key, dump_keys, generate_keys, key_capacity, key_pairs, load_keys, parse_keys
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 GOOD = """\
 robots:

@@ -11,8 +11,8 @@ import pytest
 from observer.evaluate import evaluate
 from observer.keys import Key
 from observer.observer import Observer, ObserverParams, TrackReport
-from swarm.errors import ConfigError
-from swarm.geometry import angle_diff
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import angle_diff
 from swarm.sim.overhead import IDEAL, Clip, make_clip
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 from swarm.sim.overhead import (
     Distractor,
     Led,

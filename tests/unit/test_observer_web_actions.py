@@ -20,7 +20,7 @@ from observer.web.actions import (
     parse_body,
 )
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
-from swarm.errors import ConfigError, SwarmError
+from swarm.core.errors import ConfigError, SwarmError
 
 
 def act(path: str, body: Any) -> Any:

@@ -9,8 +9,8 @@ import pytest
 
 from robot.hardware import EncoderReading
 from robot.odometry import Odometry
-from swarm.geometry import Pose2, angle_diff
-from swarm.kinematics import integrate_arc
+from swarm.core.geometry import Pose2, angle_diff
+from swarm.core.kinematics import integrate_arc
 
 L = 0.048
 S = 1_000_000_000  # ns per second

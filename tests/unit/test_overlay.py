@@ -24,8 +24,8 @@ from observer.overlay import (
     world_to_image,
     world_to_robot,
 )
-from swarm.errors import ConfigError
-from swarm.messages import Log, Symbol, Viz, VizItem
+from swarm.core.errors import ConfigError
+from swarm.core.messages import Log, Symbol, Viz, VizItem
 
 # a perspective camera: image corners of a 640x480 frame over a trapezoid of floor
 IMAGE = [[0.0, 0.0], [639.0, 0.0], [639.0, 479.0], [0.0, 479.0]]

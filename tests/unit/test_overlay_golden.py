@@ -19,8 +19,8 @@ import numpy as np
 
 from observer.homography import calibrate_homography
 from observer.overlay import AXES, HISTORY, IDS, LOG, DrawStats, OverlaySettings, draw_overlay, world_to_image
-from swarm.camera import CameraInfo
-from swarm.messages import Log, Symbol, Viz, VizItem
+from swarm.core.camera import CameraInfo
+from swarm.core.messages import Log, Symbol, Viz, VizItem
 from tests.unit.test_overlay import Robot
 
 DATA = Path(__file__).parent / "data"

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
-from swarm.geometry import Pose2
+from swarm.core.geometry import Pose2
 
 R_GOOD = np.diag([1e-6, 1e-6, 1e-5])
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from swarm.cli.ps import rows_from
-from swarm.messages import ChildStatus, HostStatus, Status
+from swarm.core.messages import ChildStatus, HostStatus, Status
 
 
 def status(role: str, id_: str, host: str = "room1", drops: int = 0) -> Status:

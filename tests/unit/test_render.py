@@ -10,10 +10,10 @@ import cv2
 import numpy as np
 import pytest
 
-from swarm.beacon import BeaconGeometry
-from swarm.camera import CameraInfo, UpwardCamera
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray, Pose2
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray, Pose2
 from swarm.sim.render import ArucoMarker, CeilingRenderer, Clutter, RenderParams, exposure_poses
 
 H = 2.70

@@ -1,4 +1,4 @@
-"""swarm.schema + swarm.messages: round trips of every message, and SchemaError on bad input."""
+"""swarm.core.schema + swarm.core.messages: round trips of every message, and SchemaError on bad input."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import msgpack
 import numpy as np
 import pytest
 
-import swarm.messages
-from swarm.errors import SchemaError
-from swarm.messages import (
+import swarm.core.messages
+from swarm.core.errors import SchemaError
+from swarm.core.messages import (
     Beacon,
     CameraFrame,
     ChildStatus,
@@ -37,7 +37,7 @@ from swarm.messages import (
     VizItem,
     WheelCommand,
 )
-from swarm.schema import Schema, decode, encode, pack, to_map
+from swarm.core.schema import Schema, decode, encode, pack, to_map
 
 T = 1_700_000_000_123_456_789
 KEY = "swarm/robot/r1/test"
@@ -105,7 +105,7 @@ EXAMPLES: list[Schema] = [
 
 
 def test_examples_cover_every_schema_class() -> None:
-    every = {cls for _, cls in inspect.getmembers(swarm.messages, inspect.isclass)
+    every = {cls for _, cls in inspect.getmembers(swarm.core.messages, inspect.isclass)
              if issubclass(cls, Schema) and cls is not Schema}
     assert every - {type(m) for m in EXAMPLES} == set()
     assert {m.kind for m in EXAMPLES if isinstance(m, Command)} == set(get_args(CommandKind))

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 from swarm.sim.config import SimConfig
 from swarm.sim.daemon import OverheadFeed
 from swarm.sim.profiles import EFFECTS_OFF, apply_profile, layer_sim_config, profile_values
@@ -100,8 +100,8 @@ def test_swarm_up_passes_the_profile_and_writes_the_overhead_camera_file(tmp_pat
     import argparse
 
     from observer.homography import load_homography
-    from swarm.camera import load_camera_info
     from swarm.cli.up import add_arguments, specs
+    from swarm.core.camera import load_camera_info
 
     p = argparse.ArgumentParser()
     add_arguments(p)

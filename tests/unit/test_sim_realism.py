@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 from swarm.sim.frame_timing import FrameFaults
 from swarm.sim.led_clock import LedClock, blink_colour
 from swarm.sim.overhead import IDEAL, REALISTIC, OverheadWorld, jpeg_round_trip, make_clip
@@ -158,7 +158,7 @@ def test_the_lens_distorts_what_is_drawn_and_undistorting_recovers_the_plane() -
     straight = cam.distort(cam.undistort(px))
     assert np.allclose(straight, px, atol=1e-6)
     assert np.allclose(cam.image_to_world(px), xy, atol=1e-6)  # undistort, then H (on undistorted pixels)
-    from swarm.camera import undistort_pixels
+    from swarm.core.camera import undistort_pixels
 
     und = undistort_pixels(cam.camera_info(), px)
     hom = np.c_[und, np.ones(len(und))] @ cam.H_image_to_world.T
@@ -213,7 +213,7 @@ def test_realistic_clips_have_a_moving_glare_a_clocked_blinker_and_close_passes(
 
 
 def test_a_rendered_led_undistorts_back_to_its_world_point() -> None:
-    from swarm.camera import undistort_pixels
+    from swarm.core.camera import undistort_pixels
     from swarm.sim.overhead import Led, OverheadRenderer, default_overhead_camera
 
     cam = default_overhead_camera(distortion=REALISTIC.distortion)

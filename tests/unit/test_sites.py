@@ -12,7 +12,7 @@ from robot.sites.learning import learn
 from robot.sites.model import Reference, SitesMap, Template
 from robot.sites.recognition import Params, Recognizer, template_score
 from robot.sites.templates import BRIGHT, choose_templates
-from swarm.errors import SitesError
+from swarm.core.errors import SitesError
 
 U8 = npt.NDArray[np.uint8]
 W, H = 320, 240

@@ -18,9 +18,10 @@ from robot.sites.features import FEATURES, lights_off, structure_image
 from robot.sites.learning import learn
 from robot.sites.model import SitesMap
 from robot.sites.recognition import Params, Recognition, Recognizer
-from swarm.errors import ConfigError, SitesError
-from swarm.geometry import Pose2
-from swarm.sim.ceilings import LIGHTINGS, SPOTS, UNKNOWN, LightState, SiteViews, default_site_views, light_at
+from swarm.core.errors import ConfigError, SitesError
+from swarm.core.geometry import Pose2
+from swarm.sim.ceilings import SPOTS, UNKNOWN, LightState, SiteViews, default_site_views, light_at
+from swarm.sim.lighting import LIGHTINGS
 from swarm.sim.render import AutoExposure
 
 U8 = npt.NDArray[np.uint8]
@@ -258,8 +259,8 @@ def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Pat
     """robot.site_service: a site taught under C1, seen confidently at dusk: the map on disk gets
     an adapted reference (learned in its own thread, waited for by close), and no more under the same light."""
     from robot.config import SitesConfig
-    from robot.hardware import Frame
     from robot.site_service import SiteService
+    from swarm.core.camera_feed import Frame
 
     service = SiteService(SitesConfig(map=str(tmp_path / "m")), camera_name="r1")
     for i, name in enumerate(("s5", "s6")):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from navigator.swarm_state import SwarmStateTable
-from swarm.geometry import Pose2
-from swarm.messages import SwarmState
-from swarm.schema import decode, encode
+from swarm.core.geometry import Pose2
+from swarm.core.messages import SwarmState
+from swarm.core.schema import decode, encode
 
 S = 1_000_000_000
 T0 = 1_700_000_000 * S

@@ -2,7 +2,7 @@
 
 Every control period (0.2 s) the runner gets a noisy pose estimate (5 mm, 0.5 deg: a beacon fix's
 size of error) and its command is applied to a robot whose wheels are miscalibrated (left +3 %,
-right -2 %), integrated with swarm.kinematics.integrate_arc. Seeded.
+right -2 %), integrated with swarm.core.kinematics.integrate_arc. Seeded.
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from robot.trajectories import Arc, Line, TrajectoryParams, TrajectoryRunner, Turn, plan
-from swarm.errors import ConfigError
-from swarm.geometry import Pose2, angle_diff
-from swarm.kinematics import DriveLimits, integrate_arc, wheel_speeds
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import Pose2, angle_diff
+from swarm.core.kinematics import DriveLimits, integrate_arc, wheel_speeds
 
 LIMITS = DriveLimits()  # 48 mm, 0.12 m/s, 86 deg/s
 START = Pose2(0.3, -0.2, 0.7)

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from swarm.cli.observe import VideoClock
+from observer.video import VideoClock
 
 
 def test_stamps_are_used_and_a_gap_spans_the_dropped_frames() -> None:

@@ -11,8 +11,8 @@ import shapely.wkt
 from robot.behaviour import Drive
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
 from robot.viz import Style, ellipse_polygon, item, parse_wkt
-from swarm.errors import VizError
-from swarm.geometry import Pose2
+from swarm.core.errors import VizError
+from swarm.core.geometry import Pose2
 
 
 @pytest.mark.parametrize("wkt", [

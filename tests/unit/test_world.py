@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from swarm.geometry import Pose2, angle_diff
+from swarm.core.geometry import Pose2, angle_diff
 from swarm.sim.world import Arena, World
 
 L = 0.048

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Literal
 
-from swarm.runtime import HOST_ENV, SUPERVISOR_ENV
+from swarm.core.runtime import HOST_ENV, SUPERVISOR_ENV
 
 Restart = Literal["on-failure", "always", "never"]
 

@@ -20,11 +20,11 @@
     │   ├── RequestError        a malformed or invalid body (400); counted as bad input
     │   ├── NotFoundError       no such page or action (404)
     │   └── ConflictError       well-formed, but the robot is not tracked or has no heading yet (409)
-    ├── WaitTimeout             swarm.testing: a condition not met before its deadline (tests, benches)
+    ├── WaitTimeout             swarm.core.testing: a condition not met before its deadline (tests, benches)
     └── BenchError              a benchmark (bench/) that cannot set up what it measures
 
 Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, exit 1
-(``swarm.runtime.run_main``). Messages say the cause and, where there is one, the fix.
+(``swarm.core.runtime.run_main``). Messages say the cause and, where there is one, the fix.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ class CommandRefused(SwarmError):
 
 
 class WaitTimeout(SwarmError):
-    """A condition was not met before its deadline (``swarm.testing.wait_until``)."""
+    """A condition was not met before its deadline (``swarm.core.testing.wait_until``)."""
 
 
 class BenchError(SwarmError):

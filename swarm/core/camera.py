@@ -24,8 +24,8 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
-from swarm.config import read_yaml_map
-from swarm.errors import CameraFileError
+from swarm.core.config import read_yaml_map
+from swarm.core.errors import CameraFileError
 
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_H_CAM = 0.07

@@ -28,10 +28,10 @@ from typing import Any, ClassVar, TypeVar
 
 import zenoh
 
-from swarm.keys import Keys
-from swarm.messages import Status
-from swarm.runtime import BadInput, host_name, msgpack_publisher, reply
-from swarm.session import ZenohOptions, open_session
+from swarm.core.keys import Keys
+from swarm.core.messages import Status
+from swarm.core.runtime import BadInput, host_name, msgpack_publisher, reply
+from swarm.core.session import ZenohOptions, open_session
 
 WallClock = Callable[[], int]  # ns since the Unix epoch
 Monotonic = Callable[[], float]  # s, only differences matter

@@ -12,7 +12,9 @@ import ctypes
 import json
 import logging
 import os
+import re
 import signal
+import socket
 import sys
 import threading
 from collections import Counter
@@ -21,9 +23,9 @@ from typing import Any
 
 import zenoh
 
-from swarm.errors import SwarmError
-from swarm.messages import JSON, MSGPACK
-from swarm.schema import Schema, encode, to_map
+from swarm.core.errors import SwarmError
+from swarm.core.messages import JSON, MSGPACK
+from swarm.core.schema import Schema, encode, to_map
 
 PR_SET_PDEATHSIG = 1
 SUPERVISOR_ENV = "SWARM_SUPERVISOR_PID"
@@ -33,8 +35,6 @@ HOST_ENV = "SWARM_HOST"  # the deployment's name for this host, set by the super
 def host_name() -> str:
     """This process's host as daemons report it: ``$SWARM_HOST`` (set by ``swarm up``), else the
     hostname made a valid id (its first label, other characters than [A-Za-z0-9_-] as '-')."""
-    import re
-    import socket
 
     if os.environ.get(HOST_ENV):
         return os.environ[HOST_ENV]

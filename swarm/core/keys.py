@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from swarm.errors import KeyExprError
+from swarm.core.errors import KeyExprError
 
 ID_RE = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 LAYER_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")

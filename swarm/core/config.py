@@ -19,7 +19,7 @@ from typing import Any, TypeVar, Union, get_args, get_origin
 
 import yaml
 
-from swarm.errors import ConfigError
+from swarm.core.errors import ConfigError
 
 C = TypeVar("C")
 

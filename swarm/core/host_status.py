@@ -7,7 +7,7 @@
 
 A daemon that is stopped (SIGSTOP) or hung keeps its process, so the supervisor sees it running,
 but it stops answering zenoh keep-alives: its router drops its session when its lease expires
-(``transport/link/tx/lease``, 3 s by swarm.session's default) and with it its liveliness token.
+(``transport/link/tx/lease``, 3 s by swarm.core.session's default) and with it its liveliness token.
 A child whose token went away while its process runs is reported once as frozen, on the
 console and in ``host/{host}/status``, and once more when it answers again. It is not killed:
 a developer may have stopped it in a debugger on purpose; the robot's motor controller has
@@ -22,11 +22,11 @@ import time
 
 import zenoh
 
-from swarm.errors import KeyExprError
-from swarm.keys import Keys
-from swarm.messages import ChildStatus, HostStatus
-from swarm.runtime import reply
-from swarm.supervisor import Child, Supervisor
+from swarm.core.errors import KeyExprError
+from swarm.core.keys import Keys
+from swarm.core.messages import ChildStatus, HostStatus
+from swarm.core.runtime import reply
+from swarm.core.supervisor import Child, Supervisor
 
 FROZEN_AFTER_S = 1.0  # the token gone this long while the process runs: frozen (the lease already elapsed)
 RECONNECT_GRACE_S = 2.0  # after this supervisor's own router comes back, time for the daemons to reconnect

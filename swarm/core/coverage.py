@@ -55,10 +55,10 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from swarm.beacon import BeaconGeometry
-from swarm.camera import UpwardCamera
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray, Pose2
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import UpwardCamera
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray, Pose2
 
 Criterion = Literal["full-turn", "any-heading"]
 CRITERIA: tuple[Criterion, ...] = ("full-turn", "any-heading")

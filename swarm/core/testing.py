@@ -26,14 +26,14 @@ from typing import Any, Generic, Literal, TypeVar
 
 import zenoh
 
-from swarm.errors import KeyExprError, WaitTimeout
-from swarm.keys import Keys
-from swarm.schema import Schema, decode
-from swarm.session import RECONNECT
+from swarm.core.errors import KeyExprError, WaitTimeout
+from swarm.core.keys import Keys
+from swarm.core.schema import Schema, decode
+from swarm.core.session import RECONNECT
 
 T = TypeVar("T")
 S = TypeVar("S", bound=Schema)
-ROOT = Path(__file__).resolve().parent.parent  # the repository (children run from here)
+ROOT = Path(__file__).resolve().parents[2]  # the repository (children run from here)
 
 
 def wait_until(predicate: Callable[[], T], timeout: float, what: str, interval: float = 0.05) -> T:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from swarm.geometry import Pose2
+from swarm.core.geometry import Pose2
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarm.errors import ConfigError
-from swarm.geometry import FloatArray
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import FloatArray
 
 REFERENCE_CEILING = 2.70  # H, metres above the floor (the source paper's setting)
 

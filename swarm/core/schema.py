@@ -26,7 +26,7 @@ from typing import Any, ClassVar, TypeVar, Union, get_args, get_origin
 
 import msgpack
 
-from swarm.errors import SchemaError
+from swarm.core.errors import SchemaError
 
 DEFAULT_MAX_BYTES = 64 * 1024
 DEFAULT_MAX_STR = 4096

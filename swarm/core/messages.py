@@ -2,8 +2,8 @@
 
 Every value on the wire is a msgpack map with string keys (zenoh encoding
 ``application/msgpack``) carrying ``t``: the capture time of the data it describes, integer ns
-since the Unix epoch. Encode with ``swarm.schema.encode(msg)``, decode and validate with
-``swarm.schema.decode(Cls, payload, key)``; ``SCHEMA_BY_KIND`` maps a key kind (swarm.keys) to
+since the Unix epoch. Encode with ``swarm.core.schema.encode(msg)``, decode and validate with
+``swarm.core.schema.decode(Cls, payload, key)``; ``SCHEMA_BY_KIND`` maps a key kind (swarm.core.keys) to
 its schema, which is how generic tools decode whatever they receive.
 """
 
@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
-from swarm.errors import SchemaError
-from swarm.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Schema, length, within
+from swarm.core.errors import SchemaError
+from swarm.core.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Schema, length, within
 
 MSGPACK = "application/msgpack"
 JSON = "application/json"

@@ -17,7 +17,7 @@ from typing import Literal
 
 import zenoh
 
-from swarm.errors import ConfigError, ConnectError
+from swarm.core.errors import ConfigError, ConnectError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 RECONNECT = {"period_init_ms": 100, "period_max_ms": 400, "period_increase_factor": 2}
