@@ -181,7 +181,6 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
         web = None
         observer = Observer(keys=keys, H_image_to_world=H, colours=colours, lens=lens)
         if args.http:
-
             host, port = parse_http_address(args.http)
             # a calibration clicked in the page is used at once and saved to the --homography file
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,

@@ -35,7 +35,6 @@ def make_locator(method: str, *, camera: UpwardCamera, geometry: BeaconGeometry,
     if method == "disks":
         return BeaconLocator(camera=camera, geometry=geometry, ceiling_height=ceiling_height)
     if method == "paper":
-
         return PaperLocator(camera=camera, geometry=geometry, ceiling_height=ceiling_height)
     raise ConfigError(f"unknown locator method {method!r} (methods: {', '.join(METHODS)})")
 

@@ -167,7 +167,6 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
     rng = np.random.default_rng(seed)
     cam = camera or default_overhead_camera(arena, distortion=world.distortion)
     if keys is None:
-
         keys = generate_keys(n_robots)
     if len(keys) < n_robots:
         raise ConfigError(f"make_clip: {n_robots} robots but only {len(keys)} keys")
