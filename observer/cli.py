@@ -151,6 +151,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     run.add_argument("--camera-file", metavar="CAMERA.yaml", help=CAMERA_FILE_HELP)
     run.add_argument("--http", metavar="HOST:PORT",
                      help="serve the augmented live view and commands on this address (e.g. 127.0.0.1:8080)")
+    run.add_argument("--http-name", dest="http_names", action="append", default=[], metavar="NAME",
+                     help="a name the page is reached by besides its address (the device's DNS name; repeatable): "
+                          "requests naming another Host, or sent from another site's page (Origin), are refused")
     run.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(run)
     run.set_defaults(_observer_main=_run)
@@ -185,7 +188,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
             # a calibration clicked in the page is used at once and saved to the --homography file
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
-                              on_homography=observer.set_homography, lens=lens)
+                              on_homography=observer.set_homography, lens=lens, names=args.http_names)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,

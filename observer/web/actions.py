@@ -80,8 +80,10 @@ def parse_body(raw: bytes) -> Body:
     """The JSON object of a POST body (an empty body is ``{}``); RequestError if it is not one."""
     try:
         body = json.loads(raw or b"{}")
-    except ValueError as exc:  # json.JSONDecodeError, UnicodeDecodeError
+    except ValueError as exc:  # json.JSONDecodeError, UnicodeDecodeError, an integer of over 4300 digits
         raise RequestError(f"the body is not JSON: {exc}") from None
+    except RecursionError:
+        raise RequestError("the body is nested too deeply to be an action") from None
     if not isinstance(body, dict):
         raise RequestError(f"the body must be a JSON object, got {type(body).__name__}")
     return body
@@ -90,9 +92,16 @@ def parse_body(raw: bytes) -> Body:
 def number(body: Body, name: str) -> float:
     """Field ``name`` as a finite float; RequestError otherwise (true and false are not numbers)."""
     value = body.get(name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise RequestError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
+    shown = repr(value)
+    as_float = math.nan
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        try:
+            as_float = float(value)
+        except OverflowError:  # an integer beyond any float (10**400)
+            shown = f"an integer of {len(str(value))} digits"
+    if not math.isfinite(as_float):
+        raise RequestError(f"{name} must be a finite number, got {shown}")
+    return as_float
 
 
 def robot_id(body: Body) -> str:

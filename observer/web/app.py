@@ -11,7 +11,7 @@ import logging
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from http import HTTPStatus
 from typing import Any
@@ -34,7 +34,7 @@ from observer.overlay import OverlaySettings, class_names, draw_overlay, world_t
 from observer.web.actions import Action, AdjustFrame, Calibrate, SendCommand, SendWaypoint, SetClass, parse_action
 from observer.web.assets import load_static
 from observer.web.cache import CommandSender, RobotCache
-from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
+from observer.web.errors import ConflictError, ForbiddenError, MediaTypeError, NotFoundError, PageError, RequestError
 from observer.web.mjpeg import CONTENT_TYPE, LatestFrame, encode_jpeg, mjpeg_stream
 from observer.web.server import HttpServer, Request, Response, json_response
 from swarm.core.camera import CameraInfo
@@ -67,7 +67,8 @@ class ObserverWeb:
                  host: str = "127.0.0.1", port: int = 8080, settings: OverlaySettings | None = None,
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
                  jpeg_quality: int = 80, homography_file: str | None = None,
-                 on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None) -> None:
+                 on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None,
+                 names: Iterable[str] = ()) -> None:
         self.keys = keys
         self.observer_id = check_id(observer_id, "observer id")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
@@ -81,7 +82,8 @@ class ObserverWeb:
         self.cache = RobotCache(session=session, keys=keys, bad_input=self.bad, on_class=self.settings.register)
         self.sender = CommandSender(session=session, keys=keys)
         self.frames = LatestFrame()
-        self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log)
+        self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log,
+                                 names=names)  # the other names it is reached by, for the Host check
         self._static = load_static()
         self._lock = threading.Lock()  # H, the poses and their history, the counters
         self._poses: dict[str, _Pose] = {}
@@ -160,7 +162,8 @@ class ObserverWeb:
         raise NotFoundError(f"no such page {request.path}")
 
     def _refused(self, request: Request, exc: PageError) -> None:
-        if isinstance(exc, RequestError):  # a bad body is bad input; a 404 or 409 is not
+        if isinstance(exc, (RequestError, ForbiddenError, MediaTypeError)):  # bad input (or a foreign site's
+            #   request); a 404 or 409 is not
             self.bad.record(f"http {request.path}", exc)
 
     def state(self) -> dict[str, Any]:

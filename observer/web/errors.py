@@ -4,6 +4,9 @@
     └── PageError           500: the request was fine, the observer could not do it (saving H failed)
         ├── RequestError    400: a malformed or invalid body; counted as bad input
         ├── NotFoundError   404: no such page or action
+        ├── ForbiddenError  403: a foreign Host or Origin (DNS rebinding, cross-site forgery)
+        ├── MediaTypeError  415: a POST body not declared application/json
+        ├── BusyError       503: too many connections open (from that client, or in all)
         └── ConflictError   409: well-formed, but the robot is not tracked or has no heading yet
 
 Each carries its HTTP status; its message is the one-line reason the JSON answer gives.
@@ -11,6 +14,15 @@ Each carries its HTTP status; its message is the one-line reason the JSON answer
 
 from __future__ import annotations
 
-from swarm.core.errors import ConflictError, NotFoundError, PageError, RequestError
+from swarm.core.errors import (
+    BusyError,
+    ConflictError,
+    ForbiddenError,
+    MediaTypeError,
+    NotFoundError,
+    PageError,
+    RequestError,
+)
 
-__all__ = ["ConflictError", "NotFoundError", "PageError", "RequestError"]
+__all__ = ["BusyError", "ConflictError", "ForbiddenError", "MediaTypeError", "NotFoundError", "PageError",
+           "RequestError"]

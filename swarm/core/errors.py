@@ -19,6 +19,9 @@
     ├── PageError               the observer's page: a request it could not serve (HTTP 500)
     │   ├── RequestError        a malformed or invalid body (400); counted as bad input
     │   ├── NotFoundError       no such page or action (404)
+    │   ├── ForbiddenError      a request from a foreign site: its Host or Origin is not the page's (403)
+    │   ├── MediaTypeError      a POST body that does not say it is JSON (415)
+    │   ├── BusyError           too many connections open, from that client or in all (503)
     │   └── ConflictError       well-formed, but the robot is not tracked or has no heading yet (409)
     ├── WaitTimeout             swarm.core.testing: a condition not met before its deadline (tests, benches)
     └── BenchError              a benchmark (bench/) that cannot set up what it measures
@@ -140,6 +143,26 @@ class NotFoundError(PageError):
     """No such page or action."""
 
     status = HTTPStatus.NOT_FOUND
+
+
+class ForbiddenError(PageError):
+    """A request another site made a browser send: a Host (DNS rebinding) or an Origin (cross-site
+    request forgery) that is not the page's own."""
+
+    status = HTTPStatus.FORBIDDEN
+
+
+class MediaTypeError(PageError):
+    """A POST whose body is not declared ``application/json`` (a form or text/plain body, which a
+    foreign page can send without asking)."""
+
+    status = HTTPStatus.UNSUPPORTED_MEDIA_TYPE
+
+
+class BusyError(PageError):
+    """More connections open than the page serves at once (from one client, or in all)."""
+
+    status = HTTPStatus.SERVICE_UNAVAILABLE
 
 
 class ConflictError(PageError):

@@ -16,6 +16,7 @@ import pytest
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
 from observer.web.server import HttpServer, Request, Response, json_response, parse_http_address
 from swarm.core.errors import ConfigError
+from swarm.core.testing import wait_until
 
 TIMEOUT = 5.0
 
@@ -37,6 +38,8 @@ class FakeApp:
             raise ConflictError("robot r1 is not tracked")
         if request.path == "/bad":
             raise RequestError("kind must be stop or resume,\n got 'dance'")
+        if request.path == "/bug":
+            raise ZeroDivisionError("a bug in a handler")
         raise NotFoundError(f"no such page {request.path}")
 
     def _chunks(self) -> Iterator[bytes]:
@@ -61,9 +64,11 @@ def served() -> Iterator[tuple[HttpServer, FakeApp]]:
         server.close()
 
 
-def call(server: HttpServer, path: str, body: bytes | None = None) -> tuple[int, bytes]:
+def call(server: HttpServer, path: str, body: bytes | None = None, **headers: str) -> tuple[int, bytes]:
+    """``headers``: extra request headers, ``_`` for ``-`` in their names (Content_Type=...)."""
+    sent = {"Content-Type": "application/json", **{k.replace("_", "-"): v for k, v in headers.items()}}
     req = urllib.request.Request(server.url + path.lstrip("/"), data=body, method="GET" if body is None else "POST",
-                                 headers={"Content-Type": "application/json"})
+                                 headers=sent)
     try:
         with urllib.request.urlopen(req, timeout=TIMEOUT) as res:
             return res.status, bytes(res.read())
@@ -90,7 +95,8 @@ def test_an_oversized_body_is_refused_unread(served: tuple[HttpServer, FakeApp])
     assert status == 400 and "at most 1 KiB" in json.loads(body)["error"]
     assert not app.requests and isinstance(app.refused[-1][1], RequestError)
     with socket.create_connection(("127.0.0.1", server.port), timeout=TIMEOUT) as s:
-        s.sendall(b"POST /echo HTTP/1.1\r\nHost: x\r\nContent-Length: many\r\n\r\n")
+        s.sendall(f"POST /echo HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nContent-Type: application/json\r\n"
+                  "Content-Length: many\r\n\r\n".encode())
         assert s.recv(4096).startswith(b"HTTP/1.1 400")
 
 
@@ -114,3 +120,81 @@ def test_http_address() -> None:
     assert parse_http_address("[::1]:0") == ("::1", 0)
     with pytest.raises(ConfigError):
         parse_http_address("host:99999")
+
+
+def raw(port: int, request: bytes) -> bytes:
+    """One raw request's answer, as a non-browser tool would send it (its headers as given)."""
+    with socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT) as s:
+        s.sendall(request)
+        out = b""
+        while not out.endswith(b"}") and (chunk := s.recv(4096)):
+            out += chunk
+        return out
+
+
+def test_a_foreign_host_is_refused_before_any_handler(served: tuple[HttpServer, FakeApp]) -> None:
+    """DNS rebinding: a foreign name pointed at this machine still says its own name in Host."""
+    server, app = served
+    for host in ("evil.example", f"evil.example:{server.port}", f"127.0.0.1:{server.port + 1}", "", "a b"):
+        answer = raw(server.port, f"GET /echo HTTP/1.1\r\nHost: {host}\r\n\r\n".encode())
+        assert answer.startswith(b"HTTP/1.1 403"), (host, answer[:80])
+    answer = raw(server.port, b"GET /echo HTTP/1.1\r\n\r\n")  # no Host at all
+    assert answer.startswith(b"HTTP/1.1 403")
+    assert not app.requests and len(app.refused) == 6
+    for host in (f"127.0.0.1:{server.port}", f"localhost:{server.port}", f"LOCALHOST:{server.port}"):
+        assert raw(server.port, f"GET /nowhere HTTP/1.1\r\nHost: {host}\r\n\r\n".encode()).startswith(
+            b"HTTP/1.1 404"), host
+
+
+def test_a_foreign_origin_and_a_non_json_post_are_refused(served: tuple[HttpServer, FakeApp]) -> None:
+    """Cross-site request forgery: what a foreign page can make a browser send never reaches a handler."""
+    server, app = served
+    for origin in ("http://evil.example", f"http://evil.example:{server.port}", "null",
+                   f"http://127.0.0.1:{server.port + 1}", f"ftp://127.0.0.1:{server.port}"):
+        status, body = call(server, "/echo", b'{"a": 1}', Origin=origin)
+        assert status == 403 and "refused" in json.loads(body)["error"], origin
+    status, _ = call(server, "/echo", b'{"a": 1}', Sec_Fetch_Site="cross-site")
+    assert status == 403
+    for kind in ("text/plain", "application/x-www-form-urlencoded", "multipart/form-data; boundary=x"):
+        status, body = call(server, "/echo", b'{"a": 1}', Content_Type=kind)
+        assert status == 415 and "application/json" in json.loads(body)["error"], kind
+    assert not app.requests
+    status, _ = call(server, "/echo", b'{"a": 1}', Origin=f"http://127.0.0.1:{server.port}",
+                     Sec_Fetch_Site="same-origin", Content_Type="application/json; charset=utf-8")
+    assert status == 200 and len(app.requests) == 1
+
+
+def test_a_handler_bug_is_one_line_500_and_the_server_goes_on(served: tuple[HttpServer, FakeApp]) -> None:
+    server, _ = served
+    status, body = call(server, "/bug")
+    assert status == 500 and json.loads(body) == {"ok": False, "error": "internal error (ZeroDivisionError)"}
+    assert call(server, "/echo", b"{}")[0] == 200
+
+
+def test_half_open_connections_are_bounded_and_timed_out() -> None:
+    """Connections that never finish their request hold no more than ``per_client`` threads, the
+    next ones are answered 503 at once, and each is closed after ``timeout_s``."""
+    app = FakeApp()
+    server = HttpServer(handle=app.handle, host="127.0.0.1", port=0, timeout_s=1.0, max_connections=8, per_client=4)
+    server.start()
+    threads_before = threading.active_count()
+    opened: list[socket.socket] = []
+    try:
+        for i in range(10):
+            s = socket.create_connection(("127.0.0.1", server.port), timeout=TIMEOUT)
+            s.sendall(b"GET /echo HTTP/1.1\r\nHost: 127.0")  # never finished
+            opened.append(s)
+            if i < 4:
+                wait_until(lambda: server.open_connections == len(opened), TIMEOUT, f"connection {i} served")
+            else:
+                assert s.recv(4096).startswith(b"HTTP/1.1 503"), i
+        assert server.busy_refused == 6 and server.open_connections == 4
+        assert threading.active_count() <= threads_before + 4
+        for s in opened[:4]:  # the server closes each after its time-out: recv sees the end
+            assert s.recv(4096) == b""
+        wait_until(lambda: server.open_connections == 0, TIMEOUT, "every timed-out connection's thread gone")
+        assert call(server, "/echo", b"{}")[0] == 200
+    finally:
+        for s in opened:
+            s.close()
+        server.close()

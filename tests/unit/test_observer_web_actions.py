@@ -51,6 +51,18 @@ def test_bodies_that_are_not_json_objects() -> None:
         parse_action("/nowhere", b"{}")
 
 
+def test_bodies_built_to_break_a_parser_are_refused_in_one_line() -> None:
+    """A 60,000-deep array and numbers beyond any float were exceptions that escaped the handler."""
+    deep = b"[" * 60000 + b"]" * 60000
+    for raw, needle in ((deep, "nested too deeply"),
+                        (b'{"id": "r1", "u": ' + b"1" * 401 + b', "v": 1}', "an integer of 401 digits"),
+                        (b'{"id": "r1", "u": ' + b"9" * 5000 + b', "v": 1}', "not JSON"),
+                        (b'{"id": "r1", "u": 1e400, "v": 1}', "got inf")):
+        with pytest.raises(RequestError, match=needle) as info:
+            parse_action("/waypoint", raw)
+        assert "\n" not in str(info.value)
+
+
 def test_set_class() -> None:
     assert act("/classes", {"layer": "plan", "visible": False}) == SetClass(layer="plan", visible=False)
     assert act("/classes", {"layer": "@axes", "color": "#f80", "alpha": 1}) == SetClass(
