@@ -66,6 +66,8 @@ from observer.keys import dump_keys, generate_keys, key_capacity, load_keys
 from observer.observer import Observer, ObserverParams
 from observer.video import open_video
 from observer.web import ObserverWeb, parse_http_address
+from observer.web.auth import PageAuth, read_token_file
+from observer.web.guard import is_loopback
 from swarm.core.camera import load_camera_info
 from swarm.core.daemon import run_daemon
 from swarm.core.errors import ConfigError
@@ -154,6 +156,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     run.add_argument("--http-name", dest="http_names", action="append", default=[], metavar="NAME",
                      help="a name the page is reached by besides its address (the device's DNS name; repeatable): "
                           "requests naming another Host, or sent from another site's page (Origin), are refused")
+    run.add_argument("--http-token-file", metavar="FILE",
+                     help="the page's login token (first line, at least 16 characters, a file only its owner may "
+                          "read): the page then asks for it and keeps a session cookie; needed when --http is not "
+                          "on loopback")
     run.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(run)
     run.set_defaults(_observer_main=_run)
@@ -165,6 +171,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
 def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     check_id(args.id, "observer id")
+    http = parse_http_address(args.http) if args.http else None
+    auth = PageAuth(token=read_token_file(args.http_token_file)) if args.http_token_file else None
+    if http is not None and auth is None and not is_loopback(http[0]):
+        raise ConfigError(f"--http {args.http}: a page beyond loopback commands robots and shows the arena to "
+                          "whoever reaches it: give it a login with --http-token-file FILE")
     keys = load_keys(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None
@@ -183,12 +194,13 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
         camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
         web = None
         observer = Observer(keys=keys, H_image_to_world=H, colours=colours, lens=lens)
-        if args.http:
-            host, port = parse_http_address(args.http)
+        if http is not None:
+            host, port = http
             # a calibration clicked in the page is used at once and saved to the --homography file
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
-                              on_homography=observer.set_homography, lens=lens, names=args.http_names)
+                              on_homography=observer.set_homography, lens=lens, names=args.http_names,
+                              auth=auth)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,

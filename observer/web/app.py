@@ -33,8 +33,17 @@ from observer.observer import TrackReport
 from observer.overlay import OverlaySettings, class_names, draw_overlay, world_to_robot
 from observer.web.actions import Action, AdjustFrame, Calibrate, SendCommand, SendWaypoint, SetClass, parse_action
 from observer.web.assets import load_static
+from observer.web.auth import PageAuth
 from observer.web.cache import CommandSender, RobotCache
-from observer.web.errors import ConflictError, ForbiddenError, MediaTypeError, NotFoundError, PageError, RequestError
+from observer.web.errors import (
+    ConflictError,
+    ForbiddenError,
+    MediaTypeError,
+    NotFoundError,
+    PageError,
+    RequestError,
+    UnauthorizedError,
+)
 from observer.web.mjpeg import CONTENT_TYPE, LatestFrame, encode_jpeg, mjpeg_stream
 from observer.web.server import HttpServer, Request, Response, json_response
 from swarm.core.camera import CameraInfo
@@ -68,7 +77,7 @@ class ObserverWeb:
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
                  jpeg_quality: int = 80, homography_file: str | None = None,
                  on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None,
-                 names: Iterable[str] = ()) -> None:
+                 names: Iterable[str] = (), auth: PageAuth | None = None) -> None:
         self.keys = keys
         self.observer_id = check_id(observer_id, "observer id")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
@@ -82,9 +91,10 @@ class ObserverWeb:
         self.cache = RobotCache(session=session, keys=keys, bad_input=self.bad, on_class=self.settings.register)
         self.sender = CommandSender(session=session, keys=keys)
         self.frames = LatestFrame()
-        self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log,
-                                 names=names)  # the other names it is reached by, for the Host check
         self._static = load_static()
+        self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log,
+                                 names=names,  # the other names it is reached by, for the Host check
+                                 auth=auth, login_page=self._static["/login"][0])
         self._lock = threading.Lock()  # H, the poses and their history, the counters
         self._poses: dict[str, _Pose] = {}
         self._history: dict[str, deque[tuple[float, float]]] = {}
@@ -162,8 +172,8 @@ class ObserverWeb:
         raise NotFoundError(f"no such page {request.path}")
 
     def _refused(self, request: Request, exc: PageError) -> None:
-        if isinstance(exc, (RequestError, ForbiddenError, MediaTypeError)):  # bad input (or a foreign site's
-            #   request); a 404 or 409 is not
+        # bad input, or a request the page does not serve to that client; a 404 or 409 is neither
+        if isinstance(exc, (RequestError, ForbiddenError, MediaTypeError, UnauthorizedError)):
             self.bad.record(f"http {request.path}", exc)
 
     def state(self) -> dict[str, Any]:

@@ -13,6 +13,7 @@ STATIC: Mapping[str, tuple[str, str]] = MappingProxyType({
     "/index.html": ("index.html", "text/html; charset=utf-8"),
     "/app.css": ("app.css", "text/css; charset=utf-8"),
     "/app.js": ("app.js", "text/javascript; charset=utf-8"),
+    "/login": ("login.html", "text/html; charset=utf-8"),  # served without a session (observer.web.auth)
 })
 
 

@@ -4,6 +4,7 @@
     └── PageError           500: the request was fine, the observer could not do it (saving H failed)
         ├── RequestError    400: a malformed or invalid body; counted as bad input
         ├── NotFoundError   404: no such page or action
+        ├── UnauthorizedError 401: no session (the page needs a login with its token), a wrong token
         ├── ForbiddenError  403: a foreign Host or Origin (DNS rebinding, cross-site forgery)
         ├── MediaTypeError  415: a POST body not declared application/json
         ├── BusyError       503: too many connections open (from that client, or in all)
@@ -22,7 +23,8 @@ from swarm.core.errors import (
     NotFoundError,
     PageError,
     RequestError,
+    UnauthorizedError,
 )
 
 __all__ = ["BusyError", "ConflictError", "ForbiddenError", "MediaTypeError", "NotFoundError", "PageError",
-           "RequestError"]
+           "RequestError", "UnauthorizedError"]

@@ -51,7 +51,8 @@ def _split_host(value: str) -> tuple[str, int | None] | None:
     return host.rstrip("."), int(port) if port else None
 
 
-def _is_loopback(host: str) -> bool:
+def is_loopback(host: str) -> bool:
+    """Is ``host`` (a name or an address) this machine's loopback?"""
     if host in LOOPBACK_NAMES:
         return True
     try:
@@ -84,7 +85,7 @@ class RequestGuard:
             return False
         if host in self.names or _same_address(host, local_address):
             return True
-        return _is_loopback(host) and _is_loopback(local_address)
+        return is_loopback(host) and is_loopback(local_address)
 
     def check(self, method: str, headers: Message, local_address: str) -> None:
         """Nothing if the page serves this request; ForbiddenError or MediaTypeError saying why not."""

@@ -30,7 +30,9 @@ from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
-from observer.web.errors import BusyError, PageError, RequestError
+from observer.web.actions import parse_body
+from observer.web.auth import PageAuth, set_cookie
+from observer.web.errors import BusyError, PageError, RequestError, UnauthorizedError
 from observer.web.guard import RequestGuard
 from swarm.core.errors import ConfigError
 
@@ -57,6 +59,7 @@ class Response:
     body: bytes = b""
     content_type: str = "application/json"
     stream: Iterator[bytes] | None = field(default=None, compare=False)
+    headers: tuple[tuple[str, str], ...] = ()  # more headers (Set-Cookie, Location)
 
 
 def json_response(doc: Mapping[str, Any], status: int = HTTPStatus.OK) -> Response:
@@ -85,7 +88,7 @@ class HttpServer:
                  on_refused: Callable[[Request, PageError], None] | None = None,
                  log: logging.Logger | None = None, max_body: int = MAX_BODY, names: Iterable[str] = (),
                  timeout_s: float = TIMEOUT_S, max_connections: int = MAX_CONNECTIONS,
-                 per_client: int = PER_CLIENT) -> None:
+                 per_client: int = PER_CLIENT, auth: PageAuth | None = None, login_page: bytes = b"") -> None:
         self.handle = handle
         self.on_refused = on_refused
         self.host = host
@@ -97,6 +100,8 @@ class HttpServer:
         self.max_connections = max_connections
         self.per_client = per_client
         self.guard = RequestGuard.serving(port, self.names)
+        self.auth = auth  # None: no login (loopback only); else every request but /login needs a session
+        self.login_page = login_page
         self.busy_refused = 0  # connections answered 503 because too many were open
         self._server: ThreadingHTTPServer | None = None
         self._thread: threading.Thread | None = None
@@ -224,7 +229,7 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
             try:
                 server.guard.check(request.method, self.headers, self._local_address())
                 request = self._with_body(request)
-                response = server.handle(request)
+                response = self._logged_in(request) if server.auth is not None else server.handle(request)
             except PageError as exc:
                 if server.on_refused is not None:
                     server.on_refused(request, exc)
@@ -238,6 +243,26 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
                 self._send(response)
             else:
                 self._send_stream(response, response.stream)
+
+        def _logged_in(self, request: Request) -> Response:
+            """The login and logout, or the request's answer if it carries a live session."""
+            auth = server.auth
+            assert auth is not None
+            if request.path == "/login":
+                if request.method == "GET":
+                    return Response(body=server.login_page, content_type="text/html; charset=utf-8")
+                token = parse_body(request.body).get("token")
+                sid = auth.login(token, request.client)
+                server.log.info("page: a session opened for %s", request.client)
+                return Response(body=b'{"ok":true}', headers=(("Set-Cookie", set_cookie(sid, auth.ttl_s)),))
+            if not auth.valid(request.headers.get("Cookie")):
+                if request.method == "GET" and request.path in ("/", "/index.html"):
+                    return Response(status=HTTPStatus.SEE_OTHER, headers=(("Location", "/login"),))
+                raise UnauthorizedError("log in first (/login, with the page's token)")
+            if request.path == "/logout" and request.method == "POST":
+                auth.logout(request.headers.get("Cookie"))
+                return Response(body=b'{"ok":true}', headers=(("Set-Cookie", set_cookie("", 0)),))
+            return server.handle(request)
 
         def _local_address(self) -> str:
             try:
@@ -267,6 +292,8 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
             self.send_header("Content-Type", response.content_type)
             self.send_header("Content-Length", str(len(response.body)))
             self.send_header("Cache-Control", "no-store")
+            for name, value in response.headers:
+                self.send_header(name, value)
             self.end_headers()
             try:
                 self.wfile.write(response.body)

@@ -19,6 +19,7 @@
     ├── PageError               the observer's page: a request it could not serve (HTTP 500)
     │   ├── RequestError        a malformed or invalid body (400); counted as bad input
     │   ├── NotFoundError       no such page or action (404)
+    │   ├── UnauthorizedError   no session: the page needs a login with its token (401)
     │   ├── ForbiddenError      a request from a foreign site: its Host or Origin is not the page's (403)
     │   ├── MediaTypeError      a POST body that does not say it is JSON (415)
     │   ├── BusyError           too many connections open, from that client or in all (503)
@@ -143,6 +144,12 @@ class NotFoundError(PageError):
     """No such page or action."""
 
     status = HTTPStatus.NOT_FOUND
+
+
+class UnauthorizedError(PageError):
+    """A request without a live session where the page needs a login, or a wrong token."""
+
+    status = HTTPStatus.UNAUTHORIZED
 
 
 class ForbiddenError(PageError):

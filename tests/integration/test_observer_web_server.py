@@ -10,13 +10,16 @@ import threading
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
 
 import pytest
 
+from observer.web.auth import PageAuth
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
 from observer.web.server import HttpServer, Request, Response, json_response, parse_http_address
 from swarm.core.errors import ConfigError
-from swarm.core.testing import wait_until
+from swarm.core.testing import swarm_cli, wait_until
 
 TIMEOUT = 5.0
 
@@ -198,3 +201,62 @@ def test_half_open_connections_are_bounded_and_timed_out() -> None:
         for s in opened:
             s.close()
         server.close()
+
+
+def test_with_a_token_every_request_needs_a_session() -> None:
+    """A page with a login: without a session the page redirects to /login and the rest answers
+    401; a wrong token is refused; the right one gives an HttpOnly, SameSite=Strict cookie that
+    opens everything until logged out."""
+    app = FakeApp()
+    token = "a-long-enough-page-token"
+    server = HttpServer(handle=app.handle, host="127.0.0.1", port=0, auth=PageAuth(token=token),
+                        login_page=b"<form>login</form>")
+    server.start()
+    opener = urllib.request.build_opener(urllib.request.HTTPCookieProcessor(), NoRedirect())
+    url = server.url
+
+    def go(path: str, body: bytes | None = None) -> tuple[int, bytes, Any]:
+        req = urllib.request.Request(url + path.lstrip("/"), data=body, method="GET" if body is None else "POST",
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with opener.open(req, timeout=TIMEOUT) as res:
+                return res.status, bytes(res.read()), res.headers
+        except urllib.error.HTTPError as exc:
+            return exc.code, bytes(exc.read()), exc.headers
+
+    try:
+        status, _, headers = go("/")
+        assert status == 303 and headers["Location"] == "/login"
+        assert go("/login")[:2] == (200, b"<form>login</form>")
+        for path, body in (("/echo", None), ("/echo", b"{}"), ("/stream", None)):
+            status, answer, _ = go(path, body)
+            assert status == 401 and "log in first" in json.loads(answer)["error"], path
+        assert not app.requests
+        status, answer, _ = go("/login", b'{"token": "guess"}')
+        assert status == 401 and json.loads(answer)["error"] == "wrong token"
+        status, _, headers = go("/login", json.dumps({"token": token}).encode())
+        assert status == 200 and "HttpOnly" in headers["Set-Cookie"] and "SameSite=Strict" in headers["Set-Cookie"]
+        assert go("/echo", b'{"a": 2}')[0] == 200 and len(app.requests) == 1
+        assert go("/logout", b"{}")[0] == 200
+        assert go("/echo", b"{}")[0] == 401
+    finally:
+        server.close()
+
+
+class NoRedirect(urllib.request.HTTPRedirectHandler):
+    def redirect_request(self, *args: Any, **kwargs: Any) -> None:
+        return None
+
+
+def test_a_page_beyond_loopback_needs_a_token(tmp_path: Path) -> None:
+    result = swarm_cli("observer", "run", "--id", "o1", "--keys", "k.yaml", "--homography", "h.yaml",
+                       "--http", "0.0.0.0:0")
+    assert result.returncode == 1 and result.stderr.strip().splitlines() == [
+        "ConfigError: --http 0.0.0.0:0: a page beyond loopback commands robots and shows the arena to whoever "
+        "reaches it: give it a login with --http-token-file FILE"]
+    loose = tmp_path / "token"
+    loose.write_text("a-long-enough-page-token\n")
+    loose.chmod(0o644)
+    result = swarm_cli("observer", "run", "--id", "o1", "--keys", "k.yaml", "--homography", "h.yaml",
+                       "--http", "0.0.0.0:0", "--http-token-file", str(loose))
+    assert result.returncode == 1 and "open to others" in result.stderr
