@@ -156,6 +156,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     run.add_argument("--http-name", dest="http_names", action="append", default=[], metavar="NAME",
                      help="a name the page is reached by besides its address (the device's DNS name; repeatable): "
                           "requests naming another Host, or sent from another site's page (Origin), are refused")
+    run.add_argument("--http-commands", action="store_true",
+                     help="the page may command robots (click to stop or resume, drag for a waypoint) and calibrate "
+                          "H (default: it only shows)")
     run.add_argument("--http-token-file", metavar="FILE",
                      help="the page's login token (first line, at least 16 characters, a file only its owner may "
                           "read): the page then asks for it and keeps a session cookie; needed when --http is not "
@@ -200,7 +203,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
             web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
                               on_homography=observer.set_homography, lens=lens, names=args.http_names,
-                              auth=auth)
+                              auth=auth, commands=args.http_commands)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,

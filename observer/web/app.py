@@ -77,8 +77,9 @@ class ObserverWeb:
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
                  jpeg_quality: int = 80, homography_file: str | None = None,
                  on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None,
-                 names: Iterable[str] = (), auth: PageAuth | None = None) -> None:
+                 names: Iterable[str] = (), auth: PageAuth | None = None, commands: bool = False) -> None:
         self.keys = keys
+        self.commands = commands  # may the page command robots and change H (stop, resume, waypoints, calibration)
         self.observer_id = check_id(observer_id, "observer id")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
         self.lens = lens  # the camera's distortion: H is on undistorted pixels, the page shows the frames as seen
@@ -189,12 +190,15 @@ class ObserverWeb:
         classes = {n: styles[n].as_map() if n in styles else self.settings.get(n).as_map()
                    for n in class_names(seen.viz, seen.symbols)}
         return {"robots": robots, "classes": classes, "width": width, "height": height, "frames": frames,
-                "bad_input": self.bad.total, "H": H.tolist()}
+                "bad_input": self.bad.total, "H": H.tolist(), "commands": self.commands}
 
     # --- the page's actions ---------------------------------------------------------------------
 
     def apply(self, action: Action) -> dict[str, Any]:
-        """Do what the page asked; the JSON answer."""
+        """Do what the page asked; the JSON answer. Commands and calibrations exist only when the
+        page may give them (``commands``): NotFoundError otherwise."""
+        if not self.commands and isinstance(action, (SendCommand, SendWaypoint, Calibrate, AdjustFrame)):
+            raise NotFoundError("this page gives no commands and no calibrations (swarm observer run --http-commands)")
         match action:
             case SetClass():
                 return self.set_class(action)

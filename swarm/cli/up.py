@@ -184,7 +184,7 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
                                  "--profile", args.profile, *zargs, *sim_extra, *args.sim_arg], stop_wave=1))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs]))
     if not args.no_observer:
-        http = [] if args.http == "off" else ["--http", args.http]
+        http = [] if args.http == "off" else ["--http", args.http, "--http-commands"]  # the demo's page commands
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
                                              "--homography", str(h_path), "--camera-file", str(camera_path),
                                              *http, *zargs]))

@@ -248,6 +248,7 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
         # the sim's lens comes with its generated files (H is on undistorted pixels)
         args += ["--camera-file", generated["camera"]] if not o.homography and "camera" in generated else []
         args += ["--http", o.http] if o.http else []
+        args += ["--http-commands"] if o.http and o.command else []  # its page commands robots only when allowed
         procs.append(Process(f"observer {o.id}", "observer", o.id, (*args, "--zenoh-config", path, *common)))
     for rb in (x for x in dep.robots if x.host == host):
         path = zconf("robot", rb.id, client_config(dep, "robot", rb, passwords=passwords))

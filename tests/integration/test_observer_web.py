@@ -54,7 +54,7 @@ def rig(spawn: Callable[..., SwarmProcess]) -> Iterator[tuple[ObserverWeb, zenoh
     keys = Keys("swarm")
     # port 0: the kernel picks a free port at bind and web.port reads it back (a port picked
     # beforehand by free_port() could be taken by another test before the server binds it)
-    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=0)
+    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=0, commands=True)
     web.start()
     assert web.port != 0 and web.url == f"http://127.0.0.1:{web.port}/"
     try:
@@ -198,7 +198,7 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
     path = tmp_path / "H.yaml"
     save_homography(path, H)
     handed: list[np.ndarray] = []
-    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=0,
+    web = ObserverWeb(session=session, keys=Keys("swarm"), observer_id="o1", H_image_to_world=H, port=0, commands=True,
                       homography_file=str(path), on_homography=handed.append)
     web.start()
     try:
@@ -266,3 +266,29 @@ def test_stream_parts_carry_the_frame_capture_time(rig: tuple[ObserverWeb, zenoh
         web.on_frame(frame(), [], t_ns=987_654_321)
         headers, _ = read_part_headers(stream)
         assert headers["x-frame-time"] == "987654321"
+
+
+def test_a_page_without_commands_only_shows(spawn: Callable[..., SwarmProcess]) -> None:
+    """Without --http-commands the page's commands and calibrations do not exist (404), nothing is
+    published on a robot's cmd key, and the state says so."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session, probe = open_client(endpoint), open_client(endpoint)
+    keys = Keys("swarm")
+    got: list[bytes] = []
+    sub = probe.declare_subscriber(keys.robot_cmd("r1"), lambda s: got.append(s.payload.to_bytes()))
+    web = ObserverWeb(session=session, keys=keys, observer_id="o1", H_image_to_world=H, port=0)
+    web.start()
+    try:
+        web.on_frame(frame(), [report("r1", *POSE)])
+        for path, body in (("/command", {"id": "r1", "kind": "stop"}), ("/waypoint", {"id": "r1", "u": 1, "v": 2}),
+                           ("/adjust", {"origin": {"u": 1, "v": 2}})):
+            status, doc = post(web, path, body)
+            assert status == 404 and "--http-commands" in doc["error"], (path, doc)
+        assert json.loads(get(web, "/state.json"))["commands"] is False
+        assert web.counters["commands"] == 0 and not got
+    finally:
+        web.close()
+        sub.undeclare()
+        probe.close()
+        session.close()
