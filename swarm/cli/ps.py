@@ -89,6 +89,8 @@ def rows_from(alive: set[tuple[str, str]], statuses: dict[tuple[str, str], Statu
         r = row(*who)
         r.host = host if r.host == "?" else r.host
         r.restarts = c.restarts
+        if c.log_dropped:
+            r.notes.append(f"{c.log_dropped} log lines dropped: its log {c.log} cannot be written (disk full?)")
         if not r.pid:
             r.pid = c.pid
         if r.uptime is None and c.uptime:

@@ -144,7 +144,7 @@ class HostReporter:
             children.append(ChildStatus(
                 name=c.spec.name, role=role, id=id_, state=c.state, pid=c.proc.pid if running and c.proc else 0,
                 uptime=now - c.started_at if running else 0.0, restarts=c.restarts, last_exit=c.last_exit,
-                alive=alive, frozen=c.spec.name in frozen, log=str(c.log_path),
+                alive=alive, frozen=c.spec.name in frozen, log=str(c.log_path), log_dropped=c.log_dropped,
             ))
         return HostStatus(t=time.time_ns(), host=self.host, pid=os.getpid(), uptime=now - self.started,
                           children=children)

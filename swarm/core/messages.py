@@ -354,6 +354,7 @@ class ChildStatus:
     alive: bool = False  # its liveliness token is seen by the supervisor
     frozen: bool = False  # its process runs but its token went away (lease expired): stopped or hung
     log: str = field(default="", metadata=length(4096))
+    log_dropped: int = field(default=0, metadata=COUNT)  # its output lines its log could not take (a full disk)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ times within ``crash_window`` s is reported as a crash loop and left down.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -58,6 +59,7 @@ class Child:
     state: str = "new"  # new, running, backoff, failed, exited, stopped
     last_exit: int | None = None
     reader: threading.Thread | None = None
+    log_dropped: int = 0  # its output lines its log could not take (a full disk): drained, counted, said
 
 
 class Supervisor:
@@ -99,16 +101,33 @@ class Supervisor:
         child.proc = proc
         child.started_at = time.monotonic()
         child.state = "running"
-        child.reader = threading.Thread(target=self._pump, args=(child.spec.name, proc, log), daemon=True)
+        child.reader = threading.Thread(target=self._pump, args=(child, proc, log), daemon=True)
         child.reader.start()
 
-    def _pump(self, name: str, proc: subprocess.Popen[str], log: IO[str]) -> None:
+    def _pump(self, child: Child, proc: subprocess.Popen[str], log: IO[str]) -> None:
+        """Copy the child's output to its log (and the console) until it closes its end. A line the
+        log cannot take (a full disk, an I/O error) is dropped and counted, never waited on: the
+        pipe keeps draining, or the child would block in its next log call with its liveliness
+        token still alive, hung unseen."""
         assert proc.stdout is not None  # we asked for a pipe
-        with log:
+        name = child.spec.name
+        failing: str | None = None  # why the log refuses lines, while it does
+        with contextlib.suppress(OSError), log, proc.stdout:  # (closing a log whose buffer cannot be written)
             for line in proc.stdout:
-                log.write(line)
+                try:
+                    log.write(line)
+                    log.flush()
+                    if failing is not None:
+                        self.say(f"{name}: its log takes lines again ({child.log_dropped} dropped in all)")
+                        failing = None
+                except OSError as exc:
+                    child.log_dropped += 1
+                    if failing is None:
+                        failing = exc.strerror or type(exc).__name__
+                        self.say(f"{name}: its log {child.log_path} cannot be written ({failing}): dropping "
+                                 "its lines and counting them (swarm ps shows how many)")
                 if self.console is not None:
-                    with self._console_lock:
+                    with self._console_lock, contextlib.suppress(OSError, ValueError):
                         self.console.write(f"{name:>14} | {line}")
                         self.console.flush()
 
