@@ -12,16 +12,23 @@ and the daemon's own ``status_fields()``) and, last, the liveliness token ``aliv
 when the token shows, the daemon is ready. Time comes from the injected ``clock`` (ns since the
 Unix epoch, for ``t`` on the wire) and ``monotonic`` (s, for periods and time-outs).
 
+While ``run`` loops, a watch thread checks that steps still complete: a main loop stalled for
+``stall_s`` (2 s; a disk that blocks its log calls, a deadlock, a step stuck in I/O) withdraws the
+token, so ``swarm ls``, ``swarm ps`` and the navigator see the daemon gone within 3 s instead of a
+process that exists but does nothing; the token comes back with the next completed step. The
+watch reads real time: a step is expected to return within ``stall_s`` whatever the clocks say.
+
 ``run_daemon`` is the main of every daemon CLI: open the session, build, start, run until stopped.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack
 from types import TracebackType
 from typing import Any, ClassVar, TypeVar
@@ -42,6 +49,7 @@ class Daemon:
     """Base of the daemons: keyword-only parts, ``start``/``close`` (or ``with``), ``step``, ``run``."""
 
     role: ClassVar[str] = ""  # robot, navigator, observer, sim, router
+    stall_s: ClassVar[float] = 2.0  # a step not completed for this long withdraws the liveliness token
 
     def __init__(self, *, session: zenoh.Session, keys: Keys, id: str, bad_input: BadInput,
                  log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic) -> None:
@@ -54,6 +62,11 @@ class Daemon:
         self.monotonic = monotonic
         self.started = monotonic()
         self._stack = ExitStack()
+        self._closed = False
+        self._token: zenoh.LivelinessToken | None = None
+        self._token_lock = threading.Lock()
+        self._beat = time.monotonic()  # real time of the latest completed step (run's watch reads it)
+        self.stalls = 0  # times the main loop stalled and the token was withdrawn
 
     # --- lifecycle --------------------------------------------------------------------------------
 
@@ -62,7 +75,8 @@ class Daemon:
         try:
             self.declare()
             self.declare_queryable(self.keys.status(self.role, self.id), self._on_status)
-            self.declare_token(self.keys.alive(self.role, self.id))
+            self._show_token()
+            self.on_close(self._withdraw_token)
         except BaseException:
             self.close()
             raise
@@ -76,6 +90,7 @@ class Daemon:
 
     def close(self) -> None:
         """Undeclare everything and run every ``on_close`` callback, in reverse order; idempotent."""
+        self._closed = True
         self._stack.close()
 
     def __enter__(self: D) -> D:
@@ -91,9 +106,56 @@ class Daemon:
         raise NotImplementedError
 
     def run(self, stop: threading.Event) -> None:
-        """Step until ``stop`` is set (SIGTERM, SIGINT)."""
-        while not stop.is_set():
-            self.step()
+        """Step until ``stop`` is set (SIGTERM, SIGINT), the liveliness token following the loop."""
+        with self.watching(stop):
+            while not stop.is_set():
+                self.step()
+                self.beat()
+
+    def beat(self) -> None:
+        """A step completed: the loop runs (a daemon with its own ``run`` calls this after each step)."""
+        self._beat = time.monotonic()
+        if self._token is None and not self._stack_closed:
+            self.log.warning("%s %s: the main loop runs again; liveliness back", self.role, self.id)
+            self._show_token()
+
+    @contextlib.contextmanager
+    def watching(self, stop: threading.Event) -> Iterator[None]:
+        """A thread that withdraws the token while no step completes for ``stall_s``."""
+        done = threading.Event()
+
+        def watch() -> None:
+            while not done.wait(min(0.25, self.stall_s / 4)) and not stop.is_set():
+                stalled = time.monotonic() - self._beat
+                if stalled > self.stall_s and self._token is not None:
+                    self.stalls += 1
+                    self.log.warning("%s %s: the main loop has not completed a step for %.1f s: liveliness "
+                                     "withdrawn until it does", self.role, self.id, stalled)
+                    self._withdraw_token()
+
+        self._beat = time.monotonic()
+        thread = threading.Thread(target=watch, name=f"{self.role}-{self.id}-watch", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            done.set()
+            thread.join(1.0)
+
+    def _show_token(self) -> None:
+        with self._token_lock:
+            if self._token is None:
+                self._token = self.session.liveliness().declare_token(self.keys.alive(self.role, self.id))
+
+    def _withdraw_token(self) -> None:
+        with self._token_lock:
+            token, self._token = self._token, None
+        if token is not None:
+            token.undeclare()
+
+    @property
+    def _stack_closed(self) -> bool:
+        return self._closed
 
     # --- declaring: each entity is undeclared by close(), in reverse ------------------------------
 
@@ -121,11 +183,6 @@ class Daemon:
         queryable = self.session.declare_queryable(key, handler)
         self.on_close(queryable.undeclare)
         return queryable
-
-    def declare_token(self, key: str) -> zenoh.LivelinessToken:
-        token = self.session.liveliness().declare_token(key)
-        self.on_close(token.undeclare)
-        return token
 
     # --- status -----------------------------------------------------------------------------------
 

@@ -345,8 +345,10 @@ class SimDaemon(Daemon):
 
     def run(self, stop: threading.Event) -> None:
         self.begin()
-        while not stop.is_set():
-            self.step(stop.wait)
+        with self.watching(stop):
+            while not stop.is_set():
+                self.step(stop.wait)
+                self.beat()
 
     def begin(self) -> None:
         """The clocks start now: the first tick, frame and overhead capture are due at once."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import logging
 import os
+import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -16,7 +18,7 @@ from swarm.core.daemon import Daemon
 from swarm.core.keys import Keys
 from swarm.core.messages import Status
 from swarm.core.runtime import BadInput, host_name
-from swarm.core.testing import FakeClock, get_one, loopback_config, open_config
+from swarm.core.testing import FakeClock, get_one, loopback_config, open_config, wait_until
 
 KEYS = Keys()
 LOG = logging.getLogger("test.shell")
@@ -79,3 +81,43 @@ def test_a_failed_start_undoes_what_it_declared(session: zenoh.Session) -> None:
         pass
     assert daemon.events == ["last registered, first closed", "first registered, last closed"]
     assert alive(session) == []
+
+
+class Stalling(Probe):
+    """A daemon whose step can be made to hang (as in a log call on a full disk)."""
+
+    stall_s = 0.5
+
+    def __init__(self, session: zenoh.Session, clock: FakeClock) -> None:
+        super().__init__(session, clock)
+        self.hang = threading.Event()
+        self.release = threading.Event()
+
+    def step(self) -> None:
+        super().step()
+        if self.hang.is_set():
+            self.release.wait(10.0)
+            self.hang.clear()
+        else:
+            time.sleep(0.01)  # the work of a step: a loop that runs, not a spin
+
+
+def test_a_stalled_main_loop_withdraws_its_token_until_it_runs_again(session: zenoh.Session) -> None:
+    daemon = Stalling(session, FakeClock())
+    stop = threading.Event()
+    daemon.start()
+    loop = threading.Thread(target=daemon.run, args=(stop,), daemon=True)
+    loop.start()
+    try:
+        wait_until(lambda: ("sim", "t1") in alive(session), 5.0, "the token while the loop runs")
+        daemon.hang.set()
+        wait_until(lambda: ("sim", "t1") not in alive(session), 3.0, "the token withdrawn within 3 s of the stall")
+        assert daemon.stalls == 1 and loop.is_alive()
+        daemon.release.set()
+        wait_until(lambda: ("sim", "t1") in alive(session), 3.0, "the token back once a step completes")
+    finally:
+        stop.set()
+        daemon.release.set()
+        loop.join(5.0)
+        daemon.close()
+    assert ("sim", "t1") not in alive(session)
