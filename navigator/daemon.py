@@ -1,8 +1,11 @@
 """The navigator daemon: ``beacon/{bid}`` announcements, beacon-frame -> global poses, ``state``.
 
-Callbacks only post raw events to one mailbox; ``step()`` decodes, validates and applies them
-on the daemon's own thread, so a malformed payload is counted and dropped without touching the
-state. Conversion (conventions.md): T_GR = T_GB * T_BR.
+Callbacks only post raw events to a mailbox with one bounded queue per robot key
+(``FairMailbox``: a robot that floods its own key drops only its own poses); ``step()`` decodes,
+validates and applies them on the daemon's own thread, so a malformed payload is counted and
+dropped without touching the state. A pose stamped more than ``max_future`` seconds ahead of the
+navigator's clock is refused and counted (one stamped 2^63-1 froze its robot's entry); robots
+lost for ``expire_after`` seconds are forgotten. Conversion (conventions.md): T_GR = T_GB * T_BR.
 """
 
 from __future__ import annotations
@@ -25,10 +28,12 @@ from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.mailbox import Mailbox
+from swarm.core.mailbox import FairMailbox, Mailbox
 from swarm.core.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
+
+POSES_PER_ROBOT = 64  # queued per robot between steps: a robot flooding its key drops its own oldest
 
 
 def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
@@ -59,8 +64,9 @@ class NavigatorDaemon(Daemon):
                          monotonic=monotonic)
         self.config = config
         self.beacon_in_global = Pose2(*config.beacon_pose)
-        self.table = SwarmStateTable(stale_after=config.stale_after)
-        self._events: Mailbox[Event] = Mailbox(4096)
+        self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
+                                     max_robots=config.max_robots)
+        self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
         # its own, never full in practice: a dropped DELETE would be a robot never marked lost
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self._lock = threading.Lock()
@@ -81,7 +87,8 @@ class NavigatorDaemon(Daemon):
     # --- callbacks: post only ---------------------------------------------------------------------
 
     def _on_pose(self, sample: zenoh.Sample) -> None:
-        self._events.put(Event("pose", str(sample.key_expr), sample.payload.to_bytes()))
+        key = str(sample.key_expr)
+        self._events.put(key, Event("pose", key, sample.payload.to_bytes()))
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
@@ -96,8 +103,8 @@ class NavigatorDaemon(Daemon):
 
     def step(self) -> None:
         wait = max(0.0, min(self.next_announce - self.monotonic(), 0.1))
-        event = self._events.get(wait)
-        events = self._liveliness.drain() + ([event] if event is not None else []) + self._events.drain()
+        self._events.wait(wait)
+        events = self._liveliness.drain() + self._events.drain()
         for ev in events:
             if ev.kind == "pose":
                 self.apply_pose(ev.key, ev.payload)
@@ -106,6 +113,10 @@ class NavigatorDaemon(Daemon):
         if self.monotonic() >= self.next_announce:
             self.pub_beacon.put(encode(self.beacon_message()))
             self.next_announce = self.monotonic() + self.config.announce_period
+            with self._lock:
+                gone = self.table.expire(self.clock())
+            for rid in gone:
+                self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         try:
@@ -117,13 +128,20 @@ class NavigatorDaemon(Daemon):
         if msg.beacon != self.config.beacon_id:
             self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
             return None
+        now = self.clock()
+        if msg.t > now + int(self.config.max_future * 1e9):
+            self.bad.record("beacon-frame pose", SchemaError(
+                key, "t", msg.t, f"stamped {(msg.t - now) * 1e-9:.3g} s ahead of the navigator's clock "
+                                 f"(at most {self.config.max_future:g} s)"))
+            return None
         try:
             robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
         except ValueError as exc:  # within the schema's bounds, but not a pose that composes
             self.bad.record("beacon-frame pose", exc)
             return None
         with self._lock:
-            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon, msg.age)
+            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon, msg.age,
+                                           received_ns=now)
         if not fresh:
             self.ignored += 1
             return None
@@ -147,7 +165,7 @@ class NavigatorDaemon(Daemon):
             self.bad.record("liveliness token", exc)
             return
         with self._lock:
-            self.table.set_alive(robot_id, present)
+            self.table.set_alive(robot_id, present, self.clock())
         self.log.info("robot %s %s", robot_id, "alive" if present else "lost (liveliness token gone)")
 
     # --- answers ----------------------------------------------------------------------------------
@@ -164,5 +182,6 @@ class NavigatorDaemon(Daemon):
 
     def status_fields(self) -> dict[str, Any]:
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
-                    "mailbox_dropped": self._events.dropped}
+                    "mailbox_dropped": self._events.dropped,
+                    "robots_refused": self._events.refused + self.table.refused}
         return {"config": to_dict(self.config), "counters": counters, "mode": "serving"}

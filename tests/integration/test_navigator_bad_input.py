@@ -84,3 +84,45 @@ def test_navigator_survives_and_counts_malformed_poses(spawn: Callable[..., Swar
         pub.undeclare()
     finally:
         session.close()
+
+
+def test_one_robot_flooding_cannot_push_out_the_others(spawn: Callable[..., SwarmProcess]) -> None:
+    """Robot rf floods its own key; every pose of r1..r3 is still converted (the navigator queues per
+    robot), and a pose stamped 2^63-1 is refused and counted instead of freezing r4's entry."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    spawn("navigator", "--id", "n1", "--connect", endpoint)
+    got: dict[str, list[int]] = {r: [] for r in ("r1", "r2", "r3")}
+    subs = [session.declare_subscriber(KEYS.robot_pose_global(r), lambda s, r=r: got[r].append(
+        int(msgpack.unpackb(s.payload.to_bytes())["seq"]))) for r in got]
+    try:
+        wait_until(lambda: get_json(session, f"{KEYS.navigator_status('n1')}?format=json"), 20.0, "navigator up")
+        block = {"encoding": zenoh.Encoding(MSGPACK), "congestion_control": zenoh.CongestionControl.BLOCK}
+        pubs = {r: session.declare_publisher(KEYS.robot_pose_beacon(r), **block) for r in (*got, "r4")}
+        flood = session.declare_publisher(KEYS.robot_pose_beacon("rf"), encoding=zenoh.Encoding(MSGPACK))
+        t0 = time.time_ns()
+        n = 0
+        for seq in range(1, 21):
+            for _ in range(500):
+                n += 1
+                flood.put(encode(pose_msg(t0 + n, 0.1, 0.1, 0.0, n)))
+            for r, pub in pubs.items():
+                if r != "r4":
+                    pub.put(encode(pose_msg(t0 + n, 0.2, 0.1, 0.0, seq)))
+        pubs["r4"].put(encode(pose_msg(2**63 - 1, 0.2, 0.2, 0.0, 1)))
+        pubs["r4"].put(encode(pose_msg(time.time_ns(), 0.3, 0.2, 0.0, 2)))
+        wait_until(lambda: all(len(v) == 20 for v in got.values()), 20.0, "every pose of r1..r3 converted")
+        assert all(v == list(range(1, 21)) for v in got.values()), got
+
+        def r4() -> dict:
+            replies = get_json(session, f"{KEYS.state()}?format=json")
+            return replies[0]["robots"].get("r4", {}) if replies else {}
+
+        wait_until(lambda: r4().get("seq") == 2, 10.0, "r4's pose after the one from the future")
+        status = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")[0]
+        assert status["counters"]["bad_input"] == 1
+    finally:
+        for sub in subs:
+            sub.undeclare()
+        session.close()

@@ -89,3 +89,27 @@ def test_snapshot_fields_and_wire_round_trip() -> None:
     assert list(state.robots) == ["r1", "r2"]
     assert (state.t, state.navigator, state.beacon, state.dropped) == (T0 + S, "nav1", "b0", {"poses": 2})
     assert decode(SwarmState, encode(state), "swarm/state") == state
+
+
+def test_a_late_sample_is_ignored_a_clock_stepped_back_is_taken() -> None:
+    table = SwarmStateTable(reset_after=1.0)
+    assert table.update_pose("r1", Pose2(1.0, 0.0, 0.0), T0, 100, "b0", received_ns=T0)
+    assert not table.update_pose("r1", Pose2(9.0, 0.0, 0.0), T0 - S // 10, 99, "b0", received_ns=T0 + S // 10)
+    # the robot's clock stepped back 60 s (or it restarted, seq from 0): once the held pose is over
+    # reset_after old, the entry follows it instead of freezing
+    assert not table.update_pose("r1", Pose2(2.0, 0.0, 0.0), T0 - 60 * S, 0, "b0", received_ns=T0 + S // 2)
+    assert table.update_pose("r1", Pose2(3.0, 0.0, 0.0), T0 - 59 * S, 1, "b0", received_ns=T0 + 2 * S)
+    assert table.update_pose("r1", Pose2(4.0, 0.0, 0.0), T0 - 58 * S, 2, "b0", received_ns=T0 + 3 * S)
+    assert snap(table, T0 + 3 * S).robots["r1"].x == 4.0
+
+
+def test_lost_robots_are_forgotten_and_the_table_is_bounded() -> None:
+    table = SwarmStateTable(expire_after=10.0, max_robots=2)
+    table.set_alive("r1", True, T0)
+    table.update_pose("r1", Pose2(), T0, 1, "b0", received_ns=T0)
+    table.update_pose("r2", Pose2(), T0, 1, "b0", received_ns=T0)
+    assert not table.update_pose("r3", Pose2(), T0, 1, "b0", received_ns=T0) and table.refused == 1
+    table.set_alive("r1", False, T0 + S)
+    assert table.expire(T0 + 5 * S) == []
+    assert table.expire(T0 + 12 * S) == ["r1", "r2"]  # r1 lost 11 s ago; r2 stale (no token) since T0
+    assert table.update_pose("r3", Pose2(), T0 + 12 * S, 1, "b0", received_ns=T0 + 12 * S)
