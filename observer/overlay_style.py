@@ -67,10 +67,14 @@ class OverlaySettings:
         self._classes: dict[str, ClassStyle] = {name: ClassStyle() for name in BUILTIN_CLASSES}
         self.history_length = history_length
 
+    MAX_CLASSES = 256  # class names kept (robots name their layers): the rest are drawn in their default style
+
     def register(self, name: str) -> None:
-        """Make a class known (shown by default) without changing it if it is known."""
+        """Make a class known (shown by default) without changing it if it is known; beyond
+        ``MAX_CLASSES`` a new name is not kept (it still draws, as an unchanged class does)."""
         with self._lock:
-            self._classes.setdefault(name, ClassStyle())
+            if name not in self._classes and len(self._classes) < self.MAX_CLASSES:
+                self._classes[name] = ClassStyle()
 
     def set(self, name: str, *, visible: bool | None = None, color: str | None = None,
             alpha: float | None = None, clear_color: bool = False) -> ClassStyle:
@@ -86,6 +90,8 @@ class OverlaySettings:
                 raise ConfigError(f"alpha must be a number within [0, 1], got {alpha!r}")
             alpha = float(alpha)
         with self._lock:
+            if name not in self._classes and len(self._classes) >= self.MAX_CLASSES:
+                raise ConfigError(f"class {name!r}: already {self.MAX_CLASSES} classes, no room for another")
             style = self._classes.get(name, ClassStyle())
             if visible is not None:
                 style = replace(style, visible=visible)

@@ -7,13 +7,18 @@ and log lines, the newest of each), and the commands the page sends them.
     cache.close()
 
 A payload that does not decode, or comes on a key outside the contract, is counted in ``bad_input``
-and dropped.
+and dropped. Bounded, whatever the robots publish: at most ``max_layers`` layers and as many
+symbols per robot (a new one pushes out the one updated longest ago), ``max_robots`` robots (the
+same), and a layer, symbol or log not updated for ``age_out_s`` is gone from the next snapshot
+(one robot publishing 3000 layers kept them all, forever). The command sender keeps a publisher for
+at most ``max_robots`` robots, the least recently used undeclared.
 """
 
 from __future__ import annotations
 
 import threading
-from collections import deque
+import time
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -27,6 +32,9 @@ from swarm.core.runtime import BadInput, msgpack_publisher
 from swarm.core.schema import decode, encode
 
 LOG_LINES = 20  # per robot: the tooltip shows the last 10
+MAX_LAYERS = 32  # viz layers per robot kept (and as many symbols)
+MAX_ROBOTS = 256  # robots whose layers, symbols and logs are kept; publishers the page keeps
+AGE_OUT_S = 60.0  # a layer, symbol or log line not updated for this long is forgotten
 
 
 @dataclass(frozen=True)
@@ -42,15 +50,21 @@ class RobotCache:
     """The newest viz layer and symbol of each (robot, name), and each robot's last log lines."""
 
     def __init__(self, *, session: zenoh.Session, keys: Keys, bad_input: BadInput,
-                 on_class: Callable[[str], None] | None = None) -> None:
+                 on_class: Callable[[str], None] | None = None, max_layers: int = MAX_LAYERS,
+                 max_robots: int = MAX_ROBOTS, age_out_s: float = AGE_OUT_S,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
         self.session = session
         self.keys = keys
         self.bad = bad_input
         self.on_class = on_class  # told each layer or symbol name seen (the page lists them as classes)
+        self.max_layers, self.max_robots, self.age_out_s = max_layers, max_robots, age_out_s
+        self.monotonic = monotonic
+        self.evicted = 0  # layers, symbols and robots pushed out by the bounds
         self._lock = threading.Lock()
-        self._viz: dict[tuple[str, str], Viz] = {}
-        self._symbols: dict[tuple[str, str], Symbol] = {}
-        self._logs: dict[str, deque[Log]] = {}
+        # robot -> (layer -> (the newest message, when it came)), least recently updated first
+        self._viz: OrderedDict[str, OrderedDict[str, tuple[Viz, float]]] = OrderedDict()
+        self._symbols: OrderedDict[str, OrderedDict[str, tuple[Symbol, float]]] = OrderedDict()
+        self._logs: OrderedDict[str, tuple[deque[Log], float]] = OrderedDict()
         self._declared: list[zenoh.Subscriber[Any]] = []
 
     def start(self) -> None:
@@ -64,9 +78,36 @@ class RobotCache:
         self._declared.clear()
 
     def snapshot(self) -> Seen:
+        """What is cached and not aged out."""
+        oldest = self.monotonic() - self.age_out_s
         with self._lock:
-            return Seen(viz=dict(self._viz), symbols=dict(self._symbols),
-                        logs={rid: list(lines) for rid, lines in self._logs.items()})
+            viz = {(rid, name): msg for rid, layers in self._viz.items() for name, (msg, at) in layers.items()
+                   if at >= oldest}
+            symbols = {(rid, name): msg for rid, layers in self._symbols.items()
+                       for name, (msg, at) in layers.items() if at >= oldest}
+            logs = {rid: list(lines) for rid, (lines, at) in self._logs.items() if at >= oldest}
+            self._forget_older_than(oldest)
+        return Seen(viz=viz, symbols=symbols, logs=logs)
+
+    def _forget_older_than(self, oldest: float) -> None:
+        for table in (self._viz, self._symbols):
+            for rid in list(table):
+                layers = table[rid]
+                for name in [n for n, (_, at) in layers.items() if at < oldest]:
+                    del layers[name]
+                if not layers:
+                    del table[rid]
+        for rid in [r for r, (_, at) in self._logs.items() if at < oldest]:
+            del self._logs[rid]
+
+    def _room(self, table: OrderedDict[str, Any], robot: str) -> None:
+        """Make ``robot`` the most recent in ``table``, pushing out the least recent beyond max_robots."""
+        if robot in table:
+            table.move_to_end(robot)
+            return
+        while len(table) >= self.max_robots:
+            table.popitem(last=False)
+            self.evicted += 1
 
     def _decode(self, what: str, sample: zenoh.Sample, schema: type[Any]) -> tuple[dict[str, str], Any] | None:
         key = str(sample.key_expr)
@@ -83,39 +124,54 @@ class RobotCache:
         self._keep_layer("symbol", sample, Symbol, self._symbols)
 
     def _keep_layer(self, what: str, sample: zenoh.Sample, schema: type[Any],
-                    into: dict[tuple[str, str], Any]) -> None:
+                    into: OrderedDict[str, OrderedDict[str, tuple[Any, float]]]) -> None:
         """Keep a viz layer or symbol as the newest of its (robot, name); its name is a class."""
         got = self._decode(what, sample, schema)
         if got is not None:
             ids, msg = got
             if self.on_class is not None:
                 self.on_class(ids["layer"])
+            robot, name = ids["robot"], ids["layer"]
             with self._lock:
-                into[(ids["robot"], ids["layer"])] = msg
+                self._room(into, robot)
+                layers = into.setdefault(robot, OrderedDict())
+                layers.pop(name, None)
+                while len(layers) >= self.max_layers:
+                    layers.popitem(last=False)
+                    self.evicted += 1
+                layers[name] = (msg, self.monotonic())
 
     def _on_log(self, sample: zenoh.Sample) -> None:
         got = self._decode("log", sample, Log)
         if got is not None:
             ids, msg = got
+            robot = ids["robot"]
             with self._lock:
-                self._logs.setdefault(ids["robot"], deque(maxlen=LOG_LINES)).append(msg)
+                self._room(self._logs, robot)
+                lines = self._logs[robot][0] if robot in self._logs else deque(maxlen=LOG_LINES)
+                lines.append(msg)
+                self._logs[robot] = (lines, self.monotonic())
 
 
 class CommandSender:
     """Publishes Commands on ``robot/{id}/cmd``, one blocking publisher per robot (commands must not
     be dropped under congestion), declared on first use."""
 
-    def __init__(self, *, session: zenoh.Session, keys: Keys) -> None:
+    def __init__(self, *, session: zenoh.Session, keys: Keys, max_robots: int = MAX_ROBOTS) -> None:
         self.session = session
         self.keys = keys
+        self.max_robots = max_robots
         self._lock = threading.Lock()
-        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._pubs: OrderedDict[str, zenoh.Publisher] = OrderedDict()
 
     def send(self, robot: str, cmd: Command) -> None:
         with self._lock:
             pub = self._pubs.get(robot)
             if pub is None:
+                while len(self._pubs) >= self.max_robots:
+                    self._pubs.popitem(last=False)[1].undeclare()
                 pub = self._pubs[robot] = msgpack_publisher(self.session, self.keys.robot_cmd(robot), block=True)
+            self._pubs.move_to_end(robot)
             pub.put(encode(cmd))
 
     def close(self) -> None:
