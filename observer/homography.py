@@ -16,7 +16,6 @@ Points are arrays (N, 2): pixels (u, v) in the image, metres (x, y) in the world
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ import yaml
 
 from swarm.core.config import read_yaml_map
 from swarm.core.errors import CameraFileError, ConfigError
+from swarm.core.files import write_file
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -172,18 +172,22 @@ def dump_homography(H_image_to_world: npt.ArrayLike) -> str:
 
 
 def save_homography(path: str | Path, H_image_to_world: npt.ArrayLike, *, keep_previous: bool = False) -> None:
-    """Write H's YAML to ``path`` atomically (a reader sees the old file or the new one, never half);
-    ``keep_previous``: an existing file is kept as ``PATH.bak``."""
+    """Write H's YAML to ``path`` whole (``swarm.core.files``: a reader sees the old file or the new
+    one, flushed to disk, no temporary left on a full disk); ``keep_previous``: the file as it was
+    is kept as ``PATH.bak``, and as ``PATH.orig`` the first time (never overwritten after: a
+    second calibration from the page replaced the only backup)."""
     path = Path(path)
     text = dump_homography(H_image_to_world)
-    tmp = path.with_name(f"{path.name}.tmp{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        if keep_previous and path.exists():
-            os.replace(path, f"{path}.bak")
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot write homography file ({exc.strerror})") from None
+    if keep_previous and path.exists():
+        try:
+            previous = path.read_bytes()
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the homography file to keep it ({exc.strerror})") from None
+        original = path.with_name(f"{path.name}.orig")
+        if not original.exists():
+            write_file(original, previous, secret=False)
+        write_file(path.with_name(f"{path.name}.bak"), previous, secret=False)
+    write_file(path, text, secret=False)
 
 
 def parse_homography(doc: Any, where: str = "homography") -> FloatArray:

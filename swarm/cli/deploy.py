@@ -14,7 +14,6 @@ The schema of the file is in docs/deployment.md.
 from __future__ import annotations
 
 import argparse
-import os
 import shlex
 import sys
 import threading
@@ -23,6 +22,7 @@ from pathlib import Path
 import yaml
 
 from swarm.core.errors import DeploymentError
+from swarm.core.files import private_folder, write_file
 from swarm.deploy.model import Deployment
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import load_deployment
@@ -81,14 +81,9 @@ def missing_certs(dep: Deployment, path: str) -> str | None:
 
 def write_plan(plan: HostPlan, out: Path) -> None:
     """Write a host plan's files in ``out`` (secrets readable by their owner only)."""
-    out.mkdir(parents=True, exist_ok=True)
+    private_folder(out)  # its configs name the host's secrets: a folder no one else may write
     for f in plan.files:
-        path = out / f.name
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600 if f.secret else 0o644)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f.text)
-        if f.secret:
-            os.chmod(path, 0o600)
+        write_file(out / f.name, f.text, secret=f.secret)
 
 
 def plan_for(path: str, host: str, out: Path, *, need_certs: bool = True) -> tuple[Deployment, HostPlan]:
@@ -129,8 +124,6 @@ def _passwords(args: argparse.Namespace) -> None:
         doc = yaml.safe_load(out.read_text()) or {}
         existing = {k: v for k, v in doc.items() if isinstance(v, str)} if isinstance(doc, dict) else {}
     pw = generate_passwords(dep.principals(), existing)
-    fd = os.open(out, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(f"# passwords of the principals of {dep.source}: keep this file secret\n")
-        yaml.safe_dump(pw, fh, sort_keys=False)
+    text = f"# passwords of the principals of {dep.source}: keep this file secret\n"
+    write_file(out, text + yaml.safe_dump(pw, sort_keys=False), secret=True)
     print(f"wrote {out}: {len(pw) - len(existing)} new, {len(existing)} kept", file=sys.stderr)

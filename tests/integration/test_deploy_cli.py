@@ -84,3 +84,25 @@ def test_up_with_a_file_needs_a_host() -> None:
     assert out.returncode == 1 and "--host NAME" in out.stderr
     out = swarm_cli("up", "--host", "room1")
     assert out.returncode == 1 and "--host goes with a deployment file" in out.stderr
+
+
+def test_certs_keep_the_ca_and_never_make_one_beside_a_foreign_ca_pem(tmp_path: Path) -> None:
+    """The CA is kept across runs and never replaced; a folder with the CA's certificate but not its
+    key (a device's) is refused: a new CA there would silently not be the one the routers trust."""
+    path = copy_lab(tmp_path)
+    certs = tmp_path / "lab-certs"
+    assert swarm_cli("certs", str(path), "--out", str(certs)).returncode == 0
+    ca = (certs / "ca.pem").read_bytes()
+    again = swarm_cli("certs", str(path), "--out", str(certs))
+    assert again.returncode == 0 and "kept the CA" in again.stdout and (certs / "ca.pem").read_bytes() == ca
+    device = tmp_path / "device"
+    device.mkdir(mode=0o700)
+    (device / "ca.pem").write_bytes(ca)
+    refused = swarm_cli("certs", str(path), "--out", str(device))
+    assert refused.returncode == 1 and "without ca.key" in refused.stderr and refused.stderr.count("\n") == 1
+    assert sorted(p.name for p in device.iterdir()) == ["ca.pem"]
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    refused = swarm_cli("certs", str(path), "--out", str(shared))
+    assert refused.returncode == 1 and "others may write" in refused.stderr

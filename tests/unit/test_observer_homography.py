@@ -92,6 +92,19 @@ def test_file_round_trip(tmp_path: Path) -> None:
     assert np.allclose(load_homography(path), H_TRUE, rtol=1e-10)
 
 
+def test_calibrations_in_a_row_keep_the_original(tmp_path: Path) -> None:
+    """The page's second calibration replaced the only backup; now the first file stays as .orig."""
+    path = tmp_path / "H.yaml"
+    save_homography(path, H_TRUE)
+    moved = [H_TRUE + np.array([[0, 0, dx], [0, 0, 0], [0, 0, 0]]) for dx in (0.1, 0.2)]  # the origin moved
+    for H in moved:
+        save_homography(path, H, keep_previous=True)
+    assert np.allclose(load_homography(path), moved[1])
+    assert np.allclose(load_homography(f"{path}.bak"), moved[0])
+    assert np.allclose(load_homography(f"{path}.orig"), H_TRUE)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["H.yaml", "H.yaml.bak", "H.yaml.orig"]  # no temporaries
+
+
 @pytest.mark.parametrize(("text", "needle"), [
     ("robots: []\n", "H_image_to_world: \\[\\["),
     ("H_image_to_world: [[1, 0], [0, 1]]\n", "3 rows of 3 numbers"),
