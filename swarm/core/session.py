@@ -109,13 +109,28 @@ def make_config(opts: ZenohOptions, role: str) -> zenoh.Config:
         "connect": {"endpoints": connect, "retry": RECONNECT},
         "listen": {"endpoints": listen},
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
-        # a frozen process (SIGSTOP, hung) loses its session and liveliness tokens after this lease
-        "transport": {"link": {"tx": {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}}},
+        # a frozen process (SIGSTOP, hung) loses its session and liveliness tokens after this lease;
+        # a message larger than what the role ever receives is dropped on arrival (zenoh's default: 1 GiB)
+        "transport": {"link": {"tx": {"lease": DEFAULT_LEASE_MS, "keep_alive": 4},
+                               "rx": {"max_message_size": max_message_bytes(role)}}},
     }
     try:
         return zenoh.Config.from_json5(json.dumps(doc))
     except Exception as exc:
         raise ConfigError(f"zenoh config for {role}: {str(exc).splitlines()[0]}") from None
+
+
+# The largest message each role receives, with room: a camera frame (the overhead camera's 640x480
+# BGR is 0.9 MB) for the sim's consumers and the routers that carry it, 1 MiB for the rest (swarm/state
+# of 1024 robots is about 0.2 MB). A larger message is dropped by the receiving link, which stays up
+# (measured: a 64 MiB put through a router capped at 1 MiB reached no one; the next put did).
+MAX_MESSAGE_BYTES: dict[str, int] = {"router": 8 << 20, "sim": 8 << 20, "robot": 8 << 20, "observer": 8 << 20}
+DEFAULT_MAX_MESSAGE_BYTES = 1 << 20
+
+
+def max_message_bytes(role: str) -> int:
+    """The largest message a ``role`` (router, sim, robot, observer, navigator, operator, tool) accepts."""
+    return MAX_MESSAGE_BYTES.get(role, DEFAULT_MAX_MESSAGE_BYTES)
 
 
 def open_session(opts: ZenohOptions, role: str, *, retry_for: float = 10.0) -> zenoh.Session:

@@ -26,7 +26,7 @@ from robot.config import RobotConfig
 from swarm.core.camera import default_camera_file, dump_camera_info
 from swarm.core.config import apply_mapping
 from swarm.core.errors import ConfigError, DeploymentError
-from swarm.core.session import DEFAULT_LEASE_MS, RECONNECT
+from swarm.core.session import DEFAULT_LEASE_MS, RECONNECT, max_message_bytes
 from swarm.deploy.acl import access_control, router_zid
 from swarm.deploy.model import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
 from swarm.sim.config import SimConfig
@@ -101,7 +101,7 @@ def router_config(dep: Deployment, router_id: str, *, passwords: Mapping[str, st
         conf["transport"] = _tls(dep, name, listen=True)
     if dep.security.mode != "off":
         conf["access_control"] = access_control(dep, router_id)
-    return _liveness(conf)
+    return _liveness(conf, "router")
 
 
 def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapping[str, str] | None
@@ -115,13 +115,16 @@ def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapp
         conf["transport"] = {"auth": {"usrpwd": {"user": name, "password": passwords[name]}}}
     elif dep.security.mode == "mtls":
         conf["transport"] = _tls(dep, name, listen=False)
-    return _liveness(conf)
+    return _liveness(conf, role)
 
 
-def _liveness(conf: dict[str, Any]) -> dict[str, Any]:
-    """The lease and reconnect settings of swarm.core.session's defaults: a frozen process or a cut link is
-    noticed within 3 s (zenoh's default: 10 s), and a session is back ~0.1 s after its router is."""
-    conf.setdefault("transport", {}).setdefault("link", {})["tx"] = {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}
+def _liveness(conf: dict[str, Any], role: str) -> dict[str, Any]:
+    """The lease, reconnect and message-size settings of swarm.core.session's defaults: a frozen process
+    or a cut link is noticed within 3 s (zenoh's default: 10 s), a session is back ~0.1 s after its
+    router is, and a message larger than the role ever receives is dropped (zenoh's default: 1 GiB)."""
+    link = conf.setdefault("transport", {}).setdefault("link", {})
+    link["tx"] = {"lease": DEFAULT_LEASE_MS, "keep_alive": 4}
+    link["rx"] = {"max_message_size": max_message_bytes(role)}
     conf["connect"]["retry"] = dict(RECONNECT)
     return conf
 
