@@ -41,7 +41,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Beacon, Command, Log, Odom, PoseBeacon
+from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -104,6 +104,7 @@ class RobotDaemon(Daemon):
         self.pub_pose = self.declare_publisher(k.robot_pose_beacon(rid))
         self.pub_odom = self.declare_publisher(k.robot_odom(rid))
         self.pub_log = self.declare_publisher(k.robot_log(rid))
+        self.pub_ack = self.declare_publisher(k.robot_ack(rid))
         self.declare_subscriber(k.robot_cmd(rid), self._on_cmd)
         self.declare_subscriber(k.pattern("beacon"), self._on_beacon)
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour)
@@ -251,7 +252,9 @@ class RobotDaemon(Daemon):
                           self.localizer.beacon_id, msg.a, msg.b, msg.r, msg.ceiling)
 
     def apply_command(self, cmd: Command) -> None:
+        """Apply a command; one that carries an ``id`` is acknowledged on ``robot/{id}/ack`` and in the log."""
         self.counters["commands"] += 1
+        refused = ""
         try:
             if cmd.kind == "stop":
                 self.modes.stop()
@@ -266,7 +269,13 @@ class RobotDaemon(Daemon):
             elif cmd.kind == "waypoint":
                 self.modes.go_to(self.localizer.goal_in_beacon(cmd))
         except CommandRefused as exc:
-            self.publish_log("warning", str(exc))
+            refused = str(exc)
+            self.publish_log("warning", refused)
+        if cmd.id is not None:
+            self.pub_ack.put(encode(CommandAck(t=self.clock(), id=cmd.id, kind=cmd.kind,
+                                               result="refused" if refused else "done", reason=refused)))
+            if not refused and cmd.kind != "velocity":  # a teleoperator repeats velocities: not each logged
+                self.publish_log("info", f"command {cmd.id} {cmd.kind}: done")
 
     def control(self) -> Drive:
         """One control tick: the mode's drive to the wheels, the odometry published."""

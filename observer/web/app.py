@@ -42,6 +42,7 @@ from observer.web.errors import (
     NotFoundError,
     PageError,
     RequestError,
+    UnansweredError,
     UnauthorizedError,
 )
 from observer.web.mjpeg import CONTENT_TYPE, LatestFrame, encode_jpeg, mjpeg_stream
@@ -49,7 +50,7 @@ from observer.web.server import HttpServer, Request, Response, json_response
 from swarm.core.camera import CameraInfo
 from swarm.core.errors import ConfigError, SchemaError
 from swarm.core.keys import Keys, check_id
-from swarm.core.messages import Command
+from swarm.core.messages import Command, CommandAck
 from swarm.core.runtime import BadInput
 
 IDLE_AFTER_S = 3.0  # no viewer for this long: stop drawing the overlay (the poses are still kept)
@@ -221,11 +222,20 @@ class ObserverWeb:
         return {"ok": True, "layer": a.layer, **style.as_map()}
 
     def command(self, a: SendCommand) -> dict[str, Any]:
-        self.sender.send(a.robot, Command(t=time.time_ns(), kind=a.kind))
+        ack = self.sender.send(a.robot, Command(t=time.time_ns(), kind=a.kind))
         with self._lock:
             self.counters["commands"] += 1
-        self.log.info("sent %s to %s", a.kind, a.robot)
-        return {"ok": True, "id": a.robot, "kind": a.kind}
+        self.log.info("sent %s to %s: %s", a.kind, a.robot, "not acknowledged" if ack is None else ack.result)
+        return {"ok": True, "id": a.robot, "kind": a.kind, **self._acknowledged(a.robot, a.kind, ack)}
+
+    def _acknowledged(self, robot: str, kind: str, ack: CommandAck | None) -> dict[str, Any]:
+        """The robot's answer for the page; UnansweredError when it gave none, ConflictError when it refused."""
+        if ack is None:
+            raise UnansweredError(f"robot {robot}: {kind} sent but not acknowledged in "
+                                  f"{self.sender.ack_timeout_s:g} s (is it running and reachable?)")
+        if ack.result != "done":
+            raise ConflictError(f"robot {robot} refused {kind}: {ack.reason}")
+        return {"ack": ack.id}
 
     def waypoint(self, a: SendWaypoint) -> dict[str, Any]:
         """Pixel (u, v) -> world through H -> the robot's frame through its tracked pose; publish."""
@@ -248,12 +258,12 @@ class ObserverWeb:
             raise RequestError(exc) from None
         if not (abs(x) < 1e4 and abs(y) < 1e4):
             raise RequestError(f"waypoint ({x:.1f}, {y:.1f}) m is too far")
-        self.sender.send(a.robot, cmd)
+        ack = self.sender.send(a.robot, cmd)
         with self._lock:
             self.counters["waypoints"] += 1
         self.log.info("sent waypoint (%.3f, %.3f) m in %s's frame", x, y, a.robot)
         return {"ok": True, "id": a.robot, "x": x, "y": y, "frame": "robot",
-                "world": [float(world[0, 0]), float(world[0, 1])]}
+                "world": [float(world[0, 0]), float(world[0, 1])], **self._acknowledged(a.robot, "waypoint", ack)}
 
     def calibrate(self, a: Calibrate) -> dict[str, Any]:
         """H from >= 4 clicked pixels and their typed world points; used at once and saved."""

@@ -20,14 +20,15 @@ import threading
 import time
 from collections import OrderedDict, deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import zenoh
 
+from swarm.core.acks import ACK_TIMEOUT_S, AckWaiter, new_command_id
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.keys import Keys
-from swarm.core.messages import Command, Log, Symbol, Viz
+from swarm.core.messages import Command, CommandAck, Log, Symbol, Viz
 from swarm.core.runtime import BadInput, msgpack_publisher
 from swarm.core.schema import decode, encode
 
@@ -155,16 +156,21 @@ class RobotCache:
 
 class CommandSender:
     """Publishes Commands on ``robot/{id}/cmd``, one blocking publisher per robot (commands must not
-    be dropped under congestion), declared on first use."""
+    be dropped under congestion), declared on first use; each with an id, and ``send`` returns the
+    robot's acknowledgement (``swarm.core.acks``), or None when none came within ``ack_timeout_s``."""
 
-    def __init__(self, *, session: zenoh.Session, keys: Keys, max_robots: int = MAX_ROBOTS) -> None:
+    def __init__(self, *, session: zenoh.Session, keys: Keys, max_robots: int = MAX_ROBOTS,
+                 ack_timeout_s: float = ACK_TIMEOUT_S) -> None:
         self.session = session
         self.keys = keys
         self.max_robots = max_robots
+        self.ack_timeout_s = ack_timeout_s
+        self.acks = AckWaiter(session, keys)
         self._lock = threading.Lock()
         self._pubs: OrderedDict[str, zenoh.Publisher] = OrderedDict()
 
-    def send(self, robot: str, cmd: Command) -> None:
+    def send(self, robot: str, cmd: Command) -> CommandAck | None:
+        cmd = replace(cmd, id=new_command_id("page"))
         with self._lock:
             pub = self._pubs.get(robot)
             if pub is None:
@@ -173,8 +179,10 @@ class CommandSender:
                 pub = self._pubs[robot] = msgpack_publisher(self.session, self.keys.robot_cmd(robot), block=True)
             self._pubs.move_to_end(robot)
             pub.put(encode(cmd))
+        return self.acks.wait(cmd.id or "", self.ack_timeout_s)
 
     def close(self) -> None:
+        self.acks.close()
         with self._lock:
             for pub in self._pubs.values():
                 pub.undeclare()

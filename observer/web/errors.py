@@ -8,6 +8,7 @@
         ├── ForbiddenError  403: a foreign Host or Origin (DNS rebinding, cross-site forgery)
         ├── MediaTypeError  415: a POST body not declared application/json
         ├── BusyError       503: too many connections open (from that client, or in all)
+        ├── UnansweredError 504: the robot did not acknowledge the command within 1 s
         └── ConflictError   409: well-formed, but the robot is not tracked or has no heading yet
 
 Each carries its HTTP status; its message is the one-line reason the JSON answer gives.
@@ -23,8 +24,9 @@ from swarm.core.errors import (
     NotFoundError,
     PageError,
     RequestError,
+    UnansweredError,
     UnauthorizedError,
 )
 
 __all__ = ["BusyError", "ConflictError", "ForbiddenError", "MediaTypeError", "NotFoundError", "PageError",
-           "RequestError", "UnauthorizedError"]
+           "RequestError", "UnansweredError", "UnauthorizedError"]

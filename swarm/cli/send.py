@@ -8,6 +8,11 @@
 
 A robot obeys a velocity command only for its command timeout (0.3 s by default), so this
 repeats it at 10 Hz: when the sender stops, the robot stops.
+
+The robot acknowledges the command (the first of a velocity stream): its answer is printed as one
+JSON line ({"id": ..., "kind": ..., "result": "done"}). No answer within --ack-timeout (1 s) is an
+error (``AckError``, exit 1): zenoh drops a put silently when no route or no right lets it
+through, so only the robot's answer says the command arrived. A refusal is an error too.
 """
 
 from __future__ import annotations
@@ -16,8 +21,11 @@ import argparse
 import math
 import threading
 import time
+from dataclasses import replace
 
-from swarm.core.errors import ConfigError
+from swarm.cli.jsonout import dumps
+from swarm.core.acks import ACK_TIMEOUT_S, AckWaiter, new_command_id
+from swarm.core.errors import AckError, ConfigError
 from swarm.core.keys import Keys, check_id
 from swarm.core.messages import Command
 from swarm.core.runtime import msgpack_publisher
@@ -38,6 +46,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=10.0, help="velocity: sends per second (default: 10)")
     p.add_argument("--frame", choices=["robot", "beacon", "global"], default="beacon",
                    help="waypoint: frame of X Y; trajectory: frame it is laid out in (default: beacon)")
+    p.add_argument("--ack-timeout", type=float, default=ACK_TIMEOUT_S, metavar="S",
+                   help=f"seconds to wait for the robot's acknowledgement (default: {ACK_TIMEOUT_S:g})")
     add_zenoh_arguments(p)
 
 
@@ -77,11 +87,24 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError(f"--rate must be at least 5 per second (a robot holds a velocity command 0.3 s), "
                           f"got {args.rate}")
     zopts = zenoh_options_from_args(args)
+    if not 0.0 < args.ack_timeout <= 60.0:
+        raise ConfigError(f"--ack-timeout must be in (0, 60] seconds, got {args.ack_timeout}")
     with open_session(zopts, "tool", retry_for=2.0) as session:
-        pub = msgpack_publisher(session, Keys(zopts.prefix).robot_cmd(args.id), block=True)
+        keys = Keys(zopts.prefix)
+        acks = AckWaiter(session, keys, robot=args.id)  # before the put: an early answer is kept
+        pub = msgpack_publisher(session, keys.robot_cmd(args.id), block=True)
         try:
+            first = replace(build(args, time.time_ns()), id=new_command_id("send"))
+            pub.put(encode(first))
+            answer = acks.wait(first.id or "", args.ack_timeout)
+            if answer is None:
+                raise AckError(f"robot {args.id}: {args.kind} not acknowledged in {args.ack_timeout:g} s (is it "
+                                      "running, reachable, and may this principal command it?)")
+            print(dumps({"id": args.id, "command": answer.id, "kind": answer.kind, "result": answer.result,
+                         **({"reason": answer.reason} if answer.reason else {})}), flush=True)
+            if answer.result != "done":
+                raise AckError(f"robot {args.id} refused {args.kind}: {answer.reason}")
             if args.kind != "velocity":
-                pub.put(encode(build(args, time.time_ns())))
                 return
             end = time.monotonic() + args.duration
             while not stop.is_set() and time.monotonic() < end:
@@ -90,3 +113,4 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             pub.put(encode(Command(t=time.time_ns(), kind="stop")))
         finally:
             pub.undeclare()
+            acks.close()

@@ -16,6 +16,7 @@
     ├── VizError                geometry or style a robot cannot show (invalid WKT, bad colour)
     ├── ProtocolError           a motor-controller message that cannot be encoded
     ├── CommandRefused          a robot command that cannot be carried out now (not localized, ...)
+    ├── AckError                a command no robot acknowledged in time, or that it refused
     ├── PageError               the observer's page: a request it could not serve (HTTP 500)
     │   ├── RequestError        a malformed or invalid body (400); counted as bad input
     │   ├── NotFoundError       no such page or action (404)
@@ -23,6 +24,7 @@
     │   ├── ForbiddenError      a request from a foreign site: its Host or Origin is not the page's (403)
     │   ├── MediaTypeError      a POST body that does not say it is JSON (415)
     │   ├── BusyError           too many connections open, from that client or in all (503)
+    │   ├── UnansweredError     a command the robot did not acknowledge within 1 s (504)
     │   └── ConflictError       well-formed, but the robot is not tracked or has no heading yet (409)
     ├── WaitTimeout             swarm.core.testing: a condition not met before its deadline (tests, benches)
     └── BenchError              a benchmark (bench/) that cannot set up what it measures
@@ -98,6 +100,10 @@ class CommandRefused(SwarmError):
     """A robot command that cannot be carried out now; the message says why (not localized, no beacon pose)."""
 
 
+class AckError(SwarmError):
+    """A command the robot did not acknowledge in time (not running, unreachable, not allowed), or refused."""
+
+
 class WaitTimeout(SwarmError):
     """A condition was not met before its deadline (``swarm.core.testing.wait_until``)."""
 
@@ -170,6 +176,12 @@ class BusyError(PageError):
     """More connections open than the page serves at once (from one client, or in all)."""
 
     status = HTTPStatus.SERVICE_UNAVAILABLE
+
+
+class UnansweredError(PageError):
+    """A command sent that the robot did not acknowledge in time (not running, unreachable, not allowed)."""
+
+    status = HTTPStatus.GATEWAY_TIMEOUT
 
 
 class ConflictError(PageError):

@@ -33,6 +33,7 @@ KEY_PATTERNS: dict[str, str] = {
     "robot_symbol": "robot/{robot}/symbol/{layer}",
     "robot_log": "robot/{robot}/log",
     "robot_cmd": "robot/{robot}/cmd",
+    "robot_ack": "robot/{robot}/ack",
     "robot_status": "robot/{robot}/status",
     "beacon": "beacon/{beacon}",
     "observer_track": "observer/{observer}/track/{robot}",
@@ -159,6 +160,9 @@ class Keys:
 
     def robot_cmd(self, robot: str) -> str:
         return self.build("robot_cmd", robot=robot)
+
+    def robot_ack(self, robot: str) -> str:
+        return self.build("robot_ack", robot=robot)
 
     def robot_status(self, robot: str) -> str:
         return self.build("robot_status", robot=robot)

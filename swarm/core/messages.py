@@ -152,6 +152,7 @@ class Command(Schema):
 
     t: Time = field(metadata=TIME)
     kind: CommandKind = "stop"
+    id: str | None = field(default=None, metadata=length(64))  # addition: asks for an ack on robot/{id}/ack
     v: float | None = field(default=None, metadata=SPEED)
     w: float | None = field(default=None, metadata=SPEED)
     x: float | None = field(default=None, metadata=POS)
@@ -167,6 +168,18 @@ class Command(Schema):
         for name in needs:
             if getattr(self, name) is None:
                 raise SchemaError(key, name, None, f"missing (required by kind {self.kind!r})")
+
+
+@dataclass(frozen=True)
+class CommandAck(Schema):
+    """``robot/{id}/ack`` (an addition): the robot's answer to a command that carried an ``id``:
+    ``done`` (applied) or ``refused`` with the ``reason`` (not localized, no beacon pose in G...)."""
+
+    t: Time = field(metadata=TIME)
+    id: str = field(default="", metadata=length(64))
+    kind: CommandKind = "stop"
+    result: Literal["done", "refused"] = "done"
+    reason: str = field(default="", metadata=length(256))
 
 
 @dataclass(frozen=True)
@@ -377,6 +390,7 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "robot_log": Log,
     "robot_symbol": Symbol,
     "robot_cmd": Command,
+    "robot_ack": CommandAck,
     "robot_status": Status,
     "navigator_status": Status,
     "observer_status": Status,

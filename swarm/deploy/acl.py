@@ -47,7 +47,7 @@ class Grants:
 def grants(dep: Deployment, role: str, id_: str) -> Grants:
     """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
     if role == "robot":
-        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log",
+        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log", f"robot/{id_}/ack",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status",), token=(f"alive/robot/{id_}",))
     if role == "navigator":

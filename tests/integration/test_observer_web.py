@@ -23,7 +23,7 @@ from observer.observer import TrackReport
 from observer.overlay import world_to_image, world_to_robot
 from observer.web import ObserverWeb, read_mjpeg_part
 from swarm.core.keys import Keys
-from swarm.core.messages import Command, Log, Viz, VizItem
+from swarm.core.messages import Command, CommandAck, Log, Viz, VizItem
 from swarm.core.runtime import msgpack_publisher
 from swarm.core.schema import decode, encode
 from tests.conftest import SwarmProcess, free_port, open_client, wait_until
@@ -138,9 +138,11 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
     got: list[Command] = []
     lock = threading.Lock()
 
-    def on_cmd(sample: zenoh.Sample) -> None:
+    def on_cmd(sample: zenoh.Sample) -> None:  # r1 as a robot: it acknowledges what it gets
+        cmd = decode(Command, sample.payload.to_bytes(), str(sample.key_expr))
         with lock:
-            got.append(decode(Command, sample.payload.to_bytes(), str(sample.key_expr)))
+            got.append(cmd)
+        probe.put(keys.robot_ack("r1"), encode(CommandAck(t=1, id=cmd.id or "", kind=cmd.kind)))
 
     sub = probe.declare_subscriber(keys.robot_cmd("r1"), on_cmd)
     try:
@@ -149,7 +151,8 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
                    "a stop command")
         assert got[0].kind == "stop"
         status, doc = post(web, "/command", {"id": "r1", "kind": "resume"})
-        assert status == 200 and doc == {"ok": True, "id": "r1", "kind": "resume"}
+        assert status == 200 and doc["ok"] and (doc["id"], doc["kind"]) == ("r1", "resume")
+        assert doc["ack"] == next(c.id for c in reversed(got) if c.kind == "resume")  # the robot's own answer
         wait_until(lambda: any(c.kind == "resume" for c in got), TIMEOUT, "a resume command")
 
         # waypoint: drag to the pixel of world (0.5, 1.7); r1 at (1.0, 1.2) facing +y
@@ -166,6 +169,9 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
         assert wp.t == int(100.0 * 1e9)  # the capture time of the pose it is relative to
     finally:
         sub.undeclare()
+    # no robot answers: the page says so (504) instead of ok
+    status, doc = post(web, "/command", {"id": "r7", "kind": "stop"})
+    assert status == 504 and "not acknowledged in 1 s" in doc["error"]
 
     # refusals: a bad body is a 400 counted as bad input; a robot not ready (409) or a wrong path is not
     before = web.bad.total
@@ -226,7 +232,16 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
         web.on_frame(frame(), [TrackReport(id="r1", u=float(u), v=float(v), x=1.0, y=1.2, theta=math.pi / 2,
                                            identified=True, track=1, t=1.0, vx=0.0, vy=0.0, colour="blue",
                                            expected="blue", corr=1.0, bgr=(200.0, 50.0, 50.0))])
-        status, ack = post(web, "/waypoint", {"id": "r1", "u": float(tu), "v": float(tv)})
+        robot = open_client(endpoint)  # r1 answers the waypoint
+        answer = robot.declare_subscriber(Keys("swarm").robot_cmd("r1"), lambda smp: robot.put(
+            Keys("swarm").robot_ack("r1"), encode(CommandAck(t=1, id=decode(
+                Command, smp.payload.to_bytes(), str(smp.key_expr)).id or "", kind="waypoint"))))
+        try:
+            status, ack = wait_until(lambda: (lambda r: r if r[0] == 200 else None)(
+                post(web, "/waypoint", {"id": "r1", "u": float(tu), "v": float(tv)})), TIMEOUT, "an answered waypoint")
+        finally:
+            answer.undeclare()
+            robot.close()
         assert status == 200 and abs(ack["x"] - 0.5) < 1e-6 and abs(ack["y"]) < 1e-6
 
         # origin and +x from a click and a drag

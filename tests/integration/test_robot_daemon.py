@@ -19,6 +19,7 @@ import zenoh
 from robot.config import RobotConfig
 from robot.daemon import RobotDaemon
 from robot.hardware import EncoderReading
+from swarm.core.acks import AckWaiter
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.camera_feed import Frame
@@ -28,7 +29,7 @@ from swarm.core.kinematics import wheel_speeds
 from swarm.core.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Viz
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode, encode
-from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 from swarm.sim.render import CeilingRenderer
 
 KEYS = Keys()
@@ -232,3 +233,35 @@ def test_absurd_waypoints_never_reach_the_robot(rig: Rig) -> None:
                                                    "frame": "beacon"}), encoding=zenoh.Encoding(MSGPACK))
     step_until(daemon, lambda: daemon.bad.total == before + 1, 5.0, "the waypoint refused")
     assert daemon.mode == "auto"
+
+
+def test_commands_with_an_id_are_acknowledged_done_or_refused(rig: Rig) -> None:
+    """A command that carries an id gets the robot's answer on robot/{id}/ack: done, or refused with
+    the reason (a trajectory while not localized); a command without an id gets none."""
+    daemon, _, _, probe = rig
+    acks = AckWaiter(probe, KEYS, robot="rt")
+    pub = probe.declare_publisher(KEYS.robot_cmd("rt"), encoding=zenoh.Encoding(MSGPACK))
+    try:
+        pub.put(encode(Command(t=time.time_ns(), kind="stop", id="c-1")))
+        step_until(daemon, lambda: daemon.counters["commands"] == 1, 5.0, "the stop applied")
+        ack = acks.wait("c-1", 5.0)
+        assert ack is not None and (ack.kind, ack.result, ack.reason) == ("stop", "done", "")
+        pub.put(encode(Command(t=time.time_ns(), kind="trajectory", shape="square", size=0.5, id="c-2")))
+        step_until(daemon, lambda: daemon.counters["commands"] == 2, 5.0, "the trajectory tried")
+        ack = acks.wait("c-2", 5.0)
+        assert ack is not None and ack.result == "refused" and "not localized" in ack.reason
+        pub.put(encode(Command(t=time.time_ns(), kind="resume")))
+        step_until(daemon, lambda: daemon.counters["commands"] == 3, 5.0, "the resume applied")
+        assert acks.wait("", 0.3) is None
+    finally:
+        pub.undeclare()
+        acks.close()
+
+
+def test_swarm_send_says_when_no_robot_acknowledges(spawn: Callable[..., SwarmProcess]) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    result = swarm_cli("send", "r9", "stop", "--connect", endpoint)
+    assert result.returncode == 1 and result.stderr.strip().splitlines() == [
+        "AckError: robot r9: stop not acknowledged in 1 s (is it running, reachable, and may this "
+        "principal command it?)"]
