@@ -54,9 +54,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from observer.blink_codes import load_blink_codes  # noqa: E402
 from observer.evaluate import Quality, evaluate  # noqa: E402
 from observer.homography import load_homography  # noqa: E402
-from observer.keys import load_keys  # noqa: E402
 from observer.observer import Observer, ObserverParams  # noqa: E402
 from observer.video import observe_video  # noqa: E402
 from swarm.core.camera import CameraInfo  # noqa: E402
@@ -103,12 +103,12 @@ def floor_fps(path: Path) -> float:
     return n / elapsed
 
 
-def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens: CameraInfo | None,
+def run_observer(path: Path, codes: Sequence[object], H: object, fps: float, lens: CameraInfo | None,
                  ahead: bool = True) -> tuple[float, list[list[dict[str, float]]]]:
     """Pipeline fps and the lines of every frame, as ``swarm observe`` writes them (``ahead``:
     decoding on a thread of its own, as it does; else each frame in turn on one thread)."""
     cap = cv2.VideoCapture(str(path))
-    observer = Observer(keys=keys, H_image_to_world=H, params=ObserverParams(fps=fps), lens=lens)  # type: ignore[arg-type]
+    observer = Observer(codes=codes, H_image_to_world=H, params=ObserverParams(fps=fps), lens=lens)  # type: ignore[arg-type]
     out = io.StringIO()
     summary = observe_video(cap, observer, out, fps=fps, ahead=ahead)
     cap.release()
@@ -121,7 +121,7 @@ def run_observer(path: Path, keys: Sequence[object], H: object, fps: float, lens
 
 def clip_quality(clip: Clip, path: Path) -> tuple[Quality, Quality, int]:
     """The clip's quality, the same over the LEDs not washed out by a glare, and how many robot-frames were."""
-    _, lines = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
+    _, lines = run_observer(path, clip.codes, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
     lines += [[] for _ in range(len(clip) - len(lines))]
     distractors = [clip.distractor_px_at(i) for i in range(len(clip))]
     seen, washed = washed_out(path, clip.truth)
@@ -161,10 +161,10 @@ def independent_quality() -> Quality | None:
     folder = INDEPENDENT
     if not (folder / "video.avi").exists():
         return None
-    keys = load_keys(folder / "keys.yaml")
+    codes = load_blink_codes(folder / "keys.yaml")
     H = load_homography(folder / "homography.yaml")
     meta = json.loads((folder / "meta.json").read_text())
-    _, lines = run_observer(folder / "video.avi", keys, H, float(meta["fps"]), None)
+    _, lines = run_observer(folder / "video.avi", codes, H, float(meta["fps"]), None)
     frames = int(meta["frames"])
     truth: list[list[Truth]] = [[] for _ in range(frames)]
     for text in (folder / "truth.jsonl").read_text().splitlines():
@@ -227,9 +227,9 @@ def main() -> int:
                     best_floor = best_pipe = best_one = 0.0
                     for _ in range(args.repeats):
                         best_floor = max(best_floor, floor_fps(path))
-                        fps, _ = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
+                        fps, _ = run_observer(path, clip.codes, clip.camera.H_image_to_world, clip.fps, lens_of(clip))
                         best_pipe = max(best_pipe, fps)
-                        fps, _ = run_observer(path, clip.keys, clip.camera.H_image_to_world, clip.fps, lens_of(clip),
+                        fps, _ = run_observer(path, clip.codes, clip.camera.H_image_to_world, clip.fps, lens_of(clip),
                                               ahead=False)
                         best_one = max(best_one, fps)
                     speed[f"{wname} {n} robots"] = {"pipeline_fps": best_pipe, "floor_fps": best_floor,

@@ -51,8 +51,8 @@ def robot_layers(ids: list[str]) -> tuple[dict[tuple[str, str], Viz], dict[tuple
 def measure(n: int, frames: int) -> tuple[float, float, int]:
     clip = make_clip(n, frames + 90, seed=n, distractors=True, occluder=False)
     images = [clip.frame(i) for i in range(len(clip))]
-    obs = Observer(keys=clip.keys, H_image_to_world=clip.camera.H_image_to_world)
-    viz, symbols, logs = robot_layers([k.id for k in clip.keys])
+    obs = Observer(codes=clip.codes, H_image_to_world=clip.camera.H_image_to_world)
+    viz, symbols, logs = robot_layers([k.id for k in clip.codes])
     settings = OverlaySettings()
     track_s, draw_s, drawn = 0.0, 0.0, 0
     for i, image in enumerate(images):

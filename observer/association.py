@@ -76,7 +76,7 @@ def near_other_track(T: TrackTable, crowd_px: float) -> BoolArray:
         return np.zeros(len(T), dtype=bool)
     d = cdist(T.x[:, :2], T.x[:, :2])
     np.fill_diagonal(d, np.inf)
-    d[:, (T.key < 0) & (T.missed > 0)] = np.inf  # a candidate that lost its light is no other light
+    d[:, (T.code < 0) & (T.missed > 0)] = np.inf  # a candidate that lost its light is no other light
     return np.asarray(d.min(axis=1) <= crowd_px)
 
 
@@ -119,7 +119,7 @@ def merged(T: TrackTable, rows: IntArray, cols: IntArray, z: FloatArray, near: B
     lies between the two). Returns those rows and the spot each shares."""
     took = np.zeros(len(T), dtype=bool)
     took[rows] = True
-    lonely = np.flatnonzero(~took & near & (T.key >= 0))
+    lonely = np.flatnonzero(~took & near & (T.code >= 0))
     if len(lonely) == 0 or len(rows) == 0:
         return _EMPTY, _EMPTY
     d = cdist(T.x[lonely, :2], z[cols])

@@ -1,4 +1,4 @@
-"""Blink codes of LEDs on their own clocks: colour shares, runs between switches, and key matching.
+"""Blink codes of LEDs on their own clocks: colour shares, runs between switches, and code matching.
 
 Pure: numbers in, numbers out. A robot's LED shows blue for ``blue`` frames, then green for
 ``green`` frames (frames of the camera's *nominal* rate), but it runs on its own clock: its rate
@@ -20,13 +20,13 @@ difference of the switch times at its ends, so a run of ``n`` LED frames measure
 and the span of several consecutive runs carries only the two end switches' errors: the rate is
 measured better the longer the span.
 
-**Matching runs to keys** (``match_runs``). Each run is compared with what a key predicts for a
+**Matching runs to codes** (``match_runs``). Each run is compared with what a code predicts for a
 run of its colour, at the rate the agreeing runs give (within ``max_rate_error``): it *agrees*
 (within ``duration_tol``), *slips* (a frame off: a dropped or doubled frame inside it, or at its
 switch, which then moves by up to half a frame more) or *conflicts*. A light's blue runs may all
 read a little short and its green runs as much long (a share scale a little off, a saturated
-core): that offset is measured per key too, within ``max_offset``. The cost of a key is slips +
-3 x conflicts; a key whose rate would have to be off by more than ``max_rate_error`` conflicts
+core): that offset is measured per code too, within ``max_offset``. The cost of a code is slips +
+3 x conflicts; a code whose rate would have to be off by more than ``max_rate_error`` conflicts
 outright.
 """
 
@@ -51,9 +51,9 @@ RATE_COST = 100  # a rate out of bounds: no match at all
 
 @dataclass(frozen=True)
 class BlinkParams:
-    """How runs are matched to keys. Durations are in camera frames (of the nominal rate)."""
+    """How runs are matched to codes. Durations are in camera frames (of the nominal rate)."""
 
-    duration_tol: float = 0.35  # a run agrees with a key within this many frames (switch-time errors)
+    duration_tol: float = 0.35  # a run agrees with a code within this many frames (switch-time errors)
     max_offset: float = 0.3  # frames a light's blue runs may read short and its green runs long (or back):
     #   a share scale a little off its true levels, a saturated core that mixes unevenly
     span_tol: float = 0.5  # frames of error allowed on a span of runs when measuring the rate
@@ -113,8 +113,8 @@ def switch_time(slot_before: npt.ArrayLike, old_share_before: npt.ArrayLike,
 
 @dataclass(frozen=True)
 class RunMatch:
-    """Costs of every key against some runs: ``cost`` (K,), the rate each key implies (K,) (LED
-    frames per camera frame), and per key the count of agreeing, slipped and conflicting runs."""
+    """Costs of every code against some runs: ``cost`` (K,), the rate each code implies (K,) (LED
+    frames per camera frame), and per code the count of agreeing, slipped and conflicting runs."""
 
     cost: IntArray
     rate: FloatArray
@@ -125,7 +125,7 @@ class RunMatch:
 
 
 def expected_durations(sides: npt.ArrayLike, blue: npt.ArrayLike, green: npt.ArrayLike) -> FloatArray:
-    """(K, m): what each key (``blue``, ``green`` (K,)) predicts for runs of colours ``sides`` (m,) (+1 / -1)."""
+    """(K, m): what each code (``blue``, ``green`` (K,)) predicts for runs of colours ``sides`` (m,) (+1 / -1)."""
     s = np.asarray(sides).reshape(1, -1)
     b = np.asarray(blue, dtype=np.float64).reshape(-1, 1)
     g = np.asarray(green, dtype=np.float64).reshape(-1, 1)
@@ -134,9 +134,9 @@ def expected_durations(sides: npt.ArrayLike, blue: npt.ArrayLike, green: npt.Arr
 
 def match_runs(sides: npt.ArrayLike, durations: npt.ArrayLike, blue: npt.ArrayLike, green: npt.ArrayLike,
                params: BlinkParams, rate: FloatArray | None = None, offset: FloatArray | None = None) -> RunMatch:
-    """Every key against consecutive runs of colours ``sides`` (m,) and ``durations`` (m,) frames.
+    """Every code against consecutive runs of colours ``sides`` (m,) and ``durations`` (m,) frames.
 
-    ``rate``: the LED's rate if known (K,) (an identified track's); else each key's rate is
+    ``rate``: the LED's rate if known (K,) (an identified track's); else each code's rate is
     measured from the runs that agree with it at the nominal rate. ``offset``: how much longer
     the light's green runs read than its blue ones, halved (K,), if known; else measured from the
     runs (the median residuals of each colour), within ``max_offset``.
@@ -191,8 +191,8 @@ def _row_median(values: FloatArray) -> FloatArray:
 
 def run_cost(side: int, duration: float, blue: int, green: int, rate: float, offset: float,
              params: BlinkParams) -> int:
-    """The cost of one run against one key at a known rate and offset (``match_runs`` for a single
-    run and key, without arrays: an identified track checks each run it completes)."""
+    """The cost of one run against one code at a known rate and offset (``match_runs`` for a single
+    run and code, without arrays: an identified track checks each run it completes)."""
     expected = (blue if side > 0 else green) / rate
     residual = abs(duration - expected + (offset if side > 0 else -offset))
     if residual <= params.duration_tol:
@@ -200,9 +200,9 @@ def run_cost(side: int, duration: float, blue: int, green: int, rate: float, off
     return SLIP_COST if residual <= 1.5 + params.duration_tol else CONFLICT_COST
 
 
-def fit_key(sides: Sequence[int], durations: Sequence[float], blue: int, green: int,
+def fit_code(sides: Sequence[int], durations: Sequence[float], blue: int, green: int,
             params: BlinkParams) -> tuple[float, float] | None:
-    """The rate and colour offset of one key fitted to a few runs (an identified track following its
+    """The rate and colour offset of one code fitted to a few runs (an identified track following its
     LED's clock), as ``match_runs`` measures them; None when fewer than two runs agree. Plain
     Python: a handful of runs, every few frames."""
     expected = [blue if sd > 0 else green for sd in sides]
@@ -218,9 +218,9 @@ def fit_key(sides: Sequence[int], durations: Sequence[float], blue: int, green: 
     return rate, min(max(offset, -params.max_offset), params.max_offset)
 
 
-def best_key(match: RunMatch, allowed: npt.NDArray[np.bool_], *, max_cost: int, margin: int = 2) -> int | None:
-    """The key that fits: the cheapest among all keys, no dearer than ``max_cost``, allowed, and at
-    least ``margin`` cheaper than every other key (allowed or not). None when none is sure."""
+def best_code(match: RunMatch, allowed: npt.NDArray[np.bool_], *, max_cost: int, margin: int = 2) -> int | None:
+    """The code that fits: the cheapest among all codes, no dearer than ``max_cost``, allowed, and at
+    least ``margin`` cheaper than every other code (allowed or not). None when none is sure."""
     cost = match.cost
     if len(cost) == 0:
         return None

@@ -13,14 +13,14 @@ line: {"points": N, "rms_m": ..., "max_m": ..., "rms_px": ..., "out": "H.yaml"} 
 before any adjustment).
 
 calibrate-colors: learns the blue/green classifier (logistic regression on B, G) from a clip of
-robots with known keys: the robots are identified with the default classifier, and every spot
-of an identified robot is labelled with the colour its key and phase say it showed. Prints one
+robots with known blink codes: the robots are identified with the default classifier, and every
+spot of an identified robot is labelled with the colour its code and phase say it showed. Prints one
 JSON line with the sample counts and accuracies.
 
-keys: designs blink keys for real LEDs (observer.keys.generate_keys: intervals of at least two
-frames, no key turning into another under a one-frame slip) and writes the keys file (to stdout
-without --out); prints one JSON line on stderr with the capacity: the longest period and the
-frames needed to identify the slowest key.
+keys: designs blink codes for real LEDs (observer.blink_codes.generate_blink_codes: intervals of at
+least two frames, no code turning into another under a one-frame slip) and writes the keys file
+(to stdout without --out); prints one JSON line on stderr with the capacity: the longest period
+and the frames needed to identify the slowest code.
 
 run: the live observer daemon. Frames from the simulator's overhead camera (``--camera sim``,
 the default) or an OpenCV source (a device index, a video file, a URL); every identified robot
@@ -53,6 +53,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from observer.blink_codes import blink_code_capacity, dump_blink_codes, generate_blink_codes, load_blink_codes
 from observer.colours import ColourClassifier, fit_colour_classifier, load_colours, save_colours
 from observer.daemon import ObserverConfig, ObserverDaemon, SimOverheadCamera
 from observer.homography import (
@@ -62,7 +63,6 @@ from observer.homography import (
     load_homography,
     save_homography,
 )
-from observer.keys import dump_keys, generate_keys, key_capacity, load_keys
 from observer.observer import Observer, ObserverParams
 from observer.video import open_video
 from observer.web import ObserverWeb, parse_http_address
@@ -122,28 +122,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                      help="image point towards which the world +x axis points from --origin")
     cal.set_defaults(_observer_main=_calibrate)
     col = sub.add_parser("calibrate-colors", aliases=["calibrate-colours"],
-                         help="learn the blue/green classifier from a clip with known keys",
-                         description="Learn the blue/green LED classifier from a clip of robots with known keys.")
-    col.add_argument("video", metavar="VIDEO", help="overhead video of the robots blinking their keys")
-    col.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys")
+                         help="learn the blue/green classifier from a clip with known blink codes",
+                         description="Learn the blue/green LED classifier from a clip of robots with known "
+                                     "blink codes.")
+    col.add_argument("video", metavar="VIDEO", help="overhead video of the robots blinking their codes")
+    col.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the keys file: the robots' blink codes")
     col.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML")
     col.add_argument("--out", required=True, metavar="COLOURS.yaml", help="where to write the classifier")
     col.add_argument("--fps", type=float, metavar="FPS", help="frame rate, when the video's own is missing")
     col.add_argument("--camera-file", metavar="CAMERA.yaml", help=CAMERA_FILE_HELP)
     col.set_defaults(_observer_main=_calibrate_colours)
-    keys = sub.add_parser("keys", help="design blink keys for N robots and print their capacity",
-                          description="Design blink keys for real LEDs (intervals >= 2 frames, distinct under a "
-                                      "one-frame slip); write the keys file and print how long identification takes.")
-    keys.add_argument("--robots", type=int, required=True, metavar="N", help="how many robots")
-    keys.add_argument("--out", metavar="KEYS.yaml", help="where to write the keys file (default: standard output)")
-    keys.add_argument("--fps", type=float, metavar="FPS", help="the observer camera's nominal frame rate, written "
-                      "with each key (keys count its frames)")
-    keys.add_argument("--prefix", default="r", help="robot ids are PREFIX1 .. PREFIXN (default: r)")
-    keys.set_defaults(_observer_main=_keys)
+    design = sub.add_parser("keys", help="design blink codes for N robots and print their capacity",
+                            description="Design blink codes for real LEDs (intervals >= 2 frames, distinct under a "
+                                        "one-frame slip); write the keys file and print how long identification "
+                                        "takes.")
+    design.add_argument("--robots", type=int, required=True, metavar="N", help="how many robots")
+    design.add_argument("--out", metavar="KEYS.yaml", help="where to write the keys file (default: standard output)")
+    design.add_argument("--fps", type=float, metavar="FPS", help="the observer camera's nominal frame rate, written "
+                        "with each code (codes count its frames)")
+    design.add_argument("--prefix", default="r", help="robot ids are PREFIX1 .. PREFIXN (default: r)")
+    design.set_defaults(_observer_main=_design_blink_codes)
     run = sub.add_parser("run", help="the live observer daemon: tracks on observer/{id}/track/{robot}",
                          description="The live observer daemon: identify and track every robot, publish tracks.")
     run.add_argument("--id", default="o1", help="observer id (default: o1)")
-    run.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys")
+    run.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the keys file: the robots' blink codes")
     run.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world of this camera")
     run.add_argument("--camera", default="sim",
                      help="sim (the simulator's overhead camera, default), a device index, a video file or URL")
@@ -162,7 +164,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
 def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     check_id(args.id, "observer id")
-    keys = load_keys(args.keys)
+    codes = load_blink_codes(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None
     if args.camera != "sim":
@@ -176,24 +178,24 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     bad = BadInput(log)
 
     def make(session: zenoh.Session) -> ObserverDaemon:
-        kx = Keys(zopts.prefix)
-        camera = SimOverheadCamera(session=session, keys=kx, observer_id=args.id, bad_input=bad)
+        keys = Keys(zopts.prefix)
+        camera = SimOverheadCamera(session=session, keys=keys, observer_id=args.id, bad_input=bad)
         web = None
-        observer = Observer(keys=keys, H_image_to_world=H, colours=colours, lens=lens)
+        observer = Observer(codes=codes, H_image_to_world=H, colours=colours, lens=lens)
         if args.http:
 
             host, port = parse_http_address(args.http)
             # a calibration clicked in the page is used at once and saved to the --homography file
-            web = ObserverWeb(session=session, keys=kx, observer_id=args.id, H_image_to_world=H,
+            web = ObserverWeb(session=session, keys=keys, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
                               on_homography=observer.set_homography, lens=lens)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,
-                              keys=kx, bad_input=bad, log=log, web=web)
+                              keys=keys, bad_input=bad, log=log, web=web)
 
     run_daemon(stop, role="observer", zopts=zopts, log=log, make=make,
-               running=f"observer {args.id} running: {len(keys)} keys, camera {args.camera}")
+               running=f"observer {args.id} running: {len(codes)} blink codes, camera {args.camera}")
 
 
 def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
@@ -212,14 +214,14 @@ def _calibrate(args: argparse.Namespace, stop: threading.Event) -> None:
                       "adjusted": args.origin is not None, "out": args.out}), flush=True)
 
 
-def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
+def _design_blink_codes(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
     del stop
     if args.fps is not None and not args.fps > 0:
         raise ConfigError(f"--fps must be a positive frame rate, got {args.fps}")
-    keys = generate_keys(args.robots, prefix=args.prefix, fps=args.fps)
-    text = dump_keys(keys)
+    codes = generate_blink_codes(args.robots, prefix=args.prefix, fps=args.fps)
+    text = dump_blink_codes(codes)
     if args.out:
         try:
             Path(args.out).write_text(text)
@@ -227,7 +229,7 @@ def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
             raise ConfigError(f"{args.out}: cannot write keys file ({exc.strerror})") from None
     else:
         sys.stdout.write(text)
-    cap = key_capacity(args.robots)
+    cap = blink_code_capacity(args.robots)
     fps = args.fps or 30.0
     print(json.dumps({**cap, "seconds_to_identify": round(cap["frames_to_identify"] / fps, 2), "fps": fps,
                       "out": args.out or "-"}), file=sys.stderr, flush=True)
@@ -236,14 +238,14 @@ def _keys(args: argparse.Namespace, stop: threading.Event) -> None:
 def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:
 
 
-    keys = load_keys(args.keys)
+    codes = load_blink_codes(args.keys)
     H = load_homography(args.homography)
     cap, video_fps, count, _ = open_video(args.video)
     fps = args.fps or video_fps
     if not fps > 0:
         cap.release()  # type: ignore[attr-defined]
         raise ConfigError(f"{args.video}: the video gives no frame rate; pass --fps")
-    observer = Observer(keys=keys, H_image_to_world=H, colours=ColourClassifier(), params=ObserverParams(fps=fps),
+    observer = Observer(codes=codes, H_image_to_world=H, colours=ColourClassifier(), params=ObserverParams(fps=fps),
                         lens=load_lens(args.camera_file))
     colours: list[tuple[float, float, float]] = []
     labels: list[bool] = []
@@ -269,7 +271,7 @@ def _calibrate_colours(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError(f"{args.video}: cannot read video (no frame could be decoded)")
     if not colours:
         raise ConfigError(f"{args.video}: no robot was identified with the default classifier in {frame_no} "
-                          "frames; check the keys, the exposure (LEDs must be the brightest spots) and the fps")
+                          "frames; check the blink codes, the exposure (LEDs must be the brightest spots) and the fps")
     model = fit_colour_classifier(colours, labels)
     default_acc = float(np.mean((ColourClassifier().classify(colours) > 0) == np.array(labels)))
     save_colours(args.out, model)

@@ -33,7 +33,7 @@ from swarm.core.schema import decode, encode
 class ObserverConfig:
     id: str = "o1"
     camera: str = "sim"  # "sim": the simulator's overhead camera; else an OpenCV source (device, file, URL)
-    keys_file: str = ""  # the robots' LED keys (conventions.md)
+    keys_file: str = ""  # the keys file: the robots' LED blink codes (conventions.md)
     homography_file: str = ""  # H_image_to_world of this camera (conventions.md)
     colours_file: str = ""  # a trained blue/green classifier (swarm observer calibrate-colors); empty: default
     camera_file: str = ""  # the camera's lens (camera_info YAML); empty: no distortion

@@ -5,15 +5,15 @@ that completed a run:
 
 - ``identify``: a candidate whose last complete runs span at least ``blink.min_span`` frames (and
   ``blink.min_runs`` runs, both colours), whose light is LED-like (most frames a pure colour:
-  lamps and reflections are not), is named by the one key its runs fit: every run agreeing, at
+  lamps and reflections are not), is named by the one code its runs fit: every run agreeing, at
   most one slipped (a dropped or doubled frame) when there are more runs than the minimum, at a
-  rate within ``blink.max_rate_error``, and every other key at least two slips dearer. A key held
+  rate within ``blink.max_rate_error``, and every other code at least two slips dearer. A code held
   by another track is never taken, nor one whose robot was surely seen elsewhere while this light
   was there.
-- ``reacquire``: a lost robot is remembered for ``lost_memory_s`` with its key and where it was;
+- ``reacquire``: a lost robot is remembered for ``lost_memory_s`` with its code and where it was;
   a candidate that appeared since or once had an identity (not a light seen all along and never
   named), within reach (``reacquire_radius_m`` plus ``max_speed_mps`` times the time lost), whose
-  latest ``blink.reacquire_runs`` runs fit that key and no other free key as well, takes the
+  latest ``blink.reacquire_runs`` runs fit that code and no other free code as well, takes the
   identity back. An identity unconfirmed since a close encounter counts as lost there.
 """
 
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from observer.blink import SLIP_COST, best_key, match_runs
+from observer.blink import SLIP_COST, best_code, match_runs
 from observer.track_state import IntArray, LostRobot
 
 if TYPE_CHECKING:
@@ -33,33 +33,33 @@ if TYPE_CHECKING:
 
 
 def identify(tr: IdentityTracker, cand: IntArray) -> None:
-    """Name candidates whose runs fit one free key unambiguously: the latest runs spanning
+    """Name candidates whose runs fit one free code unambiguously: the latest runs spanning
     ``min_span`` frames (``min_runs`` of them at least, both colours) at no cost; or, failing
     that, all its latest runs (up to ``max_runs``, at least ``min_runs + 1``) with one slip at
     most (a frame dropped or doubled inside the shortest span would otherwise hold the name back
-    until that run is out of it), every other key at least 2 dearer either way."""
+    until that run is out of it), every other code at least 2 dearer either way."""
     b = tr.params.blink
     T = tr.table
-    cand = cand[(T.key[cand] < 0) & (T.n_runs[cand] >= b.min_runs)]
+    cand = cand[(T.code[cand] < 0) & (T.n_runs[cand] >= b.min_runs)]
     if len(cand) == 0:
         return
     cand = cand[led_like(tr, cand)]
-    held = tr.held_keys()
+    held = tr.held_codes()
     for r in cand.tolist():
         row = int(r)
         free = ~held & ~seen_elsewhere(tr, row)
         sides, durs = tr.last_runs(row, span=b.min_span)
         if len(durs) < b.min_runs or float(durs.sum()) < b.min_span or len(set(sides.tolist())) < 2:
             continue
-        m = match_runs(sides, durs, tr.key_blue, tr.key_green, b)
-        k = best_key(m, free, max_cost=SLIP_COST if len(durs) >= b.min_runs + 1 else 0)
+        m = match_runs(sides, durs, tr.code_blue, tr.code_green, b)
+        k = best_code(m, free, max_cost=SLIP_COST if len(durs) >= b.min_runs + 1 else 0)
         if k is None:
             more_sides, more = tr.last_runs(row, limit=b.max_runs)
             if len(more) <= len(durs) or len(more) < b.min_runs + 1:
                 continue
             sides, durs = more_sides, more
-            m = match_runs(sides, durs, tr.key_blue, tr.key_green, b)
-            k = best_key(m, free, max_cost=SLIP_COST)
+            m = match_runs(sides, durs, tr.code_blue, tr.code_green, b)
+            k = best_code(m, free, max_cost=SLIP_COST)
             if k is None:
                 continue
         tr.claim(row, k, float(m.rate[k]), float(m.offset[k]), 1.0 - float(m.cost[k]) / len(durs))
@@ -68,9 +68,9 @@ def identify(tr: IdentityTracker, cand: IntArray) -> None:
 
 
 def seen_elsewhere(tr: IdentityTracker, row: int) -> npt.NDArray[np.bool_]:
-    """Keys whose robot was seen surely elsewhere while this light was already seen: not this
+    """Codes whose robot was seen surely elsewhere while this light was already seen: not this
     light's (one robot, one light). Known while the lost robot is remembered."""
-    out = np.zeros(len(tr.keys), dtype=bool)
+    out = np.zeros(len(tr.codes), dtype=bool)
     birth = int(tr.table.birth[row])
     for k, rec in tr.lost.items():
         if birth < rec.sure_slot - tr.params.max_missed_identified:
@@ -80,7 +80,7 @@ def seen_elsewhere(tr: IdentityTracker, row: int) -> npt.NDArray[np.bool_]:
 
 def reacquire(tr: IdentityTracker, cand: IntArray) -> None:
     """Give lost robots their identity back: a candidate near where one was lost whose first runs
-    fit its key and no other free key as well. An identity held by a track unconfirmed since a
+    fit its code and no other free code as well. An identity held by a track unconfirmed since a
     close encounter counts as lost there too: a candidate that shows its code takes it over."""
     p = tr.params
     b = p.blink
@@ -89,23 +89,23 @@ def reacquire(tr: IdentityTracker, cand: IntArray) -> None:
     records = [*tr.lost.values(), *(rec for rec, _ in unsure)]
     holders = [-1] * len(tr.lost) + [int(T.uid[row]) for _, row in unsure]
     xy = tr.plane.to_world(T.seen_uv[cand])
-    free = ~tr.held_keys()
+    free = ~tr.held_codes()
     claims: dict[int, list[int]] = {}
     for i, row in enumerate(cand):
         # its latest runs only: the first ones back may be cut short by the edge of what hid it
         sides, durs = tr.last_runs(int(row), limit=b.reacquire_runs)
         if len(durs) < b.reacquire_runs or len(set(sides.tolist())) < min(2, b.reacquire_runs):
             continue
-        m = match_runs(sides, durs, tr.key_blue, tr.key_green, b)
+        m = match_runs(sides, durs, tr.code_blue, tr.code_green, b)
         for j, rec in enumerate(records):
             if T.birth[row] < rec.slot - p.max_missed_identified and T.identified_slot[row] < 0:
                 continue  # a light seen all along while the robot was tracked elsewhere is not a robot
             reach = p.reacquire_radius_m + p.max_speed_mps * max(0.0, (tr.t or 0.0) - rec.t)
             if math.hypot(xy[i, 0] - rec.xy[0], xy[i, 1] - rec.xy[1]) > reach:
                 continue
-            allowed = np.zeros(len(tr.keys), dtype=bool)
-            allowed[rec.key] = True
-            if best_key(m, allowed | ~free, max_cost=0, margin=1) == rec.key and m.cost[rec.key] == 0:
+            allowed = np.zeros(len(tr.codes), dtype=bool)
+            allowed[rec.code] = True
+            if best_code(m, allowed | ~free, max_cost=0, margin=1) == rec.code and m.cost[rec.code] == 0:
                 claims.setdefault(j, []).append(int(row))
     taken: set[int] = set()
     for j, rows in claims.items():
@@ -113,15 +113,15 @@ def reacquire(tr: IdentityTracker, cand: IntArray) -> None:
         if len(rows) != 1 or rows[0] in taken:
             continue  # two candidates for one robot: wait until one of them is sure
         if holders[j] < 0:
-            if rec.key not in tr.lost:
+            if rec.code not in tr.lost:
                 continue
         else:  # take it from the unconfirmed track, if that still holds it
-            held = np.flatnonzero((T.uid == holders[j]) & (T.key == rec.key) & T.unconfirmed)
+            held = np.flatnonzero((T.uid == holders[j]) & (T.code == rec.code) & T.unconfirmed)
             if len(held) == 0:
                 continue
             tr.drop_identity(int(held[0]))
         taken.add(rows[0])
-        tr.claim(rows[0], rec.key, rec.rate, rec.offset, 1.0)
+        tr.claim(rows[0], rec.code, rec.rate, rec.offset, 1.0)
         tr.counters["reacquisitions"] += 1
 
 
@@ -132,11 +132,11 @@ def contested(tr: IdentityTracker) -> list[tuple[LostRobot, int]]:
     over (both lights moved apart since)."""
     T = tr.table
     out = []
-    for row in np.flatnonzero(T.unconfirmed & (T.key >= 0)).tolist():
+    for row in np.flatnonzero(T.unconfirmed & (T.code >= 0)).tolist():
         elapsed = max(0.0, (tr.t or 0.0) - float(T.met_t[row]))
         uv = (float(T.x[row, 0]), float(T.x[row, 1]))
         xy = tr.plane.to_world(np.array([uv]))[0]
-        rec = LostRobot(key=int(T.key[row]), rate=float(T.rate[row]), offset=float(T.offset[row]),
+        rec = LostRobot(code=int(T.code[row]), rate=float(T.rate[row]), offset=float(T.offset[row]),
                         slot=int(T.met_slot[row]), t=(tr.t or 0.0) - 2.0 * elapsed, uv=uv,
                         xy=(float(xy[0]), float(xy[1])))
         out.append((rec, row))

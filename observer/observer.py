@@ -1,6 +1,6 @@
 """The observer's core: frames in, identified and tracked robots out. Pure apart from OpenCV in spot detection.
 
-    obs = Observer(keys=load_keys("keys.yaml"), H_image_to_world=load_homography("H.yaml"))
+    obs = Observer(codes=load_blink_codes("keys.yaml"), H_image_to_world=load_homography("H.yaml"))
     for frame, t in frames:                  # t: capture time in seconds
         for r in obs.process(frame, t):      # one report per tracked light seen in this frame
             if r.identified: ...             # r.id, r.u, r.v, r.x, r.y, r.theta
@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
+from observer.blink_codes import BlinkCode, check_blink_codes
 from observer.colours import ColourClassifier
 from observer.heading import HeadingEstimator, HeadingParams
 from observer.homography import (
@@ -36,7 +37,6 @@ from observer.homography import (
     pixels_per_metre,
 )
 from observer.image_plane import ImagePlane
-from observer.keys import Key, check_keys
 from observer.spots import SpotParams, find_spots
 from observer.tracker import IdentityTracker, TrackerParams, gap_from_times
 from swarm.core.camera import CameraInfo
@@ -70,7 +70,7 @@ class TrackReport:
     ``id`` is set only when ``identified``. u, v: LED centre (pixels, the track's filtered
     position); x, y: on the LED plane in G (m); vx, vy: world velocity (m/s); theta: heading in G
     (rad), None until known (identified robots only). ``track``: the observer's track number;
-    ``colour``: what this frame's spot was classified as; ``expected``: what the robot's key
+    ``colour``: what this frame's spot was classified as; ``expected``: what the robot's code
     predicts for this frame (identified only); ``corr``: the correlation that identified it;
     ``bgr``: the spot's mean colour.
     """
@@ -95,12 +95,12 @@ class TrackReport:
 class Observer:
     """LED tracking and identification over a stream of frames (see the module docstring)."""
 
-    def __init__(self, *, keys: Sequence[Key], H_image_to_world: npt.ArrayLike,
+    def __init__(self, *, codes: Sequence[BlinkCode], H_image_to_world: npt.ArrayLike,
                  colours: ColourClassifier | None = None, params: ObserverParams = ObserverParams(),
                  lens: CameraInfo | None = None) -> None:
-        self.keys = check_keys(list(keys))
-        if not self.keys:
-            raise ConfigError("the observer needs at least one key")
+        self.codes = check_blink_codes(list(codes))
+        if not self.codes:
+            raise ConfigError("the observer needs at least one blink code")
         self.H = check_homography(H_image_to_world, "H_image_to_world")
         self.plane = ImagePlane(H_image_to_world=self.H, lens=lens)  # the lens: H is on undistorted pixels
         self.colours = colours or ColourClassifier()
@@ -113,7 +113,7 @@ class Observer:
         self._dts: deque[float] = deque(maxlen=31)
         self._seconds = 0.0
         self._odometry = {"accepted": 0, "unknown_robot": 0}
-        self._ids = {k.id for k in self.keys}
+        self._ids = {k.id for k in self.codes}
         self._lock = threading.Lock()  # odometry may arrive on another thread than the frames
 
     @property
@@ -132,7 +132,7 @@ class Observer:
             f = width / 640.0
             tp = replace(tp, gate_px=tp.gate_px * f, max_gate_px=tp.max_gate_px * f,
                          meas_sigma_px=tp.meas_sigma_px * f)
-        self._tracker = IdentityTracker(keys=self.keys, H_image_to_world=self.H, px_per_m=scale, params=tp,
+        self._tracker = IdentityTracker(codes=self.codes, H_image_to_world=self.H, px_per_m=scale, params=tp,
                                         lens=self.plane.lens)
         self._size = (width, height)
 
@@ -194,13 +194,13 @@ class Observer:
         shown, uv = tracker.reported(rows)
         xy, vel = self.plane.to_world_with_velocity(uv, T.x[rows, 2:4])
         expected = tracker.expected_labels(rows)
-        keys = np.where(shown, T.key[rows], -1).tolist()
+        codes = np.where(shown, T.code[rows], -1).tolist()
         out: list[TrackReport] = []
         for i, (k, (u, v), (x, y), (vx, vy), uid, lab, exp, corr, bgr) in enumerate(zip(
-                keys, uv.tolist(), xy.tolist(), vel.tolist(), T.uid[rows].tolist(), T.share[rows].tolist(),
+                codes, uv.tolist(), xy.tolist(), vel.tolist(), T.uid[rows].tolist(), T.share[rows].tolist(),
                 expected.tolist(), T.corr[rows].tolist(), T.bgr[rows].tolist())):
             del i
-            robot_id = self.keys[k].id if k >= 0 else None
+            robot_id = self.codes[k].id if k >= 0 else None
             theta = None
             if robot_id is not None:
                 est = self._headings.get(robot_id)

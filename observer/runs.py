@@ -87,23 +87,23 @@ def last_runs(T: TrackTable, row: int, min_runs: int, *, span: float | None = No
     return np.array(sides[::-1], dtype=np.int8), np.array(durs[::-1], dtype=np.float64)
 
 
-def expected_share(T: TrackTable, rows: IntArray, key_blue: IntArray, key_period: IntArray, slot: int
+def expected_share(T: TrackTable, rows: IntArray, code_blue: IntArray, code_period: IntArray, slot: int
                    ) -> FloatArray:
     """Blue share each identified row's code predicts in frame ``slot`` when sure (1 or 0), NaN elsewhere.
 
     The LED's place in its pattern, from the switch that began its current run, its colour and
-    its rate, carried on through its key's runs (through frames whose colour was not used: two
+    its rate, carried on through its code's runs (through frames whose colour was not used: two
     lights merged as robots pass); sure at least half a frame from the nearest switch (an
     exposure centred there does not straddle it; a frame and a half when frames went unseen since,
     as a dropped frame may have gone unnoticed), plus a hundredth of the frames since.
     """
     out = np.full(len(rows), np.nan)
-    ident = (T.key[rows] >= 0) & np.isfinite(T.run_start[rows]) & ~T.doubt[rows]
+    ident = (T.code[rows] >= 0) & np.isfinite(T.run_start[rows]) & ~T.doubt[rows]
     if not ident.any():
         return out
     r = rows[ident]
-    k = T.key[r]
-    blue, period = key_blue[k], key_period[k]
+    k = T.code[r]
+    blue, period = code_blue[k], code_period[k]
     elapsed = slot - T.run_start[r]
     position = np.where(T.side[r] > 0, 0.0, blue) + elapsed * T.rate[r]  # LED frames
     m = np.mod(position, period)

@@ -23,14 +23,14 @@ RING = 32  # completed runs kept per track
 # lights found afterwards swaps it with the identity
 CODE_STATE = ("side", "run_start", "run_clean", "prev_share", "prev_slot", "unseen", "steady", "r_side", "r_dur",
               "n_runs", "fresh_run")
-IDENTITY = ("key", "rate", "offset", "corr", "identified_slot")  # what a swap of identities swaps
+IDENTITY = ("code", "rate", "offset", "corr", "identified_slot")  # what a swap of identities swaps
 
 
 @dataclass
 class LostRobot:
-    """An identified robot that is not tracked now: its key, rate, where and when it was last seen."""
+    """An identified robot that is not tracked now: its blink code (an index), rate, where and when it was last seen."""
 
-    key: int
+    code: int
     rate: float
     offset: float
     slot: int
@@ -48,7 +48,7 @@ def track_fields(window: int) -> dict[str, tuple[tuple[int, ...], Any]]:
         "logit_hist": ((window,), np.float32),  # colour logit per frame, NaN unseen or not its own colour
         "level_blue": ((), np.float64), "level_green": ((), np.float64),  # its pure colours' logits
         "birth": ((), np.int64), "missed": ((), np.int64), "hits": ((), np.int64),
-        "key": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
+        "code": ((), np.int64), "rate": ((), np.float64), "offset": ((), np.float64), "strikes": ((), np.int64),
         "doubt": ((), np.bool_), "risk": ((), np.int64), "unconfirmed": ((), np.bool_), "confirming": ((), np.int64),
         "coasted": ((), np.bool_),  # unconfirmed, and never moved since by a spot that may be another's
         "met_slot": ((), np.int64), "met_t": ((), np.float64),  # its latest close encounter's frame and time

@@ -10,13 +10,13 @@ frame (``IdentityTracker.step``):
 2. **Runs** (``observer.runs``, ``observer.blink``): each spot's colour becomes a blue share in
    [0, 1] between its light's own levels; each track measures its light's switches to a fraction
    of a frame and the runs between them.
-3. **Verification** (``observer.verification``): every identity checked against its key, every
+3. **Verification** (``observer.verification``): every identity checked against its code, every
    run and every frame; released when the runs or colours say it is not that robot.
-4. **Naming** (``observer.naming``): candidates identified by the one key their runs fit, lost
+4. **Naming** (``observer.naming``): candidates identified by the one code their runs fit, lost
    robots given their identity back near where they were lost.
 
 The state is one struct of arrays (``observer.track_state.TrackTable``), one row per track.
-No identity ever goes to a light whose runs fit no key: a steady lamp has no switches, a
+No identity ever goes to a light whose runs fit no code: a steady lamp has no switches, a
 reflection no pure colours, a light blinking a foreign rhythm conflicts or slips at every run.
 """
 
@@ -33,8 +33,8 @@ from observer.association import ambiguous as ambiguous_tracks
 from observer.association import associate, crowded_spots, near_other_track
 from observer.association import merged as merged_tracks
 from observer.blink import ShareScale
+from observer.blink_codes import BlinkCode
 from observer.image_plane import ImagePlane
-from observer.keys import Key
 from observer.naming import identify, reacquire
 from observer.runs import colour_levels, expected_share, extend_runs, last_runs
 from observer.track_state import IDENTITY, RING, FloatArray, I8Array, IntArray, LostRobot, TrackTable
@@ -51,21 +51,21 @@ LEVEL_EVERY = 4  # frames between refreshes of the lights' colour levels
 class IdentityTracker:
     """Multi-target tracking and blink-code identification of LED spots (see the module docstring)."""
 
-    def __init__(self, *, keys: Sequence[Key], H_image_to_world: npt.ArrayLike, px_per_m: float,
+    def __init__(self, *, codes: Sequence[BlinkCode], H_image_to_world: npt.ArrayLike, px_per_m: float,
                  params: TrackerParams = TrackerParams(), scale: ShareScale | None = None,
                  lens: CameraInfo | None = None) -> None:
-        if not keys:
-            raise ConfigError("the tracker needs at least one key")
+        if not codes:
+            raise ConfigError("the tracker needs at least one blink code")
         if not px_per_m > 0:
             raise ConfigError(f"px_per_m must be positive, got {px_per_m}")
-        self.keys = list(keys)
+        self.codes = list(codes)
         self.params = params
         self.scale = scale or ShareScale()
         self.plane = ImagePlane(H_image_to_world=np.asarray(H_image_to_world, dtype=np.float64), lens=lens)
         self.px_per_m = px_per_m
-        self.key_blue = np.array([k.blue for k in keys], dtype=np.int64)
-        self.key_green = np.array([k.green for k in keys], dtype=np.int64)
-        self.key_period = self.key_blue + self.key_green
+        self.code_blue = np.array([k.blue for k in codes], dtype=np.int64)
+        self.code_green = np.array([k.green for k in codes], dtype=np.int64)
+        self.code_period = self.code_blue + self.code_green
         self.table = TrackTable(params.window)
         self.lost: dict[int, LostRobot] = {}
         self.slot = -1
@@ -121,8 +121,8 @@ class IdentityTracker:
         T.risk[merged] = p.risk_runs
         T.hits[rows] += 1
         # a robot passing close by may have taken this track's light: its id waits for colours that say whose
-        newly = ambiguous & (T.key >= 0) & ~T.unconfirmed
-        T.unconfirmed[ambiguous & (T.key >= 0)] = True
+        newly = ambiguous & (T.code >= 0) & ~T.unconfirmed
+        T.unconfirmed[ambiguous & (T.code >= 0)] = True
         T.met_slot[ambiguous] = self.slot
         T.met_t[ambiguous] = t
         T.confirming[ambiguous] = 0
@@ -156,7 +156,7 @@ class IdentityTracker:
         self.counters["runs"] += len(closed)
         verify(self, closed)
         check_blind_and_impure(self)
-        T.sure_slot[(T.missed == 0) & (T.key >= 0) & ~T.unconfirmed & ~T.doubt & ~T.hazy] = self.slot
+        T.sure_slot[(T.missed == 0) & (T.code >= 0) & ~T.unconfirmed & ~T.doubt & ~T.hazy] = self.slot
         just = np.zeros(len(T), dtype=bool)  # a candidate's evidence changes only when it completes a run
         just[closed] = True
         kept = self._drop()
@@ -167,8 +167,8 @@ class IdentityTracker:
         self._start(z[new], beta[new], logit[new], col_bgr[new])
         self._expire_lost()
         just = np.concatenate([just, np.zeros(len(T) - len(just), dtype=bool)])  # new tracks closed nothing
-        cand = np.flatnonzero((T.key < 0) & (T.missed == 0) & just)
-        if len(cand) and (self.lost or (T.unconfirmed & (T.key >= 0)).any()):
+        cand = np.flatnonzero((T.code < 0) & (T.missed == 0) & just)
+        if len(cand) and (self.lost or (T.unconfirmed & (T.code >= 0)).any()):
             reacquire(self, cand)
         identify(self, cand)
 
@@ -181,7 +181,7 @@ class IdentityTracker:
 
     def expected_share(self, rows: IntArray) -> FloatArray:
         """Blue share each identified row's code predicts now when sure (1 or 0), NaN elsewhere."""
-        return expected_share(self.table, rows, self.key_blue, self.key_period, self.slot)
+        return expected_share(self.table, rows, self.code_blue, self.code_period, self.slot)
 
     def _learn_scale(self, rows: IntArray, expected: FloatArray) -> None:
         """The share scale's levels from identified lights mid-run (their colour is sure: ``expected``)."""
@@ -204,7 +204,7 @@ class IdentityTracker:
 
     def drop_identity(self, row: int) -> None:
         T = self.table
-        T.key[row] = -1
+        T.code[row] = -1
         T.fresh_run[row] = T.n_runs[row]  # the runs that failed it may not name it again
         T.strikes[row] = 0
         T.doubt[row] = False
@@ -215,15 +215,15 @@ class IdentityTracker:
         T = self.table
         uv = (float(T.seen_uv[row, 0]), float(T.seen_uv[row, 1]))
         xy = self.plane.to_world(np.array([uv]))[0]
-        k = int(T.key[row])
-        self.lost[k] = LostRobot(key=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
+        k = int(T.code[row])
+        self.lost[k] = LostRobot(code=k, rate=float(T.rate[row]), offset=float(T.offset[row]), slot=self.slot,
                                  t=self.t or 0.0, uv=uv, xy=(float(xy[0]), float(xy[1])),
                                  sure_slot=int(T.sure_slot[row]))
 
 
-    def claim(self, row: int, key: int, rate: float, offset: float, corr: float) -> None:
+    def claim(self, row: int, code: int, rate: float, offset: float, corr: float) -> None:
         T = self.table
-        T.key[row] = key
+        T.code[row] = code
         T.rate[row] = rate
         T.offset[row] = offset
         T.corr[row] = corr
@@ -232,7 +232,7 @@ class IdentityTracker:
         T.hazy[row] = False
         T.unconfirmed[row] = False
         T.identified_slot[row] = self.slot
-        self.lost.pop(key, None)
+        self.lost.pop(code, None)
 
 
     def swap_identity(self, a: int, b: int, extra: tuple[str, ...] = ()) -> None:
@@ -240,10 +240,10 @@ class IdentityTracker:
         self.table.swap(a, b, IDENTITY + extra)
 
 
-    def held_keys(self) -> npt.NDArray[np.bool_]:
+    def held_codes(self) -> npt.NDArray[np.bool_]:
         T = self.table
-        held = np.zeros(len(self.keys), dtype=bool)
-        held[T.key[T.key >= 0]] = True
+        held = np.zeros(len(self.codes), dtype=bool)
+        held[T.code[T.code >= 0]] = True
         return held
 
 
@@ -253,8 +253,8 @@ class IdentityTracker:
         """Drop candidates and identified tracks missed too long; the mask of the rows kept, None if all."""
         p = self.params
         T = self.table
-        cand_gone = (T.key < 0) & (T.missed > p.max_missed_candidate)
-        ident_gone = (T.key >= 0) & (T.missed > p.max_missed_identified)
+        cand_gone = (T.code < 0) & (T.missed > p.max_missed_candidate)
+        ident_gone = (T.code >= 0) & (T.missed > p.max_missed_identified)
         for row in np.flatnonzero(ident_gone):
             self._remember(int(row))
             self.counters["robots_lost"] += 1
@@ -282,7 +282,7 @@ class IdentityTracker:
         slot = np.full(m, self.slot, dtype=np.int64)
         T.append(uid=np.arange(self._next_uid, self._next_uid + m), x=x, P=P, share_hist=hist, logit_hist=logit_hist,
                  birth=slot,
-                 hits=np.ones(m, dtype=np.int64), key=np.full(m, -1, dtype=np.int64), rate=np.ones(m),
+                 hits=np.ones(m, dtype=np.int64), code=np.full(m, -1, dtype=np.int64), rate=np.ones(m),
                  share=beta, logit=logit, bgr=bgr, seen_uv=z, level_blue=np.full(m, self.scale.blue),
                  level_green=np.full(m, self.scale.green), identified_slot=np.full(m, -1, dtype=np.int64),
                  side=np.where(beta >= 0.5, 1, -1), run_start=np.full(m, np.nan), run_clean=np.ones(m, dtype=bool),
@@ -314,10 +314,10 @@ class IdentityTracker:
         """
         T = self.table
         uv = T.x[rows, :2].copy()
-        shown = (T.key[rows] >= 0) & ~T.doubt[rows] & ~T.hazy[rows]
+        shown = (T.code[rows] >= 0) & ~T.doubt[rows] & ~T.hazy[rows]
         waiting = np.flatnonzero(shown & T.unconfirmed[rows])
         if len(waiting):
-            pool = np.flatnonzero((T.key >= 0) & T.unconfirmed & ~T.doubt)
+            pool = np.flatnonzero((T.code >= 0) & T.unconfirmed & ~T.doubt)
             for i in waiting.tolist():
                 row = rows[i]
                 d = np.hypot(T.x[pool, 0] - T.x[row, 0], T.x[pool, 1] - T.x[row, 1])
@@ -339,12 +339,12 @@ class IdentityTracker:
         self.swap_identity(int(np.flatnonzero(T.uid == uid_a)[0]), int(np.flatnonzero(T.uid == uid_b)[0]))
 
     def identified_count(self) -> int:
-        return int((self.table.key >= 0).sum())
+        return int((self.table.code >= 0).sum())
 
     def summary(self) -> dict[str, int]:
         T = self.table
         return {**self.counters, "tracks": len(T), "identified": self.identified_count(),
-                "candidates": int((T.key < 0).sum()), "lost": len(self.lost)}
+                "candidates": int((T.code < 0).sum()), "lost": len(self.lost)}
 
 
 

@@ -26,7 +26,7 @@ class TrackerParams:
     max_missed_candidate: int = 10  # frames a candidate is kept alive without a spot
     max_missed_identified: int = 15  # frames an identified track coasts before its robot is lost
     max_blind_frames: int = 20  # frames an identified track may go seen without a usable colour (merged lights)
-    impure_frames: int = 6  # an identified light impure in more of its last this many frames than its key explains
+    impure_frames: int = 6  # an identified light impure in more of its last this many frames than its code explains
     #   (one per switch, plus one) is lost
     release_strikes: int = 4  # strikes (slip 1, conflict 3, each agreeing run takes one off) that release
     risk_runs: int = 2  # runs checked strictly after a close encounter: a slip casts doubt, 2 strikes release

@@ -1,9 +1,9 @@
-"""Checking identities: every identified track's runs and colours against its key, every frame.
+"""Checking identities: every identified track's runs and colours against its code, every frame.
 
 Functions of an ``IdentityTracker`` (``observer.tracker``). An identified track checks every run
-it completes against its key at its own measured rate: a slip costs a strike, a conflict three;
+it completes against its code at its own measured rate: a slip costs a strike, a conflict three;
 ``release_strikes`` strikes release the identity (a swap, a wrong identity) and the robot is
-remembered as lost. A run that outlasts its key is overdue: the track stops reporting its id at
+remembered as lost. A run that outlasts its code is overdue: the track stops reporting its id at
 once (``doubt``) and releases it if the run goes on a frame more. Its colour each frame is held
 against what its code is sure of; after a close encounter a contradiction is first explained by
 a swap of identities. Identities need colours: a track blind too long, or impure too often (a
@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from observer.blink import CONFLICT_COST, SLIP_COST, fit_key, run_cost
+from observer.blink import CONFLICT_COST, SLIP_COST, fit_code, run_cost
 from observer.track_state import CODE_STATE, RING, FloatArray, IntArray
 
 if TYPE_CHECKING:
@@ -30,14 +30,14 @@ def verify(tr: IdentityTracker, closed: IntArray) -> None:
     b = p.blink
     T = tr.table
     r_side, r_dur, n_runs = T.r_side, T.r_dur, T.n_runs
-    for r in closed[T.key[closed] >= 0].tolist():
+    for r in closed[T.code[closed] >= 0].tolist():
         row = int(r)
-        k = int(T.key[row])
+        k = int(T.code[row])
         at = (int(n_runs[row]) - 1) % RING
         dur = float(r_dur[row, at])
         if not dur > 0:  # its end or start was not seen
             continue
-        cost = run_cost(int(r_side[row, at]), dur, int(tr.key_blue[k]), int(tr.key_green[k]),
+        cost = run_cost(int(r_side[row, at]), dur, int(tr.code_blue[k]), int(tr.code_green[k]),
                         float(T.rate[row]), float(T.offset[row]), b)
         risky = T.risk[row] > 0
         T.risk[row] = max(0, int(T.risk[row]) - 1)
@@ -46,7 +46,7 @@ def verify(tr: IdentityTracker, closed: IntArray) -> None:
             T.doubt[row] = False
             if n_runs[row] % 4 == 0:  # follow the LED's clock and colours
                 sides, durs = tr.last_runs(row, limit=b.max_runs)
-                fit = fit_key(sides.tolist(), durs.tolist(), int(tr.key_blue[k]), int(tr.key_green[k]), b)
+                fit = fit_code(sides.tolist(), durs.tolist(), int(tr.code_blue[k]), int(tr.code_green[k]), b)
                 if fit is not None:
                     T.rate[row], T.offset[row] = fit
         else:
@@ -55,21 +55,21 @@ def verify(tr: IdentityTracker, closed: IntArray) -> None:
             T.doubt[row] = cost >= CONFLICT_COST or risky
         if T.strikes[row] >= (2 if risky else p.release_strikes):
             tr.release(row)
-    ident = np.flatnonzero((T.key >= 0) & np.isfinite(T.run_start) & T.run_clean & (T.unseen == 0))
+    ident = np.flatnonzero((T.code >= 0) & np.isfinite(T.run_start) & T.run_clean & (T.unseen == 0))
     if len(ident) == 0:
         return
-    keys = T.key[ident]
-    length = np.where(T.side[ident] > 0, tr.key_blue[keys], tr.key_green[keys]) / T.rate[ident]
+    codes = T.code[ident]
+    length = np.where(T.side[ident] > 0, tr.code_blue[codes], tr.code_green[codes]) / T.rate[ident]
     elapsed = tr.slot + 0.5 - T.run_start[ident]  # this frame seen as the run's colour or not: at least
     overdue = elapsed > length + SLIP_COST + b.duration_tol
     T.doubt[ident[overdue]] = True
     for row in ident[elapsed > length + 2.0 + b.duration_tol]:
         tr.release(int(row))
-    # a light seen in more frames since its latest switch than its key's longest run (and a few
+    # a light seen in more frames since its latest switch than its code's longest run (and a few
     # frames of slack) is not that robot's LED (a glare that took its track)
-    ident = np.flatnonzero(T.key >= 0)
-    keys = T.key[ident]
-    longest = np.maximum(tr.key_blue[keys], tr.key_green[keys]) / T.rate[ident]
+    ident = np.flatnonzero(T.code >= 0)
+    codes = T.code[ident]
+    longest = np.maximum(tr.code_blue[codes], tr.code_green[codes]) / T.rate[ident]
     for row in ident[T.steady[ident] > longest + p.max_missed_identified].tolist():
         tr.release(int(row))
 
@@ -93,7 +93,7 @@ def check_colours(tr: IdentityTracker, rows: IntArray, near: npt.NDArray[np.bool
         wrong = sure & (np.abs(share - expected) >= 1.0 - p.pure_share)
         right = sure & (np.abs(share - expected) <= p.pure_share)
     for row in rows[wrong].tolist():
-        if T.key[row] < 0:
+        if T.code[row] < 0:
             continue  # released by a swap already handled
         T.doubt[row] = True
         T.confirming[row] = 0
@@ -104,7 +104,7 @@ def check_colours(tr: IdentityTracker, rows: IntArray, near: npt.NDArray[np.bool
     waiting = rows[right & T.unconfirmed[rows] & ~near[rows]]
     for row in waiting.tolist():
         d = np.hypot(T.x[rows, 0] - T.x[row, 0], T.x[rows, 1] - T.x[row, 1])
-        others = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.key[rows] >= 0)]
+        others = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.code[rows] >= 0)]
         same = np.isfinite(T.share[others]) & ((T.share[others] >= 0.5) == (T.share[row] >= 0.5))
         if not same.any():
             T.confirming[row] += 1  # one frame of a colour only its own code explains: a coin toss; a few, not
@@ -118,7 +118,7 @@ def swap_back(tr: IdentityTracker, row: int, rows: IntArray) -> bool:
     p = tr.params
     T = tr.table
     d = np.hypot(T.x[rows, 0] - T.x[row, 0], T.x[rows, 1] - T.x[row, 1])
-    partners = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.key[rows] >= 0) & (T.risk[rows] > 0)]
+    partners = rows[(d <= 3.0 * p.crowd_px) & (rows != row) & (T.code[rows] >= 0) & (T.risk[rows] > 0)]
     pair = np.zeros(2, dtype=np.int64)
     for other in partners.tolist():
         pair[:] = (row, other)
@@ -142,12 +142,12 @@ def swap_back(tr: IdentityTracker, row: int, rows: IntArray) -> bool:
 def check_blind_and_impure(tr: IdentityTracker) -> None:
     """Identities need colours. An identified track seen for ``max_blind_frames`` without a colour
     it could use (merged with other lights), or whose light shows no pure colour in most of its
-    last frames (more than one per switch its key can make in them, and one more: a glare that
+    last frames (more than one per switch its code can make in them, and one more: a glare that
     took it over, a lamp) loses its identity; two impure frames in a row withhold it until a pure
     one (a real LED mixes at most one frame per switch, but a drop at a switch can make two)."""
     p = tr.params
     T = tr.table
-    ident = np.flatnonzero(T.key >= 0)
+    ident = np.flatnonzero(T.code >= 0)
     if len(ident) == 0:
         return
     blind = ident[(T.unseen[ident] > p.max_blind_frames) & (T.missed[ident] == 0)]
@@ -160,10 +160,10 @@ def check_blind_and_impure(tr: IdentityTracker) -> None:
         pure_now = np.isfinite(recent[:, 0]) & ~impure[:, 0]
     T.hazy[ident[pure_now]] = False
     T.hazy[ident[impure[:, 0] & impure[:, 1]]] = True
-    # at most one mixed frame per switch of the key, one more for a slip
-    keys = T.key[ident]
-    switches = np.ceil(p.impure_frames / np.minimum(tr.key_blue[keys], tr.key_green[keys]))
+    # at most one mixed frame per switch of the code, one more for a slip
+    codes = T.code[ident]
+    switches = np.ceil(p.impure_frames / np.minimum(tr.code_blue[codes], tr.code_green[codes]))
     glare = ident[impure.sum(axis=1) > switches + 1]
     for row in {*blind.tolist(), *glare.tolist()}:
-        if T.key[row] >= 0:
+        if T.code[row] >= 0:
             tr.release(int(row))

@@ -25,10 +25,10 @@ import threading
 
 import cv2
 
+from observer.blink_codes import load_blink_codes
 from observer.cli import load_lens
 from observer.colours import load_colours
 from observer.homography import load_homography
-from observer.keys import load_keys
 from observer.observer import Observer, ObserverParams
 from observer.video import Annotator, observe_video, open_video
 from swarm.core.errors import ConfigError
@@ -37,7 +37,8 @@ from swarm.core.progress import Progress
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("video", metavar="VIDEO", help="video file of the overhead camera (any format OpenCV reads)")
-    p.add_argument("--keys", required=True, metavar="KEYS.yaml", help="the robots' blink keys (conventions.md)")
+    p.add_argument("--keys", required=True, metavar="KEYS.yaml",
+                   help="the keys file: the robots' blink codes (conventions.md)")
     p.add_argument("--homography", required=True, metavar="H.yaml", help="H_image_to_world YAML (conventions.md)")
     p.add_argument("--out", required=True, metavar="TRACKS.jsonl", help="where to write the tracks, one JSON line each")
     p.add_argument("--annotated", metavar="OUT.mp4",
@@ -51,7 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:
-    keys = load_keys(args.keys)
+    codes = load_blink_codes(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None
     lens = load_lens(args.camera_file)
@@ -61,9 +62,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     fps = args.fps or video_fps
     if not fps > 0 or fps != fps:
         raise ConfigError(f"{args.video}: the video gives no frame rate; pass --fps")
-    made_for = sorted({k.fps for k in keys if k.fps is not None and abs(k.fps - fps) > 0.01 * fps})
+    made_for = sorted({k.fps for k in codes if k.fps is not None and abs(k.fps - fps) > 0.01 * fps})
     if made_for:
-        print(f"swarm observe: warning: keys made for {made_for} fps, the video runs at {fps:g} fps "
+        print(f"swarm observe: warning: blink codes made for {made_for} fps, the video runs at {fps:g} fps "
               "(blink codes count camera frames)", file=sys.stderr)
     writer = None
     try:
@@ -76,7 +77,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
                 writer = cv2.VideoWriter(args.annotated, cv2.VideoWriter.fourcc(*"mp4v"), fps, (width, height))
                 if not writer.isOpened():
                     raise ConfigError(f"{args.annotated}: cannot write an mp4v video there")
-            observer = Observer(keys=keys, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps),
+            observer = Observer(codes=codes, H_image_to_world=H, colours=colours, params=ObserverParams(fps=fps),
                                 lens=lens)
             progress = Progress(count, "observe")
             summary = observe_video(cap, observer, out, fps=fps, stop=stop, progress=progress, annotated=writer,
@@ -90,7 +91,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             writer.release()
     if summary.frames == 0:
         raise ConfigError(f"{args.video}: cannot read video (no frame could be decoded)")
-    named = " ".join(sorted(summary.identified, key=lambda i: [k.id for k in keys].index(i)))
+    named = " ".join(sorted(summary.identified, key=lambda i: [k.id for k in codes].index(i)))
     print(f"swarm observe: {summary.frames} frames, {summary.fps:.0f} fps processed, "
-          f"{len(summary.identified)} of {len(keys)} robots identified{': ' + named if named else ''}; "
+          f"{len(summary.identified)} of {len(codes)} robots identified{': ' + named if named else ''}; "
           f"{summary.lines} lines to {args.out}", file=sys.stderr)

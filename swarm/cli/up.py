@@ -27,8 +27,8 @@ import threading
 import time
 from pathlib import Path
 
+from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import save_homography
-from observer.keys import dump_keys, generate_keys
 from robot.sites import store
 from robot.sites.learning import learn
 from robot.sites.model import SitesMap
@@ -89,14 +89,14 @@ def tcp_address(endpoint: str) -> tuple[str, int]:
 
 def observer_files(log_dir: Path, robots: int, profile: str = "realistic",
                    sim_args: list[str] | None = None) -> tuple[Path, Path, Path]:
-    """The LED keys of the simulated robots, the overhead camera's H_IW (on undistorted pixels) and
+    """The keys file (LED blink codes) of the simulated robots, the overhead camera's H_IW (on undistorted pixels) and
     its camera file (camera_info YAML: K and the lens' distortion), written for the sim and the
     observer to share (what a lab would calibrate with `swarm calibrate camera` and
     `swarm observer calibrate`): keys.yaml, homography.yaml, overhead_camera.yaml."""
 
     config = layer_sim_config(flags={"profile": profile}, overrides=sim_args or [])
     keys_path, h_path, cam_path = log_dir / "keys.yaml", log_dir / "homography.yaml", log_dir / "overhead_camera.yaml"
-    keys_path.write_text(dump_keys(generate_keys(robots)))
+    keys_path.write_text(dump_blink_codes(generate_blink_codes(robots)))
     camera = sim_overhead_camera(config)
     save_homography(h_path, camera.H_image_to_world)
     cam_path.write_text(dump_camera_info(camera.camera_info(f"sim overhead ({config.profile})")))

@@ -102,7 +102,7 @@ class Navigator(Device):
 @dataclass(frozen=True)
 class Observer(Device):
     camera: str = "sim"
-    keys: Path | None = None  # the robots' LED keys; none with camera sim: generated with the sim's
+    keys: Path | None = None  # the keys file (LED blink codes); none with camera sim: generated with the sim's
     homography: Path | None = None  # H_image_to_world; none with camera sim: the sim's overhead camera
     colours: Path | None = None
     http: str | None = None  # HOST:PORT of its live page

@@ -1,6 +1,6 @@
 """From a deployment and a host name to what runs there: each process's command line and the
-files it reads (its zenoh JSON5 config, a router's password dictionary, generated LED keys, a
-robot's camera file with its mount).
+files it reads (its zenoh JSON5 config, a router's password dictionary, generated LED blink codes,
+a robot's camera file with its mount).
 
 Pure: ``render_host`` returns a ``HostPlan``; nothing is written or started here (``swarm deploy
 render`` writes the files, ``swarm up FILE`` writes them and starts the processes). File
@@ -20,8 +20,8 @@ from typing import Any
 import yaml
 
 from navigator.config import NavigatorConfig
+from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import dump_homography
-from observer.keys import dump_keys, generate_keys
 from robot.config import RobotConfig
 from swarm.core.camera import default_camera_file, dump_camera_info
 from swarm.core.config import apply_mapping
@@ -171,17 +171,17 @@ def sim_robot_ids(dep: Deployment) -> list[str]:
 
 
 def _sim_observer_files(dep: Deployment) -> tuple[str, str, str]:
-    """LED keys for the sim's robots, the sim overhead camera's H_IW (on undistorted pixels) and its
-    camera file (K and the lens' distortion), as file texts."""
+    """The keys file (LED blink codes) for the sim's robots, the sim overhead camera's H_IW (on
+    undistorted pixels) and its camera file (K and the lens' distortion), as file texts."""
 
 
     ids = sim_robot_ids(dep)
-    keys = [dataclasses.replace(k, id=rid) for k, rid in zip(generate_keys(len(ids)), ids)]
+    codes = [dataclasses.replace(k, id=rid) for k, rid in zip(generate_blink_codes(len(ids)), ids)]
     nested = _nested(dep.sims[0].config)
     first = apply_mapping(SimConfig(), nested, "sim")
     cfg = apply_mapping(apply_profile(SimConfig(), first.profile), nested, "sim")
     camera = sim_overhead_camera(cfg)
-    return (dump_keys(keys), dump_homography(camera.H_image_to_world),
+    return (dump_blink_codes(codes), dump_homography(camera.H_image_to_world),
             dump_camera_info(camera.camera_info("sim overhead")))
 
 

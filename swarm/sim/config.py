@@ -35,9 +35,9 @@ class SimOverhead:
     id: str = "o1"  # the observer this camera belongs to: frames on sim/overhead/{id}
     width: int = 640
     height: int = 480
-    fps: float = 15.0  # the LED keys count frames of this camera
+    fps: float = 15.0  # the LEDs' blink codes count frames of this camera
     tilt_deg: float = 25.0
-    keys_file: str = ""  # the robots' LED keys; empty: generated for the robots (observer.keys.generate_keys)
+    keys_file: str = ""  # the keys file (the LEDs' blink codes); empty: generated (observer.blink_codes)
     distractors: bool = True  # lamps, a reflection and a light blinking an unknown code
     led_rate_error: float = 0.01  # each LED's rate is (1 + eps) x fps, eps ~ U(-e, e)
     led_async: bool = True  # a continuous random phase per LED (false: whole frames)

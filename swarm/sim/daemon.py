@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 import zenoh
 
-from observer.keys import generate_keys, load_keys
+from observer.blink_codes import generate_blink_codes, load_blink_codes
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
@@ -68,7 +68,7 @@ def initial_poses(config: SimConfig) -> dict[str, Pose2]:
 
 class OverheadFeed:
     """The overhead camera's frames, in the world of ``config.overhead``'s realism keys
-    (swarm.sim.realism): each robot's LED blinks its key on its own clock; capture k's exposure
+    (swarm.sim.realism): each robot's LED blinks its code on its own clock; capture k's exposure
     starts at ``start + k / fps + jitter``; a dropped capture is never published, a doubled one is
     published twice (same image, ``seq`` and ``t``). Pure but for its counters: the daemon gives
     it the positions at each capture."""
@@ -76,19 +76,19 @@ class OverheadFeed:
     def __init__(self, config: SimConfig, *, seed: int, start: float = 0.0) -> None:
         o = config.overhead
         if o.keys_file:
-            by_id = {k.id: k for k in load_keys(o.keys_file)}
+            by_id = {k.id: k for k in load_blink_codes(o.keys_file)}
             missing = [rid for rid in config.robots if rid not in by_id]
             if missing:
-                raise ConfigError(f"{o.keys_file}: no LED key for robot(s) {', '.join(missing)}")
-            self.keys = {rid: (by_id[rid].blue, by_id[rid].green) for rid in config.robots}
+                raise ConfigError(f"{o.keys_file}: no blink code for robot(s) {', '.join(missing)}")
+            self.codes = {rid: (by_id[rid].blue, by_id[rid].green) for rid in config.robots}
         else:
-            generated = generate_keys(len(config.robots)) if config.robots else []
-            self.keys = {rid: (k.blue, k.green) for rid, k in zip(config.robots, generated)}
+            generated = generate_blink_codes(len(config.robots)) if config.robots else []
+            self.codes = {rid: (k.blue, k.green) for rid, k in zip(config.robots, generated)}
         self.world = w = world_from(o)
         self.fps = o.fps
         rng = np.random.default_rng([seed, 11])
         self.clocks = {rid: LedClock.random(b, g, rng, w.led_rate_error, whole_phase=not w.led_async)
-                       for rid, (b, g) in self.keys.items()}
+                       for rid, (b, g) in self.codes.items()}
         self.camera = sim_overhead_camera(config)
         self.renderer = OverheadRenderer(self.camera, seed=seed, arena=config.arena, jpeg_quality=w.jpeg_quality)
         self.scene = (distractor_scene(config.arena, rng, led_async=w.led_async, led_rate_error=w.led_rate_error,
@@ -327,7 +327,7 @@ class SimDaemon(Daemon):
         self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items()}
 
     def render_overhead(self) -> None:
-        """The due capture of the overhead camera (LEDs blinking their keys), with the robots where
+        """The due capture of the overhead camera (LEDs blinking their codes), with the robots where
         they are at its exposure's start; published with ``t`` that instant, unless dropped."""
         if self.overhead is None:
             return

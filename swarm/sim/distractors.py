@@ -1,11 +1,11 @@
 """Lights in the overhead camera's view that are not robots, over time (pure, seeded).
 
 ``default_distractors``: a steady lamp, a dim diffuse reflection and a light blinking a frame
-pattern that is nobody's key, each just outside the arena (the ideal world's set). A realistic
+pattern that is nobody's code, each just outside the arena (the ideal world's set). A realistic
 world (swarm.sim.realism) adds, in ``DistractorScene``:
 
 - ``ClockedBlinker``: the foreign blinker on a clock of its own (swarm.sim.led_clock), its blue and
-  green intervals not whole numbers of frames, so its code is no robot's key at any rate;
+  green intervals not whole numbers of frames, so its code is no robot's at any rate;
 - ``MovingGlare``: a specular reflection of a lamp on the floor that drifts across the arena at a
   robot's speed, whitish, swelling and fading (bright enough to saturate);
 - more steady lamps (``lamps``).
@@ -27,7 +27,7 @@ from swarm.sim.overhead_render import Distractor
 
 
 def random_pattern(rng: np.random.Generator, length: int = 29) -> tuple[int, ...]:
-    """A blink pattern that is no key: runs of 1..4 frames of alternating colours, irregular."""
+    """A blink pattern that is no robot's code: runs of 1..4 frames of alternating colours, irregular."""
     out: list[int] = []
     colour = 1
     while len(out) < length:

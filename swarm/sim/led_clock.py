@@ -1,7 +1,7 @@
 """A blinking LED on its own clock, as a camera exposure sees it (pure).
 
 The model the simulator and the observer's decoder share: an LED blinking a (blue,
-green) key has a rate factor ``1 + eps`` against the camera's nominal frame rate and a continuous
+green) code has a rate factor ``1 + eps`` against the camera's nominal frame rate and a continuous
 phase ``phi`` in [0, P), P = blue + green, in LED "frames". Its pattern position at camera time
 ``t`` (seconds) is
 
@@ -30,16 +30,16 @@ Colour = Literal["blue", "green"]
 
 
 def blink_colour(blue: int, green: int, phase: int, frame: int) -> Colour:
-    """The colour of a frame-locked LED of key (blue, green) at ``frame``, started at ``phase``
+    """The colour of a frame-locked LED of blink code (blue, green) at ``frame``, started at ``phase``
     (conventions.md): blue for ``blue`` frames, then green for ``green`` frames, repeating."""
     if blue < 1 or green < 1:
-        raise ConfigError(f"blink key intervals must be positive, got blue {blue}, green {green}")
+        raise ConfigError(f"blink code intervals must be positive, got blue {blue}, green {green}")
     return "blue" if (phase + frame) % (blue + green) < blue else "green"
 
 
 @dataclass(frozen=True)
 class LedClock:
-    """One LED's blink clock: key intervals ``blue``, ``green`` (LED frames, may be fractional for a
+    """One LED's blink clock: code intervals ``blue``, ``green`` (LED frames, may be fractional for a
     foreign light), ``rate`` = 1 + eps, ``phase`` phi in [0, blue + green)."""
 
     blue: float

@@ -25,7 +25,7 @@ from swarm.sim.distractors import (
 from swarm.sim.frame_timing import Capture, FrameFaults
 from swarm.sim.led_clock import Colour, LedClock, blink_colour
 from swarm.sim.overhead_camera import Arena, OverheadCamera, default_overhead_camera
-from swarm.sim.overhead_clip import Clip, KeyLike, TruthRow, make_clip
+from swarm.sim.overhead_clip import BlinkCodeLike, Clip, TruthRow, make_clip
 from swarm.sim.overhead_render import (
     BLUE_CORE,
     BLUE_HALO,
@@ -42,8 +42,8 @@ from swarm.sim.overhead_render import (
 from swarm.sim.realism import IDEAL, REALISTIC, OverheadWorld
 
 __all__ = [
-    "BLUE_CORE", "BLUE_HALO", "BODY_BGR", "GREEN_CORE", "GREEN_HALO", "IDEAL", "REALISTIC", "Arena", "Capture",
-    "Clip", "ClockedBlinker", "Colour", "Distractor", "DistractorScene", "FrameFaults", "KeyLike", "Led", "LedClock",
+    "BLUE_CORE", "BLUE_HALO", "BODY_BGR", "GREEN_CORE", "GREEN_HALO", "IDEAL", "REALISTIC", "Arena", "BlinkCodeLike",
+    "Capture", "Clip", "ClockedBlinker", "Colour", "Distractor", "DistractorScene", "FrameFaults", "Led", "LedClock",
     "MovingGlare", "Occluder", "OverheadCamera", "OverheadRenderer", "OverheadWorld", "TruthRow", "blink_colour",
     "default_distractors", "default_overhead_camera", "distractor_scene", "interpolate", "jpeg_round_trip",
     "make_clip", "mix_light", "random_pattern", "simulate",

@@ -1,4 +1,4 @@
-"""Simulated overhead clips: robots driving in the arena, their LEDs blinking their keys on their
+"""Simulated overhead clips: robots driving in the arena, their LEDs blinking their codes on their
 own clocks, seen by the overhead camera of a realistic (or ideal) world, with ground truth per
 video frame (pure; frames rendered on demand).
 """
@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from observer.keys import generate_keys
+from observer.blink_codes import generate_blink_codes
 from swarm.core.errors import ConfigError
 from swarm.sim.clip_motion import interpolate, simulate
 from swarm.sim.distractors import DistractorScene, distractor_scene
@@ -31,7 +31,7 @@ FloatArray = npt.NDArray[np.float64]
 U8Image = npt.NDArray[np.uint8]
 
 
-class KeyLike(Protocol):
+class BlinkCodeLike(Protocol):
     @property
     def id(self) -> str: ...
     @property
@@ -78,7 +78,7 @@ class Clip:
 
     camera: OverheadCamera
     renderer: OverheadRenderer
-    keys: list[KeyLike]
+    codes: list[BlinkCodeLike]
     fps: float
     truth: list[list[TruthRow]]
     phases: dict[str, float]
@@ -147,14 +147,15 @@ class Clip:
 
 
 def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float = 30.0,
-              camera: OverheadCamera | None = None, keys: Sequence[KeyLike] | None = None,
+              camera: OverheadCamera | None = None, codes: Sequence[BlinkCodeLike] | None = None,
               distractors: bool | Sequence[Distractor] = True, occluder: bool | Occluder | None = True,
               arena: Arena = (0.0, 0.0, 3.0, 3.0), speed: float = 0.15, noise_sigma: float = 2.0,
               led_radius_px: float | None = None, world: OverheadWorld = REALISTIC) -> Clip:
     """Simulate ``n_robots`` wandering the arena for ``frames`` video frames, each LED blinking its
-    key on its own clock; with ``distractors`` (True: a lamp, a reflection and a blinker just
+    blink code on its own clock; with ``distractors`` (True: a lamp, a reflection and a blinker just
     outside the arena) and an ``occluder`` (True: a 0.7 m board over a random robot and its
-    surroundings for the middle third of the clip). ``keys`` default to ``observer.keys.generate_keys``.
+    surroundings for the middle third of the clip). ``codes`` default to
+    ``observer.blink_codes.generate_blink_codes``.
 
     ``world`` (swarm.sim.realism): REALISTIC (default) or IDEAL, or any mix: LED clocks off the
     camera's rate with a random phase, an exposure of ``exposure_frac`` of a frame (switch frames
@@ -166,12 +167,12 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
     """
     rng = np.random.default_rng(seed)
     cam = camera or default_overhead_camera(arena, distortion=world.distortion)
-    if keys is None:
+    if codes is None:
 
-        keys = generate_keys(n_robots)
-    if len(keys) < n_robots:
-        raise ConfigError(f"make_clip: {n_robots} robots but only {len(keys)} keys")
-    keys = list(keys[:n_robots])
+        codes = generate_blink_codes(n_robots)
+    if len(codes) < n_robots:
+        raise ConfigError(f"make_clip: {n_robots} robots but only {len(codes)} blink codes")
+    codes = list(codes[:n_robots])
     renderer = OverheadRenderer(cam, seed=seed, noise_sigma=noise_sigma, led_radius_px=led_radius_px, arena=arena,
                                 jpeg_quality=world.jpeg_quality)
     body = renderer.body_radius_m
@@ -181,7 +182,7 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
     poses, speeds, rates = simulate(n_robots, steps, fps, arena, rng, speed, body, close_passes=world.close_passes,
                                     pass_rng=np.random.default_rng([seed, 29]))
     clocks = {k.id: LedClock.random(k.blue, k.green, rng, world.led_rate_error, whole_phase=not world.led_async)
-              for k in keys}
+              for k in codes}
     odom_offset = rng.uniform(-math.pi, math.pi, n_robots)
     scene = DistractorScene()
     if distractors is True:
@@ -213,7 +214,7 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
         here, step = interpolate(poses, tau)
         uv = cam.world_to_image(here[:, :2])
         rows = []
-        for i, k in enumerate(keys):
+        for i, k in enumerate(codes):
             x, y, th = (float(a) for a in here[i])
             u, v = float(uv[i, 0]), float(uv[i, 1])
             in_image = margin <= u < cam.width - margin and margin <= v < cam.height - margin
@@ -225,6 +226,6 @@ def make_clip(n_robots: int = 8, frames: int = 300, *, seed: int = 0, fps: float
                                  w=float(rates[step, i]), speed=float(speeds[step, i]),
                                  t=cap.t, blue_share=beta, k=cap.k))
         truth.append(rows)
-    return Clip(camera=cam, renderer=renderer, keys=list(keys), fps=fps, truth=truth,
+    return Clip(camera=cam, renderer=renderer, codes=list(codes), fps=fps, truth=truth,
                 phases={i: c.phase for i, c in clocks.items()}, distractors=dist_list, occluders=occ_list,
                 clocks=clocks, captures=captures, world=world, exposure_s=world.exposure_frac / fps, scene=scene)

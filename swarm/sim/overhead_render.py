@@ -78,7 +78,7 @@ class Distractor:
     colour ``bgr``; "glare": a specular reflection of a lamp on the floor, whitish ``bgr``, large and
     bright enough to saturate (``size``, ``brightness``); "blinker": an LED-like light, blue (+1) /
     green (-1) per frame following ``pattern`` (repeating), or blue for the share ``blue_share`` of
-    this exposure (a light on its own clock, swarm.sim.distractors), a code that is nobody's key.
+    this exposure (a light on its own clock, swarm.sim.distractors), a code that is nobody's.
     """
 
     kind: Literal["lamp", "reflection", "blinker", "glare"]

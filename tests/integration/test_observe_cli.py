@@ -11,10 +11,10 @@ import cv2
 import numpy as np
 import pytest
 
+from observer.blink_codes import dump_blink_codes
 from observer.colours import load_colours
 from observer.evaluate import evaluate
 from observer.homography import apply_homography, load_homography, save_homography
-from observer.keys import dump_keys
 from swarm.core.testing import swarm_cli
 from swarm.sim.overhead import IDEAL, Clip, make_clip
 
@@ -25,7 +25,7 @@ FRAMES = 150
 def scene(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Clip]:
     folder = tmp_path_factory.mktemp("observe")
     clip = make_clip(6, FRAMES, seed=5, world=IDEAL)  # the realistic world's figures: bench/observe.py
-    (folder / "keys.yaml").write_text(dump_keys(clip.keys))  # type: ignore[arg-type]
+    (folder / "keys.yaml").write_text(dump_blink_codes(clip.codes))  # type: ignore[arg-type]
     save_homography(folder / "H.yaml", clip.camera.H_image_to_world)
     for name, fourcc in (("clip.mp4", "mp4v"), ("clip.avi", "MJPG")):  # the first this OpenCV reads back
         clip.write(folder / name, fourcc)

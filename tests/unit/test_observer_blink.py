@@ -1,17 +1,17 @@
-"""observer.blink: switch times from colour shares, runs matched to keys (agree, slip, conflict), rates
-and colour offsets, and the choice of one sure key."""
+"""observer.blink: switch times from colour shares, runs matched to codes (agree, slip, conflict), rates
+and colour offsets, and the choice of one sure code."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from observer.blink import BlinkParams, ShareScale, best_key, match_runs, switch_time
+from observer.blink import BlinkParams, ShareScale, best_code, match_runs, switch_time
 from swarm.core.errors import ConfigError
 
 P = BlinkParams()
 BLUE = np.array([2, 3, 2, 4, 4])
-GREEN = np.array([2, 3, 4, 2, 4])  # keys (2,2) (3,3) (2,4) (4,2) (4,4)
+GREEN = np.array([2, 3, 4, 2, 4])  # codes (2,2) (3,3) (2,4) (4,2) (4,4)
 
 
 @pytest.mark.parametrize("exposure", [1.0, 0.5, 0.25])
@@ -32,7 +32,7 @@ def test_runs_agree_with_their_key_at_the_leds_own_rate() -> None:
     durs = np.array([3, 3, 3, 3, 3, 3]) / rate + np.array([0.1, -0.1, 0.05, 0.0, -0.08, 0.1])
     m = match_runs(sides, durs, BLUE, GREEN, P)
     assert m.cost.tolist()[1] == 0 and m.rate[1] == pytest.approx(rate, abs=0.01)
-    assert best_key(m, np.ones(5, dtype=bool), max_cost=0) == 1
+    assert best_code(m, np.ones(5, dtype=bool), max_cost=0) == 1
     assert m.slips[0] == 6 and m.slips[4] == 6  # (2,2) and (4,4): every run a frame off: six slips dearer
 
 
@@ -41,11 +41,11 @@ def test_a_dropped_frame_slips_one_run_and_a_foreign_rhythm_fits_nothing() -> No
     dropped = np.array([4.0, 2.0, 3.0, 2.0, 4.0, 2.0])  # (4,2) with a frame lost in its second blue run
     m = match_runs(sides, dropped, BLUE, GREEN, P)
     assert m.cost[3] == 1 and m.slips[3] == 1
-    assert best_key(m, np.ones(5, dtype=bool), max_cost=1) == 3
-    assert best_key(m, np.ones(5, dtype=bool), max_cost=0) is None
+    assert best_code(m, np.ones(5, dtype=bool), max_cost=1) == 3
+    assert best_code(m, np.ones(5, dtype=bool), max_cost=0) is None
     fast = np.full(6, 3.0) / 1.07  # (3,3) seven per cent fast: beyond any LED clock
     f = match_runs(sides, fast, BLUE, GREEN, P)
-    assert f.cost.min() >= 3 and best_key(f, np.ones(5, dtype=bool), max_cost=1) is None
+    assert f.cost.min() >= 3 and best_code(f, np.ones(5, dtype=bool), max_cost=1) is None
 
 
 def test_a_light_whose_blue_reads_short_still_fits_within_the_offset_bound() -> None:
@@ -61,13 +61,13 @@ def test_best_key_needs_a_margin_and_an_allowed_key() -> None:
     sides = np.array([1, -1, 1, -1])
     m = match_runs(sides, np.array([2.0, 2.0, 2.0, 2.0]), BLUE, GREEN, P)
     allowed = np.ones(5, dtype=bool)
-    assert best_key(m, allowed, max_cost=0) == 0
-    allowed[0] = False  # held by another track: never taken, and no other key instead
-    assert best_key(m, allowed, max_cost=0) is None
+    assert best_code(m, allowed, max_cost=0) == 0
+    allowed[0] = False  # held by another track: never taken, and no other code instead
+    assert best_code(m, allowed, max_cost=0) is None
     near = match_runs(sides[:2], np.array([2.0, 2.0]), np.array([2, 2]), np.array([2, 3]), P)
     assert near.cost.tolist() == [0, 1]
-    assert best_key(near, np.ones(2, dtype=bool), max_cost=0) is None  # (2,3) only one slip dearer: not sure
-    assert best_key(m, np.ones(5, dtype=bool), max_cost=0, margin=100) is None
+    assert best_code(near, np.ones(2, dtype=bool), max_cost=0) is None  # (2,3) only one slip dearer: not sure
+    assert best_code(m, np.ones(5, dtype=bool), max_cost=0, margin=100) is None
 
 
 def test_share_scale_follows_the_leds_and_rejects_bad_parameters() -> None:

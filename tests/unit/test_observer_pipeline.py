@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from observer.blink_codes import BlinkCode
 from observer.evaluate import evaluate
-from observer.keys import Key
 from observer.observer import Observer, ObserverParams, TrackReport
 from swarm.core.errors import ConfigError
 from swarm.core.geometry import angle_diff
@@ -33,7 +33,7 @@ def run(clip: Clip, observer: Observer, odometry: bool = False) -> list[list[Tra
 
 
 def test_identifies_tracks_and_never_names_a_distractor(clip: Clip) -> None:
-    observer = Observer(keys=clip.keys, H_image_to_world=clip.camera.H_image_to_world)  # type: ignore[arg-type]
+    observer = Observer(codes=clip.codes, H_image_to_world=clip.camera.H_image_to_world)  # type: ignore[arg-type]
     reports = run(clip, observer, odometry=True)
     lines = [[{"id": r.id, "u": r.u, "v": r.v, "x": r.x, "y": r.y} for r in rs if r.identified] for rs in reports]
     q = evaluate(lines, clip.truth, clip.distractor_px)
@@ -58,17 +58,17 @@ def test_identifies_tracks_and_never_names_a_distractor(clip: Clip) -> None:
 
 
 def test_reports_and_bad_input() -> None:
-    keys = [Key("a", 1, 2)]
-    obs = Observer(keys=keys, H_image_to_world=np.eye(3), params=ObserverParams(fps=30))
+    codes = [BlinkCode("a", 1, 2)]
+    obs = Observer(codes=codes, H_image_to_world=np.eye(3), params=ObserverParams(fps=30))
     assert obs.stats()["frames"] == 0 and obs.process(np.zeros((120, 160, 3), np.uint8), 0.0) == []
     obs.feed_odometry("nobody", 0.0, 0.0, 0.0)
     assert obs.stats()["odometry_unknown_robot"] == 1
     with pytest.raises(ValueError, match="size changed"):
         obs.process(np.zeros((100, 160, 3), np.uint8), 0.1)
     with pytest.raises(ConfigError, match="singular"):
-        Observer(keys=keys, H_image_to_world=np.zeros((3, 3)))
+        Observer(codes=codes, H_image_to_world=np.zeros((3, 3)))
     with pytest.raises(ConfigError, match="already used"):
-        Observer(keys=[Key("a", 1, 2), Key("b", 1, 2)], H_image_to_world=np.eye(3))
+        Observer(codes=[BlinkCode("a", 1, 2), BlinkCode("b", 1, 2)], H_image_to_world=np.eye(3))
     with pytest.raises(ConfigError, match="fps"):
         ObserverParams(fps=0)
 
@@ -89,7 +89,7 @@ def test_a_new_homography_keeps_identities_and_moves_world_positions(clip: Clip)
     """Recalibrating mid-stream (the page's /calibrate): the same tracks keep their ids, world
     positions follow the new H from the next frame on, and a bad H is refused."""
     H = np.asarray(clip.camera.H_image_to_world, dtype=np.float64)
-    observer = Observer(keys=clip.keys, H_image_to_world=H)
+    observer = Observer(codes=clip.codes, H_image_to_world=H)
     frames = list(clip.frames())
     before = [observer.process(frame, 100.0 + f / clip.fps) for f, frame in enumerate(frames[:100])][-1]
     shift = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, -1.0], [0.0, 0.0, 1.0]])  # world moved by (+2, -1) m

@@ -71,7 +71,7 @@ def test_occluders_hide_and_distractors_shine() -> None:
 
 def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> None:
     clip = make_clip(12, 120, seed=3)
-    assert len(clip) == 120 and len(clip.keys) == 12
+    assert len(clip) == 120 and len(clip.codes) == 12
     assert len(clip.distractors) == 3 and len(clip.scene.blinkers) == 1 and len(clip.scene.glares) == 1
     near: set[tuple[int, int]] = set()
     cam = clip.camera

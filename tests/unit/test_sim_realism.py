@@ -123,8 +123,8 @@ def test_the_ideal_world_is_frame_locked_and_loses_nothing() -> None:
     for f, rows in enumerate(clip.truth):
         for r in rows:
             assert r.t == pytest.approx(f / clip.fps, abs=1e-12) and r.blue_share in (0.0, 1.0)
-            key = next(k for k in clip.keys if k.id == r.id)
-            assert r.colour == blink_colour(key.blue, key.green, int(clip.phases[r.id]), f)
+            code = next(k for k in clip.codes if k.id == r.id)
+            assert r.colour == blink_colour(code.blue, code.green, int(clip.phases[r.id]), f)
     assert all(c.rate == 1.0 and c.phase == int(c.phase) for c in clip.clocks.values())
 
 

@@ -1,4 +1,4 @@
-"""observer.keys: the keys file of conventions.md, validated entry by entry, and the key generator."""
+"""observer.blink_codes: the keys file of conventions.md, validated entry by entry, and the code generator."""
 
 from __future__ import annotations
 
@@ -6,7 +6,15 @@ from pathlib import Path
 
 import pytest
 
-from observer.keys import Key, dump_keys, generate_keys, key_capacity, key_pairs, load_keys, parse_keys
+from observer.blink_codes import (
+    BlinkCode,
+    blink_code_capacity,
+    blink_code_pairs,
+    dump_blink_codes,
+    generate_blink_codes,
+    load_blink_codes,
+    parse_blink_codes,
+)
 from swarm.core.errors import ConfigError
 
 GOOD = """\
@@ -24,14 +32,14 @@ def write(tmp_path: Path, text: str) -> Path:
 
 
 def test_loads_the_conventions_file(tmp_path: Path) -> None:
-    keys = load_keys(write(tmp_path, GOOD))
-    assert keys == [Key("r1", 2, 3), Key("r2", 3, 2, fps=30), Key("7", 1, 1)]
-    assert keys[0].period == 5 and keys[1].pair == (3, 2)
+    codes = load_blink_codes(write(tmp_path, GOOD))
+    assert codes == [BlinkCode("r1", 2, 3), BlinkCode("r2", 3, 2, fps=30), BlinkCode("7", 1, 1)]
+    assert codes[0].period == 5 and codes[1].pair == (3, 2)
 
 
 def test_round_trip(tmp_path: Path) -> None:
-    keys = load_keys(write(tmp_path, GOOD))
-    assert load_keys(write(tmp_path, dump_keys(keys))) == keys
+    codes = load_blink_codes(write(tmp_path, GOOD))
+    assert load_blink_codes(write(tmp_path, dump_blink_codes(codes))) == codes
 
 
 @pytest.mark.parametrize(("entry", "needle"), [
@@ -51,38 +59,38 @@ def test_round_trip(tmp_path: Path) -> None:
 def test_bad_entries_name_the_file_and_the_entry(tmp_path: Path, entry: str, needle: str) -> None:
     path = write(tmp_path, GOOD.replace('{id: 7, blue: 1, green: 1}', entry))
     with pytest.raises(ConfigError) as err:
-        load_keys(path)
+        load_blink_codes(path)
     assert str(path) in str(err.value) and "robots[2]" in str(err.value) and needle in str(err.value)
 
 
 def test_bad_files(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="cannot read keys file"):
-        load_keys(tmp_path / "missing.yaml")
+        load_blink_codes(tmp_path / "missing.yaml")
     with pytest.raises(ConfigError, match="not valid YAML"):
-        load_keys(write(tmp_path, "robots: [\n"))
+        load_blink_codes(write(tmp_path, "robots: [\n"))
     with pytest.raises(ConfigError, match="a list 'robots'"):
-        load_keys(write(tmp_path, "H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"))
+        load_blink_codes(write(tmp_path, "H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"))
     with pytest.raises(ConfigError, match="empty"):
-        parse_keys({"robots": []})
+        parse_blink_codes({"robots": []})
 
 
 def test_generated_keys_are_valid_and_survive_a_one_frame_slip() -> None:
-    keys = generate_keys(40, fps=30.0)
-    assert [k.id for k in keys] == [f"r{i}" for i in range(1, 41)]
-    assert len({k.pair for k in keys}) == 40 and all(k.fps == 30.0 for k in keys)
-    assert min(min(k.blue, k.green) for k in keys) >= 2  # a switch inside a frame leaves a pure frame
-    pairs = {k.pair for k in keys}
-    for b, g in pairs:  # one frame more or less in either run is nobody's key
+    codes = generate_blink_codes(40, fps=30.0)
+    assert [k.id for k in codes] == [f"r{i}" for i in range(1, 41)]
+    assert len({k.pair for k in codes}) == 40 and all(k.fps == 30.0 for k in codes)
+    assert min(min(k.blue, k.green) for k in codes) >= 2  # a switch inside a frame leaves a pure frame
+    pairs = {k.pair for k in codes}
+    for b, g in pairs:  # one frame more or less in either run is nobody's code
         assert not {(b + 1, g), (b - 1, g), (b, g + 1), (b, g - 1)} & pairs
-    assert [k.pair for k in keys[:4]] == [(2, 2), (3, 3), (2, 4), (4, 2)]  # short periods first
-    assert key_pairs(8) == [(2, 2), (3, 3), (2, 4), (4, 2), (4, 4), (3, 5), (5, 3), (2, 6), (6, 2)]
+    assert [k.pair for k in codes[:4]] == [(2, 2), (3, 3), (2, 4), (4, 2)]  # short periods first
+    assert blink_code_pairs(8) == [(2, 2), (3, 3), (2, 4), (4, 2), (4, 4), (3, 5), (5, 3), (2, 6), (6, 2)]
     with pytest.raises(ConfigError, match="positive"):
-        generate_keys(0)
+        generate_blink_codes(0)
 
 
 def test_key_capacity_grows_with_the_robots() -> None:
-    small, big = key_capacity(8), key_capacity(40)
+    small, big = blink_code_capacity(8), blink_code_capacity(40)
     assert small["max_period"] == 8 and big["max_period"] == 16
-    # the slowest key: its first partial run, then runs spanning 24 frames and two periods
+    # the slowest code: its first partial run, then runs spanning 24 frames and two periods
     assert small["frames_to_identify"] == 6 + 24 and big["frames_to_identify"] == 10 + 32
-    assert key_capacity(100)["frames_to_identify"] > big["frames_to_identify"]
+    assert blink_code_capacity(100)["frames_to_identify"] > big["frames_to_identify"]
