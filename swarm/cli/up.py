@@ -89,9 +89,9 @@ def tcp_address(endpoint: str) -> tuple[str, int]:
 
 def observer_files(log_dir: Path, robots: int, profile: str = "realistic",
                    sim_args: list[str] | None = None) -> tuple[Path, Path, Path]:
-    """The keys file (LED blink codes) of the simulated robots, the overhead camera's H_IW (on undistorted pixels) and
-    its camera file (camera_info YAML: K and the lens' distortion), written for the sim and the
-    observer to share (what a lab would calibrate with `swarm calibrate camera` and
+    """The keys file (LED blink codes) of the simulated robots, the overhead camera's H_IW (on
+    undistorted pixels) and its camera file (camera_info YAML: K and the lens' distortion), written
+    for the sim and the observer to share (what a lab would calibrate with `swarm calibrate camera` and
     `swarm observer calibrate`): keys.yaml, homography.yaml, overhead_camera.yaml."""
 
     config = layer_sim_config(flags={"profile": profile}, overrides=sim_args or [])
