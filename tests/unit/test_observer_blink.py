@@ -26,7 +26,7 @@ def test_switch_time_from_the_shares_of_the_two_frames_around_it(exposure: float
     assert max(abs(e) for e in errors) <= 0.5 * (1 - exposure) + 1e-9  # exact with a whole-frame exposure
 
 
-def test_runs_agree_with_their_key_at_the_leds_own_rate() -> None:
+def test_runs_agree_with_their_code_at_the_leds_own_rate() -> None:
     rate = 1.015  # the LED runs 1.5 % fast: its runs read 1.5 % short
     sides = np.array([1, -1, 1, -1, 1, -1])
     durs = np.array([3, 3, 3, 3, 3, 3]) / rate + np.array([0.1, -0.1, 0.05, 0.0, -0.08, 0.1])
@@ -57,7 +57,7 @@ def test_a_light_whose_blue_reads_short_still_fits_within_the_offset_bound() -> 
     assert far.cost[3] > 0
 
 
-def test_best_key_needs_a_margin_and_an_allowed_key() -> None:
+def test_best_code_needs_a_margin_and_an_allowed_code() -> None:
     sides = np.array([1, -1, 1, -1])
     m = match_runs(sides, np.array([2.0, 2.0, 2.0, 2.0]), BLUE, GREEN, P)
     allowed = np.ones(5, dtype=bool)

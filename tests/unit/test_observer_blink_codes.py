@@ -74,7 +74,7 @@ def test_bad_files(tmp_path: Path) -> None:
         parse_blink_codes({"robots": []})
 
 
-def test_generated_keys_are_valid_and_survive_a_one_frame_slip() -> None:
+def test_generated_codes_are_valid_and_survive_a_one_frame_slip() -> None:
     codes = generate_blink_codes(40, fps=30.0)
     assert [k.id for k in codes] == [f"r{i}" for i in range(1, 41)]
     assert len({k.pair for k in codes}) == 40 and all(k.fps == 30.0 for k in codes)
@@ -88,7 +88,7 @@ def test_generated_keys_are_valid_and_survive_a_one_frame_slip() -> None:
         generate_blink_codes(0)
 
 
-def test_key_capacity_grows_with_the_robots() -> None:
+def test_blink_code_capacity_grows_with_the_robots() -> None:
     small, big = blink_code_capacity(8), blink_code_capacity(40)
     assert small["max_period"] == 8 and big["max_period"] == 16
     # the slowest code: its first partial run, then runs spanning 24 frames and two periods

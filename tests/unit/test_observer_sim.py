@@ -17,7 +17,7 @@ from swarm.sim.overhead import (
 )
 
 
-def test_blink_colour_follows_the_key_from_any_phase() -> None:
+def test_blink_colour_follows_the_code_from_any_phase() -> None:
     assert [blink_colour(2, 3, 0, f) for f in range(6)] == ["blue", "blue", "green", "green", "green", "blue"]
     assert [blink_colour(2, 3, 4, f) for f in range(3)] == ["green", "blue", "blue"]
     with pytest.raises(ConfigError):

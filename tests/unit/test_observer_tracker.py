@@ -105,7 +105,7 @@ def wrong(seen: list[dict[int, str | None]]) -> int:
     return sum(1 for ids in seen for i, v in ids.items() if v is not None and v != CODES[i].id)
 
 
-def test_every_robot_on_its_own_clock_identified_within_the_keys_capacity() -> None:
+def test_every_robot_on_its_own_clock_identified_within_the_codes_capacity() -> None:
     tr = make()
     robots = spread(8, rate_error=0.015)
     seen = run(tr, robots, range(120))
@@ -134,7 +134,7 @@ def test_identity_holds_through_drift_dropped_and_doubled_frames() -> None:
     assert tr.counters["robots_lost"] == 0 and tr.counters["slips"] >= 1
 
 
-def test_no_identity_for_lights_whose_code_matches_no_key() -> None:
+def test_no_identity_for_lights_that_match_no_code() -> None:
     rng = np.random.default_rng(3)
     random_runs = np.repeat(np.resize([1.0, 0.0], 200), rng.integers(1, 5, 200))  # irregular blinking
     foreign = BlinkCode("x", 4, 8)  # a blink code, but nobody's in this keys file

@@ -15,7 +15,7 @@ from swarm.sim.led_clock import LedClock, blink_colour
 from swarm.sim.overhead import IDEAL, REALISTIC, OverheadWorld, jpeg_round_trip, make_clip
 
 
-def test_led_clock_follows_the_key_and_drifts_with_its_rate() -> None:
+def test_led_clock_follows_the_code_and_drifts_with_its_rate() -> None:
     clock = LedClock(2, 3, phase=0.0, rate=1.0)
     assert [clock.colour(k) for k in range(6)] == ["blue", "blue", "green", "green", "green", "blue"]
     assert clock.colour(0.999) == "blue" and clock.colour(2.0) == "green"
