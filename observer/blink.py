@@ -201,7 +201,7 @@ def run_cost(side: int, duration: float, blue: int, green: int, rate: float, off
 
 
 def fit_code(sides: Sequence[int], durations: Sequence[float], blue: int, green: int,
-            params: BlinkParams) -> tuple[float, float] | None:
+             params: BlinkParams) -> tuple[float, float] | None:
     """The rate and colour offset of one code fitted to a few runs (an identified track following its
     LED's clock), as ``match_runs`` measures them; None when fewer than two runs agree. Plain
     Python: a handful of runs, every few frames."""

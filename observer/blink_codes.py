@@ -59,7 +59,7 @@ def check_blink_codes(codes: Sequence[BlinkCode], where: str = "blink codes") ->
                 raise ConfigError(f"{entry}: {name} must be a positive integer number of frames "
                                   f"(1..{MAX_FRAMES}), got {value!r}")
         if code.fps is not None and (isinstance(code.fps, bool) or not isinstance(code.fps, (int, float))
-                                    or not math.isfinite(code.fps) or code.fps <= 0):
+                                     or not math.isfinite(code.fps) or code.fps <= 0):
             raise ConfigError(f"{entry}: fps must be a positive number, got {code.fps!r}")
         if code.id in ids:
             raise ConfigError(f"{entry}: id {code.id!r} is already used by robots[{ids[code.id]}]")
@@ -117,8 +117,8 @@ MIN_INTERVAL = 2  # frames: a switch inside a frame mixes it, so a one-frame int
 
 
 def blink_code_pairs(max_period: int, *, min_interval: int = MIN_INTERVAL) -> list[tuple[int, int]]:
-    """Every (blue, green) pair of a one-slip-distinct blink-code set up to ``max_period`` frames, shortest
-    periods first, the most balanced first within a period.
+    """Every (blue, green) pair of a one-slip-distinct set of blink codes up to ``max_period``
+    frames, shortest periods first, the most balanced first within a period.
 
     A dropped or doubled frame changes one run by one frame, so it changes blue + green by one:
     taking only pairs of even period, no code turns into another under one slip (any two differ
@@ -144,7 +144,7 @@ def blink_code_capacity(n: int, *, min_interval: int = MIN_INTERVAL, min_span: f
 
 
 def generate_blink_codes(n: int, *, prefix: str = "r", min_interval: int = MIN_INTERVAL,
-                  fps: float | None = None) -> list[BlinkCode]:
+                         fps: float | None = None) -> list[BlinkCode]:
     """``n`` blink codes for real LEDs: intervals of at least ``min_interval`` frames, distinct under a
     one-frame slip (``blink_code_pairs``), short periods first. Ids are ``{prefix}1`` .. ``{prefix}n``;
     ``fps``, if given, is written with each code (the rate the codes count frames of)."""
