@@ -17,7 +17,7 @@ from swarm.sim.overhead import (
 )
 
 
-def test_blink_colour_follows_the_key_from_any_phase() -> None:
+def test_blink_colour_follows_the_code_from_any_phase() -> None:
     assert [blink_colour(2, 3, 0, f) for f in range(6)] == ["blue", "blue", "green", "green", "green", "blue"]
     assert [blink_colour(2, 3, 4, f) for f in range(3)] == ["green", "blue", "blue"]
     with pytest.raises(ConfigError):
@@ -71,7 +71,7 @@ def test_occluders_hide_and_distractors_shine() -> None:
 
 def test_clips_truth_matches_the_camera_and_robots_stay_inside_and_apart() -> None:
     clip = make_clip(12, 120, seed=3)
-    assert len(clip) == 120 and len(clip.keys) == 12
+    assert len(clip) == 120 and len(clip.codes) == 12
     assert len(clip.distractors) == 3 and len(clip.scene.blinkers) == 1 and len(clip.scene.glares) == 1
     near: set[tuple[int, int]] = set()
     cam = clip.camera

@@ -15,7 +15,7 @@ from swarm.sim.led_clock import LedClock, blink_colour
 from swarm.sim.overhead import IDEAL, REALISTIC, OverheadWorld, jpeg_round_trip, make_clip
 
 
-def test_led_clock_follows_the_key_and_drifts_with_its_rate() -> None:
+def test_led_clock_follows_the_code_and_drifts_with_its_rate() -> None:
     clock = LedClock(2, 3, phase=0.0, rate=1.0)
     assert [clock.colour(k) for k in range(6)] == ["blue", "blue", "green", "green", "green", "blue"]
     assert clock.colour(0.999) == "blue" and clock.colour(2.0) == "green"
@@ -123,8 +123,8 @@ def test_the_ideal_world_is_frame_locked_and_loses_nothing() -> None:
     for f, rows in enumerate(clip.truth):
         for r in rows:
             assert r.t == pytest.approx(f / clip.fps, abs=1e-12) and r.blue_share in (0.0, 1.0)
-            key = next(k for k in clip.keys if k.id == r.id)
-            assert r.colour == blink_colour(key.blue, key.green, int(clip.phases[r.id]), f)
+            code = next(k for k in clip.codes if k.id == r.id)
+            assert r.colour == blink_colour(code.blue, code.green, int(clip.phases[r.id]), f)
     assert all(c.rate == 1.0 and c.phase == int(c.phase) for c in clip.clocks.values())
 
 
