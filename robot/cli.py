@@ -17,7 +17,7 @@ from swarm.core.daemon import run_daemon
 from swarm.core.errors import ConfigError
 from swarm.core.keys import Keys, check_id
 from swarm.core.runtime import BadInput, configure_logging
-from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
+from swarm.core.session import add_zenoh_arguments, resolve, zenoh_options_from_args
 
 if TYPE_CHECKING:  # the daemon's modules (OpenCV, numpy) load only when the daemon runs
     import zenoh
@@ -91,8 +91,10 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 
     def make(session: zenoh.Session) -> RobotDaemon:
         camera, motors = make_hardware(config, session, keys, bad, camera_info)
+        client = resolve(zopts, "robot")[0] == "client"  # a client reaches the swarm through its router only
         return RobotDaemon(session=session, config=config, camera_info=camera_info, camera=camera, motors=motors,
-                           keys=keys, bad_input=bad, log=log)
+                           keys=keys, bad_input=bad, log=log,
+                           router_link=(lambda: bool(session.info.routers_zid())) if client else None)
 
     run_daemon(stop, role="robot", zopts=zopts, log=log, make=make,
                running=f"robot {config.id} running (camera {config.camera}, motors {config.motors})")

@@ -28,8 +28,12 @@ class DriveConfig:
     w_max: float = math.radians(86.0)  # rad/s
     control_period: float = 0.2  # s between wheel commands (the paper's update interval)
     cmd_timeout: float = 0.3  # s a velocity command holds unless repeated (motors stop within 0.5 s)
+    cut_off_after: float = 2.0  # s without a router before the robot holds still (no one sees or stops it
+    #   then); it drives on when the router is back. 0: drive on regardless
 
     def __post_init__(self) -> None:
+        if self.cut_off_after < 0:
+            raise ConfigError(f"drive.cut_off_after must be >= 0 (0: never), got {self.cut_off_after}")
         for name in ("wheel_base", "v_max", "w_max", "control_period", "cmd_timeout"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"drive.{name} must be positive, got {getattr(self, name)}")

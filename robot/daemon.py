@@ -18,8 +18,10 @@ on ``robot/{id}/site`` every ``sites.period``; ``robot/{id}/site`` answers a que
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 import zenoh
@@ -62,12 +64,15 @@ class RobotDaemon(Daemon):
         clock: WallClock = time.time_ns,
         monotonic: Monotonic = time.monotonic,
         log: logging.Logger | None = None,
+        router_link: Callable[[], bool] | None = None,
     ) -> None:
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input,
                          log=log or logging.getLogger(f"robot.{config.id}"), clock=clock, monotonic=monotonic)
         self.config = config
         self.camera = camera
         self.motors = motors
+        self.router_link = router_link  # does the session reach a router now (None: not a client, always)
+        self._linked = (True, -math.inf)  # its latest answer and when it was asked
         self.on_close(motors.close)  # last: after the undeclaring, camera and motors are released
         self.on_close(camera.close)
         d = config.drive
@@ -277,10 +282,19 @@ class RobotDaemon(Daemon):
             if not refused and cmd.kind != "velocity":  # a teleoperator repeats velocities: not each logged
                 self.publish_log("info", f"command {cmd.id} {cmd.kind}: done")
 
+    def linked(self) -> bool:
+        """Whether the robot reaches its router (asked at most twice a second)."""
+        if self.router_link is None:
+            return True
+        now = self.monotonic()
+        if now - self._linked[1] >= 0.5:
+            self._linked = (bool(self.router_link()), now)
+        return self._linked[0]
+
     def control(self) -> Drive:
         """One control tick: the mode's drive to the wheels, the odometry published."""
         loc = self.localizer
-        drive = self.modes.control(loc.estimate(), loc.fix_age(), loc.beacon_in_global)
+        drive = self.modes.control(loc.estimate(), loc.fix_age(), loc.beacon_in_global, connected=self.linked())
         self.motors.set_wheel_speeds(*wheel_speeds(drive.v, drive.w, self.limits.wheel_base))
         odometry = loc.odometry
         sample, o = odometry.latest, odometry.pose

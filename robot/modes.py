@@ -55,6 +55,7 @@ class ModeController:
         self.behaviour_state = ""
         self.last_drive = Drive(0.0, 0.0, "")
         self.started = monotonic()
+        self.cut_since: float | None = None  # when the robot lost its router (None: it has one)
 
     # --- commands ---------------------------------------------------------------------------------
 
@@ -105,17 +106,32 @@ class ModeController:
 
     # --- one control tick -------------------------------------------------------------------------
 
-    def control(self, here: Pose2 | None, fix_age: float | None, beacon_in_global: Pose2 | None = None) -> Drive:
-        """The drive now, given the pose of R in B (None: unknown) and the last fix's age (s, None: never)."""
+    def control(self, here: Pose2 | None, fix_age: float | None, beacon_in_global: Pose2 | None = None,
+                connected: bool = True) -> Drive:
+        """The drive now, given the pose of R in B (None: unknown), the last fix's age (s, None: never)
+        and whether the robot reaches its router: cut off for ``drive.cut_off_after`` it holds still
+        (a waypoint or trajectory stops; its own behaviour waits and drives on when the router is back)."""
         now = self.monotonic()
         loc = self.config.localization
+        limit = self.config.drive.cut_off_after
+        if connected:
+            if self.cut_since is not None:
+                self.say("info", "the router is back")
+            self.cut_since = None
+        elif self.cut_since is None:
+            self.cut_since = now
+        cut_off = limit > 0 and self.cut_since is not None and now - self.cut_since > limit
+        if cut_off and self.mode in ("waypoint", "trajectory"):
+            self.set_mode("stopped", f"cut off from its router for over {limit:g} s")
         if self.mode == "manual" and now > self.manual_until:
             self.set_mode("stopped", "velocity commands stopped")
         if self.mode in ("waypoint", "trajectory") and (fix_age is None or fix_age > loc.max_fix_age):
             self.set_mode("stopped", f"localization lost (no fix for {loc.max_fix_age:.1f} s)")
         never_fixed_for = now - self.started if fix_age is None else 0.0
-        if self.mode == "auto" and ((fix_age is not None and fix_age > loc.lost_after)
-                                    or never_fixed_for > loc.lost_after):
+        if self.mode == "auto" and cut_off:
+            drive = Drive(0.0, 0.0, "cut off")  # holds still until the router is back (it resumes by itself)
+        elif self.mode == "auto" and ((fix_age is not None and fix_age > loc.lost_after)
+                                      or never_fixed_for > loc.lost_after):
             drive = Drive(0.0, 0.0, "lost")  # holds still until a fix comes back (it resumes by itself)
         elif self.mode == "auto":
             drive = self._behaviour(here, now)

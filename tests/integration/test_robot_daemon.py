@@ -265,3 +265,30 @@ def test_swarm_send_says_when_no_robot_acknowledges(spawn: Callable[..., SwarmPr
     assert result.returncode == 1 and result.stderr.strip().splitlines() == [
         "AckError: robot r9: stop not acknowledged in 1 s (is it running, reachable, and may this "
         "principal command it?)"]
+
+
+def test_a_robot_cut_off_from_its_router_holds_still_until_it_is_back(spawn: Callable[..., SwarmProcess]) -> None:
+    """The robot asks its real zenoh session whether it reaches a router: when the router dies, it
+    holds still after drive.cut_off_after (no one could see or stop it then), and drives again when
+    a router is back on the same endpoint."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    router = spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    camera, motors = ScriptedCamera(), RecordingMotors()
+    config = RobotConfig(id="rc", behaviour="idle")
+    daemon = RobotDaemon(session=session, config=config, camera_info=CameraInfo.reference(), camera=camera,
+                         motors=motors, keys=KEYS, bad_input=BadInput(logging.getLogger("test.robot")),
+                         router_link=lambda: bool(session.info.routers_zid()))
+    try:
+        daemon.start()
+        step_until(daemon, daemon.linked, 5.0, "the robot linked to its router")
+        router.stop()
+        step_until(daemon, lambda: not daemon.linked(), 10.0, "the cut noticed (the session's lease)")
+        step_until(daemon, lambda: daemon.modes.last_drive.state == "cut off", 2.0 + 3.0, "held still, cut off")
+        assert motors.calls[-1][1:] == (0.0, 0.0)
+        spawn("router", "--listen", endpoint)
+        step_until(daemon, lambda: daemon.linked() and daemon.modes.last_drive.state != "cut off", 15.0,
+                   "driving on its own behaviour again once the router is back")
+    finally:
+        daemon.close()
+        session.close()

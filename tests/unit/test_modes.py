@@ -83,3 +83,28 @@ def test_a_trajectory_is_refused_unless_localized_and_runs_from_here() -> None:
     modes.follow("square", 0.5, "left", "beacon", HERE, None)
     assert modes.mode == "trajectory" and modes.trajectory_start == HERE
     assert modes.control(HERE, 0.0).state != "stopped"
+
+
+def test_cut_off_from_its_router_the_robot_holds_still_and_drives_on_when_it_is_back() -> None:
+    modes, clock, said = controller("wander")
+    limit = modes.config.drive.cut_off_after
+    assert modes.control(HERE, 0.0).state not in ("cut off", "stopped")  # wandering, fixed
+    clock.advance(0.1)
+    assert modes.control(HERE, 0.0, connected=False).state != "cut off"  # a blip is not a cut
+    clock.advance(limit + 0.01)
+    assert modes.control(HERE, 0.0, connected=False) == Drive(0.0, 0.0, "cut off")
+    clock.advance(30.0)
+    assert modes.control(HERE, 0.0, connected=False) == Drive(0.0, 0.0, "cut off")
+    assert modes.control(HERE, 0.0, connected=True).state != "cut off" and modes.mode == "auto"
+    assert ("info", "the router is back") in said
+
+
+def test_a_waypoint_stops_for_good_when_cut_off() -> None:
+    modes, clock, said = controller()
+    modes.go_to((1.0, 0.0))
+    modes.control(HERE, 0.0, connected=False)
+    clock.advance(modes.config.drive.cut_off_after + 0.1)
+    drive = modes.control(HERE, 0.0, connected=False)
+    assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
+    assert modes.control(HERE, 0.0, connected=True) == Drive(0.0, 0.0, "stopped")  # no one asked it to go on
+    assert said[-2][1].startswith("mode waypoint -> stopped (cut off from its router")
