@@ -7,7 +7,7 @@ Pure. The model is default-deny, enforced on every router for the sessions conne
   prefix (egress: samples, replies, queries for its queryables, tokens, declarations);
 - each principal may *write* (ingress ``put``/``delete``), *serve* (``declare_queryable``/``reply``)
   and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
-  ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and ``beacon/*`` and serve
+  ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and each on its own ``beacon/{id}``, and serve
   ``state``; each robot on its own ``robot/{id}/...`` and ``sim/wheels/{id}``; each observer on
   ``observer/{id}/...`` (and on ``cmd`` only when the deployment says ``command: true``); each
   host's ``swarm up`` serves ``host/{name}/status`` and holds ``alive/host/{name}``;
@@ -50,9 +50,10 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
         return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log", f"robot/{id_}/ack",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status",), token=(f"alive/robot/{id_}",))
-    if role == "navigator":
-        return Grants(put=("robot/*/pose/global", "beacon/*"),
-                      serve=("state", "beacon/*", f"navigator/{id_}/status"), token=(f"alive/navigator/{id_}",))
+    if role == "navigator":  # it announces and serves its own beacon only
+        beacon = next(n.beacon_id for n in dep.navigators if n.id == id_)
+        return Grants(put=("robot/*/pose/global", f"beacon/{beacon}"),
+                      serve=("state", f"beacon/{beacon}", f"navigator/{id_}/status"), token=(f"alive/navigator/{id_}",))
     if role == "observer":
         obs = next(o for o in dep.observers if o.id == id_)
         cmd = ("robot/*/cmd",) if isinstance(obs, Observer) and obs.command else ()
