@@ -6,6 +6,8 @@
     │   └── DeploymentError     an invalid deployment file (names the file and the field's path)
     ├── KeyExprError            a key that is not one of docs/keys-and-messages.md's keys
     ├── SchemaError             a message that fails validation (names key, field, value)
+    ├── FieldError              swarm.core.fields: a value that fails its field's declaration; its
+    │                           callers raise it as theirs (ConfigError, DeploymentError, SchemaError)
     ├── SitesError              a sites map or image that place recognition cannot use
     ├── ConnectError            no zenoh router/peer reachable
     ├── NoReply                 a query (`swarm get`) that nothing answered
@@ -117,7 +119,18 @@ class SchemaError(SwarmError):
         shown = repr(value)
         if len(shown) > 80:
             shown = shown[:77] + "..."
-        super().__init__(f"{key}: field {field!r} = {shown}: {reason}")
+        # the one format of validation errors (swarm.core.fields.Problem): SOURCE: PATH: REASON, got VALUE
+        super().__init__(f"{key}: {field}: {reason}, got {shown}")
+
+
+class FieldError(SwarmError):
+    """A value that fails its field's declaration (swarm.core.fields); ``problem`` names the field's
+    path, the value and the reason. The engine's callers turn it into their own error, naming the
+    source: ConfigError, DeploymentError, SchemaError."""
+
+    def __init__(self, problem: Any) -> None:
+        super().__init__(problem.message("<value>"))
+        self.problem = problem
 
 
 class PageError(SwarmError):

@@ -10,10 +10,10 @@ its schema, which is how generic tools decode whatever they receive.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from swarm.core.errors import SchemaError
-from swarm.core.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Schema, length, within
+from swarm.core.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Float, Schema, length, within
 
 MSGPACK = "application/msgpack"
 JSON = "application/json"
@@ -32,19 +32,19 @@ class PoseBeacon(Schema):
     exposure time: the fix of that frame fused with odometry, or (``fix`` false) the odometry
     prediction through a frame without a fix, never older than the robot's ``max_fix_age``."""
 
-    t: Time = field(metadata=TIME)
-    beacon: str = field(metadata=length(32))
-    x: float = field(metadata=POS)
-    y: float = field(metadata=POS)
-    theta: float = field(metadata=ANGLE)
-    q: float = field(metadata=within(0.0, 1.0))
-    seq: int = field(metadata=COUNT)
+    t: Annotated[Time, TIME]
+    beacon: Annotated[str, length(32)]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Annotated[float, ANGLE]
+    q: Annotated[float, within(0.0, 1.0)]
+    seq: Annotated[int, COUNT]
     # additions: covariance of (x, y, theta) row-major 3x3; whether this frame gave a fix; seconds
     # since the last fix; fixes per second over the last seconds
-    cov: list[float] | None = field(default=None, metadata=length(9))
+    cov: Annotated[list[Float], length(9)] | None = None
     fix: bool = True
-    age: float = field(default=0.0, metadata=within(0.0, 1e9))
-    rate: float | None = None
+    age: Annotated[float, within(0.0, 1e9)] = 0.0
+    rate: Float | None = None
 
     def check(self, key: str) -> None:
         _check_cov(key, self.cov)
@@ -54,16 +54,16 @@ class PoseBeacon(Schema):
 class PoseGlobal(Schema):
     """``robot/{id}/pose/global``: the robot's pose in the global frame G, by a navigator."""
 
-    t: Time = field(metadata=TIME)
-    x: float = field(metadata=POS)
-    y: float = field(metadata=POS)
-    theta: float = field(metadata=ANGLE)
-    beacon: str = field(default="", metadata=length(32))
-    navigator: str = field(default="", metadata=length(32))
-    seq: int = field(default=0, metadata=COUNT)
-    cov: list[float] | None = field(default=None, metadata=length(9))  # of (X, Y, Theta) in G
+    t: Annotated[Time, TIME]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Annotated[float, ANGLE]
+    beacon: Annotated[str, length(32)] = ""
+    navigator: Annotated[str, length(32)] = ""
+    seq: Annotated[int, COUNT] = 0
+    cov: Annotated[list[Float], length(9)] | None = None  # of (X, Y, Theta) in G
     fix: bool = True
-    age: float = field(default=0.0, metadata=within(0.0, 1e9))  # seconds since the last fix, at t
+    age: Annotated[float, within(0.0, 1e9)] = 0.0  # seconds since the last fix, at t
 
     def check(self, key: str) -> None:
         _check_cov(key, self.cov)
@@ -73,19 +73,19 @@ class PoseGlobal(Schema):
 class Odom(Schema):
     """``robot/{id}/odom``: wheel odometry in the robot's odometry frame (its pose at start-up)."""
 
-    t: Time = field(metadata=TIME)
-    x: float = field(metadata=POS)
-    y: float = field(metadata=POS)
-    theta: float = field(metadata=ANGLE)
-    v: float = field(metadata=SPEED)
-    w: float = field(metadata=SPEED)
+    t: Annotated[Time, TIME]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Annotated[float, ANGLE]
+    v: Annotated[float, SPEED]
+    w: Annotated[float, SPEED]
 
 
 @dataclass(frozen=True)
 class VizItem:
-    wkt: str = field(metadata=length(65536))
-    style: dict[str, Any] | None = field(default=None, metadata=length(32))
-    label: str | None = field(default=None, metadata=length(256))
+    wkt: Annotated[str, length(65536)]
+    style: Annotated[dict[str, Any], length(32)] | None = None
+    label: Annotated[str, length(256)] | None = None
 
 
 @dataclass(frozen=True)
@@ -93,9 +93,9 @@ class Viz(Schema):
     """``robot/{id}/viz/{layer}``: geometry (WKT) in the robot's frame or the world frame."""
 
     MAX_BYTES: ClassVar[int] = 1024 * 1024
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     frame: Literal["robot", "world"] = "robot"
-    items: list[VizItem] = field(default_factory=list, metadata=length(4096))
+    items: Annotated[list[VizItem], length(4096)] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -106,13 +106,13 @@ class Symbol(Schema):
     ``labels``; ``gauge``: one value between ``lo`` and ``hi``.
     """
 
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     kind: Literal["text", "bars", "gauge"] = "text"
-    text: str | None = field(default=None, metadata=length(256))
-    values: list[float] | None = field(default=None, metadata=length(64))
-    labels: list[str] | None = field(default=None, metadata=length(64))
-    lo: float = 0.0
-    hi: float = 1.0
+    text: Annotated[str, length(256)] | None = None
+    values: Annotated[list[Float], length(64)] | None = None
+    labels: Annotated[list[str], length(64)] | None = None
+    lo: Float = 0.0
+    hi: Float = 1.0
 
     def check(self, key: str) -> None:
         if self.kind == "text" and self.text is None:
@@ -131,9 +131,9 @@ class Symbol(Schema):
 class Log(Schema):
     """``robot/{id}/log``: one log line."""
 
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     level: Literal["debug", "info", "warning", "error"] = "info"
-    text: str = field(default="", metadata=length(8192))
+    text: Annotated[str, length(8192)] = ""
 
 
 CommandKind = Literal["velocity", "waypoint", "stop", "resume", "trajectory"]
@@ -150,15 +150,15 @@ class Command(Schema):
     A velocity command holds only for the robot's command timeout: a teleoperator repeats it.
     """
 
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     kind: CommandKind = "stop"
-    v: float | None = field(default=None, metadata=SPEED)
-    w: float | None = field(default=None, metadata=SPEED)
-    x: float | None = field(default=None, metadata=POS)
-    y: float | None = field(default=None, metadata=POS)
+    v: Annotated[float, SPEED] | None = None
+    w: Annotated[float, SPEED] | None = None
+    x: Annotated[float, POS] | None = None
+    y: Annotated[float, POS] | None = None
     frame: WaypointFrame | None = None
     shape: Literal["straight", "square", "semicircle"] | None = None
-    size: float | None = field(default=None, metadata=within(0.01, 20.0))
+    size: Annotated[float, within(0.01, 20.0)] | None = None
     direction: Literal["left", "right"] | None = None
 
     def check(self, key: str) -> None:
@@ -173,12 +173,12 @@ class Command(Schema):
 class Beacon(Schema):
     """``beacon/{bid}``: the beacon a navigator projects: geometry, ceiling height, pose of B in G."""
 
-    t: Time = field(metadata=TIME)
-    ceiling: float = field(metadata=within(0.1, 100.0))
-    a: float = field(metadata=within(1e-3, 10.0))
-    b: float = field(metadata=within(1e-3, 10.0))
-    r: float = field(metadata=within(1e-4, 1.0))
-    pose: list[float] = field(metadata=length(3))
+    t: Annotated[Time, TIME]
+    ceiling: Annotated[float, within(0.1, 100.0)]
+    a: Annotated[float, within(1e-3, 10.0)]
+    b: Annotated[float, within(1e-3, 10.0)]
+    r: Annotated[float, within(1e-4, 1.0)]
+    pose: Annotated[list[Float], length(3)]
 
     def check(self, key: str) -> None:
         if len(self.pose) != 3:
@@ -189,22 +189,22 @@ class Beacon(Schema):
 class Track(Schema):
     """``observer/{oid}/track/{id}``: an identified robot seen by the observer."""
 
-    t: Time = field(metadata=TIME)
-    u: float = field(metadata=PIXEL)
-    v: float = field(metadata=PIXEL)
-    x: float = field(metadata=POS)
-    y: float = field(metadata=POS)
-    theta: float | None = None
+    t: Annotated[Time, TIME]
+    u: Annotated[float, PIXEL]
+    v: Annotated[float, PIXEL]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Float | None = None
 
 
 @dataclass(frozen=True)
 class Truth(Schema):
     """``sim/truth/{id}``: ground truth pose of a simulated robot in G."""
 
-    t: Time = field(metadata=TIME)
-    x: float = field(metadata=POS)
-    y: float = field(metadata=POS)
-    theta: float = field(metadata=ANGLE)
+    t: Annotated[Time, TIME]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Annotated[float, ANGLE]
 
 
 # --- the simulated hardware (additions) -------------------------------------------------------
@@ -215,10 +215,10 @@ class CameraFrame(Schema):
     """``sim/camera/{id}``: one raw camera frame; ``t`` is the exposure instant."""
 
     MAX_BYTES: ClassVar[int] = 64 * 1024 * 1024
-    t: Time = field(metadata=TIME)
-    seq: int = field(metadata=COUNT)
-    width: int = field(metadata=within(1, 16384))
-    height: int = field(metadata=within(1, 16384))
+    t: Annotated[Time, TIME]
+    seq: Annotated[int, COUNT]
+    width: Annotated[int, within(1, 16384)]
+    height: Annotated[int, within(1, 16384)]
     encoding: Literal["mono8", "bgr8"]
     data: bytes
 
@@ -235,18 +235,18 @@ class CameraFrame(Schema):
 class WheelCommand(Schema):
     """``sim/wheels/{id}``: wheel surface speeds (m/s) the motor controller should hold."""
 
-    t: Time = field(metadata=TIME)
-    left: float = field(metadata=within(-10.0, 10.0))
-    right: float = field(metadata=within(-10.0, 10.0))
+    t: Annotated[Time, TIME]
+    left: Annotated[float, within(-10.0, 10.0)]
+    right: Annotated[float, within(-10.0, 10.0)]
 
 
 @dataclass(frozen=True)
 class Encoders(Schema):
     """``sim/encoders/{id}``: cumulative distance rolled by each wheel (m) since power-up."""
 
-    t: Time = field(metadata=TIME)
-    left: float
-    right: float
+    t: Annotated[Time, TIME]
+    left: Float
+    right: Float
 
 
 # --- place recognition (additions, docs/sites.md) ---------------------------------------------
@@ -260,12 +260,12 @@ class SiteRecognition(Schema):
     while it is; a query answers at any time)."""
 
     MAX_BYTES: ClassVar[int] = 256 * 1024
-    t: Time = field(metadata=TIME)
-    site: str | None = field(default=None, metadata=length(64))
-    scores: dict[str, float | None] = field(default_factory=dict, metadata=length(4096))
+    t: Annotated[Time, TIME]
+    site: Annotated[str, length(64)] | None = None
+    scores: Annotated[dict[str, Float | None], length(4096)] = field(default_factory=dict)
     method: Literal["F", "S", "S2"] = "S2"
-    ms: float = field(default=0.0, metadata=within(0.0, 1e7))
-    reason: str = field(default="", metadata=length(512))
+    ms: Annotated[float, within(0.0, 1e7)] = 0.0
+    reason: Annotated[str, length(512)] = ""
     lost: bool = False
 
 
@@ -275,20 +275,20 @@ class SiteLearned(Schema):
     reference, its templates [[x, y, K], ...] (pixels of the map's images), how many references the
     site has now, and the other sites whose automatic templates were chosen again."""
 
-    t: Time = field(metadata=TIME)
-    site: str = field(metadata=length(64))
-    templates: list[list[int]] = field(default_factory=list, metadata=length(64))
-    references: int = field(default=1, metadata=COUNT)
-    rechosen: list[str] = field(default_factory=list, metadata=length(4096))
+    t: Annotated[Time, TIME]
+    site: Annotated[str, length(64)]
+    templates: Annotated[list[list[int]], length(64)] = field(default_factory=list)
+    references: Annotated[int, COUNT] = 1
+    rechosen: Annotated[list[str], length(4096)] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
 class SimLighting(Schema):
     """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C8, swarm.sim.ceilings)."""
 
-    t: Time = field(metadata=TIME)
-    lighting: str = field(metadata=length(8))
-    description: str = field(default="", metadata=length(256))
+    t: Annotated[Time, TIME]
+    lighting: Annotated[str, length(8)]
+    description: Annotated[str, length(256)] = ""
 
 
 # --- queryable answers -------------------------------------------------------------------------
@@ -298,16 +298,16 @@ class SimLighting(Schema):
 class RobotState:
     """One robot's entry in ``swarm/state``."""
 
-    x: float | None = None
-    y: float | None = None
-    theta: float | None = None
+    x: Float | None = None
+    y: Float | None = None
+    theta: Float | None = None
     t: Time | None = None  # capture time of that pose
-    age: float | None = None  # seconds between t and the moment the state was served
+    age: Float | None = None  # seconds between t and the moment the state was served
     lost: bool = False
     alive: bool = False
     beacon: str | None = None
     seq: int | None = None
-    fix_age: float | None = None  # seconds since the robot's last beacon fix, at the moment served
+    fix_age: Float | None = None  # seconds since the robot's last beacon fix, at the moment served
 
 
 @dataclass(frozen=True)
@@ -315,11 +315,11 @@ class SwarmState(Schema):
     """``swarm/state``: every known robot's latest global pose, with its age."""
 
     MAX_BYTES: ClassVar[int] = 4 * 1024 * 1024
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     navigator: str = ""
     beacon: str = ""
-    robots: dict[str, RobotState] = field(default_factory=dict, metadata=length(10000))
-    dropped: dict[str, int] = field(default_factory=dict, metadata=length(64))
+    robots: Annotated[dict[str, RobotState], length(10000)] = field(default_factory=dict)
+    dropped: Annotated[dict[str, int], length(64)] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -327,33 +327,33 @@ class Status(Schema):
     """``robot/{id}/status`` (and ``navigator/{id}/status``): config, last fix, counters."""
 
     MAX_BYTES: ClassVar[int] = 1024 * 1024
-    t: Time = field(metadata=TIME)
+    t: Annotated[Time, TIME]
     id: str = ""
     role: str = ""
-    uptime: float = 0.0
-    config: dict[str, Any] = field(default_factory=dict, metadata=length(256))
+    uptime: Float = 0.0
+    config: Annotated[dict[str, Any], length(256)] = field(default_factory=dict)
     last_fix: dict[str, Any] | None = None
-    counters: dict[str, int] = field(default_factory=dict, metadata=length(256))
+    counters: Annotated[dict[str, int], length(256)] = field(default_factory=dict)
     mode: str = ""
-    host: str = field(default="", metadata=length(64))  # where it runs: the deployment's host name, or hostname
-    pid: int = field(default=0, metadata=COUNT)
+    host: Annotated[str, length(64)] = ""  # where it runs: the deployment's host name, or hostname
+    pid: Annotated[int, COUNT] = 0
 
 
 @dataclass(frozen=True)
 class ChildStatus:
     """One daemon as its supervisor sees it (an entry of ``host/{host}/status``)."""
 
-    name: str = field(metadata=length(64))  # e.g. "robot r1"
-    role: str = field(default="", metadata=length(32))
-    id: str = field(default="", metadata=length(32))
-    state: str = field(default="", metadata=length(32))  # running, backoff, failed (crash loop), exited, stopped
-    pid: int = field(default=0, metadata=COUNT)
-    uptime: float = 0.0  # seconds since its latest start (0 when not running)
-    restarts: int = field(default=0, metadata=COUNT)
+    name: Annotated[str, length(64)]  # e.g. "robot r1"
+    role: Annotated[str, length(32)] = ""
+    id: Annotated[str, length(32)] = ""
+    state: Annotated[str, length(32)] = ""  # running, backoff, failed (crash loop), exited, stopped
+    pid: Annotated[int, COUNT] = 0
+    uptime: Float = 0.0  # seconds since its latest start (0 when not running)
+    restarts: Annotated[int, COUNT] = 0
     last_exit: int | None = None
     alive: bool = False  # its liveliness token is seen by the supervisor
     frozen: bool = False  # its process runs but its token went away (lease expired): stopped or hung
-    log: str = field(default="", metadata=length(4096))
+    log: Annotated[str, length(4096)] = ""
 
 
 @dataclass(frozen=True)
@@ -361,11 +361,11 @@ class HostStatus(Schema):
     """``host/{host}/status``: a supervisor (``swarm up``) and the daemons it runs on its host."""
 
     MAX_BYTES: ClassVar[int] = 1024 * 1024
-    t: Time = field(metadata=TIME)
-    host: str = field(metadata=length(64))
-    pid: int = field(default=0, metadata=COUNT)
-    uptime: float = 0.0
-    children: list[ChildStatus] = field(default_factory=list, metadata=length(1024))
+    t: Annotated[Time, TIME]
+    host: Annotated[str, length(64)]
+    pid: Annotated[int, COUNT] = 0
+    uptime: Float = 0.0
+    children: Annotated[list[ChildStatus], length(1024)] = field(default_factory=list)
 
 
 SCHEMA_BY_KIND: dict[str, type[Schema]] = {

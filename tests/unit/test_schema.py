@@ -144,7 +144,7 @@ def expect_error(cls: type[Schema], data: Any, field: str, key: str = KEY) -> Sc
     assert err.key == key
     assert err.field == field
     assert key in str(err)
-    assert repr(field) in str(err)
+    assert f"{key}: {field}: " in str(err)
     assert err.reason
     return err
 
@@ -257,7 +257,7 @@ def test_literal_violation() -> None:
     data["kind"] = "fly"
     err = expect_error(Command, data, "kind")
     assert err.value == "fly"
-    assert "'velocity'" in err.reason
+    assert "one of velocity, waypoint" in err.reason
 
 
 def test_literal_rejects_bool_equal_to_member() -> None:
@@ -352,3 +352,25 @@ def test_error_message_truncates_long_values() -> None:
     err = expect_error(Odom, data, "x")
     assert len(str(err)) < 250
     assert err.value == "y" * 500
+
+
+# the bytes the hand-written engine (before msgspec) encoded these messages to: the wire is unchanged
+WIRE_T = 1_700_000_000_123_456_789
+WIRE = [
+    (PoseBeacon(t=WIRE_T, beacon="b1", x=1.0, y=-2.5, theta=0.5, q=0.9, seq=5, cov=[0.01] * 9, age=0.1, rate=10.0),
+     "8ca174cf17979cfe3d85cd15a6626561636f6ea26231a178cb3ff0000000000000a179cbc004000000000000a57468657461cb3fe000"
+     "0000000000a171cb3feccccccccccccda373657105a3636f7699" + "cb3f847ae147ae147b" * 9 + "a3666978c3a3616765cb3fb9"
+     "99999999999aa472617465cb4024000000000000a25f7601"),
+    (Command(t=WIRE_T, kind="velocity", v=0.1, w=-0.2),
+     "8ba174cf17979cfe3d85cd15a46b696e64a876656c6f63697479a176cb3fb999999999999aa177cbbfc999999999999aa178c0a179c0"
+     "a56672616d65c0a57368617065c0a473697a65c0a9646972656374696f6ec0a25f7601"),
+    (CameraFrame(t=WIRE_T, seq=1, width=2, height=1, encoding="mono8", data=b"\x00\xff"),
+     "87a174cf17979cfe3d85cd15a373657101a5776964746802a668656967687401a8656e636f64696e67a56d6f6e6f38a464617461c402"
+     "00ffa25f7601"),
+]
+
+
+@pytest.mark.parametrize(("msg", "wire"), WIRE, ids=[type(m).__name__ for m, _ in WIRE])
+def test_wire_bytes_unchanged(msg: Schema, wire: str) -> None:
+    assert encode(msg).hex() == wire
+    assert decode(type(msg), bytes.fromhex(wire), KEY) == msg
