@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import threading
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, get_args
 
 from robot.cameras import open_camera
-from robot.config import RobotConfig
+from robot.config import Behaviour, RobotConfig
 from robot.daemon import RobotDaemon
 from robot.serial_motors import SerialMotorController
 from robot.sim_hardware import SimCamera, SimMotorController
@@ -35,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "path, a URL, a video file, folder:DIR")
     p.add_argument("--motors", help="motor controller: sim (default: the simulator's wheels over zenoh) or a "
                    "serial URL: /dev/ttyUSB0, socket://127.0.0.1:PORT, loop://")
-    p.add_argument("--behaviour", choices=["wander", "idle", "tour"],
+    p.add_argument("--behaviour", choices=get_args(Behaviour),
                    help="what the robot does on its own (default: wander; tour: visits tour.stops)")
     p.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING, ERROR (default: INFO)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Annotated, Literal
 
 from robot.behaviour import GoToParams, TourParams, WanderParams
-from swarm.core.errors import ConfigError
+from swarm.core.fields import Meta, at_least, positive
+
+Behaviour = Literal["wander", "idle", "tour"]  # the robot's own behaviour in auto mode (robot.modes)
 
 
 @dataclass(frozen=True)
@@ -23,32 +25,23 @@ class BeaconConfig:
 
 @dataclass(frozen=True)
 class DriveConfig:
-    wheel_base: float = 0.048  # m (SwarmBang)
-    v_max: float = 0.12  # m/s
-    w_max: float = math.radians(86.0)  # rad/s
-    control_period: float = 0.2  # s between wheel commands (the paper's update interval)
-    cmd_timeout: float = 0.3  # s a velocity command holds unless repeated (motors stop within 0.5 s)
-
-    def __post_init__(self) -> None:
-        for name in ("wheel_base", "v_max", "w_max", "control_period", "cmd_timeout"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"drive.{name} must be positive, got {getattr(self, name)}")
+    wheel_base: Annotated[float, positive("m (SwarmBang)")] = 0.048
+    v_max: Annotated[float, positive("m/s")] = 0.12
+    w_max: Annotated[float, positive("rad/s")] = math.radians(86.0)
+    control_period: Annotated[float, positive("s between wheel commands (the paper's update interval)")] = 0.2
+    # s a velocity command holds unless repeated (motors stop within 0.5 s)
+    cmd_timeout: Annotated[float, positive("s a velocity command holds unless repeated")] = 0.3
 
 
 @dataclass(frozen=True)
 class LocalizationConfig:
     method: Literal["disks", "paper"] = "disks"  # beacon locator (robot.locators)
-    max_fix_age: float = 1.0  # s: no pose is published once the last accepted fix is older than this;
-    #   a waypoint or trajectory stops then too
+    # s: no pose is published once the last accepted fix is older than this; a waypoint or trajectory stops then too
+    max_fix_age: Annotated[float, positive("s")] = 1.0
     lost_after: float = 10.0  # s without a fix before the robot's own behaviour stops and waits for one
-    fix_sigma_px: float = 0.3  # centre noise of a good fix, pixels (sets the fix covariance)
+    fix_sigma_px: Annotated[float, positive("centre noise of a good fix, pixels (sets the fix covariance)")] = 0.3
     trans_noise: float = 0.03  # odometry: sigma of distance, per metre driven
     rot_noise: float = 0.03  # odometry: sigma of angle, per radian turned
-
-    def __post_init__(self) -> None:
-        for name in ("max_fix_age", "fix_sigma_px"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"localization.{name} must be positive, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)
@@ -57,20 +50,17 @@ class SitesConfig:
 
     map: str = ""  # the sites folder (swarm sites); empty: no place recognition, no learning
     method: Literal["F", "S", "S2"] = "S2"
-    threshold: float = 0.6  # T
-    shift: int = 0  # D in the map's pixels; 0: 32 at 320 px wide, scaled with the map's width
-    period: float = 1.0  # s between recognitions published while the beacon is lost
-    width: int = 320  # frames are reduced to this width (keeping their aspect) for a new map
-    templates: int = 3  # per reference, when learning
-    size: int = 0  # template side in the map's pixels; 0: 64 at 320 px wide, scaled
-    max_references: int = 4  # per site: a confident recognition under other lighting adds one (robot.sites.adapt)
-    #   up to this many; 1: never (the robot keeps the references it was taught)
-
-    def __post_init__(self) -> None:
-        if not (self.period > 0 and self.width >= 16 and self.templates >= 1 and self.shift >= 0 and self.size >= 0
-                and -1.0 <= self.threshold < 1.0 and self.max_references >= 1):
-            raise ConfigError(f"sites: period > 0, width >= 16, templates >= 1, shift and size >= 0 and threshold "
-                              f"in [-1, 1) required, got {self}")
+    threshold: Annotated[float, Meta(ge=-1.0, lt=1.0, description="T, a correlation")] = 0.6
+    # D in the map's pixels; 0: 32 at 320 px wide, scaled with the map's width
+    shift: Annotated[int, at_least(0)] = 0
+    period: Annotated[float, positive("s between recognitions published while the beacon is lost")] = 1.0
+    # frames are reduced to this width (keeping their aspect) for a new map
+    width: Annotated[int, at_least(16, "pixels")] = 320
+    templates: Annotated[int, at_least(1)] = 3  # per reference, when learning
+    size: Annotated[int, at_least(0)] = 0  # template side in the map's pixels; 0: 64 at 320 px wide, scaled
+    # per site: a confident recognition under other lighting adds one (robot.sites.adapt) up to this
+    # many; 1: never (the robot keeps the references it was taught)
+    max_references: Annotated[int, at_least(1)] = 4
 
 
 @dataclass(frozen=True)
@@ -80,7 +70,7 @@ class RobotConfig:
     motors: str = "sim"  # motor controller; "sim": the simulator's wheels
     camera_file: str = ""  # camera_info YAML; empty: the packaged reference camera (640x480)
     h_cam: float | None = None  # camera height (m); default: the camera file's, else 0.07
-    behaviour: Literal["wander", "idle", "tour"] = "wander"
+    behaviour: Behaviour = "wander"
     seed: int = 0  # seeds the wander behaviour (mixed with the id)
     report_period: float = 0.5  # s between publications of its internal state (viz, symbols); 0: never
     beacon: BeaconConfig = field(default_factory=BeaconConfig)

@@ -1,8 +1,10 @@
 """Config layering: dataclass defaults, then a YAML file, then flags, then ``KEY=VALUE`` overrides.
 
-Each daemon's config is a (nested) frozen dataclass. ``layer_config`` applies each layer in turn
-and validates as it goes: an unknown key, a wrong type or a non-finite number raises ConfigError
-naming the key, the value, where it came from and what is allowed. Keys are dotted paths into
+Each daemon's config is a (nested) frozen dataclass whose fields are declared as swarm.core.fields
+says (type and bounds in the annotation, the default as the dataclass default). ``layer_config``
+applies each layer in turn and validates as it goes: an unknown key, a wrong type, a value out of
+its bounds or a non-finite number raises ConfigError naming where it came from, the key, the value
+and what is allowed (``override 'drive.v_max=-1': drive.v_max: must be positive, got -1.0``). Keys are dotted paths into
 the dataclass (``drive.v_max``); override values are parsed as YAML scalars (``0.1``, ``true``,
 ``[1.5, 1.5, 0.5]``).
 """
@@ -10,94 +12,43 @@ the dataclass (``drive.v_max``); override values are parsed as YAML scalars (``0
 from __future__ import annotations
 
 import dataclasses
-import math
-import types
-import typing
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, TypeVar, Union, get_args, get_origin
+from typing import Any, TypeVar
 
+import msgspec
 import yaml
 
 from swarm.core.errors import ConfigError
+from swarm.core.fields import FieldError, convert
 
 C = TypeVar("C")
 
 
-def _coerce(value: Any, tp: Any, where: str) -> Any:
-    origin = get_origin(tp)
-    if origin is Union or origin is types.UnionType:
-        args = get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        errors = []
-        for arg in args:
-            if arg is type(None):
-                continue
-            try:
-                return _coerce(value, arg, where)
-            except ConfigError as exc:
-                errors.append(str(exc))
-        raise ConfigError(errors[0] if errors else f"{where}: invalid value {value!r}")
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where}: expected a number, got {value!r}")
-        if not math.isfinite(value):
-            raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-        return float(value)
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {value!r}")
-        return value
-    if tp is str:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return str(value)
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {value!r}")
-        return value
-    if origin is typing.Literal:
-        if value not in get_args(tp):
-            raise ConfigError(f"{where}: expected one of {', '.join(map(str, get_args(tp)))}, got {value!r}")
-        return value
-    if origin is tuple:
-        args = get_args(tp)
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{where}: expected a list, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(f"{where}: expected a list of {len(args)} values, got {value!r}")
-        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
-    if tp is Any:
-        return value
-    raise TypeError(f"config type {tp!r} at {where} is not supported")
+def apply_mapping(cfg: C, mapping: Mapping[str, Any], source: str) -> C:
+    """Return ``cfg`` with the values of a nested ``mapping`` applied; ConfigError if invalid.
 
-
-def apply_mapping(cfg: C, mapping: Mapping[str, Any], source: str, path: str = "") -> C:
-    """Return ``cfg`` with the values of a nested ``mapping`` applied; ConfigError if invalid."""
+    The result is validated whole against the config's declarations (swarm.core.fields), so its
+    errors say ``SOURCE: PATH: REASON, got VALUE``; a rule across fields (``__post_init__``) says its own.
+    """
     if not isinstance(mapping, Mapping):
-        raise ConfigError(f"{source}: {path.rstrip('.') or 'config'} must be a map, got {mapping!r}")
-    hints = typing.get_type_hints(type(cfg))
-    fields = {f.name: f for f in dataclasses.fields(cfg)}  # type: ignore[arg-type]
-    changes: dict[str, Any] = {}
-    for key, value in mapping.items():
-        dotted = f"{path}{key}"
-        if key not in fields:
-            known = ", ".join(sorted(fields))
-            raise ConfigError(f"{source}: unknown config key {dotted!r} (known here: {known})")
-        current = getattr(cfg, key)
-        if dataclasses.is_dataclass(current):
-            changes[key] = apply_mapping(current, value, source, dotted + ".")
-        else:
-            changes[key] = _coerce(value, hints[key], f"{source}: {dotted}")
+        raise ConfigError(f"{source}: config must be a map, got {mapping!r}")
+    merged = _merge(msgspec.to_builtins(cfg), mapping)
     try:
-        return dataclasses.replace(cfg, **changes)  # type: ignore[type-var]
-    except (ValueError, ConfigError) as exc:
+        out: C = convert(merged, type(cfg), numbers_as_str=True)
+    except FieldError as exc:
+        raise ConfigError(exc.problem.message(source)) from None
+    except ConfigError as exc:
         raise ConfigError(f"{source}: {exc}") from None
+    return out
+
+
+def _merge(base: Any, mapping: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in mapping.items():
+        current = out.get(key)
+        out[key] = _merge(current, value) if isinstance(current, dict) and isinstance(value, Mapping) else value
+    return out
 
 
 def parse_override(text: str) -> dict[str, Any]:

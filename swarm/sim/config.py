@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Annotated, Literal
 
 from swarm.core.errors import ConfigError
+from swarm.core.fields import at_least, positive, within
 from swarm.core.keys import check_id
 from swarm.sim.lighting import lighting
 from swarm.sim.realism import WEBCAM_DISTORTION, check_world_values
@@ -33,9 +34,9 @@ class SimOverhead:
 
     enabled: bool = True
     id: str = "o1"  # the observer this camera belongs to: frames on sim/overhead/{id}
-    width: int = 640
-    height: int = 480
-    fps: float = 15.0  # the LED keys count frames of this camera
+    width: Annotated[int, at_least(16, "pixels")] = 640
+    height: Annotated[int, at_least(16, "pixels")] = 480
+    fps: Annotated[float, positive("the LED keys count frames of this camera")] = 15.0
     tilt_deg: float = 25.0
     keys_file: str = ""  # the robots' LED keys; empty: generated for the robots (observer.keys.generate_keys)
     distractors: bool = True  # lamps, a reflection and a light blinking an unknown code
@@ -52,9 +53,6 @@ class SimOverhead:
 
     def __post_init__(self) -> None:
         check_id(self.id, "observer id")
-        if self.width < 16 or self.height < 16 or self.fps <= 0:
-            raise ConfigError(f"overhead: width, height must be >= 16 and fps > 0, got {self.width}x{self.height}"
-                              f" at {self.fps}")
         check_world_values(self)
         if self.jitter_ms * 1e-3 >= 0.5 / self.fps:
             raise ConfigError(f"overhead.jitter_ms must be under half a frame ({500 / self.fps:.1f} ms), "
@@ -68,20 +66,15 @@ class SimScene:
     fixtures: bool = False  # lamps, grilles, panels, detectors... at the default sites
     lighting: str = "C1"  # the paper's C1..C5, C6..C8; switch live: swarm get 'swarm/sim/lighting?set=C3'
     # effects on the lighting, realistic by default; each has an 'off' value (with fixtures only)
-    lamp_level: float = 0.9  # every tube's output (aged tubes); off: 1.0
-    failing_lamp: int = 6  # index of a failing tube among the scene's lamps (6: one of s7's); off: -1
-    flicker: float = 0.3  # share of frames the failing tube is lit; 0: dark for good
-    day_swing: float = 0.4  # daylight moves by +-this share through a day; off: 0.0
-    day_period: float = 600.0  # s: one simulated day
+    lamp_level: Annotated[float, within(0.0, 2.0, "every tube's output (aged tubes); off: 1.0")] = 0.9
+    failing_lamp: Annotated[int, at_least(-1, "index of a failing tube among the scene's lamps; off: -1")] = 6
+    flicker: Annotated[float, within(0.0, 1.0, "share of frames the failing tube is lit; 0: dark for good")] = 0.3
+    day_swing: Annotated[float, within(0.0, 1.0, "daylight moves by +-this share through a day; off: 0.0")] = 0.4
+    day_period: Annotated[float, positive("s: one simulated day")] = 600.0
     auto_exposure: bool = True  # the robots' cameras adapt their exposure (swarm.sim.render); off: false
 
     def __post_init__(self) -> None:
         lighting(self.lighting)  # ConfigError naming the allowed ones
-        if not (0.0 <= self.lamp_level <= 2.0 and 0.0 <= self.flicker <= 1.0 and 0.0 <= self.day_swing <= 1.0
-                and self.day_period > 0 and self.failing_lamp >= -1):
-            raise ConfigError(f"scene: lamp_level in [0, 2], flicker in [0, 1], day_swing in [0, 1], day_period > 0 "
-                              f"and failing_lamp >= -1, got {self.lamp_level}, {self.flicker}, {self.day_swing}, "
-                              f"{self.day_period}, {self.failing_lamp}")
 
 
 Profile = Literal["realistic", "ideal"]
@@ -95,28 +88,24 @@ class SimConfig:
     arena: tuple[float, float, float, float] = (0.0, 0.0, 3.0, 3.0)  # x_min, y_min, x_max, y_max in G
     start_radius: float = 0.5  # robots start within this distance (m) of the beacon origin
     seed: int = 0
-    physics_hz: float = 50.0  # integration, truth and encoder rate
-    camera_hz: float = 10.0  # frames per second per robot
+    physics_hz: Annotated[float, positive("integration, truth and encoder rate (Hz)")] = 50.0
+    camera_hz: Annotated[float, positive("frames per second per robot")] = 10.0
     camera_file: str = ""  # camera_info YAML of the robots' cameras (default: the packaged reference)
     h_cam: float | None = None
-    ceiling: float = 2.70  # H, metres
-    wheel_base: float = 0.048
-    motor_timeout: float = 0.5  # s: the simulated motor controller stops when commands stop
+    ceiling: Annotated[float, positive("H, metres")] = 2.70
+    wheel_base: Annotated[float, positive("m")] = 0.048
+    motor_timeout: Annotated[float, positive("s: the simulated motor controller stops when commands stop")] = 0.5
     noise_sigma: float = 2.0  # camera sensor noise, grey levels
     motor_ports: tuple[int, ...] = ()  # one per robot: its motor controller on socket://127.0.0.1:PORT
     #   (the serial protocol of docs/motor-protocol.md); empty: wheels on sim/wheels/{id} over zenoh
-    exposure: float = 0.0  # s: motion blur over the exposure (0: none; each frame then costs subframes renders)
-    subframes: int = 8  # sub-poses averaged over an exposure
+    # s: motion blur over the exposure (0: none; each frame then costs subframes renders)
+    exposure: Annotated[float, at_least(0.0, "s of motion blur (0: none)")] = 0.0
+    subframes: Annotated[int, at_least(1, "sub-poses averaged over an exposure")] = 8
     beacon: SimBeacon = field(default_factory=SimBeacon)
     overhead: SimOverhead = field(default_factory=SimOverhead)
     scene: SimScene = field(default_factory=SimScene)
 
     def __post_init__(self) -> None:
-        if self.exposure < 0 or self.subframes < 1:
-            raise ConfigError(f"exposure must be >= 0 and subframes >= 1, got {self.exposure}, {self.subframes}")
-        for name in ("physics_hz", "camera_hz", "ceiling", "wheel_base", "motor_timeout"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         if self.motor_ports and len(self.motor_ports) != len(self.robots):
             raise ConfigError(f"motor_ports: one port per robot ({len(self.robots)}), got {list(self.motor_ports)}")
         if len(set(self.robots)) != len(self.robots):

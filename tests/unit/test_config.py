@@ -79,17 +79,17 @@ def test_unknown_key_in_file_names_dotted_key_and_source(tmp_path: Path) -> None
     with pytest.raises(ConfigError) as info:
         layer_config(Cfg(), file=path)
     msg = str(info.value)
-    assert "'drive.v_mx'" in msg
+    assert ": drive.v_mx: unknown field" in msg
     assert str(path) in msg
     assert "v_max" in msg  # the known keys are listed
 
 
 def test_unknown_key_in_flags_and_overrides_names_source() -> None:
-    with pytest.raises(ConfigError, match=r"flags: unknown config key 'speed'"):
+    with pytest.raises(ConfigError, match=r"flags: speed: unknown field"):
         layer_config(Cfg(), flags={"speed": 1.0})
     with pytest.raises(ConfigError) as info:
         layer_config(Cfg(), overrides=["drive.nope=1"])
-    assert "'drive.nope'" in str(info.value)
+    assert ": drive.nope: unknown field" in str(info.value)
     assert "override 'drive.nope=1'" in str(info.value)
 
 
@@ -109,7 +109,7 @@ def test_unknown_key_in_flags_and_overrides_names_source() -> None:
         ("pose=[1, 2, x]", r"pose\[2\]"),
         ("limit=abc", "expected a number"),
         ("name=[1, 2]", "expected a string"),
-        ("drive=3", "must be a map"),
+        ("drive=3", "drive: expected a map"),
     ],
 )
 def test_type_errors(override: str, match: str) -> None:

@@ -90,7 +90,7 @@ def test_bad_daemon_config_key_is_named_at_render(tmp_path: Path) -> None:
     doc = lab()
     doc["robots"][0]["config"] = {"drive.v_maxx": 0.1}
     dep = parse_deployment(doc, "lab.yaml")
-    with pytest.raises(DeploymentError, match=r"lab.yaml: robots\[0\].config: unknown config key 'drive.v_maxx'"):
+    with pytest.raises(DeploymentError, match=r"lab.yaml: robots\[0\].config: drive.v_maxx: unknown field"):
         render_host(dep, "room1", out=tmp_path)
 
 

@@ -246,13 +246,14 @@ def test_auto_exposure_settles_towards_its_target(views: SiteViews) -> None:
 
 
 def test_scene_keys_have_off_values() -> None:
+    from swarm.core.config import apply_mapping
     from swarm.sim.config import SimScene
 
     on = SimScene()
     assert on.lamp_level < 1.0 and on.failing_lamp >= 0 and on.day_swing > 0 and on.auto_exposure
     SimScene(lamp_level=1.0, failing_lamp=-1, flicker=0.0, day_swing=0.0, auto_exposure=False, lighting="C8")
-    with pytest.raises(ConfigError, match="flicker"):
-        SimScene(flicker=1.5)
+    with pytest.raises(ConfigError, match="flicker"):  # configs are validated as they are layered
+        apply_mapping(SimScene(), {"flicker": 1.5}, "test")
 
 
 def test_the_robot_learns_a_reference_on_the_way(views: SiteViews, tmp_path: Path) -> None:
