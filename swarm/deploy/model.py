@@ -1,41 +1,80 @@
 """The deployment's model: frozen dataclasses of hosts, routers, devices and security.
 
-Built only by ``swarm.deploy.schema.parse_deployment`` (which validates every field); read by the
-renderer, the supervisor and the certificate tool. The file's schema is in docs/deployment.md.
+Each field is declared once here (type, bounds, default; swarm.core.fields): these classes are the
+deployment file's schema, which ``swarm.deploy.schema.parse_deployment`` validates a file against,
+then checks across fields. Read by the renderer, the supervisor and the certificate tool; the
+file's format is in docs/deployment.md.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
+from robot.config import Behaviour
+from swarm.core.camera import Mount
 from swarm.core.errors import DeploymentError
+from swarm.core.fields import Meta, positive
+from swarm.core.keys import ID_RE, PREFIX_RE
 
 SecurityMode = Literal["off", "password", "mtls"]
 SECURITY_MODES: tuple[SecurityMode, ...] = ("off", "password", "mtls")
+ENDPOINT_RE = re.compile(r"^(tcp|tls)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+OVERRIDE_KEY_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+
+Id = Annotated[str, Meta(pattern=ID_RE.pattern, description="an id ([A-Za-z0-9_-]{1,32})")]
+Text = Annotated[str, Meta(min_length=1)]
+HostAddress = Annotated[str, Meta(pattern=r"^[A-Za-z0-9_.:-]{1,253}$", description="a host name or IP address")]
+KeyPrefix = Annotated[str, Meta(pattern=PREFIX_RE.pattern,
+                                description="a key prefix (chunks of [A-Za-z0-9_-] separated by '/')")]
+HostPort = Annotated[str, Meta(pattern=r"^[A-Za-z0-9_.-]+:\d{1,5}$", description="HOST:PORT")]
 
 
-@dataclass(frozen=True)
-class Endpoint:
-    """A zenoh endpoint ``proto/host:port``."""
+class Endpoint(str):
+    """A zenoh endpoint ``proto/host:port``: its text, with the parts as attributes."""
 
     proto: Literal["tcp", "tls"]
     host: str
     port: int
 
-    def __str__(self) -> str:
-        return f"{self.proto}/{self.host}:{self.port}"
+    def __new__(cls, proto: Literal["tcp", "tls"], host: str, port: int) -> Endpoint:
+        out = super().__new__(cls, f"{proto}/{host}:{port}")
+        out.proto, out.host, out.port = proto, host, port
+        return out
+
+    @classmethod
+    def parse(cls, text: Any) -> Endpoint:
+        """``tcp/HOST:PORT`` or ``tls/HOST:PORT``; ValueError (saying what is expected) if it is neither."""
+        m = ENDPOINT_RE.fullmatch(text) if isinstance(text, str) else None
+        if not m or not 0 < int(m.group(3)) < 65536:
+            raise ValueError("expected a zenoh endpoint tcp/HOST:PORT or tls/HOST:PORT")
+        return cls(m.group(1), m.group(2), int(m.group(3)))  # type: ignore[arg-type]
 
     @property
     def wildcard(self) -> bool:
         return self.host in ("0.0.0.0", "[::]")
 
 
+class Overrides(tuple[tuple[str, Any], ...]):
+    """A device's ``config``: KEY=VALUE overrides of its daemon's config, a map of dotted keys in the file."""
+
+    @classmethod
+    def parse(cls, value: Any) -> Overrides:
+        """A map of dotted keys (``drive.v_max: 0.1``); ValueError naming the first bad key."""
+        if not isinstance(value, dict):
+            raise ValueError("expected a map of config keys")
+        for key in value:
+            if not isinstance(key, str) or not OVERRIDE_KEY_RE.fullmatch(key):
+                raise ValueError(f"{key!r} is not a config key (a dotted name such as drive.v_max)")
+        return cls(value.items())
+
+
 @dataclass(frozen=True)
 class Host:
-    name: str
-    address: str  # where the other hosts reach it (clients connect to a router's wildcard listen here)
+    name: Id
+    address: HostAddress = "127.0.0.1"  # where the other hosts reach it (clients connect to a router's wildcard)
 
 
 @dataclass(frozen=True)
@@ -47,71 +86,60 @@ class Security:
 
 @dataclass(frozen=True)
 class Router:
-    id: str
-    host: str
+    id: Id
+    host: Id
     listen: tuple[Endpoint, ...]
-    links: tuple[str, ...] = ()  # ids of routers this one connects to
+    links: tuple[Id, ...] = ()  # ids of routers this one connects to
 
 
 @dataclass(frozen=True)
 class Device:
     """What every daemon but a router has: an id, the host it runs on, the router it connects to."""
 
-    id: str
-    host: str
-    router: str
-
-
-@dataclass(frozen=True)
-class Mount:
-    """The camera's mounting in the robot frame R (conventions.md): radians and metres."""
-
-    yaw: float = 0.0
-    pitch: float = 0.0
-    roll: float = 0.0
-    dx: float = 0.0
-    dy: float = 0.0
+    id: Id
+    host: Id
+    router: Id
 
 
 @dataclass(frozen=True)
 class Motors:
     """Drive parameters of one robot (robot.config.DriveConfig); None keeps the daemon's default."""
 
-    wheel_base: float | None = None
-    v_max: float | None = None
-    w_max: float | None = None
+    wheel_base: Annotated[float, positive("m")] | None = None
+    v_max: Annotated[float, positive("m/s")] | None = None
+    w_max: Annotated[float, positive("rad/s")] | None = None
 
 
 @dataclass(frozen=True)
 class Robot(Device):
-    camera: str = "sim"  # sim (the simulator's frames) or an OpenCV source
+    camera: Text = "sim"  # sim (the simulator's frames) or an OpenCV source
     camera_file: Path | None = None  # camera_info YAML
-    serial: str = "sim"  # the motor controller's serial URL, or sim (the simulator's wheels over zenoh)
+    serial: Text = "sim"  # the motor controller's serial URL, or sim (the simulator's wheels over zenoh)
     mount: Mount | None = None  # overrides the camera file's mount_* values
     motors: Motors = field(default_factory=Motors)
-    behaviour: Literal["wander", "idle"] = "wander"
-    config: tuple[tuple[str, Any], ...] = ()  # further KEY=VALUE overrides of robot.config.RobotConfig
+    behaviour: Behaviour = "wander"
+    config: Overrides = field(default_factory=Overrides)  # further KEY=VALUE overrides of robot.config.RobotConfig
 
 
 @dataclass(frozen=True)
 class Navigator(Device):
-    beacon_id: str = "b1"
-    config: tuple[tuple[str, Any], ...] = ()  # KEY=VALUE overrides of navigator.config.NavigatorConfig
+    beacon_id: Id = "b1"
+    config: Overrides = field(default_factory=Overrides)  # KEY=VALUE overrides of navigator.config.NavigatorConfig
 
 
 @dataclass(frozen=True)
 class Observer(Device):
-    camera: str = "sim"
+    camera: Text = "sim"
     keys: Path | None = None  # the robots' LED keys; none with camera sim: generated with the sim's
     homography: Path | None = None  # H_image_to_world; none with camera sim: the sim's overhead camera
     colours: Path | None = None
-    http: str | None = None  # HOST:PORT of its live page
+    http: HostPort | None = None  # HOST:PORT of its live page
     command: bool = False  # may its page command robots (an operator's right)
 
 
 @dataclass(frozen=True)
 class Sim(Device):
-    config: tuple[tuple[str, Any], ...] = ()  # KEY=VALUE overrides of swarm.sim.config.SimConfig
+    config: Overrides = field(default_factory=Overrides)  # KEY=VALUE overrides of swarm.sim.config.SimConfig
 
 
 @dataclass(frozen=True)
@@ -128,18 +156,26 @@ class HostSupervisor(Device):
 
 
 @dataclass(frozen=True)
-class Deployment:
-    source: str  # the file's name, for messages
-    base: Path  # relative paths in the file are relative to this folder
-    prefix: str
-    security: Security
+class DeploymentFile:
+    """What a deployment file holds: each field is a key of its top-level map."""
+
     hosts: tuple[Host, ...]
     routers: tuple[Router, ...]
+    prefix: KeyPrefix = "swarm"
+    security: Security = field(default_factory=Security)
     robots: tuple[Robot, ...] = ()
     navigators: tuple[Navigator, ...] = ()
     observers: tuple[Observer, ...] = ()
     sims: tuple[Sim, ...] = ()
     operators: tuple[Operator, ...] = ()
+
+
+@dataclass(frozen=True)
+class Deployment(DeploymentFile):
+    """A deployment file as read: its contents, and where it came from."""
+
+    source: str = ""  # the file's name, for messages
+    base: Path = Path(".")  # relative paths in the file are relative to this folder
 
     def host(self, name: str) -> Host:
         for h in self.hosts:

@@ -2,8 +2,11 @@
 
 A pure module: ``parse_deployment(doc, source)`` takes the YAML document (already loaded) and
 returns a frozen ``Deployment``, or raises ``DeploymentError`` naming the bad field by its path,
-e.g. ``lab.yaml: robots[2].serial: expected a string, got 5``. ``load_deployment(path)`` is the
-thin edge that reads the file. The schema is documented in docs/deployment.md.
+e.g. ``lab.yaml: robots[2].serial: expected a string, got 5``. The fields are declared once, in
+swarm.deploy.model (``DeploymentFile`` is the file's top-level map), and validated by the engine
+of every config (swarm.core.fields); relative paths, endpoints and ``config`` maps are built
+there. ``load_deployment(path)`` is the thin edge that reads the file. The schema is documented
+in docs/deployment.md.
 
 Cross-field checks: ids unique per role, every ``host`` and ``router`` named exists, router
 ``links`` name other routers, endpoints agree with the security mode (``tcp/`` for off and
@@ -12,232 +15,79 @@ password, ``tls/`` for mtls), at most one sim, and a robot or observer on sim ha
 
 from __future__ import annotations
 
-import math
-import re
-from collections.abc import Callable, Mapping
+import dataclasses
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import yaml
 
 from swarm.core.errors import DeploymentError
-from swarm.core.keys import ID_RE, PREFIX_RE
+from swarm.core.fields import MISSING, FieldError, Problem, convert
 from swarm.deploy.model import (
-    SECURITY_MODES,
     Deployment,
+    DeploymentFile,
     Device,
     Endpoint,
     Host,
-    Motors,
-    Mount,
-    Navigator,
     Observer,
-    Operator,
+    Overrides,
     Robot,
-    Router,
-    Security,
-    Sim,
 )
-
-ENDPOINT_RE = re.compile(r"^(tcp|tls)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
-HOSTNAME_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,253}$")
-T = TypeVar("T")
-
-
-# ---------------------------------------------------------------- field readers
 
 
 class _Reader:
-    """Reads typed fields of a YAML map, naming each by its path on error."""
+    """Names the deployment file in every error."""
 
     def __init__(self, source: str) -> None:
         self.source = source
 
     def fail(self, path: str, message: str) -> DeploymentError:
-        return DeploymentError(f"{self.source}: {path}: {message}")
-
-    def mapping(self, value: Any, path: str, allowed: set[str],
-                required: frozenset[str] | set[str] = frozenset()) -> Mapping[str, Any]:
-        if not isinstance(value, Mapping):
-            raise self.fail(path, f"expected a map, got {_show(value)}")
-        for key in value:
-            if key not in allowed:
-                raise self.fail(f"{path}.{key}" if path else str(key),
-                                f"unknown field (allowed here: {', '.join(sorted(allowed))})")
-        for key in sorted(required):
-            if key not in value:
-                raise self.fail(f"{path}.{key}" if path else key, "missing (required)")
-        return value
-
-    def seq(self, value: Any, path: str) -> list[Any]:
-        if value is None:
-            return []
-        if not isinstance(value, list):
-            raise self.fail(path, f"expected a list, got {_show(value)}")
-        return value
-
-    def string(self, value: Any, path: str) -> str:
-        if not isinstance(value, str) or not value:
-            raise self.fail(path, f"expected a string, got {_show(value)}")
-        return value
-
-    def ident(self, value: Any, path: str) -> str:
-        text = self.string(value, path)
-        if not ID_RE.fullmatch(text):
-            raise self.fail(path, f"{text!r} is not an id: [A-Za-z0-9_-]{{1,32}}")
-        return text
-
-    def number(self, value: Any, path: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(path, f"expected a finite number, got {_show(value)}")
-        return float(value)
-
-    def positive(self, value: Any, path: str) -> float:
-        x = self.number(value, path)
-        if x <= 0:
-            raise self.fail(path, f"must be positive, got {x}")
-        return x
-
-    def boolean(self, value: Any, path: str) -> bool:
-        if not isinstance(value, bool):
-            raise self.fail(path, f"expected true or false, got {_show(value)}")
-        return value
-
-    def choice(self, value: Any, path: str, choices: tuple[str, ...]) -> Any:
-        if value not in choices:
-            raise self.fail(path, f"expected one of {', '.join(choices)}, got {_show(value)}")
-        return value
-
-    def endpoint(self, value: Any, path: str) -> Endpoint:
-        text = self.string(value, path)
-        m = ENDPOINT_RE.fullmatch(text)
-        if not m or not 0 < int(m.group(3)) < 65536:
-            raise self.fail(path, f"{text!r} is not a zenoh endpoint tcp/HOST:PORT or tls/HOST:PORT")
-        return Endpoint(m.group(1), m.group(2), int(m.group(3)))  # type: ignore[arg-type]
-
-    def overrides(self, value: Any, path: str) -> tuple[tuple[str, Any], ...]:
-        m = self.mapping(value if value is not None else {}, path, allowed=set(value or {}))
-        for key in m:
-            if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*", key):
-                raise self.fail(f"{path}.{key}", "a config key is a dotted name such as drive.v_max")
-        return tuple(m.items())
-
-    def path(self, value: Any, path: str, base: Path) -> Path:
-        p = Path(self.string(value, path))
-        return p if p.is_absolute() else base / p
-
-
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _items(r: _Reader, doc: Mapping[str, Any], name: str, read: Callable[[Mapping[str, Any], str], T]) -> tuple[T, ...]:
-    return tuple(read(item, f"{name}[{i}]") for i, item in enumerate(r.seq(doc.get(name), name)))
-
-
-# ---------------------------------------------------------------- the document
-
-TOP = {"prefix", "security", "hosts", "routers", "robots", "navigators", "observers", "sims", "operators"}
-DEVICE = {"id", "host", "router"}
+        return DeploymentError(Problem(path, MISSING, message).message(self.source))
 
 
 def parse_deployment(doc: Any, source: str, base: Path | None = None) -> Deployment:
     """Validate a loaded deployment document; DeploymentError naming the first bad field."""
     r = _Reader(source)
     base = base or Path(".")
-    top = r.mapping(doc, "", TOP, required={"hosts", "routers"})
-    prefix = r.string(top.get("prefix", "swarm"), "prefix")
-    if not PREFIX_RE.fullmatch(prefix):
-        raise r.fail("prefix", f"{prefix!r} is not a key prefix (chunks of [A-Za-z0-9_-] separated by '/')")
-    security = _security(r, top.get("security", {"mode": "off"}), base)
+    if isinstance(doc, dict) and isinstance(doc.get("security"), dict) and doc["security"].get("mode") is False:
+        # YAML reads a bare `off` as false: accept it as the mode it plainly means
+        doc = {**doc, "security": {**doc["security"], "mode": "off"}}
 
-    def host(m: Mapping[str, Any], p: str) -> Host:
-        m = r.mapping(m, p, {"name", "address"}, required={"name"})
-        address = r.string(m.get("address", "127.0.0.1"), f"{p}.address")
-        if not HOSTNAME_RE.fullmatch(address):
-            raise r.fail(f"{p}.address", f"{address!r} is not a host name or IP address")
-        return Host(r.ident(m["name"], f"{p}.name"), address)
+    def build(tp: type, value: Any) -> Any:
+        if tp is Path:
+            if not isinstance(value, str):
+                raise ValueError("expected a path (a string)")
+            return (Path(value) if Path(value).is_absolute() else base / value) if value else None
+        if tp is Endpoint:
+            return Endpoint.parse(value)
+        if tp is Overrides:
+            return Overrides.parse({} if value is None else value)
+        raise NotImplementedError(tp)
 
-    def router(m: Mapping[str, Any], p: str) -> Router:
-        m = r.mapping(m, p, {"id", "host", "listen", "links"}, required={"id", "host", "listen"})
-        listen = tuple(r.endpoint(e, f"{p}.listen[{i}]") for i, e in enumerate(r.seq(m["listen"], f"{p}.listen")))
-        if not listen:
-            raise r.fail(f"{p}.listen", "a router needs at least one endpoint to listen on")
-        links = tuple(r.ident(x, f"{p}.links[{i}]") for i, x in enumerate(r.seq(m.get("links"), f"{p}.links")))
-        return Router(r.ident(m["id"], f"{p}.id"), r.ident(m["host"], f"{p}.host"), listen, links)
-
-    def device(m: Mapping[str, Any], p: str, extra: set[str]) -> tuple[Mapping[str, Any], dict[str, str]]:
-        m = r.mapping(m, p, DEVICE | extra, required=DEVICE)
-        return m, {"id": r.ident(m["id"], f"{p}.id"), "host": r.ident(m["host"], f"{p}.host"),
-                   "router": r.ident(m["router"], f"{p}.router")}
-
-    def robot(m: Mapping[str, Any], p: str) -> Robot:
-        m, d = device(m, p, {"camera", "camera_file", "serial", "mount", "motors", "behaviour", "config"})
-        mount = None
-        if m.get("mount") is not None:
-            mm = r.mapping(m["mount"], f"{p}.mount", {"yaw", "pitch", "roll", "dx", "dy"})
-            mount = Mount(**{k: r.number(v, f"{p}.mount.{k}") for k, v in mm.items()})
-        mo = r.mapping(m.get("motors") or {}, f"{p}.motors", {"wheel_base", "v_max", "w_max"})
-        motors = Motors(**{k: r.positive(v, f"{p}.motors.{k}") for k, v in mo.items()})
-        return Robot(**d, camera=r.string(m.get("camera", "sim"), f"{p}.camera"),
-                     camera_file=r.path(m["camera_file"], f"{p}.camera_file", base) if m.get("camera_file") else None,
-                     serial=r.string(m.get("serial", "sim"), f"{p}.serial"), mount=mount, motors=motors,
-                     behaviour=r.choice(m.get("behaviour", "wander"), f"{p}.behaviour", ("wander", "idle")),
-                     config=r.overrides(m.get("config"), f"{p}.config"))
-
-    def navigator(m: Mapping[str, Any], p: str) -> Navigator:
-        m, d = device(m, p, {"beacon_id", "config"})
-        return Navigator(**d, beacon_id=r.ident(m.get("beacon_id", "b1"), f"{p}.beacon_id"),
-                         config=r.overrides(m.get("config"), f"{p}.config"))
-
-    def observer(m: Mapping[str, Any], p: str) -> Observer:
-        m, d = device(m, p, {"camera", "keys", "homography", "colours", "http", "command"})
-        paths: dict[str, Path | None] = {
-            k: r.path(m[k], f"{p}.{k}", base) if m.get(k) else None for k in ("keys", "homography", "colours")}
-        camera = r.string(m.get("camera", "sim"), f"{p}.camera")
-        if camera != "sim" and (paths["keys"] is None or paths["homography"] is None):
-            raise r.fail(f"{p}.keys" if paths["keys"] is None else f"{p}.homography",
-                         f"required with camera {camera!r} (only a sim camera's are generated)")
-        http = r.string(m["http"], f"{p}.http") if m.get("http") is not None else None
-        if http is not None and not re.fullmatch(r"[A-Za-z0-9_.-]+:\d{1,5}", http):
-            raise r.fail(f"{p}.http", f"expected HOST:PORT, got {http!r}")
-        return Observer(id=d["id"], host=d["host"], router=d["router"], camera=camera, http=http,
-                        command=r.boolean(m.get("command", False), f"{p}.command"), keys=paths["keys"],
-                        homography=paths["homography"], colours=paths["colours"])
-
-    def sim(m: Mapping[str, Any], p: str) -> Sim:
-        m, d = device(m, p, {"config"})
-        return Sim(**d, config=r.overrides(m.get("config"), f"{p}.config"))
-
-    def operator(m: Mapping[str, Any], p: str) -> Operator:
-        _, d = device(m, p, set())
-        return Operator(**d)
-
-    dep = Deployment(
-        source=source, base=base, prefix=prefix, security=security,
-        hosts=_items(r, top, "hosts", host), routers=_items(r, top, "routers", router),
-        robots=_items(r, top, "robots", robot), navigators=_items(r, top, "navigators", navigator),
-        observers=_items(r, top, "observers", observer), sims=_items(r, top, "sims", sim),
-        operators=_items(r, top, "operators", operator),
-    )
+    try:
+        read: DeploymentFile = convert(doc, DeploymentFile, dec_hook=build)
+    except FieldError as exc:
+        raise DeploymentError(exc.problem.message(source)) from None
+    contents = {f.name: getattr(read, f.name) for f in dataclasses.fields(DeploymentFile)}
+    dep = Deployment(**contents, source=source, base=base)
+    _check_security(r, dep)
     _check_references(r, dep)
     return dep
 
 
-def _security(r: _Reader, value: Any, base: Path) -> Security:
-    m = r.mapping(value, "security", {"mode", "passwords", "certs"}, required={"mode"})
-    # YAML reads a bare `off` as false: accept it as the mode it plainly means
-    raw = "off" if m["mode"] is False else m["mode"]
-    mode = r.choice(raw, "security.mode", SECURITY_MODES)
-    passwords = r.path(m["passwords"], "security.passwords", base) if m.get("passwords") else None
-    certs = r.path(m["certs"], "security.certs", base) if m.get("certs") else None
-    if mode == "password" and passwords is None:
+def _check_security(r: _Reader, dep: Deployment) -> None:
+    if dep.security.mode == "password" and dep.security.passwords is None:
         raise r.fail("security.passwords", "required with mode password (a YAML map principal: password; "
                                            "`swarm deploy passwords FILE` writes one)")
-    if mode == "mtls" and certs is None:
+    if dep.security.mode == "mtls" and dep.security.certs is None:
         raise r.fail("security.certs", "required with mode mtls (the folder `swarm certs FILE --out DIR` writes)")
-    return Security(mode, passwords, certs)
+    for i, o in enumerate(dep.observers):
+        if o.camera != "sim" and (o.keys is None or o.homography is None):
+            raise r.fail(f"observers[{i}].keys" if o.keys is None else f"observers[{i}].homography",
+                         f"required with camera {o.camera!r} (only a sim camera's are generated)")
+    for i, router in enumerate(dep.routers):
+        if not router.listen:
+            raise r.fail(f"routers[{i}].listen", "a router needs at least one endpoint to listen on")
 
 
 def _check_references(r: _Reader, dep: Deployment) -> None:

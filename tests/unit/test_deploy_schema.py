@@ -45,17 +45,18 @@ def _set(doc: dict[str, Any], path: str, value: Any) -> None:
 
 CASES = [
     ("robots.2.serial", 5, "lab.yaml: robots[2].serial: expected a string, got 5"),
-    ("robots.0.id", "bad id!", "lab.yaml: robots[0].id: 'bad id!' is not an id"),
+    ("robots.0.id", "bad id!", "lab.yaml: robots[0].id: expected an id ([A-Za-z0-9_-]{1,32}), got 'bad id!'"),
     ("robots.1.wheels", 2, "lab.yaml: robots[1].wheels: unknown field"),
     ("robots.1.host", ..., "lab.yaml: robots[1].host: missing (required)"),
     ("robots.1.host", "kitchen", "lab.yaml: robots[1].host: no host 'kitchen'"),
     ("robots.1.router", "room9", "lab.yaml: robots[1].router: no router 'room9'"),
     ("robots.1.id", "r1", "lab.yaml: robots[1].id: duplicate 'r1'"),
     ("robots.0.motors", {"v_max": -1}, "lab.yaml: robots[0].motors.v_max: must be positive, got -1.0"),
-    ("robots.0.mount", {"yaw": "left"}, "lab.yaml: robots[0].mount.yaw: expected a finite number, got 'left'"),
-    ("robots.0.behaviour", "dance", "lab.yaml: robots[0].behaviour: expected one of wander, idle, got 'dance'"),
+    ("robots.0.mount", {"yaw": "left"}, "lab.yaml: robots[0].mount.yaw: expected a number, got 'left'"),
+    ("robots.0.behaviour", "dance", "lab.yaml: robots[0].behaviour: expected one of wander, idle, tour, got 'dance'"),
     ("routers.0.listen", ["tcp/127.0.0.1:7611"], "lab.yaml: routers[0].listen[0]: security mode mtls needs tls/"),
-    ("routers.0.listen", ["udp/x"], "lab.yaml: routers[0].listen[0]: 'udp/x' is not a zenoh endpoint"),
+    ("routers.0.listen", ["udp/x"],
+     "lab.yaml: routers[0].listen[0]: expected a zenoh endpoint tcp/HOST:PORT or tls/HOST:PORT, got 'udp/x'"),
     ("routers.0.listen", [], "lab.yaml: routers[0].listen: a router needs at least one endpoint"),
     ("routers.1.links", ["room2"], "lab.yaml: routers[1].links[0]: 'room2' is not another router"),
     ("security.mode", "maybe", "lab.yaml: security.mode: expected one of off, password, mtls, got 'maybe'"),
@@ -64,7 +65,8 @@ CASES = [
     ("observers.0.http", "nowhere", "lab.yaml: observers[0].http: expected HOST:PORT, got 'nowhere'"),
     ("observers.0.host", "room2", "lab.yaml: observers[0].host: an observer of the sim's camera"),
     ("sims", [], "lab.yaml: robots[0].camera: camera sim needs a sim"),
-    ("prefix", "a//b", "lab.yaml: prefix: 'a//b' is not a key prefix"),
+    ("prefix", "a//b", "lab.yaml: prefix: expected a key prefix (chunks of [A-Za-z0-9_-] separated by '/'), "
+                       "got 'a//b'"),
     ("hosts", ..., "lab.yaml: hosts: missing (required)"),
 ]
 
