@@ -14,12 +14,14 @@ import pytest
 
 from robot.cameras import (
     CameraSpec,
+    CaptureSettings,
     ImageFolderCamera,
     OpenCVCamera,
     VideoFileCamera,
     open_camera,
     parse_camera_spec,
 )
+from robot.capture_settings import capture_settings
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import ConfigError
 from swarm.core.testing import wait_until
@@ -65,13 +67,23 @@ def test_bad_specs(spec: str, needle: str) -> None:
         parse_camera_spec(spec)
 
 
-@pytest.mark.parametrize(("spec", "needle"), [("0#width=-3", "width must be a positive"),
-                                               ("0#exposure=dark", "could not convert"),
-                                               ("0#grey=maybe", "grey must be 0 or 1"),
+@pytest.mark.parametrize(("spec", "needle"), [("0#width=-3", "'0#width=-3': width: must be positive, got -3"),
+                                               ("0#exposure=dark", "exposure: expected a number or auto, got 'dark'"),
+                                               ("0#grey=maybe", "grey: expected true or false"),
+                                               ("0#fps=-1", "fps: must be >= 0.0, got -1.0"),
+                                               ("0#latency=.5x", "latency: expected a number"),
                                                ("0#fourcc=MJPEG", "4 characters")])
 def test_bad_options(spec: str, needle: str) -> None:
     with pytest.raises(ConfigError, match=needle):
         open_camera(spec)
+
+
+def test_options_win_over_keywords_and_both_are_validated() -> None:
+    settings = capture_settings("0#width=320&exposure=auto&loop=1", {"width": "320", "exposure": "auto", "loop": "1"},
+                                width=640, height=480, fps=None)
+    assert settings == CaptureSettings(width=320, height=480, exposure="auto", loop=True)
+    with pytest.raises(ConfigError, match=r"camera '0': height: must be positive, got -480"):
+        open_camera("0", height=-480)
 
 
 @pytest.mark.skipif(cv2.videoio_registry.hasBackend(cv2.CAP_GSTREAMER), reason="this OpenCV has GStreamer")
