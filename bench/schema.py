@@ -8,13 +8,19 @@ message, each timed in the same run:
 - baseline: plain ``msgpack.unpackb`` (no validation at all);
 - engine: ``swarm.core.schema.decode``, what every daemon calls (size cap, version, every field's
   declaration, cross-field checks);
-- msgspec: ``msgspec.msgpack.Decoder`` on the same declarations, nothing around it.
+- msgspec: ``msgspec.msgpack.Decoder`` on the same declarations, nothing around it (what the
+  engine costs beyond msgspec: the version field, the size cap, the cross-field checks).
 
 Per message it prints microseconds and the ratio to the baseline; then the navigator's
 ``apply_pose`` (decode, compose into G, update the swarm table, encode and put the global pose on a
 real zenoh session with no peers) as poses per second, with the engine's decode, with msgspec's, and
 with unvalidated decoding (``unpackb`` and the dataclass built from the map) as its baseline.
 The wire bytes are the same whichever decodes them: encoding is not measured.
+
+The engine was a hand-written type interpreter before msgspec was adopted; in the run that decided
+it (on 2 loaded cores) it took 159.8 us per pose, x27.5 of ``msgpack.unpackb``, where msgspec took
+x1.2; and the navigator handled 2218 poses/s with it, x0.50 of unvalidated decoding (x1.10 with
+msgspec).
 """
 
 from __future__ import annotations
@@ -24,9 +30,8 @@ import dataclasses
 import json
 import logging
 import time
-import typing
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import Any
 
 import msgpack
 import msgspec
@@ -48,27 +53,6 @@ KEY = "swarm/robot/r1/pose/beacon"
 def sample_pose(seq: int = 5) -> PoseBeacon:
     return PoseBeacon(t=T0 + seq, beacon="b1", x=1.0, y=2.0, theta=0.5, q=0.9, seq=seq, cov=[0.01] * 9, age=0.1,
                       rate=10.0)
-
-
-def msgspec_type(cls: type) -> type:
-    """``cls`` as msgspec reads it: itself if its fields are declared with ``Annotated`` bounds, else a
-    copy whose ``field(metadata={lo, hi, max_len})`` bounds become ``msgspec.Meta``."""
-    fields = dataclasses.fields(cls)
-    if not any(f.metadata for f in fields):
-        return cls
-    hints = typing.get_type_hints(cls)
-    spec = []
-    for f in fields:
-        tp: Any = hints[f.name]
-        if f.metadata:
-            names = {"lo": "ge", "hi": "le", "max_len": "max_length"}
-            meta = msgspec.Meta(**{names[k]: v for k, v in f.metadata.items()})
-            inner = [a for a in typing.get_args(tp) if a is not type(None)]
-            optional = len(inner) == 1 and len(typing.get_args(tp)) == 2
-            tp = Annotated[inner[0], meta] | None if optional else Annotated[tp, meta]
-        default = {} if f.default is dataclasses.MISSING else {"default": f.default}
-        spec.append((f.name, tp, dataclasses.field(**default)))
-    return dataclasses.make_dataclass(cls.__name__, spec, frozen=True)
 
 
 def per_message(fn: Callable[[], Any], n: int) -> float:
@@ -113,9 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
     payload = encode(sample_pose())
-    mirror: msgspec.msgpack.Decoder[Any] = msgspec.msgpack.Decoder(msgspec_type(PoseBeacon))
+    mirror = msgspec.msgpack.Decoder(PoseBeacon)
     assert decode(PoseBeacon, payload, KEY) == sample_pose(), "the engine must decode what it encoded"
-    assert dataclasses.asdict(mirror.decode(payload)) == dataclasses.asdict(sample_pose())
+    assert mirror.decode(payload) == sample_pose()
 
     def with_msgspec(cls: type[Schema], data: bytes, key: str) -> Any:
         return mirror.decode(data)
