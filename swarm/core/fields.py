@@ -35,8 +35,8 @@ from msgspec import Meta
 
 from swarm.core.errors import FieldError
 
-__all__ = ["FINITE", "MISSING", "FieldError", "Meta", "MsgpackDecoder", "Problem", "at_least", "convert", "described",
-           "length", "positive", "within"]
+__all__ = ["FINITE", "MISSING", "FieldError", "Meta", "MsgpackDecoder", "Problem", "at_least", "convert", "length",
+           "positive", "within"]
 
 T = TypeVar("T")
 FLOAT_MAX = sys.float_info.max
@@ -64,11 +64,6 @@ def at_least(lo: float, doc: str | None = None) -> Meta:
 def length(n: int, doc: str | None = None) -> Meta:
     """At most ``n`` items (a list or map), characters (a string) or bytes."""
     return Meta(max_length=n, description=doc)
-
-
-def described(doc: str) -> Meta:
-    """Only a doc: a field with no bounds beyond its type."""
-    return Meta(description=doc)
 
 
 @dataclass(frozen=True)
