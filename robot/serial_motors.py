@@ -1,10 +1,11 @@
 """The motor controller on a serial link: the ``MotorController`` port over docs/motor-protocol.md.
 
-``SerialMotorController(url)`` opens ``serial.serial_for_url(url)``, so ``/dev/ttyUSB0``,
-``socket://HOST:PORT`` (the simulator's controllers) and ``loop://`` all work. One background
-thread owns the link: every ``period`` it sends the motion frame (SET_WHEELS while a command is
-fresh, else STOP until acknowledged, else HEARTBEAT) and READ_ENCODERS, every ``status_period``
-READ_STATUS, and it matches replies to requests by sequence number.
+``SerialMotorController(url)`` opens ``serial.serial_for_url(url)`` (``robot.serial_link``), so
+``/dev/ttyUSB0``, ``socket://HOST:PORT`` (the simulator's controllers) and ``loop://`` all work.
+One background thread owns the link: every ``period`` it sends the motion frame (SET_WHEELS while
+a command is fresh, else STOP until acknowledged, else HEARTBEAT) and READ_ENCODERS, every
+``status_period`` READ_STATUS, and it matches replies to requests by sequence number
+(``robot.motor_session``).
 
 Safety: a wheel command is repeated for ``command_timeout`` seconds only; when the caller stops
 commanding (a hung daemon), the driver itself stops the wheels. When the driver dies, the
@@ -16,34 +17,28 @@ that closes (``disconnects``, then reopened with exponential backoff: ``reconnec
 controller that goes silent (``silences``: the port is reopened). ``counters()`` exposes them.
 
 Encoder timestamps: the controller's clock (us since its boot) is mapped to the host's epoch
-through the offset of the recent exchange with the shortest round trip.
+through the offset of the recent exchange with the shortest round trip (``robot.controller_clock``).
 """
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import math
 import threading
 import time
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
-import serial
-
+from robot.controller_clock import ControllerClock
 from robot.hardware import EncoderReading
 from robot.motor_protocol import (
     VERSION,
     EncoderReport,
     Flags,
-    Frame,
-    FrameParser,
     Heartbeat,
     HeartbeatAck,
     Message,
-    MsgType,
     ReadEncoders,
     ReadStatus,
     SetWheels,
@@ -51,54 +46,14 @@ from robot.motor_protocol import (
     Stop,
     StopAck,
     WheelsAck,
-    encode,
 )
+from robot.motor_session import Clock, MotorSession, Reply, Unmatched
+from robot.serial_link import LINK_ERRORS, SerialPort, check_url, close_port, open_serial
 from swarm.core.errors import ConfigError
 
-Clock = Callable[[], int]  # ns since the Unix epoch
 EVENTS = ("connects", "reconnects", "open_failures", "disconnects", "silences", "tx_frames", "timeouts",
           "slow_replies", "late_replies", "unexpected_replies", "command_timeouts", "watchdog_stops", "faults",
           "controller_restarts")
-
-
-class SerialPort(Protocol):
-    """What the driver uses of a pyserial port."""
-
-    timeout: float | None
-
-    @property
-    def in_waiting(self) -> int: ...
-
-    def read(self, size: int = 1) -> bytes: ...
-
-    def write(self, data: bytes) -> int | None: ...
-
-    def reset_input_buffer(self) -> None: ...
-
-    def close(self) -> None: ...
-
-
-def open_serial(url: str, baudrate: int) -> SerialPort:
-    port: SerialPort = serial.serial_for_url(url, baudrate=baudrate, timeout=0.01, write_timeout=0.2)
-    return port
-
-
-def close_port(port: SerialPort) -> None:
-    """Close, never raising. pyserial's socket:// close() skips closing its socket when shutdown()
-    fails (the peer already gone), leaking it: close that socket too."""
-    sock = getattr(port, "_socket", None)
-    with contextlib.suppress(serial.SerialException, OSError):
-        port.close()
-    if sock is not None:
-        with contextlib.suppress(OSError):
-            sock.close()
-
-
-@dataclass
-class _Pending:
-    type: MsgType
-    sent_mono: float
-    sent_ns: int
 
 
 class SerialMotorController:
@@ -123,11 +78,7 @@ class SerialMotorController:
         log: logging.Logger | None = None,
         open_port: Callable[[str, int], SerialPort] = open_serial,
     ) -> None:
-        try:
-            serial.serial_for_url(url, do_not_open=True)
-        except (ValueError, serial.SerialException) as exc:
-            raise ConfigError(f"motor controller url {url!r}: {exc} (e.g. /dev/ttyUSB0, socket://HOST:PORT, "
-                              "loop://)") from None
+        check_url(url)
         for name, value in (("period", period), ("command_timeout", command_timeout),
                             ("reply_timeout", reply_timeout), ("backoff_min", backoff_min)):
             if not value > 0:
@@ -161,10 +112,8 @@ class SerialMotorController:
         self.events: Counter[str] = Counter({name: 0 for name in EVENTS})
         # owned by the link thread
         self._port: SerialPort | None = None
-        self._parser = FrameParser()
-        self._seq = 0
-        self._pending: dict[int, _Pending] = {}
-        self._expired: deque[int] = deque(maxlen=64)
+        self._session = MotorSession(reply_timeout=reply_timeout, idle_flush=idle_flush, clock=clock)
+        self._controller_clock = ControllerClock()
         self._need_stop = False  # send STOP (instead of HEARTBEAT) until the controller acknowledges one
         self._sent_moving = False
         self._stale_logged = False
@@ -172,10 +121,7 @@ class SerialMotorController:
         self._next_motion = 0.0
         self._next_poll = 0.0
         self._next_status = 0.0
-        self._last_rx = 0.0
         self._last_reply = 0.0
-        self._offsets: deque[tuple[int, int]] = deque(maxlen=32)  # (rtt ns, host ns - controller ns)
-        self._last_t_us: int | None = None
         self._thread = threading.Thread(target=self._run, name=f"motors {url}", daemon=True)
         self._thread.start()
 
@@ -227,7 +173,7 @@ class SerialMotorController:
         """Link events and the parser's reject counts (``rx_*``), plus the controller's own (``device_*``)."""
         with self._lock:
             out = dict(self.events)
-            out.update({f"rx_{k}": v for k, v in self._parser.stats().items()})
+            out.update({f"rx_{k}": v for k, v in self._session.parser.stats().items()})
             if self._status is not None:
                 out["device_crc_errors"] = self._status.crc_errors
                 out["device_frame_errors"] = self._status.frame_errors
@@ -268,7 +214,7 @@ class SerialMotorController:
                 continue
             try:
                 self._cycle()
-            except (serial.SerialException, OSError) as exc:
+            except LINK_ERRORS as exc:
                 self._lost(f"link lost: {exc}", "disconnects")
                 self._closing.wait(backoff)
         self._shutdown()
@@ -278,7 +224,7 @@ class SerialMotorController:
         try:
             port = self._open_port(self.url, self.baudrate)
             port.reset_input_buffer()  # replies to a previous connection's requests
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except (*LINK_ERRORS, ValueError) as exc:
             if port is not None:
                 close_port(port)
             self._count("open_failures")
@@ -286,10 +232,9 @@ class SerialMotorController:
             self.log.log(level, "motor controller %s unreachable (%s); retrying with backoff", self.url, exc)
             return False
         self._port = port
-        self._parser.flush()
-        self._pending.clear()
         now = time.monotonic()
-        self._last_reply = self._last_rx = now
+        self._session.restart(now)
+        self._last_reply = now
         self._next_motion = self._next_poll = self._next_status = now
         self._need_stop = True  # the controller's state after a gap is unknown: stop unless commanded
         with self._lock:
@@ -308,17 +253,14 @@ class SerialMotorController:
         port, self._port = self._port, None
         with self._lock:
             self._connected = False
-        self._pending.clear()
+        self._session.abandon()
         if port is not None:
             close_port(port)
 
     def _send(self, message: Message) -> None:
         if self._port is None:
             return
-        seq = self._seq
-        self._seq = (self._seq + 1) & 0xFFFF
-        self._pending[seq] = _Pending(message.TYPE, time.monotonic(), self.clock())
-        self._port.write(encode(message, seq))
+        self._port.write(self._session.request(message, time.monotonic()))
         self._count("tx_frames")
 
     def _motion_message(self, now: float) -> Message:
@@ -363,25 +305,14 @@ class SerialMotorController:
             return
         data = port.read(max(1, port.in_waiting))  # waits up to the port's timeout (10 ms)
         now = time.monotonic()
-        frames: list[Frame] = []
-        if data:
-            self._last_rx = now
-            frames = self._parser.feed(data)
-        elif self._parser.pending and now - self._last_rx > self.idle_flush:
-            frames = self._parser.flush()
-        for frame in frames:
-            self._on_frame(frame, now)
+        for frame in self._session.frames(data, now):
+            self._on_reply(self._session.match(frame, now), now)
 
-    def _on_frame(self, frame: Frame, now: float) -> None:
-        pend = self._pending.pop(frame.seq, None)
-        msg = frame.message
-        if pend is None:
-            self._count("late_replies" if frame.seq in self._expired else "unexpected_replies")
+    def _on_reply(self, reply: Reply | Unmatched, now: float) -> None:
+        if isinstance(reply, str):  # it answers no request awaited
+            self._count(reply)
             return
-        if pend.type.reply != msg.TYPE:
-            self._count("unexpected_replies")
-            return
-        rtt = now - pend.sent_mono
+        msg, rtt = reply.message, reply.rtt
         self._last_reply = now
         if not self._healthy:
             self._healthy = True
@@ -391,7 +322,7 @@ class SerialMotorController:
         with self._lock:
             self._rtt = rtt
         if isinstance(msg, EncoderReport):
-            self._on_encoders(msg, pend, self.clock())
+            self._on_encoders(msg, reply.request.sent_ns, self.clock())
         elif isinstance(msg, StatusReport):
             with self._lock:
                 self._status = msg
@@ -412,27 +343,18 @@ class SerialMotorController:
             self._count("faults")
             self.log.error("motor controller %s reports a motor fault", self.url)
 
-    def _on_encoders(self, msg: EncoderReport, pend: _Pending, received_ns: int) -> None:
-        if self._last_t_us is not None and msg.t_us < self._last_t_us:
+    def _on_encoders(self, msg: EncoderReport, sent_ns: int, received_ns: int) -> None:
+        if self._controller_clock.went_back(msg.t_us):
             self._count("controller_restarts")
             self.log.warning("motor controller %s: its clock went back (restarted?)", self.url)
-            self._offsets.clear()
-        self._last_t_us = msg.t_us
-        rtt_ns = received_ns - pend.sent_ns
-        self._offsets.append((rtt_ns, (pend.sent_ns + received_ns) // 2 - msg.t_us * 1000))
-        offset = min(self._offsets)[1]
-        t_ns = msg.t_us * 1000 + offset
+        t_ns = self._controller_clock.date(msg.t_us, sent_ns, received_ns)
         with self._lock:
-            last = self._latest
-            if last is not None and t_ns <= last.t_ns:
-                t_ns = last.t_ns + 1  # the offset estimate moved; time must still advance
             self._latest = EncoderReading(t_ns, msg.left_um / 1e6, msg.right_um / 1e6)
 
     def _expire(self, now: float) -> None:
-        for seq in [s for s, p in self._pending.items() if now - p.sent_mono > self.reply_timeout]:
-            del self._pending[seq]
-            self._expired.append(seq)
-            self._count("timeouts")
+        timeouts = self._session.expire(now)
+        if timeouts:
+            self._count("timeouts", timeouts)
         if now - self._last_reply > self.silence_timeout:
             self._lost(f"no reply for {self.silence_timeout:.1f} s", "silences")
 
@@ -445,7 +367,7 @@ class SerialMotorController:
                 deadline = time.monotonic() + self.reply_timeout
                 while self._need_stop and time.monotonic() < deadline:
                     self._receive()
-            except (serial.SerialException, OSError) as exc:
+            except LINK_ERRORS as exc:
                 self.log.warning("motor controller %s: stop on close failed: %s", self.url, exc)
             close_port(self._port)
             self._port = None
