@@ -4,7 +4,7 @@
 (or ``NoBeacon`` with the reason), like ``robot.locators``' methods, so bench/locate.py can put
 it in the same table. The marker frame is defined like the beacon frame B: origin at the marker's
 centre, x along the marker's "up" (from its bottom edge to its top edge as printed), y towards its
-right edge as printed, z up (the marker hangs face down; see ``swarm.sim.render.ArucoMarker``).
+right edge as printed, z up (the marker hangs face down; see ``swarm.sim.aruco_marker.ArucoMarker``).
 
 Detection: ``cv2.aruco.ArucoDetector`` (DICT_4X4_50, default parameters plus
 ``CORNER_REFINE_SUBPIX``) gives the black square's four corners. Pose, two solvers:

@@ -46,8 +46,10 @@ from robot.locators import DEFAULT_METHOD, make_locator  # noqa: E402
 from swarm.core.beacon import BeaconGeometry  # noqa: E402
 from swarm.core.camera import CameraInfo, Mount, UpwardCamera, dump_camera_info, load_camera_info  # noqa: E402
 from swarm.core.geometry import FloatArray, Pose2, angle_diff  # noqa: E402
+from swarm.sim.aruco_marker import ArucoMarker  # noqa: E402
+from swarm.sim.clutter import Clutter  # noqa: E402
 from swarm.sim.config import SimConfig  # noqa: E402
-from swarm.sim.render import ArucoMarker, CeilingRenderer, Clutter, RenderParams  # noqa: E402
+from swarm.sim.render import CeilingRenderer, RenderParams  # noqa: E402
 
 U8Image = npt.NDArray[np.uint8]
 Locate = Callable[[U8Image], BeaconFix | NoBeacon]

@@ -55,6 +55,7 @@ from robot.sites.model import SitesMap  # noqa: E402
 from robot.sites.recognition import DEFAULT_FEATURES, METHODS, Method, Params, Recognizer, Rule  # noqa: E402
 from robot.sites.store import read_grey  # noqa: E402
 from swarm.core.geometry import Pose2  # noqa: E402
+from swarm.sim.auto_exposure import AutoExposure  # noqa: E402
 from swarm.sim.ceilings import (  # noqa: E402
     HALL_SPOTS,
     HALL_UNKNOWN,
@@ -65,7 +66,6 @@ from swarm.sim.ceilings import (  # noqa: E402
     default_site_views,
 )
 from swarm.sim.lighting import LIGHTINGS, PAPER_LIGHTINGS  # noqa: E402
-from swarm.sim.render import AutoExposure  # noqa: E402
 
 SIGMA_XY = 0.024  # m: the paper's self-positioning accuracy
 SIGMA_THETA = math.radians(1.3)

@@ -20,7 +20,7 @@ with fixtures painted in) times an illumination field, plus the lamps' own light
 - effects on a lighting at one instant (``LightState``): every lamp's output (aged or dimmed
   tubes), one failing tube (dark, or flickering from frame to frame) and the daylight's level
   through the day (``light_at``: the simulator's ``scene.*`` keys). The camera's auto-exposure
-  is the renderer's (``swarm.sim.render.AutoExposure``).
+  is ``swarm.sim.auto_exposure.AutoExposure``.
 
 ``CeilingScene.texture(state)`` gives the renderer's texture under one lighting state.
 """
@@ -39,9 +39,10 @@ from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.errors import ConfigError
 from swarm.core.geometry import Pose2
+from swarm.sim.auto_exposure import AutoExposure
 from swarm.sim.config import SimConfig
 from swarm.sim.lighting import Lighting, lighting
-from swarm.sim.render import AutoExposure, CeilingRenderer
+from swarm.sim.render import CeilingRenderer
 
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]

@@ -40,6 +40,7 @@ from swarm.core.mailbox import Mailbox
 from swarm.core.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
+from swarm.sim.auto_exposure import AutoExposure
 from swarm.sim.ceilings import CeilingScene, light_at, scene_for
 from swarm.sim.config import SimConfig
 from swarm.sim.distractors import DistractorScene, distractor_scene
@@ -49,7 +50,7 @@ from swarm.sim.lighting import lighting
 from swarm.sim.overhead import Led, OverheadRenderer
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.realism import world_from
-from swarm.sim.render import AutoExposure, CeilingRenderer, RenderParams
+from swarm.sim.render import CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
 
 

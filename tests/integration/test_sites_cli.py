@@ -138,7 +138,7 @@ def test_adapt_learns_references_under_new_lighting_and_list_counts_them(images:
                                                                           tmp_path: Path) -> None:
     """recognize --adapt: a confident answer under lighting unlike the site's references adds the
     image as a reference (written to the map); list shows each site's count; the cap holds."""
-    from swarm.sim.render import AutoExposure
+    from swarm.sim.auto_exposure import AutoExposure
 
     folder = tmp_path / "hall"
     for site in ("s1", "s2", "s4"):

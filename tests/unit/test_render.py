@@ -14,7 +14,9 @@ from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.errors import ConfigError
 from swarm.core.geometry import FloatArray, Pose2
-from swarm.sim.render import ArucoMarker, CeilingRenderer, Clutter, RenderParams, exposure_poses
+from swarm.sim.aruco_marker import ArucoMarker
+from swarm.sim.clutter import Clutter
+from swarm.sim.render import CeilingRenderer, RenderParams, exposure_poses
 
 H = 2.70
 BEACON_IN_WORLD = Pose2(1.5, 1.5, 0.5236)

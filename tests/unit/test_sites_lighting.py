@@ -20,9 +20,9 @@ from robot.sites.model import SitesMap
 from robot.sites.recognition import Params, Recognition, Recognizer
 from swarm.core.errors import ConfigError, SitesError
 from swarm.core.geometry import Pose2
+from swarm.sim.auto_exposure import AutoExposure
 from swarm.sim.ceilings import SPOTS, UNKNOWN, LightState, SiteViews, default_site_views, light_at
 from swarm.sim.lighting import LIGHTINGS
-from swarm.sim.render import AutoExposure
 
 U8 = npt.NDArray[np.uint8]
 SIZE = (320, 240)
@@ -182,7 +182,7 @@ def test_adapted_references_survive_the_store_and_old_maps_read(views: SiteViews
     assert not any(r.adapted for s in store.load(tmp_path / "m").sites.values() for r in s.references)
 
 
-# ---- the sim's lighting effects (swarm.sim.ceilings, swarm.sim.render)
+# ---- the sim's lighting effects (swarm.sim.ceilings, swarm.sim.auto_exposure, swarm.sim.render)
 
 
 def test_light_states_flicker_and_daylight() -> None:
