@@ -12,7 +12,8 @@ import zenoh
 
 from bench.chaos.common import FRESH_S, KEYS, POLL
 from swarm.core.errors import BenchError
-from swarm.core.messages import HostStatus, PoseGlobal, SwarmState, Track
+from swarm.core.host_messages import HostStatus
+from swarm.core.messages import PoseGlobal, SwarmState, Track
 from swarm.core.schema import decode
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_one, listening, open_client, wait_until
 

@@ -29,8 +29,9 @@ import zenoh
 from swarm.cli.inspect_ls import alive as alive_tokens
 from swarm.cli.jsonout import dumps
 from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.host_messages import HostStatus
 from swarm.core.keys import Keys
-from swarm.core.messages import HostStatus, Status
+from swarm.core.messages import Status
 from swarm.core.schema import decode
 from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 

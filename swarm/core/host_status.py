@@ -23,8 +23,8 @@ import time
 import zenoh
 
 from swarm.core.errors import KeyExprError
+from swarm.core.host_messages import ChildStatus, HostStatus
 from swarm.core.keys import Keys
-from swarm.core.messages import ChildStatus, HostStatus
 from swarm.core.runtime import reply
 from swarm.core.supervisor import Child, Supervisor
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from swarm.cli.ps import rows_from
-from swarm.core.messages import ChildStatus, HostStatus, Status
+from swarm.core.host_messages import ChildStatus, HostStatus
+from swarm.core.messages import Status
 
 
 def status(role: str, id_: str, host: str = "room1", drops: int = 0) -> Status:

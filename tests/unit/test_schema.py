@@ -12,15 +12,14 @@ import pytest
 
 import swarm.core.messages
 from swarm.core.errors import SchemaError
+from swarm.core.host_messages import ChildStatus, HostStatus
 from swarm.core.messages import (
     Beacon,
     CameraFrame,
-    ChildStatus,
     Command,
     CommandAck,
     CommandKind,
     Encoders,
-    HostStatus,
     Log,
     Odom,
     PoseBeacon,
