@@ -23,7 +23,7 @@ import zenoh
 from navigator.config import NavigatorConfig
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
-from swarm.core.config import to_dict
+from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
@@ -62,7 +62,7 @@ class NavigatorDaemon(Daemon):
         BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
                          monotonic=monotonic)
-        self.config = config
+        self.config = checked(config, "NavigatorConfig")
         self.beacon_in_global = Pose2(*config.beacon_pose)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)

@@ -4,37 +4,42 @@
       - {id: "r1", blue: 2, green: 3}
       - {id: "r2", blue: 3, green: 2, fps: 30}
 
-Ids match ``[A-Za-z0-9_-]{1,32}`` and are unique; ``blue`` and ``green`` are positive integers
-(frames); (blue, green) pairs are unique; ``fps`` (optional) is the frame rate the code was made
-for. Any violation is a ConfigError naming the file and the entry.
+Ids match ``[A-Za-z0-9_-]{1,32}`` and are unique; ``blue`` and ``green`` are integers of frames
+(1 to 1000); (blue, green) pairs are unique; ``fps`` (optional) is the frame rate the code was made
+for. Each entry is declared once (``BlinkCode``) and validated by the one engine (swarm.core.fields);
+any violation is a ConfigError naming the file and the field: ``keys.yaml: robots[2].blue: ...``.
 """
 
 from __future__ import annotations
 
-import math
-import re
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import yaml
 
 from swarm.core.config import read_yaml_map
-from swarm.core.errors import ConfigError
+from swarm.core.errors import ConfigError, FieldError
+from swarm.core.fields import Meta, convert, positive, within
+from swarm.core.keys import ID_RE
 
-ID_RE = re.compile(r"[A-Za-z0-9_-]{1,32}")
 MAX_FRAMES = 1000  # a blink-code interval longer than this is surely a typo
+
+
+BlinkCodeId = Annotated[str, Meta(pattern=ID_RE.pattern, description="an id of 1 to 32 letters, digits, _ or -")]
+Frames = Annotated[int, within(1, MAX_FRAMES, "frames")]
 
 
 @dataclass(frozen=True)
 class BlinkCode:
     """One robot's blink code: its id and its blue and green intervals (frames of the observer camera)."""
 
-    id: str
-    blue: int
-    green: int
-    fps: float | None = None
+    id: BlinkCodeId
+    blue: Frames
+    green: Frames
+    fps: Annotated[float, positive("the frame rate the code was made for")] | None = None
 
     @property
     def period(self) -> int:
@@ -45,22 +50,28 @@ class BlinkCode:
         return (self.blue, self.green)
 
 
+@dataclass(frozen=True)
+class KeysFile:
+    """A keys file: the robots' blink codes (conventions.md)."""
+
+    robots: Annotated[list[BlinkCode], Meta(min_length=1, description="at least one blink code")]
+
+
 def check_blink_codes(codes: Sequence[BlinkCode], where: str = "blink codes") -> list[BlinkCode]:
-    """Validate a list of blink codes (ids, intervals, uniqueness); ConfigError naming ``where`` and the entry."""
+    """Validate a list of blink codes (each against its declaration, then the ids' and the codes'
+    uniqueness); ConfigError naming ``where`` and the entry."""
+    try:
+        convert({"robots": [dataclasses.asdict(c) for c in codes]}, KeysFile)
+    except FieldError as exc:
+        raise ConfigError(exc.problem.message(where)) from None
+    return _unique(list(codes), where)
+
+
+def _unique(codes: list[BlinkCode], where: str) -> list[BlinkCode]:
     ids: dict[str, int] = {}
     pairs: dict[tuple[int, int], int] = {}
     for i, code in enumerate(codes):
         entry = f"{where}: robots[{i}] (id {code.id!r})"
-        if not isinstance(code.id, str) or not ID_RE.fullmatch(code.id):
-            raise ConfigError(f"{where}: robots[{i}]: id {code.id!r} must match [A-Za-z0-9_-]{{1,32}}")
-        for name in ("blue", "green"):
-            value = getattr(code, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_FRAMES:
-                raise ConfigError(f"{entry}: {name} must be a positive integer number of frames "
-                                  f"(1..{MAX_FRAMES}), got {value!r}")
-        if code.fps is not None and (isinstance(code.fps, bool) or not isinstance(code.fps, (int, float))
-                                     or not math.isfinite(code.fps) or code.fps <= 0):
-            raise ConfigError(f"{entry}: fps must be a positive number, got {code.fps!r}")
         if code.id in ids:
             raise ConfigError(f"{entry}: id {code.id!r} is already used by robots[{ids[code.id]}]")
         if code.pair in pairs:
@@ -68,31 +79,18 @@ def check_blink_codes(codes: Sequence[BlinkCode], where: str = "blink codes") ->
                               f"robots[{pairs[code.pair]}]; each (blue, green) pair must be unique")
         ids[code.id] = i
         pairs[code.pair] = i
-    return list(codes)
+    return codes
 
 
 def parse_blink_codes(doc: Any, where: str = "keys file") -> list[BlinkCode]:
-    """Blink codes from the decoded YAML document of a keys file."""
-    if not isinstance(doc, dict) or not isinstance(doc.get("robots"), list):
+    """Blink codes from the decoded YAML document of a keys file (``id: 7`` is the id "7")."""
+    if not isinstance(doc, dict) or "robots" not in doc:
         raise ConfigError(f"{where}: a keys file is a map with a list 'robots' of {{id, blue, green}}")
-    if not doc["robots"]:
-        raise ConfigError(f"{where}: 'robots' is empty (at least one blink code is needed)")
-    codes: list[BlinkCode] = []
-    for i, item in enumerate(doc["robots"]):
-        if not isinstance(item, dict):
-            raise ConfigError(f"{where}: robots[{i}] must be a map {{id, blue, green}}, got {item!r}")
-        unknown = set(item) - {"id", "blue", "green", "fps"}
-        if unknown:
-            raise ConfigError(f"{where}: robots[{i}]: unknown field(s) {sorted(unknown)} (allowed: id, blue, "
-                              "green, fps)")
-        for name in ("id", "blue", "green"):
-            if name not in item:
-                raise ConfigError(f"{where}: robots[{i}] has no {name!r}")
-        raw_id = item["id"]
-        if isinstance(raw_id, int) and not isinstance(raw_id, bool):
-            raw_id = str(raw_id)  # `id: 7` in YAML is an int; the id is the text
-        codes.append(BlinkCode(id=raw_id, blue=item["blue"], green=item["green"], fps=item.get("fps")))
-    return check_blink_codes(codes, where)
+    try:
+        read: KeysFile = convert(doc, KeysFile, numbers_as_str=True)
+    except FieldError as exc:
+        raise ConfigError(exc.problem.message(where)) from None
+    return _unique(read.robots, where)
 
 
 def load_blink_codes(path: str | Path) -> list[BlinkCode]:

@@ -22,13 +22,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 import yaml
 
-from swarm.core.errors import ConfigError
+from swarm.core.errors import ConfigError, FieldError
+from swarm.core.fields import FINITE, at_least, convert, within
 
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_WEIGHT = 12.0
@@ -132,8 +133,20 @@ def save_colours(path: str | Path, model: ColourClassifier) -> None:
         raise ConfigError(f"{path}: cannot write colour file ({exc.strerror})") from None
 
 
+@dataclass(frozen=True)
+class ColourFile:
+    """A colour classifier file's fields (the module's docstring)."""
+
+    model: Literal["logistic"]
+    weights: tuple[Annotated[float, FINITE], Annotated[float, FINITE]]
+    bias: Annotated[float, FINITE] = 0.0
+    features: tuple[Literal["B"], Literal["G"]] = ("B", "G")
+    samples: Annotated[int, at_least(0, "training samples")] = 0
+    accuracy: Annotated[float, within(0.0, 1.0, "on the training samples")] | None = None
+
+
 def load_colours(path: str | Path) -> ColourClassifier:
-    """Read a colour classifier file (YAML, or the same map as JSON); ConfigError if bad."""
+    """Read a colour classifier file (YAML, or the same map as JSON); ConfigError naming the file and field."""
     path = Path(path)
     try:
         doc = yaml.safe_load(path.read_text())  # JSON is YAML
@@ -141,25 +154,13 @@ def load_colours(path: str | Path) -> ColourClassifier:
         raise ConfigError(f"{path}: cannot read colour file ({exc.strerror})") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML or JSON ({str(exc).splitlines()[0]})") from None
-    if not isinstance(doc, dict) or doc.get("model") != "logistic":
+    if not isinstance(doc, dict):
         raise ConfigError(f"{path}: a colour file is a map with model: logistic, weights: [w_b, w_g], bias: c")
-    weights = doc.get("weights")
-    bias = doc.get("bias", 0.0)
-    if (not isinstance(weights, list) or len(weights) != 2
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in weights)):
-        raise ConfigError(f"{path}: weights must be two numbers [w_b, w_g], got {weights!r}")
-    if doc.get("features", ["B", "G"]) != ["B", "G"]:
-        raise ConfigError(f"{path}: features must be [B, G], got {doc.get('features')!r}")
-    samples = doc.get("samples", 0)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-        raise ConfigError(f"{path}: samples must be a non-negative integer, got {samples!r}")
-    accuracy = doc.get("accuracy")
-    if accuracy is not None and (isinstance(accuracy, bool) or not isinstance(accuracy, (int, float))):
-        raise ConfigError(f"{path}: accuracy must be a number, got {accuracy!r}")
-    if isinstance(bias, bool) or not isinstance(bias, (int, float)):
-        raise ConfigError(f"{path}: bias must be a number, got {bias!r}")
     try:
-        return ColourClassifier(w_b=float(weights[0]), w_g=float(weights[1]), bias=float(bias),
-                                samples=samples, accuracy=None if accuracy is None else float(accuracy))
+        read: ColourFile = convert(doc, ColourFile)
+        return ColourClassifier(w_b=read.weights[0], w_g=read.weights[1], bias=read.bias, samples=read.samples,
+                                accuracy=read.accuracy)
+    except FieldError as exc:
+        raise ConfigError(exc.problem.message(str(path))) from None
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None

@@ -20,6 +20,7 @@ import zenoh
 from observer.observer import Observer, TrackReport
 from observer.web import ObserverWeb
 from swarm.core.camera_feed import ZenohCamera
+from swarm.core.config import checked
 from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.keys import Keys
@@ -57,7 +58,7 @@ class ObserverDaemon(Daemon):
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
                          monotonic=monotonic)
         self.web = web
-        self.config = config
+        self.config = checked(config, "ObserverConfig")
         self.camera = camera
         self.observer = observer
         self.on_close(camera.close)

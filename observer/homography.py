@@ -16,15 +16,17 @@ Points are arrays (N, 2): pixels (u, v) in the image, metres (x, y) in the world
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import numpy.typing as npt
 import yaml
 
 from swarm.core.config import read_yaml_map
-from swarm.core.errors import CameraFileError, ConfigError
+from swarm.core.errors import CameraFileError, ConfigError, FieldError
+from swarm.core.fields import FINITE, convert
 from swarm.core.files import write_file
 
 FloatArray = npt.NDArray[np.float64]
@@ -190,16 +192,25 @@ def save_homography(path: str | Path, H_image_to_world: npt.ArrayLike, *, keep_p
     write_file(path, text, secret=False)
 
 
+Row = tuple[Annotated[float, FINITE], Annotated[float, FINITE], Annotated[float, FINITE]]
+
+
+@dataclass(frozen=True)
+class HomographyFile:
+    """A homography file (conventions.md): H_image_to_world, 3 rows of 3 numbers."""
+
+    H_image_to_world: tuple[Row, Row, Row]
+
+
 def parse_homography(doc: Any, where: str = "homography") -> FloatArray:
+    """H from a homography file's decoded YAML map; CameraFileError naming ``where`` and the field."""
     if not isinstance(doc, dict) or "H_image_to_world" not in doc:
         raise CameraFileError(f"{where}: a homography file is a map with H_image_to_world: [[...], [...], [...]]")
-    rows = doc["H_image_to_world"]
-    if (not isinstance(rows, list) or len(rows) != 3
-            or not all(isinstance(r, list) and len(r) == 3 for r in rows)
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for r in rows for v in r)):
-        raise CameraFileError(f"{where}: H_image_to_world must be 3 rows of 3 numbers, got {rows!r}")
     try:
-        return check_homography(rows, where)
+        read: HomographyFile = convert(doc, HomographyFile)
+        return check_homography(read.H_image_to_world, where)
+    except FieldError as exc:
+        raise CameraFileError(exc.problem.message(where)) from None
     except ConfigError as exc:
         raise CameraFileError(str(exc)) from None
 

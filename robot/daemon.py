@@ -36,7 +36,7 @@ from robot.site_service import SiteService
 from robot.viz import RobotViz
 from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.camera_feed import Frame
-from swarm.core.config import to_dict
+from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import CommandRefused, ConfigError, KeyExprError, SchemaError, SitesError, SwarmError
 from swarm.core.geometry import Pose2
@@ -68,7 +68,7 @@ class RobotDaemon(Daemon):
     ) -> None:
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input,
                          log=log or logging.getLogger(f"robot.{config.id}"), clock=clock, monotonic=monotonic)
-        self.config = config
+        self.config = checked(config, "RobotConfig")
         self.camera = camera
         self.motors = motors
         self.router_link = router_link  # does the session reach a router now (None: not a client, always)

@@ -15,9 +15,9 @@ optical centre at (mount_dx, mount_dy, h_cam) in R. Default mount: C's axes equa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import cv2
 import numpy as np
@@ -25,7 +25,8 @@ import numpy.typing as npt
 import yaml
 
 from swarm.core.config import read_yaml_map
-from swarm.core.errors import CameraFileError
+from swarm.core.errors import CameraFileError, FieldError
+from swarm.core.fields import FINITE, at_least, convert, positive, within
 
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_H_CAM = 0.07
@@ -99,54 +100,72 @@ class CameraInfo:
         return full.scaled(width, height)
 
 
-def _matrix(doc: dict[str, Any], name: str, rows: int, cols: int, path: Path) -> tuple[float, ...]:
-    node = doc.get(name)
-    if not isinstance(node, dict) or "data" not in node:
-        raise CameraFileError(f"{path}: {name} must be a map with rows, cols and data")
-    data = node["data"]
-    if not isinstance(data, list) or not all(isinstance(v, (int, float)) for v in data):
-        raise CameraFileError(f"{path}: {name}.data must be a list of numbers")
-    if rows and cols and len(data) != rows * cols:
-        raise CameraFileError(f"{path}: {name}.data must have {rows * cols} numbers, has {len(data)}")
-    values = tuple(float(v) for v in data)
-    if not all(math.isfinite(v) for v in values):
-        raise CameraFileError(f"{path}: {name}.data holds NaN or infinity")
-    return values
+@dataclass(frozen=True)
+class MatrixEntry:
+    """A matrix as ROS writes it: ``{rows, cols, data}``, data row-major."""
+
+    data: list[Annotated[float, FINITE]]
+    rows: Annotated[int, at_least(0, "rows")] | None = None
+    cols: Annotated[int, at_least(0, "columns")] | None = None
+
+
+@dataclass(frozen=True)
+class CameraInfoFile:
+    """The camera_info YAML's fields (conventions.md); other top-level keys are allowed and ignored."""
+
+    image_width: Annotated[int, positive("pixels")]
+    image_height: Annotated[int, positive("pixels")]
+    camera_matrix: MatrixEntry
+    camera_name: str = "camera"
+    distortion_model: str | None = "plumb_bob"
+    distortion_coefficients: MatrixEntry | None = None
+    rectification_matrix: MatrixEntry | None = None
+    projection_matrix: MatrixEntry | None = None
+    h_cam: Annotated[float, within(0.0, 100.0, "the optical centre's height above the floor, m")] | None = None
+    mount_yaw: Annotated[float, FINITE] = 0.0
+    mount_pitch: Annotated[float, FINITE] = 0.0
+    mount_roll: Annotated[float, FINITE] = 0.0
+    mount_dx: Annotated[float, FINITE] = 0.0
+    mount_dy: Annotated[float, FINITE] = 0.0
+
+
+_CAMERA_FIELDS = frozenset(f.name for f in fields(CameraInfoFile))
+
+
+def _values(m: MatrixEntry, name: str, sizes: tuple[int, ...], path: Path) -> tuple[float, ...]:
+    """The matrix's numbers; CameraFileError unless there are as many as ``sizes`` allows and rows x cols says."""
+    n = len(m.data)
+    if n not in sizes:
+        want = " or ".join(str(s) for s in sizes)
+        raise CameraFileError(f"{path}: {name}.data must have {want} numbers, has {n}")
+    if m.rows is not None and m.cols is not None and m.rows * m.cols != n:
+        raise CameraFileError(f"{path}: {name}: rows x cols is {m.rows} x {m.cols} but data has {n} numbers")
+    return tuple(float(v) for v in m.data)
 
 
 def load_camera_info(path: str | Path) -> CameraInfo:
     """Read a ROS camera_info YAML (plus optional h_cam and mount_* keys); CameraFileError if bad."""
     path = Path(path)
     doc = read_yaml_map(path, "camera_info file", error=CameraFileError)
-    for key in ("image_width", "image_height"):
-        if not isinstance(doc.get(key), int) or doc[key] <= 0:
-            raise CameraFileError(f"{path}: {key} must be a positive integer, got {doc.get(key)!r}")
-    k = _matrix(doc, "camera_matrix", 3, 3, path)
+    try:
+        read: CameraInfoFile = convert({k: v for k, v in doc.items() if k in _CAMERA_FIELDS}, CameraInfoFile)
+    except FieldError as exc:
+        raise CameraFileError(exc.problem.message(str(path))) from None
+    k = _values(read.camera_matrix, "camera_matrix", (9,), path)
     if k[0] <= 0 or k[4] <= 0:
         raise CameraFileError(f"{path}: camera_matrix must have positive fx and fy, got {k[0]}, {k[4]}")
-    model = doc.get("distortion_model", "plumb_bob")
-    if model not in ("plumb_bob", None):
+    model = read.distortion_model or "plumb_bob"
+    if model != "plumb_bob":
         raise CameraFileError(f"{path}: distortion_model {model!r} is not supported (plumb_bob)")
     dist: tuple[float, ...] = (0.0,) * 5
-    if "distortion_coefficients" in doc:
-        dist = _matrix(doc, "distortion_coefficients", 0, 0, path)
-        if len(dist) not in (4, 5):
-            raise CameraFileError(f"{path}: distortion_coefficients must have 5 numbers, has {len(dist)}")
+    if read.distortion_coefficients is not None:
+        dist = _values(read.distortion_coefficients, "distortion_coefficients", (4, 5), path)
         dist = (*dist, 0.0) if len(dist) == 4 else dist
-    mount_values: dict[str, float] = {}
-    for name in ("yaw", "pitch", "roll", "dx", "dy"):
-        value = doc.get(f"mount_{name}", 0.0)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise CameraFileError(f"{path}: mount_{name} must be a finite number, got {value!r}")
-        mount_values[name] = float(value)
-    h_cam = doc.get("h_cam")
-    if h_cam is not None and (isinstance(h_cam, bool) or not isinstance(h_cam, (int, float))
-                              or not math.isfinite(h_cam) or h_cam < 0):
-        raise CameraFileError(f"{path}: h_cam must be a non-negative number of metres, got {h_cam!r}")
     return CameraInfo(
-        width=doc["image_width"], height=doc["image_height"], camera_matrix=k,
-        distortion=dist, name=str(doc.get("camera_name", "camera")), distortion_model=model or "plumb_bob",
-        h_cam=None if h_cam is None else float(h_cam), mount=Mount(**mount_values),
+        width=read.image_width, height=read.image_height, camera_matrix=k, distortion=dist,
+        name=read.camera_name, distortion_model=model, h_cam=read.h_cam,
+        mount=Mount(yaw=read.mount_yaw, pitch=read.mount_pitch, roll=read.mount_roll, dx=read.mount_dx,
+                    dy=read.mount_dy),
     )
 
 

@@ -43,6 +43,13 @@ def apply_mapping(cfg: C, mapping: Mapping[str, Any], source: str) -> C:
     return out
 
 
+def checked(cfg: C, source: str = "config") -> C:
+    """``cfg`` itself, once validated against its declarations: a config built in code (a test, a
+    bench, an embedding program) is held to the same bounds as one read from a file or flags."""
+    apply_mapping(cfg, {}, source)
+    return cfg
+
+
 def _merge(base: Any, mapping: Mapping[str, Any]) -> dict[str, Any]:
     out = dict(base)
     for key, value in mapping.items():

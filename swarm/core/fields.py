@@ -1,4 +1,5 @@
-"""Field declarations and the one engine that validates against them: messages, configs, deployment files, cameras.
+"""Field declarations and the one engine that validates against them: messages, configs, deployment files,
+camera options and the files of conventions.md (camera_info, keys, homography, colour classifier).
 
 A field is declared once, on a dataclass: its type and bounds in the annotation, its doc in the
 same ``Meta``, its default as the dataclass default::
@@ -261,6 +262,9 @@ def explain(value: Any, tp: Any, fallback: str) -> tuple[str, Any]:
             return f"expected a list of {len(args)} values", value
         if max_len is not None and len(value) > max_len:
             return f"more than {max_len} items", f"<{len(value)} items>"
+        min_len = _bound(metas, "min_length")
+        if min_len is not None and len(value) < min_len:
+            return "must not be empty" if min_len == 1 else f"fewer than {min_len} items", value
     if origin is dict or dataclasses.is_dataclass(bare):
         if not isinstance(value, Mapping):
             return "expected a map", value

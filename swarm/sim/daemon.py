@@ -31,6 +31,7 @@ from observer.blink_codes import generate_blink_codes, load_blink_codes
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.config import checked
 from swarm.core.daemon import Daemon
 from swarm.core.errors import ConfigError, KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
@@ -149,7 +150,7 @@ class SimDaemon(Daemon):
         bad_input: BadInput, log: logging.Logger,
     ) -> None:
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log)
-        self.config = config
+        self.config = checked(config, "SimConfig")
         arena = Arena(*config.arena)
         self.world = World(
             arena=arena, robots=initial_poses(config), wheel_base=config.wheel_base,

@@ -131,7 +131,26 @@ def test_nan_in_data(tmp_path: Path) -> None:
     doc["camera_matrix"]["data"][2] = float("nan")
     text = yaml.safe_dump(doc)
     assert ".nan" in text
-    expect_camera_error(write(tmp_path, text), "NaN")
+    expect_camera_error(write(tmp_path, text), r"camera_matrix\.data\[2\]: expected a finite number, got nan")
+
+
+def test_rows_and_cols_must_agree_with_the_data(tmp_path: Path) -> None:
+    doc = reference_doc()
+    doc["distortion_coefficients"]["cols"] = 4
+    expect_camera_error(write(tmp_path, yaml.safe_dump(doc)), r"rows x cols is 1 x 4 but data has 5 numbers")
+
+
+def test_a_misspelt_matrix_key_is_named(tmp_path: Path) -> None:
+    doc = reference_doc()
+    doc["camera_matrix"]["dat"] = doc["camera_matrix"].pop("data")
+    expect_camera_error(write(tmp_path, yaml.safe_dump(doc)), r"camera_matrix\.dat: unknown field")
+
+
+def test_unknown_top_level_keys_are_allowed(tmp_path: Path) -> None:
+    """conventions.md: extra top-level keys (a calibration tool's own) are allowed and ignored."""
+    doc = reference_doc()
+    doc["calibration_date"] = "2026-12-21"
+    assert load_camera_info(write(tmp_path, yaml.safe_dump(doc))) == load_camera_info(default_camera_file())
 
 
 def test_negative_fx(tmp_path: Path) -> None:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 import pytest
 
-from swarm.core.config import apply_mapping, layer_config, load_config_file, parse_override, to_dict
+from robot.config import RobotConfig
+from swarm.core.config import apply_mapping, checked, layer_config, load_config_file, parse_override, to_dict
 from swarm.core.errors import ConfigError
 
 
@@ -187,3 +188,15 @@ def test_to_dict() -> None:
     }
     # and it layers back to the same config
     assert apply_mapping(Cfg(), d, "dict") == Cfg(pose=(1.0, 2.0, 3.0))
+
+
+def test_a_config_built_in_code_is_held_to_its_declarations() -> None:
+    """A daemon checks the config it is given (``checked``): one built in code, not read from a file
+    or flags, cannot carry a value its declaration forbids."""
+    good = RobotConfig()
+    assert checked(good) is good
+    bad = replace(good, drive=replace(good.drive, v_max=-1.0))
+    with pytest.raises(ConfigError, match=r"RobotConfig: drive.v_max: must be positive, got -1.0"):
+        checked(bad, "RobotConfig")
+    with pytest.raises(ConfigError, match=r"drive.v_max: expected a finite number"):
+        checked(replace(good, drive=replace(good.drive, v_max=math.nan)), "RobotConfig")

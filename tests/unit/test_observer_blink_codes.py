@@ -43,18 +43,18 @@ def test_round_trip(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("entry", "needle"), [
-    ('{id: "r 1", blue: 2, green: 3}', "must match"),
-    ('{id: "' + "x" * 33 + '", blue: 2, green: 3}', "must match"),
-    ('{id: "r9", blue: 0, green: 3}', "blue must be a positive integer"),
-    ('{id: "r9", blue: 2, green: -1}', "green must be a positive integer"),
-    ('{id: "r9", blue: 2.5, green: 3}', "blue must be a positive integer"),
-    ('{id: "r9", blue: true, green: 3}', "blue must be a positive integer"),
+    ('{id: "r 1", blue: 2, green: 3}', "robots[2].id: expected an id of 1 to 32 letters"),
+    ('{id: "' + "x" * 33 + '", blue: 2, green: 3}', "robots[2].id: expected an id"),
+    ('{id: "r9", blue: 0, green: 3}', "robots[2].blue: must be within [1, 1000], got 0"),
+    ('{id: "r9", blue: 2, green: -1}', "robots[2].green: must be within [1, 1000], got -1"),
+    ('{id: "r9", blue: 2.5, green: 3}', "robots[2].blue: expected an integer, got 2.5"),
+    ('{id: "r9", blue: true, green: 3}', "robots[2].blue: expected an integer, got True"),
     ('{id: "r9", blue: 3, green: 2}', "already used by robots[1]"),
     ('{id: "r1", blue: 4, green: 4}', "id 'r1' is already used by robots[0]"),
-    ('{id: "r9", blue: 4}', "has no 'green'"),
-    ('{id: "r9", blue: 4, green: 4, colour: red}', "unknown field"),
-    ('{id: "r9", blue: 4, green: 4, fps: -3}', "fps must be a positive number"),
-    ('"r9"', "must be a map"),
+    ('{id: "r9", blue: 4}', "robots[2].green: missing (required)"),
+    ('{id: "r9", blue: 4, green: 4, colour: red}', "robots[2].colour: unknown field"),
+    ('{id: "r9", blue: 4, green: 4, fps: -3}', "robots[2].fps: must be positive, got -3.0"),
+    ('"r9"', "robots[2]: expected a map, got 'r9'"),
 ])
 def test_bad_entries_name_the_file_and_the_entry(tmp_path: Path, entry: str, needle: str) -> None:
     path = write(tmp_path, GOOD.replace('{id: 7, blue: 1, green: 1}', entry))
@@ -70,7 +70,7 @@ def test_bad_files(tmp_path: Path) -> None:
         load_blink_codes(write(tmp_path, "robots: [\n"))
     with pytest.raises(ConfigError, match="a list 'robots'"):
         load_blink_codes(write(tmp_path, "H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"))
-    with pytest.raises(ConfigError, match="empty"):
+    with pytest.raises(ConfigError, match=r"robots: must not be empty"):
         parse_blink_codes({"robots": []})
 
 

@@ -60,12 +60,15 @@ def test_file_round_trip_yaml_and_json(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("text", "needle"), [
-    ("model: svm\n", "model: logistic"),
-    ("model: logistic\nweights: [1]\n", "two numbers"),
+    ("model: svm\n", r"model: expected one of logistic, got 'svm'"),
+    ("model: logistic\nweights: [1]\n", "weights: expected a list of 2 values"),
     ("model: logistic\nweights: [0, 0]\n", "both zero"),
-    ("model: logistic\nweights: [1, 2]\nbias: x\n", "bias must be a number"),
-    ("model: logistic\nweights: [1, 2]\nfeatures: [R, G]\n", "features must be"),
+    ("model: logistic\nweights: [1, 2]\nbias: x\n", "bias: expected a number, got 'x'"),
+    ("model: logistic\nweights: [1, 2]\nfeatures: [R, G]\n", "features\\[0\\]: expected one of B, got 'R'"),
     ("model: [\n", "not valid"),
+    ("model: logistic\nweights: [1, 2]\nsamples: -1\n", "samples: must be >= 0, got -1"),
+    ("model: logistic\nweights: [1, .nan]\n", r"weights\[1\]: expected a finite number"),
+    ("model: logistic\nweights: [1, 2]\ncolour: red\n", "colour: unknown field"),
 ])
 def test_bad_files(tmp_path: Path, text: str, needle: str) -> None:
     path = tmp_path / "c.yaml"

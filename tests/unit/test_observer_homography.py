@@ -107,10 +107,10 @@ def test_calibrations_in_a_row_keep_the_original(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("text", "needle"), [
     ("robots: []\n", "H_image_to_world: \\[\\["),
-    ("H_image_to_world: [[1, 0], [0, 1]]\n", "3 rows of 3 numbers"),
-    ("H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, a]]\n", "3 rows of 3 numbers"),
+    ("H_image_to_world: [[1, 0], [0, 1]]\n", "H_image_to_world: expected a list of 3 values"),
+    ("H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, a]]\n", r"\[2\]\[2\]: expected a number, got 'a'"),
     ("H_image_to_world: [[1, 2, 0], [2, 4, 0], [0, 0, 0]]\n", "singular"),
-    ("H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, .nan]]\n", "NaN"),
+    ("H_image_to_world: [[1, 0, 0], [0, 1, 0], [0, 0, .nan]]\n", r"\[2\]\[2\]: expected a finite number, got nan"),
     ("H_image_to_world: [[1, 0, 0], [0, 1, 0]\n", "not valid YAML"),
 ])
 def test_bad_files(tmp_path: Path, text: str, needle: str) -> None:
