@@ -38,7 +38,9 @@ class _Pacer:
         return not self.stop.is_set()
 
     def done(self) -> None:
-        self.next_due = max(self.next_due + self.period, time.monotonic() - self.period)
+        """A frame went out now: the next is due a period after this one's due time, or now if the
+        reader is later than that (it catches up by one frame, never a burst, and never drifts slow)."""
+        self.next_due = max(self.next_due + self.period, time.monotonic())
 
 
 class VideoFileCamera:

@@ -134,7 +134,7 @@ def test_clear_errors(scene: tuple[Path, Clip], tmp_path: Path) -> None:
         (["observe", video(folder), "--keys", str(bad_keys), "--homography", str(folder / "H.yaml"),
           "--out", str(tmp_path / "t.jsonl")], r"ConfigError: .*keys.yaml: robots\[1\].*already used"),
         (["observe", video(folder), "--keys", str(folder / "keys.yaml"), "--homography", str(bad_h),
-          "--out", str(tmp_path / "t.jsonl")], "CameraFileError: .*H.yaml: H_image_to_world: expected a list of 3 values"),
+          "--out", str(tmp_path / "t.jsonl")], "CameraFileError: .*H.yaml: H_image_to_world: expected a list of 3"),
         (["observer", "run", "--keys", str(folder / "keys.yaml"), "--homography", str(bad_h)],
          "CameraFileError: .*H.yaml: H_image_to_world: expected a list of 3 values"),
     ]

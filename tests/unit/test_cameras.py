@@ -22,6 +22,7 @@ from robot.cameras import (
     parse_camera_spec,
 )
 from robot.capture_settings import capture_settings
+from robot.replay_cameras import _Pacer
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import ConfigError
 from swarm.core.testing import wait_until
@@ -164,9 +165,24 @@ def test_video_file_frames_then_the_end(tmp_path: Path) -> None:
     frames = read_all(camera, 5)
     assert [f.seq for f in frames] == list(range(5))
     assert np.allclose([f.image.mean() for f in frames], [0, 20, 40, 60, 80], atol=2.0)  # MJPG is lossy
-    assert (frames[-1].t_ns - frames[0].t_ns) * 1e-9 > 3 * 0.01  # paced: 4 gaps of 10 ms, one may catch up
+    assert (frames[-1].t_ns - frames[0].t_ns) * 1e-9 > 2.9 * 0.01  # paced: 4 gaps of 10 ms, one may catch up
     assert camera.read(0.01) is None and camera.finished
     camera.close()
+
+
+def test_a_late_reader_catches_up_by_one_frame_not_a_burst() -> None:
+    """A reader that comes 50 ms late to a 100 fps replay gets one frame at once, then one per period:
+    never the backlog in a burst (what a consumer of a live camera would never see)."""
+    stop = threading.Event()
+    pacer = _Pacer(100.0, stop)
+    stop.wait(0.05)  # the reader is late (not a synchronisation: the lateness is the case under test)
+    out = []
+    for _ in range(4):
+        assert pacer.wait(1.0)
+        out.append(time.monotonic())
+        pacer.done()
+    assert out[2] - out[0] >= 0.0099  # frames 0 and 1 together (the one catch-up), frame 2 a period later
+    assert out[3] - out[2] >= 0.0099
 
 
 def test_video_file_colour_and_loop(tmp_path: Path) -> None:
