@@ -25,6 +25,9 @@ two terms was tried: it let decoys through.)
 
 from __future__ import annotations
 
+import heapq
+from collections.abc import Callable, Iterator
+
 import cv2
 import numpy as np
 
@@ -107,35 +110,72 @@ def choose_templates(
                        + bright_count[y, x] > 0)
             first.append((lit, s * survival**4, x, y))
     first.sort(key=lambda c: (c[0], -c[1]))
-    scored: list[tuple[float, bool, int, int]] = []
-    for lit, pre, x, y in first:
+
+    def worst_self(x: int, y: int) -> float:  # the window's best correlation elsewhere in its own reference
+        xs_, ys_ = x // step, y // step
+        rho = correlation_map(small_compared, np.ascontiguousarray(small_compared[ys_:ys_ + ks, xs_:xs_ + ks]))
+        rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
+        return float(rho.max()) if rho.size else 0.0
+
+    def found_elsewhere(x: int, y: int) -> float:  # its best correlation near the same place in other sites
         patches = [np.ascontiguousarray(compared[y:y + k, x:x + k])]
         dark = np.ascontiguousarray(unlit[y:y + k, x:x + k])
         if not np.array_equal(dark, patches[0]):
             patches.append(dark)
-        xs_, ys_ = x // step, y // step
-        rho = correlation_map(small_compared, np.ascontiguousarray(small_compared[ys_:ys_ + ks, xs_:xs_ + ks]))
-        rho[max(0, ys_ - lobe):ys_ + lobe + 1, max(0, xs_ - lobe):xs_ + lobe + 1] = -1.0
-        worst = float(rho.max()) if rho.size else 0.0
-        elsewhere = 0.0
+        best = 0.0
         for other in against:
             for patch in patches:
                 m = window_match(other, patch, x, y, shift)
                 if m is not None:
-                    elsewhere = max(elsewhere, m.rho)
-        distinct = 1.0 - max(worst, elsewhere, 0.0)
-        scored.append((pre * distinct**2, lit or elsewhere > threshold, x, y))
-    # windows free of light sources and not found in other sites first, then by score
-    scored.sort(key=lambda c: (c[1], -c[0]))
+                    best = max(best, m.rho)
+        return best
+
+    # windows free of light sources and not found in other sites first, then by score; in that order,
+    # lazily (the same order as scoring every window, at a fraction of the correlations)
+    order = _best_first(first, worst_self, found_elsewhere, threshold)
+    seen: list[tuple[int, int]] = []
+
+    def ranked() -> Iterator[tuple[int, int]]:
+        yield from seen
+        for xy in order:
+            seen.append(xy)
+            yield xy
+
     chosen: list[Template] = []
-    for _, _, x, y in scored:
+    for x, y in ranked():
         if len(chosen) == n:
             break
         if all(abs(x - t.x) >= k or abs(y - t.y) >= k for t in chosen):
             chosen.append(Template(x, y, k))
-    for _, _, x, y in scored:  # too few disjoint windows: allow half overlaps
+    for x, y in ranked():  # too few disjoint windows: allow half overlaps
         if len(chosen) == n:
             break
         if all(abs(x - t.x) >= k // 2 or abs(y - t.y) >= k // 2 for t in chosen):
             chosen.append(Template(x, y, k))
     return chosen
+
+
+def _best_first(first: list[tuple[bool, float, int, int]], worst_self: Callable[[int, int], float],
+                found_elsewhere: Callable[[int, int], float], threshold: float) -> Iterator[tuple[int, int]]:
+    """The windows (x, y) of ``first`` ((lit, pre-score, x, y), in its order) in the order of
+    (lit or found elsewhere above ``threshold``, -pre x distinct^2), ties in ``first``'s order.
+
+    A window's distinctiveness costs correlations, so each is computed only when the window could
+    be next: a heap of keys that only grow as they are refined (pre, then pre x (1 - worst_self)^2,
+    then the exact score; flags only turn true), so the window on top with an exact key is next.
+    """
+    heap: list[tuple[bool, float, int, int, float]] = [(lit, -pre, i, 0, 0.0) for i, (lit, pre, _, _) in
+                                                       enumerate(first)]
+    heapq.heapify(heap)
+    while heap:
+        _, _, i, level, worst = heapq.heappop(heap)
+        lit, pre, x, y = first[i]
+        if level == 2:
+            yield x, y
+        elif level == 0:
+            w = worst_self(x, y)
+            heapq.heappush(heap, (lit, -(pre * (1.0 - max(w, 0.0)) ** 2), i, 1, w))
+        else:
+            elsewhere = found_elsewhere(x, y)
+            distinct = 1.0 - max(worst, elsewhere, 0.0)
+            heapq.heappush(heap, (lit or elsewhere > threshold, -(pre * distinct**2), i, 2, worst))

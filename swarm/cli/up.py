@@ -29,9 +29,6 @@ from pathlib import Path
 
 from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import save_homography
-from robot.sites import store
-from robot.sites.learning import learn
-from robot.sites.model import SitesMap
 from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
 from swarm.cli.up_deployment import run_deployment
 from swarm.core.camera import dump_camera_info
@@ -40,8 +37,9 @@ from swarm.core.geometry import Pose2
 from swarm.core.runtime import host_name
 from swarm.core.session import DEFAULT_ENDPOINT, ZenohOptions
 from swarm.core.supervisor import ChildSpec, Supervisor
-from swarm.sim.ceilings import SPOTS, default_site_views
+from swarm.sim.ceilings import SPOTS
 from swarm.sim.config import SimConfig
+from swarm.sim.demo_sites import learn_demo_sites
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.profiles import layer_sim_config
 
@@ -129,27 +127,15 @@ def explorer_id(args: argparse.Namespace) -> str | None:
     return "r2" if args.robots >= 2 else "r1"
 
 
-def learn_sites_map_niced(folder: Path, seed: int) -> None:
-    """``learn_sites_map`` at low CPU priority (a spawned process's target); a failure is one line on
-    stderr: the robots then simply know no site."""
+def learn_demo_sites_niced(folder: Path, seed: int) -> None:
+    """The demo's sites map (``swarm.sim.demo_sites``: cached, else learned) at a lower CPU priority
+    (a spawned process's target); a failure is one line on stderr: the robots then know no site."""
     with contextlib.suppress(OSError):
-        os.nice(10)
+        os.nice(5)  # below the daemons, but not so far that a busy machine starves it for minutes
     try:
-        learn_sites_map(folder, seed)
+        learn_demo_sites(folder, seed)
     except Exception as exc:
         print(f"swarm up: warning: could not learn the demo's sites map: {exc}", file=sys.stderr, flush=True)
-
-
-def learn_sites_map(folder: Path, seed: int) -> None:
-    """The sim's eight sites learned from its own renders (reference camera, lighting C1), as a
-    robot would learn them self-positioned at each: the demo robots' sites map."""
-
-    views = default_site_views(seed)
-    sites_map = SitesMap()
-    for name, pose in SPOTS.items():
-        sites_map = learn(sites_map, name, views.render(pose, "C1"), n=3, k=64, shift=32, camera="sim reference",
-                          source=f"sim render at {pose.x:.2f}, {pose.y:.2f}, {pose.theta:.2f}").map
-    store.save(folder, sites_map)
 
 
 def explorer_overrides() -> list[str]:
@@ -231,9 +217,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout, host=host_id)
 
-    # the demo's sites map is learned in a process of its own at low priority (about 10 s of a core):
+    # the demo's sites map comes from the cache, or is learned (about 6 s of a core) in a process of its own
     # the daemons start meanwhile, and the robots take the map when it is there
-    learning = multiprocessing.get_context("spawn").Process(target=learn_sites_map_niced,
+    learning = multiprocessing.get_context("spawn").Process(target=learn_demo_sites_niced,
                                                            args=(log_dir / "sites", args.seed), daemon=True)
     learning.start()
     sup.start(sup.children[0])
@@ -241,7 +227,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     try:
         wait_for_port(host, port, 15.0, sup)
         for child in sup.children[1:]:
-            sup.start(child)  # robots take the sites map when it is ready (learning takes ~10 s)
+            sup.start(child)  # robots take the sites map when it is ready (at once when cached)
         reporter = report_on_zenoh(sup, ZenohOptions(connect=(args.listen,), prefix=args.prefix), host_id)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
