@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 from robot.behaviour import GoToParams, TourParams, WanderParams
-from swarm.core.fields import Meta, at_least, positive
+from swarm.core.fields import Meta, at_least, positive, within
 
 Behaviour = Literal["wander", "idle", "tour"]  # the robot's own behaviour in auto mode (robot.modes)
 
@@ -42,6 +42,8 @@ class LocalizationConfig:
     # s: no pose is published once the last accepted fix is older than this; a waypoint or trajectory stops then too
     max_fix_age: Annotated[float, positive("s")] = 1.0
     lost_after: float = 10.0  # s without a fix before the robot's own behaviour stops and waits for one
+    # s a frame waits for an encoder reading at or after its capture (robot.frame_hold); 0: never waits
+    odometry_wait: Annotated[float, within(0.0, 1.0, "s")] = 0.1
     fix_sigma_px: Annotated[float, positive("centre noise of a good fix, pixels (sets the fix covariance)")] = 0.3
     trans_noise: float = 0.03  # odometry: sigma of distance, per metre driven
     rot_noise: float = 0.03  # odometry: sigma of angle, per radian turned

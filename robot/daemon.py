@@ -28,6 +28,7 @@ import zenoh
 
 from robot.behaviour import Drive
 from robot.config import RobotConfig
+from robot.frame_hold import FrameHold
 from robot.hardware import Camera, MotorController
 from robot.localizer import Localizer
 from robot.modes import ModeController
@@ -80,6 +81,7 @@ class RobotDaemon(Daemon):
         self.upward = UpwardCamera(camera_info, h_cam=config.h_cam)
         self.counters: Counter[str] = Counter()
         self.localizer = Localizer(config=config, upward=self.upward, clock=clock, counters=self.counters)
+        self.frame_hold = FrameHold(wait=config.localization.odometry_wait)
         self.modes = ModeController(config=config, limits=self.limits, monotonic=monotonic, say=self._say)
         self.next_control = monotonic()
         self._commands: Mailbox[Command] = Mailbox(32)
@@ -193,12 +195,17 @@ class RobotDaemon(Daemon):
 
     def step(self) -> None:
         """Wait for a frame until the next control tick at most, then do everything that is due."""
-        frame = self.camera.read(max(0.0, min(self.next_control - self.monotonic(), 0.05)))
+        # a held frame waits for its encoder reading: look again soon
+        poll = 0.01 if len(self.frame_hold) else 0.05
+        frame = self.camera.read(max(0.0, min(self.next_control - self.monotonic(), poll)))
         reading = self.motors.read_encoders()
         if reading is not None:
             self.localizer.odometry_update(reading)
         if frame is not None:
-            self.process_frame(frame)
+            self.frame_hold.put(frame, self.monotonic())
+        latest = self.localizer.odometry.latest
+        for held in self.frame_hold.ready(None if latest is None else latest.t_ns, self.monotonic()):
+            self.process_frame(held)
         for beacon in self._beacons.drain():
             self.apply_beacon(beacon)
         for cmd in self._commands.drain():
@@ -340,6 +347,8 @@ class RobotDaemon(Daemon):
         counters = dict(self.counters)
         counters["bad_input"] = self.bad.total
         counters["odometry_rejected"] = self.localizer.odometry.rejected
+        counters["frames_without_odometry"] = self.frame_hold.released_uncovered  # waited, then extrapolated
+        counters["frames_dropped_held"] = self.frame_hold.dropped
         for part, name in ((self.motors, "motors"), (self.camera, "camera")):
             more = getattr(part, "counters", None)  # the real drivers count their link events
             if callable(more):
