@@ -115,7 +115,10 @@ class ObserverDaemon(Daemon):
 
     def status_fields(self) -> dict[str, Any]:
         stats = {k: int(v) for k, v in self.observer.stats().items() if isinstance(v, (int, float))}
-        counters = {**stats, **self.counters, "bad_input": self.bad.total}
+        counters = {**stats, **self.counters, "bad_input": self.bad.total,
+                    "frames_missed": self.camera.skipped}  # came while the loop was busy: never tracked
+        if self.web is not None:
+            counters.update(self.web.stats())
         c = self.config
         return {"config": {"camera": c.camera, "keys_file": c.keys_file, "camera_file": c.camera_file,
                            "homography_file": c.homography_file, "identified": sorted(self.identified),

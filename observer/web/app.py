@@ -1,5 +1,6 @@
 """``ObserverWeb``: the observer's page put together. It keeps the tracked poses and the homography,
-draws the overlay on each frame while someone watches, routes the HTTP requests (``handle``) and
+draws the overlay on each frame while someone watches (in the painter's thread, ``painter``, so
+that drawing never slows tracking), routes the HTTP requests (``handle``) and
 applies the page's actions; the parts are the zenoh cache (``cache``), the JPEG and MJPEG path
 (``mjpeg``), the typed actions (``actions``), the HTTP server (``server``) and the page's files
 (``assets``, ``static/``). The URLs and their JSON are in ``observer.web``'s docstring.
@@ -46,6 +47,7 @@ from observer.web.errors import (
     UnauthorizedError,
 )
 from observer.web.mjpeg import CONTENT_TYPE, LatestFrame, encode_jpeg, mjpeg_stream
+from observer.web.painter import Painter
 from observer.web.server import HttpServer, Request, Response, json_response
 from swarm.core.camera import CameraInfo
 from swarm.core.errors import ConfigError, SchemaError
@@ -68,6 +70,17 @@ class _Pose:
     y: float
     theta: float | None
     t: float
+
+
+@dataclass(frozen=True)
+class _Paint:
+    """What the painter draws one frame from."""
+
+    frame_bgr: U8Image
+    reports: list[TrackReport]
+    history: dict[str, list[tuple[float, float]]]
+    H: FloatArray
+    t_ns: int
 
 
 class ObserverWeb:
@@ -93,6 +106,7 @@ class ObserverWeb:
         self.cache = RobotCache(session=session, keys=keys, bad_input=self.bad, on_class=self.settings.register)
         self.sender = CommandSender(session=session, keys=keys)
         self.frames = LatestFrame()
+        self.painter: Painter[_Paint] = Painter(self._paint, log=self.log)  # the overlay, off the tracking loop
         self._static = load_static()
         self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log,
                                  names=names,  # the other names it is reached by, for the Host check
@@ -119,6 +133,7 @@ class ObserverWeb:
         self.log.info("observer page on %s", self.url)
 
     def close(self) -> None:
+        self.painter.close()
         self.frames.close()  # ends the streams, so the server's shutdown does not wait for them
         self.cache.close()
         self.server.close()
@@ -141,17 +156,32 @@ class ObserverWeb:
             H = self.H
         if self.frames.has_frame and not self.frames.watched_within(IDLE_AFTER_S):
             return  # nobody is watching: keep the poses, skip the drawing and the JPEG
+        self.painter.submit(_Paint(frame_bgr, [r for r in reports if r.id is not None], history, H, t_ns))
+
+    def stats(self) -> dict[str, int]:
+        """The page's counters for the observer's status: frames drawn and skipped, connections."""
+        with self._lock:
+            drawn = self.counters["frames"]
+        return {"page_frames": drawn, "page_frames_skipped": self.painter.skipped,
+                "page_connections": self.server.open_connections, "page_busy_refused": self.server.busy_refused}
+
+    def wait_drawn(self, timeout: float = 5.0) -> bool:
+        """True once every frame handed to ``on_frame`` so far is drawn (or replaced by a newer one)."""
+        return self.painter.wait_idle(timeout)
+
+    def _paint(self, job: _Paint) -> None:
+        """Draw one frame's overlay and publish its JPEG (the painter's thread)."""
         seen = self.cache.snapshot()
-        out = draw_overlay(frame_bgr, H_image_to_world=H, robots=[r for r in reports if r.id is not None],
-                           viz=seen.viz, symbols=seen.symbols, logs=seen.logs, settings=self.settings,
-                           history=history, lens=self.lens)
+        out = draw_overlay(job.frame_bgr, H_image_to_world=job.H, robots=job.reports, viz=seen.viz,
+                           symbols=seen.symbols, logs=seen.logs, settings=self.settings, history=job.history,
+                           lens=self.lens)
         jpeg = encode_jpeg(out, self.jpeg_quality)
         if jpeg is None:
             self.bad.record("frame", ValueError("cv2.imencode failed"))
             return
         with self._lock:
             self.counters["frames"] += 1
-        self.frames.put(jpeg, t_ns, (int(out.shape[1]), int(out.shape[0])))
+        self.frames.put(jpeg, job.t_ns, (int(out.shape[1]), int(out.shape[0])))
 
     # --- HTTP -----------------------------------------------------------------------------------
 
@@ -191,6 +221,7 @@ class ObserverWeb:
         classes = {n: styles[n].as_map() if n in styles else self.settings.get(n).as_map()
                    for n in class_names(seen.viz, seen.symbols)}
         return {"robots": robots, "classes": classes, "width": width, "height": height, "frames": frames,
+                "frames_skipped": self.painter.skipped,
                 "bad_input": self.bad.total, "H": H.tolist(), "commands": self.commands}
 
     # --- the page's actions ---------------------------------------------------------------------

@@ -26,7 +26,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import Truth
 from swarm.core.schema import decode
-from tests.conftest import SwarmProcess, free_port, open_client, wait_until
+from tests.conftest import SwarmProcess, free_port, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -71,12 +71,29 @@ def page(swarm: dict[str, Any]) -> Iterator[Any]:
             browser.close()
 
 
+LAST_FETCH_ERROR: dict[str, str] = {}
+
+
 def fetch(url: str) -> bytes:
     try:
         with urllib.request.urlopen(url, timeout=3) as r:
             return bytes(r.read())
-    except OSError:
+    except OSError as exc:
+        LAST_FETCH_ERROR[url] = f"{type(exc).__name__}: {exc}"
         return b""
+
+
+def four_robots(swarm: dict[str, Any], timeout: float = 30.0) -> None:
+    """Wait for the page to track the four robots; on time-out say what the page and the observer saw."""
+    try:
+        wait_until(lambda: len(robots(swarm)) == 4, timeout, "four robots tracked on the page")
+    except BaseException:
+        status = swarm_cli("get", "swarm/observer/o1/status", "--connect", swarm["endpoint"])
+        print("tracked:", sorted(robots(swarm)), "last fetch errors:", LAST_FETCH_ERROR)
+        print("observer status:", status.stdout[-2000:], status.stderr[-500:])
+        log = Path(swarm["logs"]) / "observer-o1.log"
+        print("observer log:", log.read_text()[-3000:] if log.exists() else "(none)")
+        raise
 
 
 def robots(swarm: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -170,7 +187,7 @@ def loneliest(swarm: dict[str, Any], exclude: tuple[str, ...] = ()) -> dict[str,
 def test_clicking_a_robot_stops_it(page: Any, swarm: dict[str, Any]) -> None:
     truths = Truths(swarm["session"])
     try:
-        wait_until(lambda: len(robots(swarm)) == 4, 30.0, "four robots tracked on the page")
+        four_robots(swarm)
         target = loneliest(swarm)
         rid = target["id"]
         swarm["clicked"] = rid
@@ -207,7 +224,7 @@ def test_dragging_sends_a_waypoint_the_robot_drives_to(page: Any, swarm: dict[st
     truths = Truths(swarm["session"])
     H = load_homography(Path(swarm["logs"]) / "homography.yaml")
     try:
-        wait_until(lambda: len(robots(swarm)) == 4, 30.0, "four robots tracked on the page")
+        four_robots(swarm)
 
         def heading_settled(rid: str) -> bool:
             # the observer's heading comes from visible motion: a drag while it is off would be

@@ -108,10 +108,12 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
 
     # the stream: two JPEG parts, the second after a new frame
     web.on_frame(frame(), reports)
+    assert web.wait_drawn()
     with urllib.request.urlopen(web.url + "stream.mjpg", timeout=TIMEOUT) as stream:
         assert stream.headers["Content-Type"].startswith("multipart/x-mixed-replace")
         first = read_part(stream)
         web.on_frame(frame(), reports)
+        assert web.wait_drawn()
         second = read_part(stream)
     for jpeg in (first, second):
         img = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
@@ -125,10 +127,12 @@ def test_page_stream_classes_and_commands(rig: tuple[ObserverWeb, zenoh.Session,
 
     # toggling the class changes the next frame
     web.on_frame(frame(), reports)
+    assert web.wait_drawn()
     shown = get(web, "/frame.jpg")
     status, doc = post(web, "/classes", {"layer": "plan", "visible": False})
     assert status == 200 and doc["visible"] is False
     web.on_frame(frame(), reports)
+    assert web.wait_drawn()
     hidden = get(web, "/frame.jpg")
     assert hidden != shown
     assert json.loads(get(web, "/state.json"))["classes"]["plan"]["visible"] is False
@@ -232,6 +236,7 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
         web.on_frame(frame(), [TrackReport(id="r1", u=float(u), v=float(v), x=1.0, y=1.2, theta=math.pi / 2,
                                            identified=True, track=1, t=1.0, vx=0.0, vy=0.0, colour="blue",
                                            expected="blue", corr=1.0, bgr=(200.0, 50.0, 50.0))])
+        assert web.wait_drawn()
         robot = open_client(endpoint)  # r1 answers the waypoint
         answer = robot.declare_subscriber(Keys("swarm").robot_cmd("r1"), lambda smp: robot.put(
             Keys("swarm").robot_ack("r1"), encode(CommandAck(t=1, id=decode(
@@ -275,10 +280,12 @@ def test_calibrate_from_clicked_points_is_used_and_saved(spawn: Callable[..., Sw
 def test_stream_parts_carry_the_frame_capture_time(rig: tuple[ObserverWeb, zenoh.Session, Keys]) -> None:
     web, _, _ = rig
     web.on_frame(frame(), [], t_ns=123_456_789)
+    assert web.wait_drawn()
     with urllib.request.urlopen(web.url + "stream.mjpg", timeout=TIMEOUT) as stream:
         headers, jpeg = read_part_headers(stream)
         assert headers["x-frame-time"] == "123456789" and jpeg[:2] == b"\xff\xd8"
         web.on_frame(frame(), [], t_ns=987_654_321)
+        assert web.wait_drawn()
         headers, _ = read_part_headers(stream)
         assert headers["x-frame-time"] == "987654321"
 
@@ -296,6 +303,7 @@ def test_a_page_without_commands_only_shows(spawn: Callable[..., SwarmProcess]) 
     web.start()
     try:
         web.on_frame(frame(), [report("r1", *POSE)])
+        assert web.wait_drawn()
         for path, body in (("/command", {"id": "r1", "kind": "stop"}), ("/waypoint", {"id": "r1", "u": 1, "v": 2}),
                            ("/adjust", {"origin": {"u": 1, "v": 2}})):
             status, doc = post(web, path, body)
