@@ -201,9 +201,11 @@ class RobotDaemon(Daemon):
         reading = self.motors.read_encoders()
         if reading is not None:
             self.localizer.odometry_update(reading)
+        latest = self.localizer.odometry.latest
         if frame is not None:
             self.frame_hold.put(frame, self.monotonic())
-        latest = self.localizer.odometry.latest
+            if latest is None or latest.t_ns < frame.t_ns:
+                self.motors.request_encoders()  # the reading that covers it, now rather than in up to 50 ms
         for held in self.frame_hold.ready(None if latest is None else latest.t_ns, self.monotonic()):
             self.process_frame(held)
         for beacon in self._beacons.drain():

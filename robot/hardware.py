@@ -41,4 +41,9 @@ class MotorController(Protocol):
         """The newest encoder reading, or None if the controller has sent none yet."""
         ...
 
+    def request_encoders(self) -> None:
+        """Read the encoders now, not at the next period: a frame waits for the reading that covers
+        it (robot.frame_hold). Does nothing where readings simply arrive."""
+        ...
+
     def close(self) -> None: ...

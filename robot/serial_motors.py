@@ -101,6 +101,7 @@ class SerialMotorController:
         self._lock = threading.Lock()
         self._closing = threading.Event()
         self._wake = threading.Event()
+        self._poll_now = threading.Event()  # a frame waits for a reading: read the encoders at once
         # shared with the caller (under _lock)
         self._command: tuple[float, float] = (0.0, 0.0)
         self._command_at = -math.inf  # monotonic s of the last set_wheel_speeds / stop
@@ -145,6 +146,10 @@ class SerialMotorController:
     def read_encoders(self) -> EncoderReading | None:
         with self._lock:
             return self._latest
+
+    def request_encoders(self) -> None:
+        """Read the encoders at the link thread's next pass (within its 10 ms read), not the next period."""
+        self._poll_now.set()
 
     def close(self) -> None:
         """Stop the wheels (best effort), end the link thread and close the port. Idempotent."""
@@ -293,7 +298,8 @@ class SerialMotorController:
             self._wake.clear()
             self._send(self._motion_message(now))
             self._next_motion = now + self.period
-        if now >= self._next_poll:
+        if now >= self._next_poll or self._poll_now.is_set():
+            self._poll_now.clear()
             self._send(ReadEncoders())
             self._next_poll = now + self.period
         self._receive()

@@ -60,6 +60,9 @@ class SimMotorController:
         with self._lock:
             return self._latest
 
+    def request_encoders(self) -> None:
+        """Nothing to do: the simulator publishes the encoders every physics tick."""
+
     def close(self) -> None:
         self._sub.undeclare()
         self._pub.undeclare()

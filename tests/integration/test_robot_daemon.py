@@ -60,6 +60,9 @@ class RecordingMotors:
     def read_encoders(self) -> EncoderReading | None:
         return EncoderReading(time.time_ns(), 0.0, 0.0)
 
+    def request_encoders(self) -> None:
+        pass
+
     def close(self) -> None:
         pass
 
