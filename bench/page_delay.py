@@ -37,12 +37,12 @@ from bench.spine import pct
 from observer.web import read_mjpeg_part
 from swarm.core.keys import Keys
 from swarm.core.messages import CameraFrame
-from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, wait_until
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, page_request, wait_until
 
 
-def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threading.Event) -> None:
+def read_parts(url: str, token: Path, until: float, out: list[tuple[int, int]], stop: threading.Event) -> None:
     """(capture ns, arrival ns) of every part of the MJPEG stream until ``until`` (monotonic)."""
-    with urllib.request.urlopen(url, timeout=10) as stream:
+    with urllib.request.urlopen(page_request(url, token), timeout=10) as stream:
         while time.monotonic() < until and not stop.is_set():
             part = read_mjpeg_part(stream)
             if part is None:
@@ -50,10 +50,10 @@ def read_parts(url: str, until: float, out: list[tuple[int, int]], stop: threadi
             out.append((int(part[0]["x-frame-time"]), time.time_ns()))
 
 
-def page_up(base: str) -> bool:
+def page_up(base: str, token: Path) -> bool:
     """The observer page serves frames and robots."""
     try:
-        with urllib.request.urlopen(base + "/state.json", timeout=2) as r:
+        with urllib.request.urlopen(page_request(base + "/state.json", token), timeout=2) as r:
             doc = json.loads(r.read())
     except OSError:
         return False
@@ -84,10 +84,11 @@ def main() -> int:
     session = open_client(endpoint, timeout=15.0)
     stop = threading.Event()
     try:
-        wait_until(lambda: page_up(base), 60.0, "the observer page", interval=0.2)
+        token = logs / "page.token"  # swarm up's page commands robots, so it has a login: the bench is a script
+        wait_until(lambda: page_up(base, token), 60.0, "the observer page", interval=0.2)
         with SampleRecorder(session, keys.sim_overhead(args.observer), CameraFrame, keys=keys) as frames:
             until = time.monotonic() + args.seconds
-            reader = threading.Thread(target=read_parts, args=(base + "/stream.mjpg", until, parts, stop),
+            reader = threading.Thread(target=read_parts, args=(base + "/stream.mjpg", token, until, parts, stop),
                                       daemon=True)
             reader.start()
             reader.join(args.seconds + 15)

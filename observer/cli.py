@@ -66,7 +66,7 @@ from observer.homography import (
 from observer.observer import Observer, ObserverParams
 from observer.video import open_video
 from observer.web import ObserverWeb, parse_http_address
-from observer.web.auth import PageAuth, read_token_file
+from observer.web.auth import PageAuth, ensure_token_file
 from observer.web.guard import is_loopback
 from swarm.core.camera import load_camera_info
 from swarm.core.daemon import run_daemon
@@ -163,8 +163,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           "H (default: it only shows)")
     run.add_argument("--http-token-file", metavar="FILE",
                      help="the page's login token (first line, at least 16 characters, a file only its owner may "
-                          "read): the page then asks for it and keeps a session cookie; needed when --http is not "
-                          "on loopback")
+                          "read; made with a new random token if it does not exist): the page asks for it once and "
+                          "keeps a session cookie, a script sends 'Authorization: Bearer TOKEN'; needed when --http "
+                          "is not on loopback, and with --http-commands on loopback too")
     run.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(run)
     run.set_defaults(_observer_main=_run)
@@ -177,10 +178,14 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
 def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     check_id(args.id, "observer id")
     http = parse_http_address(args.http) if args.http else None
-    auth = PageAuth(token=read_token_file(args.http_token_file)) if args.http_token_file else None
+    auth = PageAuth(token=ensure_token_file(args.http_token_file)) if args.http_token_file else None
     if http is not None and auth is None and not is_loopback(http[0]):
         raise ConfigError(f"--http {args.http}: a page beyond loopback commands robots and shows the arena to "
                           "whoever reaches it: give it a login with --http-token-file FILE")
+    if http is not None and auth is None and args.http_commands:
+        raise ConfigError("--http-commands: a page that commands robots needs a login, on loopback too (any "
+                          "process of any user of this machine reaches it): add --http-token-file FILE (made if "
+                          "it does not exist)")
     codes = load_blink_codes(args.keys)
     H = load_homography(args.homography)
     colours = load_colours(args.colours) if args.colours else None

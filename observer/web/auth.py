@@ -10,7 +10,8 @@ The token is the page's password: at least 16 characters, kept in a file only it
 opens a session: a random id in a cookie that is ``HttpOnly`` (no script reads it) and
 ``SameSite=Strict`` (no other site's page sends it), valid ``ttl_s`` (12 h) and at most
 ``max_sessions`` at once (the oldest goes). Five wrong tokens from one address within a minute
-lock that address out for a minute.
+lock that address out for a minute. A script sends the token itself on every request instead
+(``Authorization: Bearer TOKEN``), under the same lockout.
 """
 
 from __future__ import annotations
@@ -61,6 +62,18 @@ def write_token_file(path: str | Path) -> str:
     return token
 
 
+def ensure_token_file(path: str | Path) -> str:
+    """The page's token from ``path``; a new random one written there first if there is no file."""
+    if not Path(path).exists():
+        try:
+            return write_token_file(path)
+        except FileExistsError:
+            pass  # made meanwhile by another process: read it
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot make the page's token file ({exc.strerror})") from None
+    return read_token_file(path)
+
+
 @dataclass
 class PageAuth:
     """Sessions opened by logging in with ``token`` (see the module docstring)."""
@@ -78,6 +91,27 @@ class PageAuth:
     def login(self, attempt: object, client: str) -> str:
         """A new session id for the right token; UnauthorizedError for a wrong one or a locked-out client."""
         now = self.clock()
+        self._check(attempt, client, now)
+        self._expire(now)
+        while len(self._sessions) >= self.max_sessions:
+            self._sessions.popitem(last=False)
+        sid = self.new_id()
+        self._sessions[sid] = now + self.ttl_s
+        return sid
+
+    def bearer(self, authorization: str | None, client: str) -> bool:
+        """Does this Authorization header carry the token (``Bearer TOKEN``: a script's login, with no
+        cookie)? A wrong token counts towards the client's lockout like a wrong login."""
+        if not authorization or not authorization.startswith("Bearer "):
+            return False
+        try:
+            self._check(authorization[len("Bearer "):].strip(), client, self.clock())
+        except UnauthorizedError:
+            return False
+        return True  # no session: the header comes with every request
+
+    def _check(self, attempt: object, client: str, now: float) -> None:
+        """UnauthorizedError unless ``attempt`` is the token and ``client`` is not locked out."""
         recent = self._failures.setdefault(client, deque())
         while recent and now - recent[0] > self.failure_window_s:
             recent.popleft()
@@ -88,12 +122,6 @@ class PageAuth:
             raise UnauthorizedError("wrong token")
         if not recent:
             self._failures.pop(client, None)
-        self._expire(now)
-        while len(self._sessions) >= self.max_sessions:
-            self._sessions.popitem(last=False)
-        sid = self.new_id()
-        self._sessions[sid] = now + self.ttl_s
-        return sid
 
     def valid(self, cookie_header: str | None) -> bool:
         """Does this Cookie header carry a live session?"""

@@ -255,7 +255,8 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
                 sid = auth.login(token, request.client)
                 server.log.info("page: a session opened for %s", request.client)
                 return Response(body=b'{"ok":true}', headers=(("Set-Cookie", set_cookie(sid, auth.ttl_s)),))
-            if not auth.valid(request.headers.get("Cookie")):
+            if not (auth.valid(request.headers.get("Cookie"))
+                    or auth.bearer(request.headers.get("Authorization"), request.client)):
                 if request.method == "GET" and request.path in ("/", "/index.html"):
                     return Response(status=HTTPStatus.SEE_OTHER, headers=(("Location", "/login"),))
                 raise UnauthorizedError("log in first (/login, with the page's token)")

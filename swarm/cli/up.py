@@ -29,6 +29,7 @@ from pathlib import Path
 
 from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import save_homography
+from observer.web.auth import ensure_token_file
 from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
 from swarm.cli.up_deployment import run_deployment
 from swarm.core.camera import dump_camera_info
@@ -152,6 +153,11 @@ def explorer_overrides() -> list[str]:
             "localization.lost_after=300"]
 
 
+def page_token_file(log_dir: Path) -> Path:
+    """Where the demo page's login token is kept (made by ``swarm up``, mode 0600)."""
+    return log_dir / "page.token"
+
+
 def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
     base = [sys.executable, "-m", "swarm"]
     zargs = ["--connect", args.listen, "--prefix", args.prefix]
@@ -170,7 +176,9 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
                                  "--profile", args.profile, *zargs, *sim_extra, *args.sim_arg], stop_wave=1))
     out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs]))
     if not args.no_observer:
-        http = [] if args.http == "off" else ["--http", args.http, "--http-commands"]  # the demo's page commands
+        # the demo's page commands robots, so it has a login (on loopback too): the token in the logs folder
+        http = [] if args.http == "off" else ["--http", args.http, "--http-commands", "--http-token-file",
+                                              str(page_token_file(log_dir))]
         out.append(ChildSpec("observer o1", [*base, "observer", "run", "--id", "o1", "--keys", str(keys_path),
                                              "--homography", str(h_path), "--camera-file", str(camera_path),
                                              *http, *zargs]))
@@ -213,6 +221,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
     log_dir.mkdir(parents=True, exist_ok=True)
+    if args.http != "off" and not args.no_observer:
+        ensure_token_file(page_token_file(log_dir))  # before the observer starts: one token, made once
     host_id = host_name()
     sup = Supervisor(specs(args, log_dir), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout, host=host_id)
@@ -231,7 +241,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         reporter = report_on_zenoh(sup, ZenohOptions(connect=(args.listen,), prefix=args.prefix), host_id)
         zflags = f"--connect {args.listen}" + (f" --prefix {args.prefix}" if args.prefix != "swarm" else "")
         p = args.prefix
-        page = "(off)" if args.http == "off" or args.no_observer else f"http://{args.http}/"
+        # the link logs the browser in: the token after '#' never leaves it (the login page posts it)
+        page = ("(off)" if args.http == "off" or args.no_observer else
+                f"http://{args.http}/login#{ensure_token_file(page_token_file(log_dir))}   (the link logs you in)")
         names = ", ".join(c.spec.name for c in sup.children)
         print(f"""swarm up: {len(sup.children)} daemons running ({names})
   logs:   {log_dir}
@@ -242,7 +254,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
   sites:  swarm echo '{p}/robot/*/site' {zflags}     ({explorer_id(args) or 'no robot'} explores beyond the beacon)
           swarm get '{p}/sim/lighting?set=C3' {zflags}     (C1..C5: the paper's lighting; C6..C8 beyond)
           swarm get '{p}/robot/r1/site/learn?name=here' {zflags}
-  page:   {page}   (the observer's live view)
+  page:   {page}
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
                 get --decoder json -s '{p}/state?format=json'
   stop:   Ctrl-C""", flush=True)

@@ -17,6 +17,7 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.request
 from collections.abc import Callable, Sequence
 from contextlib import suppress
 from dataclasses import dataclass
@@ -130,6 +131,24 @@ def get_one(session: zenoh.Session, cls: type[S], key: str, timeout: float = 1.0
         if r.ok is not None:
             return decode(cls, r.ok.payload.to_bytes(), str(r.ok.key_expr))
     return None
+
+
+def page_request(url: str, token_file: Path | None = None) -> urllib.request.Request:
+    """A GET of an observer page's ``url``, logged in as a script (``Authorization: Bearer``) with
+    the token in ``token_file`` (``swarm up`` keeps it as ``LOGS/page.token``) when given."""
+    req = urllib.request.Request(url)
+    if token_file is not None:
+        req.add_header("Authorization", f"Bearer {token_file.read_text().strip()}")
+    return req
+
+
+def page_get(url: str, token_file: Path | None = None, *, timeout: float = 3.0) -> bytes:
+    """The body of an observer page's ``url`` (see ``page_request``); b"" when it cannot be fetched."""
+    try:
+        with urllib.request.urlopen(page_request(url, token_file), timeout=timeout) as r:
+            return bytes(r.read())
+    except OSError:
+        return b""
 
 
 # ------------------------------------------------------------------ real processes

@@ -22,6 +22,7 @@ import yaml
 from navigator.config import NavigatorConfig
 from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import dump_homography
+from observer.web.guard import is_loopback
 from robot.config import RobotConfig
 from swarm.core.camera import default_camera_file, dump_camera_info
 from swarm.core.config import apply_mapping
@@ -252,6 +253,10 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
         args += ["--camera-file", generated["camera"]] if not o.homography and "camera" in generated else []
         args += ["--http", o.http] if o.http else []
         args += ["--http-commands"] if o.http and o.command else []  # its page commands robots only when allowed
+        if o.http and (o.command or not is_loopback(o.http.rsplit(":", 1)[0])):
+            # a page that commands robots, or is reached beyond loopback, has a login: the observer
+            # makes its token here on first start (0600), for the operator to read on this host
+            args += ["--http-token-file", str(out / f"observer-{o.id}-page.token")]
         procs.append(Process(f"observer {o.id}", "observer", o.id, (*args, "--zenoh-config", path, *common)))
     for rb in (x for x in dep.robots if x.host == host):
         path = zconf("robot", rb.id, client_config(dep, "robot", rb, passwords=passwords))

@@ -26,6 +26,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import Truth
 from swarm.core.schema import decode
+from swarm.core.testing import page_request
 from tests.conftest import SwarmProcess, free_port, open_client, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system
@@ -48,6 +49,7 @@ def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     up = SwarmProcess(["up", "--listen", endpoint, "--http", http, "--log-dir", str(tmp / "logs"), "--quiet",
                        "--explorer", "none"], tmp / "up.log")
     session = open_client(endpoint)
+    TOKEN_FILES[http] = tmp / "logs" / "page.token"
     try:
         yield {"up": up, "session": session, "base": f"http://{http}", "endpoint": endpoint, "logs": tmp / "logs"}
     finally:
@@ -64,7 +66,10 @@ def page(swarm: dict[str, Any]) -> Iterator[Any]:
         browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
         pg = browser.new_page(viewport={"width": 1400, "height": 900})
         wait_until(lambda: fetch(swarm["base"] + "/"), 30.0, "the observer's page")
-        pg.goto(swarm["base"] + "/")
+        # as a user follows the link swarm up prints: it logs in, then shows the page
+        token = (Path(swarm["logs"]) / "page.token").read_text().strip()
+        pg.goto(swarm["base"] + "/login#" + token)
+        pg.wait_for_url(swarm["base"] + "/", timeout=15_000)
         try:
             yield pg
         finally:
@@ -72,11 +77,14 @@ def page(swarm: dict[str, Any]) -> Iterator[Any]:
 
 
 LAST_FETCH_ERROR: dict[str, str] = {}
+TOKEN_FILES: dict[str, Path] = {}  # page HOST:PORT -> its login token's file
 
 
 def fetch(url: str) -> bytes:
+    """GET from the page as a script: with the token swarm up made (the page commands, so it has a login)."""
+    token_file = TOKEN_FILES.get(url.split("/", 3)[2])
     try:
-        with urllib.request.urlopen(url, timeout=3) as r:
+        with urllib.request.urlopen(page_request(url, token_file), timeout=3) as r:
             return bytes(r.read())
     except OSError as exc:
         LAST_FETCH_ERROR[url] = f"{type(exc).__name__}: {exc}"

@@ -39,6 +39,8 @@ from swarm.core.testing import free_port, swarm_cli
         (["router", "--zenoh-config", "/nonexistent.json5"], 1, "no such file"),
         (["observer", "run", "--keys", "/nonexistent.yaml", "--homography", "/x.yaml"], 1, "cannot read keys file"),
         (["observer"], 2, "required: SUBCOMMAND"),
+        (["observer", "run", "--keys", "/k.yaml", "--homography", "/h.yaml", "--http", "127.0.0.1:0",
+          "--http-commands"], 1, "--http-commands: a page that commands robots needs a login, on loopback too"),
     ],
 )
 def test_bad_input_is_one_clear_line(args: list[str], code: int, needle: str) -> None:

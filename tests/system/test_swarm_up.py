@@ -16,7 +16,6 @@ import signal
 import subprocess
 import sys
 import time
-import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from swarm.core.testing import (
     free_port,
     get_json,
     open_client,
+    page_get,
     swarm_cli,
     wait_until,
 )
@@ -83,6 +83,7 @@ class Up:
         self.proc = SwarmProcess(["up", "--listen", self.endpoint, "--log-dir", str(tmp / "logs"), "--http", http],
                                  tmp / "up.log")
         self.proc.http = http  # type: ignore[attr-defined]
+        self.proc.token_file = tmp / "logs" / "page.token"  # type: ignore[attr-defined]
         self.session = open_client(self.endpoint)
 
     def close(self) -> None:
@@ -203,14 +204,15 @@ def test_observer_page_serves_live_video(swarm: tuple[SwarmProcess, str, zenoh.S
     up, _, _ = swarm
     base = f"http://{up.http}"  # type: ignore[attr-defined]
 
+    token_file = up.token_file  # type: ignore[attr-defined]
+
     def fetch(path: str) -> bytes:
-        try:
-            with urllib.request.urlopen(base + path, timeout=3) as r:
-                return bytes(r.read())
-        except OSError:
-            return b""
+        return page_get(base + path, token_file)
 
     assert b"<html" in wait_until(lambda: fetch("/"), 20.0, "the observer's page").lower()
+    # the demo's page commands robots, so it has a login on loopback too: nothing without the token
+    assert page_get(base + "/state.json") == b"" and b"log in</title>" in page_get(base + "/")
+    assert oct(token_file.stat().st_mode & 0o777) == "0o600"
     state = wait_until(lambda: (lambda d: d if len(d.get("robots", [])) == 4 else None)(
         json.loads(fetch("/state.json") or b"{}")), 20.0, "four robots on the page")
     assert {r["id"] for r in state["robots"]} == set(ROBOTS)

@@ -52,6 +52,10 @@ def test_each_host_runs_its_own_processes(tmp_path: Path) -> None:
     assert r1.args[:3] == ("robot", "--id", "r1") and "drive.v_max=0.12" in r1.args
     assert str(tmp_path.resolve() / "robot-r1.json5") in r1.args
     assert "operator-op.json5" in configs(room1) and "operator-op.json5" not in configs(room2)
+    o1 = next(p for p in room1.processes if p.id == "o1")  # its page commands robots: it has a login
+    assert "--http-commands" in o1.args
+    token = o1.args[o1.args.index("--http-token-file") + 1]
+    assert token == str(tmp_path.resolve() / "observer-o1-page.token")
 
 
 def test_routers_link_and_clients_dial_their_room(tmp_path: Path) -> None:

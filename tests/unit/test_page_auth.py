@@ -82,3 +82,15 @@ def test_token_files(tmp_path: Path) -> None:
         read_token_file(short)
     with pytest.raises(ConfigError, match="cannot read"):
         read_token_file(tmp_path / "absent")
+
+
+def test_a_script_sends_the_token_as_a_bearer_header_under_the_same_lockout() -> None:
+    auth = make(FakeClock(), max_sessions=1)
+    session = auth.login(TOKEN, "10.0.0.8")
+    assert auth.bearer(f"Bearer {TOKEN}", "10.0.0.7")
+    assert auth.valid(cookie(session))  # a script's requests open no session, so push out none
+    for header in (None, "", TOKEN, f"Basic {TOKEN}", "Bearer wrong", "Bearer "):
+        assert not auth.bearer(header, "10.0.0.9")
+    for _ in range(3):
+        assert not auth.bearer("Bearer still wrong", "10.0.0.9")
+    assert not auth.bearer(f"Bearer {TOKEN}", "10.0.0.9")  # five wrong ones: locked out, like a login
