@@ -2,9 +2,12 @@
 
 Pure. The model is default-deny, enforced on every router for the sessions connected to it:
 
-- every principal may *read*: declare subscribers and liveliness subscribers, send queries and
-  liveliness queries, anywhere under the prefix (ingress), and be *delivered* anything under the
-  prefix (egress: samples, replies, queries for its queryables, tokens, declarations);
+- every principal may *read*: declare subscribers and liveliness subscribers and send liveliness
+  queries anywhere under the prefix (ingress), send queries to the queryables that only answer
+  (``ANSWERS``: ``state``, ``beacon/*``, ``robot/*/site``, every status), and be *delivered*
+  anything under the prefix (egress: samples, replies, queries for its queryables, tokens);
+- only operators may query the rest: the state-changing queryables (``robot/{id}/site/learn``,
+  ``sim/lighting``, which a robot and the sim serve) and any key at all;
 - each principal may *write* (ingress ``put``/``delete``), *serve* (``declare_queryable``/``reply``)
   and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
   ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and each on its own ``beacon/{id}``, and serve
@@ -30,7 +33,10 @@ from typing import Any
 
 from swarm.deploy.model import Deployment, Observer, principal
 
-READ = ["declare_subscriber", "query", "declare_liveliness_subscriber", "liveliness_query"]
+READ = ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"]
+# the queryables that only answer (no state changes): anyone may ask them; the others (a robot's
+# site learning, the sim's lighting) change state, and only an operator may query them
+ANSWERS = ("state", "beacon/*", "robot/*/site", "*/*/status")
 ALL = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
        "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
 
@@ -46,10 +52,11 @@ class Grants:
 
 def grants(dep: Deployment, role: str, id_: str) -> Grants:
     """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
-    if role == "robot":
+    if role == "robot":  # it serves its place recognition, and site learning (which only operators ask)
         return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log", f"robot/{id_}/ack",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
-                      serve=(f"robot/{id_}/status",), token=(f"alive/robot/{id_}",))
+                      serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
+                      token=(f"alive/robot/{id_}",))
     if role == "navigator":  # it announces and serves its own beacon only
         beacon = next(n.beacon_id for n in dep.navigators if n.id == id_)
         return Grants(put=("robot/*/pose/global", f"beacon/{beacon}"),
@@ -61,7 +68,7 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
                       token=(f"alive/observer/{id_}",))
     if role == "sim":
         return Grants(put=("sim/truth/*", "sim/camera/*", "sim/encoders/*", "sim/overhead/*"),
-                      serve=(f"sim/{id_}/status",), token=(f"alive/sim/{id_}",))
+                      serve=(f"sim/{id_}/status", "sim/lighting"), token=(f"alive/sim/{id_}",))
     if role == "operator":
         return Grants(put=("robot/*/cmd",))
     if role == "host":  # a host's swarm up, for swarm ps
@@ -97,6 +104,9 @@ def access_control(dep: Deployment, router_id: str) -> dict[str, Any]:
     p = dep.prefix
     rules: list[dict[str, Any]] = [
         {"id": "read", "permission": "allow", "flows": ["ingress"], "messages": READ, "key_exprs": [f"{p}/**"]},
+        {"id": "ask", "permission": "allow", "flows": ["ingress"], "messages": ["query"],
+         "key_exprs": [f"{p}/{k}" for k in ANSWERS]},
+        {"id": "ask-all", "permission": "allow", "flows": ["ingress"], "messages": ["query"], "key_exprs": [f"{p}/**"]},
         {"id": "deliver", "permission": "allow", "flows": ["egress"], "messages": ALL, "key_exprs": [f"{p}/**"]},
         {"id": "link", "permission": "allow", "flows": ["ingress", "egress"], "messages": ALL,
          "key_exprs": [f"{p}/**"]},
@@ -116,7 +126,8 @@ def access_control(dep: Deployment, router_id: str) -> dict[str, Any]:
                               "key_exprs": [f"{p}/{k}" for k in keys]})
                 own.append(rid)
         subjects.append(_subject(dep, name, name))
-        policies.append({"rules": ["read", "deliver", *own], "subjects": [name]})
+        ask = "ask-all" if role == "operator" else "ask"  # state-changing queries: the operator's alone
+        policies.append({"rules": ["read", ask, "deliver", *own], "subjects": [name]})
     out, into = linked(dep, router_id)
     link_subjects = []
     for rid in sorted(set(out) | set(into)):

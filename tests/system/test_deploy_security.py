@@ -22,6 +22,7 @@ import pytest
 import yaml
 import zenoh
 
+from robot.sites import store
 from swarm.core.keys import Keys
 from swarm.core.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
 from swarm.core.schema import decode, encode
@@ -66,10 +67,10 @@ def write_deployment(root: Path, mode: str, port: int) -> Path:
         else {"mode": mode, "certs": "certs"},
         "hosts": [{"name": "lab", "address": "127.0.0.1"}],
         "routers": [{"id": "main", "host": "lab", "listen": [f"{proto}/127.0.0.1:{port}"]}],
-        "sims": [{"id": "sim", **device}],
+        "sims": [{"id": "sim", **device, "config": {"scene.fixtures": True}}],  # lamps to switch
         "navigators": [{"id": "n1", **device}],
-        "robots": [{"id": rid, **device, "camera": "sim", "serial": "sim", "behaviour": "idle"}
-                   for rid in ("r1", "r2")],
+        "robots": [{"id": rid, **device, "camera": "sim", "serial": "sim", "behaviour": "idle",
+                    "config": {"sites.map": str(root / f"sites-{rid}")}} for rid in ("r1", "r2")],
         "operators": [{"id": "op", **device}],
     }
     path = root / "lab.yaml"
@@ -232,3 +233,33 @@ def test_the_operator_can_command(lab: Lab) -> None:
     finally:
         pub.undeclare()
         truth.close()
+
+
+def replies(session: zenoh.Session, selector: str) -> list[zenoh.Reply]:
+    return list(session.get(selector, timeout=2.0))
+
+
+def test_state_changing_queries_are_the_operators_alone(lab: Lab) -> None:
+    """Site learning and the sim's lighting are queries that change state: they work for the
+    operator in this security mode, and a robot's credentials get no answer and change nothing;
+    the queries that only answer (state, a robot's site) stay open to every principal."""
+    wait_until(lambda: both_localized(lab), 40.0, "r1 and r2 localized")
+    robot = open_conf(lab.conf("robot-r2"))
+    try:
+        assert not replies(robot, f"{KEYS.robot_site_learn('r1')}?name=stolen")  # refused at the router
+        assert not replies(robot, f"{KEYS.sim_lighting()}?set=C5")
+        assert replies(robot, f"{KEYS.state()}?format=json") and replies(robot, KEYS.robot_site("r1"))
+        learned = [r for r in replies(lab.operator, f"{KEYS.robot_site_learn('r1')}?name=here") if r.ok]
+        assert learned, "the operator's site learning got no answer"
+        assert sorted(store.load(lab.root / "sites-r1").sites) == ["here"]  # and never "stolen"
+        lit = [r for r in replies(lab.operator, f"{KEYS.sim_lighting()}?set=C3") if r.ok]
+        assert lit and b"C3" in lit[0].ok.payload.to_bytes()
+
+        def lit_now() -> bytes:  # the sim takes a new lighting at its next tick
+            now = [r for r in replies(lab.operator, KEYS.sim_lighting()) if r.ok]
+            return now[0].ok.payload.to_bytes() if now else b""
+
+        assert b"C3" in wait_until(lambda: b"C3" in lit_now() and lit_now(), 5.0, "the sim lit as C3")
+        assert b"C5" not in lit_now()  # the robot's C5 never took
+    finally:
+        robot.close()
