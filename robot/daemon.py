@@ -118,8 +118,8 @@ class RobotDaemon(Daemon):
         self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self.on_close(self.viz.close)
         self.pub_site = self.declare_publisher(k.robot_site(rid))
-        self.declare_queryable(k.robot_site(rid), self._on_site_query)
-        self.declare_queryable(k.robot_site_learn(rid), self._on_learn)
+        self.declare_queryable(k.robot_site(rid), self._on_site_query, rate=(5.0, 5))  # a recognition each
+        self.declare_queryable(k.robot_site_learn(rid), self._on_learn, rate=(2.0, 4))  # a reference written each
 
     def on_started(self) -> None:
         for r in self.session.get(self.keys.beacon(self.localizer.beacon_id), timeout=1.0):

@@ -37,12 +37,14 @@ import zenoh
 
 from swarm.core.keys import Keys
 from swarm.core.messages import Status
+from swarm.core.rate_limit import TokenBucket
 from swarm.core.runtime import BadInput, host_name, msgpack_publisher, reply
 from swarm.core.session import ZenohOptions, open_session
 
 WallClock = Callable[[], int]  # ns since the Unix epoch
 Monotonic = Callable[[], float]  # s, only differences matter
 D = TypeVar("D", bound="Daemon")
+QUERY_RATE = (200.0, 50)  # a queryable's answers: queries/s on average, and at once (swarm.core.rate_limit)
 
 
 class Daemon:
@@ -57,6 +59,7 @@ class Daemon:
         self.keys = keys
         self.id = id
         self.bad = bad_input
+        self.queries_refused = 0  # queries answered "busy" by a queryable's rate limit
         self.log = log
         self.clock = clock
         self.monotonic = monotonic
@@ -179,7 +182,24 @@ class Daemon:
         self.on_close(sub.undeclare)
         return sub
 
-    def declare_queryable(self, key: str, handler: Callable[[zenoh.Query], Any]) -> zenoh.Queryable:
+    def declare_queryable(self, key: str, handler: Callable[[zenoh.Query], Any], *,
+                          rate: tuple[float, int] | None = QUERY_RATE) -> zenoh.Queryable:
+        """A queryable undeclared at close; it answers at most ``rate`` = (queries/s, burst), the rest
+        an error reply ``busy`` at once (counted as ``queries_refused``); None: no limit."""
+        if rate is not None:
+            bucket = TokenBucket(rate=rate[0], burst=rate[1], clock=self.monotonic)
+            lock = threading.Lock()
+            inner = handler
+
+            def handler(query: zenoh.Query) -> Any:
+                with lock:
+                    ok = bucket.take()
+                if not ok:
+                    self.queries_refused += 1
+                    query.reply_err(f"busy: {key} answers at most {rate[0]:g} queries/s; ask again later")
+                    return None
+                return inner(query)
+
         queryable = self.session.declare_queryable(key, handler)
         self.on_close(queryable.undeclare)
         return queryable
@@ -191,8 +211,11 @@ class Daemon:
 
     def status(self) -> Status:
         """``{role}/{id}/status``: the common fields and the daemon's own (``status_fields``)."""
+        fields = self.status_fields()
+        if isinstance(fields.get("counters"), dict):
+            fields["counters"]["queries_refused"] = self.queries_refused
         return Status(t=self.clock(), id=self.id, role=self.role, uptime=self.monotonic() - self.started,
-                      host=host_name(), pid=os.getpid(), **self.status_fields())
+                      host=host_name(), pid=os.getpid(), **fields)
 
     def status_fields(self) -> dict[str, Any]:
         """Hook: the daemon's ``config``, ``counters``, ``mode`` (and the robot's ``last_fix``)."""

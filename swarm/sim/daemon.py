@@ -195,7 +195,7 @@ class SimDaemon(Daemon):
         if self.overhead is not None:
             self.pub_overhead = self.declare_publisher(k.sim_overhead(self.config.overhead.id))
         self.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels)
-        self.declare_queryable(k.sim_lighting(), self._on_lighting)
+        self.declare_queryable(k.sim_lighting(), self._on_lighting, rate=(5.0, 5))
         if self.config.motor_ports:
             self.motor_server = MotorControllerServer(log=self.log)
             self.on_close(self.motor_server.close)

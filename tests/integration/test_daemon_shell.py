@@ -66,7 +66,7 @@ def test_status_token_and_reverse_undeclaring(session: zenoh.Session) -> None:
         daemon.step()
         st = get_one(session, Status, KEYS.sim_status("t1"))
         assert st is not None
-        assert (st.id, st.role, st.mode, st.counters) == ("t1", "sim", "probing", {"steps": 1})
+        assert (st.id, st.role, st.mode, st.counters) == ("t1", "sim", "probing", {"steps": 1, "queries_refused": 0})
         assert (st.host, st.pid, st.uptime, st.t) == (host_name(), os.getpid(), 12.5, clock.ns())
         assert alive(session) == [("sim", "t1")]
     assert daemon.events == ["last registered, first closed", "first registered, last closed"]
@@ -121,3 +121,21 @@ def test_a_stalled_main_loop_withdraws_its_token_until_it_runs_again(session: ze
         loop.join(5.0)
         daemon.close()
     assert ("sim", "t1") not in alive(session)
+
+
+def test_a_flood_of_queries_gets_busy_answers_and_the_rest_wait_for_the_rate(session: zenoh.Session) -> None:
+    """The status queryable answers its burst (50) at once, then "busy" until the clock gives it
+    tokens again (200/s); the refusals are counted in the status itself."""
+    clock = FakeClock()
+    with Probe(session, clock) as probe:
+        key = KEYS.status("sim", "t1")
+        wait_until(lambda: get_one(session, Status, key) is not None, 5.0, "the status queryable")
+        clock.advance(10.0)  # a full bucket again
+        answers = [r for _ in range(60) for r in session.get(key, timeout=2.0)]
+        ok = [r for r in answers if r.ok is not None]
+        busy = [r.err.payload.to_bytes().decode() for r in answers if r.err is not None]
+        assert len(ok) == 50 and len(busy) == 10 and all(b.startswith("busy: ") for b in busy)
+        clock.advance(1.0)  # tokens again, up to the burst
+        status = get_one(session, Status, key)
+        assert status is not None and status.counters["queries_refused"] == 10
+        assert probe.queries_refused == 10
