@@ -190,6 +190,7 @@ def test_a_robots_credentials_cannot_command_another_robot_or_change_state(lab: 
             attacker.put(KEYS.beacon("b1"), encode(Beacon(t=now, ceiling=2.7, a=0.45, b=0.3, r=0.04,
                                                           pose=[SENTINEL, SENTINEL, 0.0])))
             served.append(state(lab.operator))
+            time.sleep(0.05)  # the attack's rate (20 Hz), not a synchronisation; state answers 200/s at most
         sent_until = time.time_ns()
         # r2 would have moved within its command timeout (0.3 s): watch truth 0.6 s past the last send
         wait_until(lambda: bool(truth.since(sent_until + int(0.6e9))), 5.0, "r2's truth after the attack")
