@@ -68,6 +68,7 @@ from observer.video import open_video
 from observer.web import ObserverWeb, parse_http_address
 from observer.web.auth import PageAuth, ensure_token_file
 from observer.web.guard import is_loopback
+from observer.web.server import tls_context
 from swarm.core.camera import load_camera_info
 from swarm.core.daemon import run_daemon
 from swarm.core.errors import ConfigError
@@ -166,6 +167,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           "read; made with a new random token if it does not exist): the page asks for it once and "
                           "keeps a session cookie, a script sends 'Authorization: Bearer TOKEN'; needed when --http "
                           "is not on loopback, and with --http-commands on loopback too")
+    run.add_argument("--http-cert", metavar="PEM",
+                     help="serve the page over HTTPS with this certificate (with --http-key; a deployment in mtls "
+                          "mode gives the observer's own when its page listens beyond loopback)")
+    run.add_argument("--http-key", metavar="KEY", help="the private key of --http-cert")
     run.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(run)
     run.set_defaults(_observer_main=_run)
@@ -182,6 +187,9 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
     if http is not None and auth is None and not is_loopback(http[0]):
         raise ConfigError(f"--http {args.http}: a page beyond loopback commands robots and shows the arena to "
                           "whoever reaches it: give it a login with --http-token-file FILE")
+    if bool(args.http_cert) != bool(args.http_key):
+        raise ConfigError("--http-cert and --http-key go together (the page's certificate and its key)")
+    tls = tls_context(args.http_cert, args.http_key) if args.http_cert else None
     if http is not None and auth is None and args.http_commands:
         raise ConfigError("--http-commands: a page that commands robots needs a login, on loopback too (any "
                           "process of any user of this machine reaches it): add --http-token-file FILE (made if "
@@ -210,7 +218,7 @@ def _run(args: argparse.Namespace, stop: threading.Event) -> None:
             web = ObserverWeb(session=session, keys=keys, observer_id=args.id, H_image_to_world=H,
                               host=host, port=port, bad_input=bad, log=log, homography_file=args.homography,
                               on_homography=observer.set_homography, lens=lens, names=args.http_names,
-                              auth=auth, commands=args.http_commands)
+                              auth=auth, commands=args.http_commands, tls=tls)
             web.start()
             log.info("observer %s: live view on %s", args.id, web.url)
         return ObserverDaemon(session=session, config=config, camera=camera, observer=observer,

@@ -9,6 +9,7 @@ applies the page's actions; the parts are the zenoh cache (``cache``), the JPEG 
 from __future__ import annotations
 
 import logging
+import ssl
 import threading
 import time
 from collections import deque
@@ -91,7 +92,8 @@ class ObserverWeb:
                  bad_input: BadInput | None = None, log: logging.Logger | None = None,
                  jpeg_quality: int = 80, homography_file: str | None = None,
                  on_homography: Callable[[FloatArray], None] | None = None, lens: CameraInfo | None = None,
-                 names: Iterable[str] = (), auth: PageAuth | None = None, commands: bool = False) -> None:
+                 names: Iterable[str] = (), auth: PageAuth | None = None, commands: bool = False,
+                 tls: ssl.SSLContext | None = None) -> None:
         self.keys = keys
         self.commands = commands  # may the page command robots and change H (stop, resume, waypoints, calibration)
         self.observer_id = check_id(observer_id, "observer id")
@@ -110,7 +112,7 @@ class ObserverWeb:
         self._static = load_static()
         self.server = HttpServer(handle=self.handle, on_refused=self._refused, host=host, port=port, log=self.log,
                                  names=names,  # the other names it is reached by, for the Host check
-                                 auth=auth, login_page=self._static["/login"][0])
+                                 auth=auth, login_page=self._static["/login"][0], tls=tls)
         self._lock = threading.Lock()  # H, the poses and their history, the counters
         self._poses: dict[str, _Pose] = {}
         self._history: dict[str, deque[tuple[float, float]]] = {}
@@ -163,7 +165,8 @@ class ObserverWeb:
         with self._lock:
             drawn = self.counters["frames"]
         return {"page_frames": drawn, "page_frames_skipped": self.painter.skipped,
-                "page_connections": self.server.open_connections, "page_busy_refused": self.server.busy_refused}
+                "page_connections": self.server.open_connections, "page_busy_refused": self.server.busy_refused,
+                "page_tls_refused": self.server.tls_refused}
 
     def wait_drawn(self, timeout: float = 5.0) -> bool:
         """True once every frame handed to ``on_frame`` so far is drawn (or replaced by a newer one)."""

@@ -14,13 +14,19 @@ exception is logged and answered 500 in one line (the connection always gets an 
 Bounded: a connection idle or stalled for ``timeout_s`` (half-sent requests, a viewer that stopped
 reading) is closed; at most ``max_connections`` are open at once, ``per_client`` from one address;
 the next are answered 503 at once and closed, so half-open connections cannot pile up threads.
+
+HTTPS with ``tls`` (an ``ssl.SSLContext``, ``tls_context(cert, key)``): each connection's TLS
+handshake runs on its own thread under the same time-out, a failed one is counted
+(``tls_refused``) and closed; the session cookie is then ``Secure``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import socket
+import ssl
 import threading
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -28,6 +34,7 @@ from dataclasses import dataclass, field, replace
 from email.message import Message
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
 from typing import Any
 
 from observer.web.actions import parse_body
@@ -70,6 +77,17 @@ def error_response(exc: PageError) -> Response:
     return json_response({"ok": False, "error": str(exc)}, exc.status)
 
 
+def tls_context(cert: str | Path, key: str | Path) -> ssl.SSLContext:
+    """A server TLS context (TLS 1.2 or later) from a PEM certificate and its key; ConfigError if unusable."""
+    ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    ctx.minimum_version = ssl.TLSVersion.TLSv1_2
+    try:
+        ctx.load_cert_chain(str(cert), str(key))
+    except (OSError, ssl.SSLError) as exc:
+        raise ConfigError(f"--http-cert {cert} / --http-key {key}: cannot use them ({exc})") from None
+    return ctx
+
+
 def parse_http_address(text: str) -> tuple[str, int]:
     """``HOST:PORT`` or ``PORT`` (host 127.0.0.1: loopback by default) for ``--http``; ConfigError if malformed."""
     host, sep, port = text.rpartition(":")
@@ -88,8 +106,11 @@ class HttpServer:
                  on_refused: Callable[[Request, PageError], None] | None = None,
                  log: logging.Logger | None = None, max_body: int = MAX_BODY, names: Iterable[str] = (),
                  timeout_s: float = TIMEOUT_S, max_connections: int = MAX_CONNECTIONS,
-                 per_client: int = PER_CLIENT, auth: PageAuth | None = None, login_page: bytes = b"") -> None:
+                 per_client: int = PER_CLIENT, auth: PageAuth | None = None, login_page: bytes = b"",
+                 tls: ssl.SSLContext | None = None) -> None:
         self.handle = handle
+        self.tls = tls  # None: plain HTTP (loopback, or a trusted network)
+        self.tls_refused = 0  # connections whose TLS handshake failed
         self.on_refused = on_refused
         self.host = host
         self._port = port
@@ -118,7 +139,7 @@ class HttpServer:
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}/"
+        return f"{'https' if self.tls is not None else 'http'}://{self.host}:{self.port}/"
 
     def start(self) -> None:
         """Bind and serve on a daemon thread; ConfigError if the address cannot be listened on."""
@@ -159,6 +180,11 @@ class _BoundedServer(ThreadingHTTPServer):
                     or self._open[client] >= self.page.per_client)
             if not full:
                 self._open[client] += 1
+        if full and self.page.tls is not None:  # no answer a TLS client could read before its handshake
+            self.page.busy_refused += 1
+            with contextlib.suppress(OSError):
+                request.close()
+            return
         if full:
             self.page.busy_refused += 1
             busy = error_response(BusyError(f"too many connections open (at most {self.page.per_client} "
@@ -175,6 +201,16 @@ class _BoundedServer(ThreadingHTTPServer):
 
     def process_request_thread(self, request: Any, client_address: Any) -> None:
         try:
+            if self.page.tls is not None:
+                request.settimeout(self.page.timeout_s)  # a handshake that stalls frees its thread
+                request = self.page.tls.wrap_socket(request, server_side=True, do_handshake_on_connect=False)
+                try:
+                    request.do_handshake()
+                except (ssl.SSLError, OSError):
+                    self.page.tls_refused += 1
+                    with contextlib.suppress(OSError):
+                        request.close()
+                    return
             super().process_request_thread(request, client_address)
         finally:
             self._release(str(client_address[0]))
@@ -254,7 +290,8 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
                 token = parse_body(request.body).get("token")
                 sid = auth.login(token, request.client)
                 server.log.info("page: a session opened for %s", request.client)
-                return Response(body=b'{"ok":true}', headers=(("Set-Cookie", set_cookie(sid, auth.ttl_s)),))
+                cookie = set_cookie(sid, auth.ttl_s, secure=server.tls is not None)
+                return Response(body=b'{"ok":true}', headers=(("Set-Cookie", cookie),))
             if not (auth.valid(request.headers.get("Cookie"))
                     or auth.bearer(request.headers.get("Authorization"), request.client)):
                 if request.method == "GET" and request.path in ("/", "/index.html"):

@@ -21,7 +21,7 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-from swarm.deploy.model import Deployment, principal
+from swarm.deploy.model import Deployment, Device, Observer, principal
 
 
 @dataclass(frozen=True)
@@ -108,8 +108,18 @@ def deployment_certs(dep: Deployment, ca: Issued, *, now: dt.datetime, days: int
                                             now=now, days=days) for r in dep.routers}
     for role, device in dep.devices():
         name = principal(role, device.id)
-        out[name] = issue(ca, name, names=[], now=now, days=days)
+        out[name] = issue(ca, name, names=page_names(dep, device) if role == "observer" else [], now=now, days=days)
     return out
+
+
+def page_names(dep: Deployment, device: Device) -> list[str]:
+    """What a browser dials to reach an observer's page (its host's address, the page's own host
+    unless a wildcard): the names its certificate must carry for HTTPS."""
+    http = device.http if isinstance(device, Observer) else None
+    if not http:
+        return []
+    host = http.rsplit(":", 1)[0]
+    return [dep.host(device.host).address] + ([] if host in ("0.0.0.0", "::", "[::]") else [host])
 
 
 def common_name(cert_pem: bytes) -> str:

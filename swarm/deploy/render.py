@@ -257,6 +257,12 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
             # a page that commands robots, or is reached beyond loopback, has a login: the observer
             # makes its token here on first start (0600), for the operator to read on this host
             args += ["--http-token-file", str(out / f"observer-{o.id}-page.token")]
+        if o.http and dep.security.mode == "mtls" and not is_loopback(o.http.rsplit(":", 1)[0]):
+            # beyond loopback the page is HTTPS, with the observer's own certificate of the lab's CA
+            assert dep.security.certs is not None  # checked by the schema for mode mtls
+            certs = dep.security.certs.resolve()
+            name = principal("observer", o.id)
+            args += ["--http-cert", str(certs / f"{name}.pem"), "--http-key", str(certs / f"{name}.key")]
         procs.append(Process(f"observer {o.id}", "observer", o.id, (*args, "--zenoh-config", path, *common)))
     for rb in (x for x in dep.robots if x.host == host):
         path = zconf("robot", rb.id, client_config(dep, "robot", rb, passwords=passwords))

@@ -41,6 +41,8 @@ from swarm.core.testing import free_port, swarm_cli
         (["observer"], 2, "required: SUBCOMMAND"),
         (["observer", "run", "--keys", "/k.yaml", "--homography", "/h.yaml", "--http", "127.0.0.1:0",
           "--http-commands"], 1, "--http-commands: a page that commands robots needs a login, on loopback too"),
+        (["observer", "run", "--keys", "/k.yaml", "--homography", "/h.yaml", "--http", "127.0.0.1:0",
+          "--http-cert", "/c.pem"], 1, "--http-cert and --http-key go together"),
     ],
 )
 def test_bad_input_is_one_clear_line(args: list[str], code: int, needle: str) -> None:

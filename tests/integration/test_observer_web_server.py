@@ -4,8 +4,10 @@ body is refused unread, a streamed response is sent part by part. No zenoh, no o
 
 from __future__ import annotations
 
+import datetime as dt
 import json
 import socket
+import ssl
 import threading
 import urllib.error
 import urllib.request
@@ -17,9 +19,10 @@ import pytest
 
 from observer.web.auth import PageAuth
 from observer.web.errors import ConflictError, NotFoundError, PageError, RequestError
-from observer.web.server import HttpServer, Request, Response, json_response, parse_http_address
+from observer.web.server import HttpServer, Request, Response, json_response, parse_http_address, tls_context
 from swarm.core.errors import ConfigError
 from swarm.core.testing import swarm_cli, wait_until
+from swarm.deploy.certs import issue, make_ca
 
 TIMEOUT = 5.0
 
@@ -260,3 +263,44 @@ def test_a_page_beyond_loopback_needs_a_token(tmp_path: Path) -> None:
     result = swarm_cli("observer", "run", "--id", "o1", "--keys", "k.yaml", "--homography", "h.yaml",
                        "--http", "0.0.0.0:0", "--http-token-file", str(loose))
     assert result.returncode == 1 and "open to others" in result.stderr
+
+
+def test_https_with_a_certificate_of_the_labs_ca(tmp_path: Path) -> None:
+    """With a certificate the page is HTTPS: a client that trusts the lab's CA gets its answers (and
+    a Secure session cookie); a plain-HTTP client gets no answer, counted, and the server goes on."""
+    now = dt.datetime.now(dt.timezone.utc)
+    ca = make_ca("test lab", now=now)
+    leaf = issue(ca, "observer-o1", names=["127.0.0.1"], now=now)
+    (tmp_path / "o1.pem").write_bytes(leaf.cert_pem)
+    (tmp_path / "o1.key").write_bytes(leaf.key_pem)
+    (tmp_path / "ca.pem").write_bytes(ca.cert_pem)
+    app = FakeApp()
+    server = HttpServer(handle=app.handle, on_refused=app.on_refused, port=0, auth=PageAuth(token="t" * 20),
+                        tls=tls_context(tmp_path / "o1.pem", tmp_path / "o1.key"))
+    server.start()
+    try:
+        assert server.url.startswith("https://127.0.0.1:")
+        trust = ssl.create_default_context(cafile=str(tmp_path / "ca.pem"))
+        req = urllib.request.Request(server.url + "login", data=json.dumps({"token": "t" * 20}).encode(),
+                                     headers={"Content-Type": "application/json"}, method="POST")
+        with urllib.request.urlopen(req, timeout=TIMEOUT, context=trust) as r:
+            cookie = r.headers["Set-Cookie"]
+        assert "Secure" in cookie and "HttpOnly" in cookie and "SameSite=Strict" in cookie
+        with pytest.raises(OSError):  # plain HTTP on the HTTPS port: no answer
+            urllib.request.urlopen(f"http://127.0.0.1:{server.port}/echo", timeout=TIMEOUT)
+        with pytest.raises(OSError):  # a client that does not trust the lab's CA
+            urllib.request.urlopen(server.url + "login", timeout=TIMEOUT, context=ssl.create_default_context())
+        wait_until(lambda: server.tls_refused >= 2, TIMEOUT, "the failed handshakes counted")
+        bearer = urllib.request.Request(server.url + "nothing-here", headers={"Authorization": "Bearer " + "t" * 20})
+        with pytest.raises(urllib.error.HTTPError) as err:
+            urllib.request.urlopen(bearer, timeout=TIMEOUT, context=trust)
+        assert err.value.code == 404  # still serving, through the login, to the handler
+        err.value.close()
+    finally:
+        server.close()
+
+
+def test_a_certificate_that_cannot_be_used_is_one_clear_error(tmp_path: Path) -> None:
+    (tmp_path / "bad.pem").write_text("not a certificate")
+    with pytest.raises(ConfigError, match=r"--http-cert .*bad\.pem.*cannot use them"):
+        tls_context(tmp_path / "bad.pem", tmp_path / "bad.pem")

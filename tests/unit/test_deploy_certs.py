@@ -35,6 +35,10 @@ def test_every_principal_gets_a_certificate_signed_by_the_ca() -> None:
     san = x509.load_pem_x509_certificate(issued["router-room1"].cert_pem).extensions.get_extension_for_class(
         x509.SubjectAlternativeName).value
     assert ipaddress.ip_address("127.0.0.1") in san.get_values_for_type(x509.IPAddress)
+    # the observer's page is reached at its host's address (HTTPS beyond loopback checks that name)
+    page = x509.load_pem_x509_certificate(issued["observer-o1"].cert_pem).extensions.get_extension_for_class(
+        x509.SubjectAlternativeName).value
+    assert ipaddress.ip_address(dep.host("room1").address) in page.get_values_for_type(x509.IPAddress)
 
 
 def test_another_ca_does_not_verify() -> None:

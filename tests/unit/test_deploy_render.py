@@ -154,3 +154,17 @@ def test_systemd_units_read_the_rendered_environment_files(tmp_path: Path) -> No
         assert line.rsplit("/", 1)[1].replace("%i", env.split("-")[-1].removesuffix(".env")) == env
         assert env in names
     assert (units / "swarm-navigator@.service").is_file()
+
+
+def test_a_page_beyond_loopback_is_https_with_the_observers_own_certificate(tmp_path: Path) -> None:
+    doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
+    doc["observers"][0]["http"] = "0.0.0.0:8081"
+    dep = parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+    o1 = next(p for p in render_host(dep, "room1", out=tmp_path).processes if p.id == "o1")
+    certs = dep.security.certs
+    assert certs is not None
+    assert o1.args[o1.args.index("--http-cert") + 1] == str(certs.resolve() / "observer-o1.pem")
+    assert o1.args[o1.args.index("--http-key") + 1] == str(certs.resolve() / "observer-o1.key")
+    assert "--http-token-file" in o1.args  # and a login
+    plain = next(p for p in render_host(lab(), "room1", out=tmp_path).processes if p.id == "o1")
+    assert "--http-cert" not in plain.args  # on loopback: plain HTTP
