@@ -26,7 +26,7 @@ from swarm.core.files import private_folder, write_file
 from swarm.deploy.model import Deployment
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import load_deployment
-from swarm.deploy.secrets import generate_passwords, parse_passwords
+from swarm.deploy.secrets import generate_passwords, host_principals, host_secrets, parse_passwords
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,10 +40,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     render.add_argument("--host", required=True, help="the host, a name from the file's hosts")
     render.add_argument("--out", type=Path, default=None, help="output folder (default: ./rendered-HOST)")
     render.set_defaults(_deploy_main=_render)
-    pw = sub.add_parser("passwords", help="write random passwords for every principal")
+    pw = sub.add_parser("passwords", help="write random passwords for every principal, or one host's part of them")
     pw.add_argument("file", metavar="DEPLOY.yaml")
     pw.add_argument("--out", type=Path, default=None,
                     help="passwords file (default: the file's security.passwords)")
+    pw.add_argument("--host", default=None,
+                    help="write to --out only what this host needs (its own principals' passwords and those of "
+                         "who connects to its routers), taken from the full file: the file to copy to that host")
     pw.set_defaults(_deploy_main=_passwords)
 
 
@@ -51,8 +54,9 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     args._deploy_main(args)
 
 
-def load_passwords(dep: Deployment) -> dict[str, str] | None:
-    """The principals' passwords (mode password), read from security.passwords; None otherwise."""
+def load_passwords(dep: Deployment, host: str) -> dict[str, str] | None:
+    """The passwords ``host`` needs (mode password: ``host_secrets``), read from security.passwords
+    (the full file, or only that host's part); None otherwise."""
     if dep.security.mode != "password":
         return None
     path = dep.security.passwords
@@ -64,19 +68,21 @@ def load_passwords(dep: Deployment) -> dict[str, str] | None:
                               f"`swarm deploy passwords {dep.source}` writes one") from None
     except yaml.YAMLError as exc:
         raise DeploymentError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    return parse_passwords(doc, path.name, dep.principals())
+    return parse_passwords(doc, path.name, host_secrets(dep, host))
 
 
-def missing_certs(dep: Deployment, path: str) -> str | None:
-    """In mode mtls, what is missing of the principals' certificates (and how to make them); else None."""
+def missing_certs(dep: Deployment, path: str, host: str) -> str | None:
+    """In mode mtls, what ``host`` lacks of its certificates: the CA's and its own principals' (a
+    router verifies its peers by the CA, not by their certificates); else None."""
     if dep.security.mode != "mtls":
         return None
     assert dep.security.certs is not None
-    missing = [n for n in ["ca", *dep.principals()] if not (dep.security.certs / f"{n}.pem").is_file()]
+    missing = [n for n in ["ca", *host_principals(dep, host)] if not (dep.security.certs / f"{n}.pem").is_file()]
     if not missing:
         return None
     return (f"{dep.source}: security.certs {dep.security.certs}: no certificate for {', '.join(missing)}; "
-            f"run `swarm certs {path} --out {dep.security.certs}`")
+            f"copy them here from where `swarm certs {path} --out DIR` made them (by whoever holds ca.key; "
+            f"this host needs only ca.pem and its own principals' .pem and .key)")
 
 
 def write_plan(plan: HostPlan, out: Path) -> None:
@@ -88,12 +94,12 @@ def write_plan(plan: HostPlan, out: Path) -> None:
 
 def plan_for(path: str, host: str, out: Path, *, need_certs: bool = True) -> tuple[Deployment, HostPlan]:
     dep = load_deployment(path)
-    problem = missing_certs(dep, path)
+    problem = missing_certs(dep, path, host)
     if problem and need_certs:
         raise DeploymentError(problem)
     if problem:
         print(f"swarm deploy: warning: {problem}", file=sys.stderr)
-    return dep, render_host(dep, host, out=out, passwords=load_passwords(dep))
+    return dep, render_host(dep, host, out=out, passwords=load_passwords(dep, host))
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -116,6 +122,9 @@ def _render(args: argparse.Namespace) -> None:
 
 def _passwords(args: argparse.Namespace) -> None:
     dep = load_deployment(args.file)
+    if args.host is not None:
+        _host_passwords(dep, args.host, args.out)
+        return
     out = args.out or dep.security.passwords
     if out is None:
         raise DeploymentError(f"{args.file}: no security.passwords in the file; give --out")
@@ -127,3 +136,18 @@ def _passwords(args: argparse.Namespace) -> None:
     text = f"# passwords of the principals of {dep.source}: keep this file secret\n"
     write_file(out, text + yaml.safe_dump(pw, sort_keys=False), secret=True)
     print(f"wrote {out}: {len(pw) - len(existing)} new, {len(existing)} kept", file=sys.stderr)
+
+
+def _host_passwords(dep: Deployment, host: str, out: Path | None) -> None:
+    """Write host ``host``'s part of the full passwords file to ``out``."""
+    dep.host(host)  # a name not in the file fails here
+    if out is None or (dep.security.passwords is not None and out.resolve() == dep.security.passwords.resolve()):
+        raise DeploymentError("--host H writes that host's part of the passwords: give --out FILE (not the full file)")
+    full = load_passwords(dep, host)
+    if full is None:
+        raise DeploymentError(f"{dep.source}: security mode {dep.security.mode} has no passwords")
+    part = {n: full[n] for n in host_secrets(dep, host)}
+    text = f"# the passwords host {host} needs, from {dep.source}: keep this file secret\n"
+    write_file(out, text + yaml.safe_dump(part, sort_keys=False), secret=True)
+    print(f"wrote {out}: {len(part)} of {len(dep.principals())} principals' passwords "
+          f"({len(host_principals(dep, host))} run on {host})", file=sys.stderr)

@@ -30,6 +30,7 @@ from swarm.core.errors import ConfigError, DeploymentError
 from swarm.core.session import DEFAULT_LEASE_MS, RECONNECT, max_message_bytes
 from swarm.deploy.acl import access_control, router_zid
 from swarm.deploy.model import Deployment, Device, Endpoint, Navigator, Robot, Sim, principal
+from swarm.deploy.secrets import router_users
 from swarm.sim.config import SimConfig
 from swarm.sim.overhead_camera import sim_overhead_camera
 from swarm.sim.profiles import apply_profile
@@ -208,12 +209,13 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
                                              f"{dep.source}"), secret=dep.security.mode == "password"))
         return str(out / fname)
 
-    dictionary = out / "users.txt"
     routers_here = [r for r in dep.routers if r.host == host]
-    if routers_here and dep.security.mode == "password":
-        assert passwords is not None
-        files.append(File("users.txt", "".join(f"{n}:{passwords[n]}\n" for n in dep.principals()), secret=True))
     for r in routers_here:
+        dictionary = out / f"users-{r.id}.txt"  # the passwords of who connects to this router, no one else's
+        if dep.security.mode == "password":
+            assert passwords is not None
+            files.append(File(dictionary.name, "".join(f"{n}:{passwords[n]}\n" for n in router_users(dep, r.id)),
+                              secret=True))
         path = zconf("router", r.id, router_config(dep, r.id, passwords=passwords, dictionary=dictionary))
         procs.append(Process(f"router {r.id}", "router", r.id, ("router", "--id", r.id, "--zenoh-config", path,
                                                                   *common), is_router=True))

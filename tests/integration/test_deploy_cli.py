@@ -8,7 +8,9 @@ from pathlib import Path
 
 import yaml
 
+from swarm.cli.deploy import missing_certs
 from swarm.core.testing import ROOT, swarm_cli
+from swarm.deploy.schema import load_deployment
 
 LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 
@@ -56,9 +58,23 @@ def test_password_mode_passwords_and_render(tmp_path: Path) -> None:
     assert yaml.safe_load((tmp_path / "pw.yaml").read_text()) == first  # kept, not regenerated
     out = swarm_cli("deploy", "render", str(path), "--host", "room1", "--out", str(tmp_path / "out"))
     assert out.returncode == 0, out.stderr
-    users = (tmp_path / "out" / "users.txt").read_text()
-    assert f"robot-r1:{first['robot-r1']}\n" in users
-    assert stat.S_IMODE((tmp_path / "out" / "users.txt").stat().st_mode) == 0o600
+    users = (tmp_path / "out" / "users-room1.txt").read_text()
+    assert f"robot-r1:{first['robot-r1']}\n" in users and "robot-r3" not in users
+    assert stat.S_IMODE((tmp_path / "out" / "users-room1.txt").stat().st_mode) == 0o600
+    # room2's part alone renders room2, and holds nothing of room1's own principals
+    part = swarm_cli("deploy", "passwords", str(path), "--host", "room2", "--out", str(tmp_path / "room2-pw.yaml"))
+    assert part.returncode == 0, part.stderr
+    room2 = yaml.safe_load((tmp_path / "room2-pw.yaml").read_text())
+    assert "robot-r3" in room2 and "robot-r1" not in room2 and "operator-op" not in room2
+    assert stat.S_IMODE((tmp_path / "room2-pw.yaml").stat().st_mode) == 0o600
+    doc = yaml.safe_load(path.read_text())
+    doc["security"]["passwords"] = "room2-pw.yaml"
+    (tmp_path / "lab-room2.yaml").write_text(yaml.safe_dump(doc))
+    ok = swarm_cli("deploy", "render", str(tmp_path / "lab-room2.yaml"), "--host", "room2", "--out",
+                   str(tmp_path / "out2"))
+    assert ok.returncode == 0, ok.stderr
+    refused = swarm_cli("deploy", "render", str(tmp_path / "lab-room2.yaml"), "--host", "room1")
+    assert refused.returncode == 1 and "router-room1: missing (this host needs its password" in refused.stderr
 
 
 def test_bad_deployment_is_one_line_naming_the_field(tmp_path: Path) -> None:
@@ -106,3 +122,21 @@ def test_certs_keep_the_ca_and_never_make_one_beside_a_foreign_ca_pem(tmp_path: 
     shared.chmod(0o777)
     refused = swarm_cli("certs", str(path), "--out", str(shared))
     assert refused.returncode == 1 and "others may write" in refused.stderr
+
+
+def test_an_mtls_host_needs_only_the_ca_and_its_own_certificates(tmp_path: Path) -> None:
+    doc = yaml.safe_load(LAB.read_text())
+    doc["security"] = {"mode": "mtls", "certs": "certs"}
+    path = tmp_path / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "certs"))
+    assert made.returncode == 0, made.stderr
+    for name in ("robot-r1", "operator-op"):  # room1's: room2 never sees them
+        (tmp_path / "certs" / f"{name}.pem").unlink()
+        (tmp_path / "certs" / f"{name}.key").unlink()
+    (tmp_path / "certs" / "ca.key").unlink()  # the CA's key stays with whoever made the certificates
+    dep = load_deployment(path)
+    assert missing_certs(dep, str(path), "room2") is None
+    problem = missing_certs(dep, str(path), "room1")
+    assert problem is not None and "no certificate for robot-r1, operator-op" in problem
+    assert "by whoever holds ca.key" in problem  # not "run swarm certs here", which would need ca.key

@@ -84,11 +84,18 @@ def test_every_rendered_config_is_accepted_by_zenoh(tmp_path: Path) -> None:
 def test_password_mode_files(tmp_path: Path) -> None:
     dep = lab("password")
     plan = render_host(dep, "room1", out=tmp_path, passwords=passwords(dep))
-    users = next(f for f in plan.files if f.name == "users.txt")
-    assert users.secret and "robot-r3:pw-of-robot-r3\n" in users.text
+    users = next(f for f in plan.files if f.name == "users-room1.txt")
+    # the router's dictionary: who connects to it (its devices, the router linking in), no one else
+    who = sorted(line.split(":")[0] for line in users.text.splitlines())
+    assert users.secret and who == ["host-room1", "observer-o1", "operator-op", "robot-r1", "robot-r2",
+                                    "router-room2", "sim-sim"]
     c = configs(plan)
     assert c["router-room1.json5"]["transport"]["auth"]["usrpwd"]["dictionary_file"] == str(tmp_path.resolve() /
-                                                                                             "users.txt")
+                                                                                             "users-room1.txt")
+    # the host holds no password of another host's principals
+    texts = "".join(f.text for f in plan.files)
+    assert "pw-of-robot-r3" not in texts and "pw-of-navigator-n1" not in texts and "pw-of-host-room2" not in texts
+    assert "pw-of-router-room2" in texts  # room2's router links in: room1's router checks its password
     assert c["robot-r1.json5"]["transport"]["auth"]["usrpwd"] == {"user": "robot-r1", "password": "pw-of-robot-r1"}
     assert all(f.secret for f in plan.files if f.name.endswith(".json5"))
 
