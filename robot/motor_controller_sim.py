@@ -76,6 +76,7 @@ class MotorControllerDevice:
         self.watchdog_trips = 0
         self.last_trip: float | None = None  # device time the watchdog last stopped moving motors
         self.last_command: float | None = None  # device time of the last SET_WHEELS, STOP or HEARTBEAT
+        self.max_gap = 0.0  # the longest time between two commands, s (the watchdog's margin used)
         self.unexpected = 0  # valid frames a controller does not take (replies)
         self._boot: float | None = None
         self._now: float | None = None
@@ -129,6 +130,11 @@ class MotorControllerDevice:
             frames += self.parser.feed(data)
         return b"".join(self._handle(f, now) for f in frames)
 
+    def _commanded(self, now: float) -> None:
+        if self.last_command is not None:
+            self.max_gap = max(self.max_gap, now - self.last_command)
+        self.last_command = now
+
     def _clamp(self, um_s: int) -> float:
         v = um_s / 1e6
         lim = self.max_wheel_speed
@@ -142,16 +148,16 @@ class MotorControllerDevice:
         if isinstance(msg, SetWheels):
             self.flags &= ~(Flags.CLAMPED | Flags.WATCHDOG_STOPPED)
             left, right = self._clamp(msg.left_um_s), self._clamp(msg.right_um_s)
-            self.last_command = now
+            self._commanded(now)
             self._set(left, right)
             return encode(WheelsAck(round(left * 1e6), round(right * 1e6), int(self.flags)), frame.seq)
         if isinstance(msg, Stop):
             self.flags &= ~Flags.WATCHDOG_STOPPED
-            self.last_command = now
+            self._commanded(now)
             self._set(0.0, 0.0)
             return encode(StopAck(int(self.flags)), frame.seq)
         if isinstance(msg, Heartbeat):
-            self.last_command = now
+            self._commanded(now)
             if self.on_wheels is not None:
                 self.on_wheels(self.left, self.right)  # the motors keep turning: re-assert them
             return encode(HeartbeatAck(int(self.flags)), frame.seq)

@@ -212,11 +212,19 @@ class SimDaemon(Daemon):
         c = self.config
         return {"config": {"robots": list(c.robots), "seed": c.seed, "profile": c.profile, "camera_hz": c.camera_hz},
                 "counters": {"frames": self.frames, "ticks": self.ticks, "bad_input": self.bad.total,
-                             **self._overhead_counters()},
+                             **self._overhead_counters(), **self._controller_counters()},
                 "mode": "running"}
 
     def farewell(self) -> str:
         return f"sim stopped after {self.ticks} ticks, {self.frames} frame sets"
+
+    def _controller_counters(self) -> dict[str, int]:
+        """Per simulated motor controller: its watchdog's trips and the longest gap between commands (ms)."""
+        out: dict[str, int] = {}
+        for served in self.motor_server.controllers if self.motor_server is not None else ():
+            out[f"motor_{served.name}_watchdog_trips"] = served.device.watchdog_trips
+            out[f"motor_{served.name}_max_gap_ms"] = round(served.device.max_gap * 1e3)
+        return out
 
     def _overhead_counters(self) -> dict[str, int]:
         o = self.overhead

@@ -248,6 +248,10 @@ def test_device_heartbeats_keep_the_wheels_turning() -> None:
     device.poll(0.2 * 19 + 0.29)
     assert device.wheels == (0.1, 0.1)
     assert device.watchdog_trips == 0
+    assert device.max_gap == pytest.approx(0.2)  # the longest time between commands: the margin used
+    exchange(device, ReadEncoders(), 4.0)  # a read is not a command
+    exchange(device, Stop(), 4.05)
+    assert device.max_gap == pytest.approx(0.25)
 
 
 def test_device_clamps_to_its_limit_and_says_so() -> None:
