@@ -249,6 +249,9 @@ def _handler_class(server: HttpServer) -> type[BaseHTTPRequestHandler]:
         server_version = "swarm-observer"
         protocol_version = "HTTP/1.1"
         timeout = server.timeout_s  # the socket's: a half-sent request or a stalled viewer frees its thread
+        # headers and body go out as two writes: without TCP_NODELAY the body waits for the client's
+        # delayed ACK, 40 ms per answer on a kept-alive connection (bench/page_login.py: 23 requests/s)
+        disable_nagle_algorithm = True
 
         def log_message(self, format: str, *args: Any) -> None:
             server.log.debug("http %s " + format, self.address_string(), *args)
