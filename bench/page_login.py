@@ -34,11 +34,16 @@ def handle(request: Request) -> Response:
     return json_response({"robots": [], "frames": 0, "path": request.path})
 
 
+def connect(server: HttpServer, tls: ssl.SSLContext | None) -> http.client.HTTPConnection:
+    """A client connection to the page: HTTPS trusting ``tls``'s CA, or plain HTTP."""
+    if tls is not None:
+        return http.client.HTTPSConnection("127.0.0.1", server.port, context=tls, timeout=5)
+    return http.client.HTTPConnection("127.0.0.1", server.port, timeout=5)
+
+
 def rate(server: HttpServer, seconds: float, headers: dict[str, str], tls: ssl.SSLContext | None) -> float:
     """Requests per second on one keep-alive connection."""
-    conn: http.client.HTTPConnection = (http.client.HTTPSConnection("127.0.0.1", server.port, context=tls, timeout=5)
-                                        if tls is not None else http.client.HTTPConnection("127.0.0.1", server.port,
-                                                                                           timeout=5))
+    conn = connect(server, tls)
     n, end = 0, time.monotonic() + seconds
     try:
         while time.monotonic() < end:
@@ -54,9 +59,7 @@ def rate(server: HttpServer, seconds: float, headers: dict[str, str], tls: ssl.S
 
 
 def login_cookie(server: HttpServer, tls: ssl.SSLContext | None) -> str:
-    conn: http.client.HTTPConnection = (http.client.HTTPSConnection("127.0.0.1", server.port, context=tls, timeout=5)
-                                        if tls is not None else http.client.HTTPConnection("127.0.0.1", server.port,
-                                                                                           timeout=5))
+    conn = connect(server, tls)
     try:
         conn.request("POST", "/login", body=json.dumps({"token": TOKEN}), headers={"Content-Type": "application/json"})
         r = conn.getresponse()
