@@ -9,6 +9,7 @@ reported). SIGTERM or Ctrl-C stops them in order, routers last.
 from __future__ import annotations
 
 import argparse
+import shutil
 import socket
 import sys
 import tempfile
@@ -53,12 +54,18 @@ def wait_listening(dep: Deployment, plan: HostPlan, sup: Supervisor, timeout: fl
 
 
 def run_deployment(args: argparse.Namespace, stop: threading.Event) -> None:
+    made = args.log_dir is None  # a folder of our own: a refused start leaves nothing behind
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime(f"swarm-{args.host}-%Y%m%d-%H%M%S-")))
     config_dir = log_dir / "config"
-    dep, plan = plan_for(args.deployment, args.host, config_dir)
+    try:
+        dep, plan = plan_for(args.deployment, args.host, config_dir)
+        if not plan.processes:
+            raise SupervisionError(f"{dep.source}: nothing runs on host {args.host}")
+    except BaseException:
+        if made:
+            shutil.rmtree(log_dir, ignore_errors=True)
+        raise
     write_plan(plan, config_dir)
-    if not plan.processes:
-        raise SupervisionError(f"{dep.source}: nothing runs on host {args.host}")
     sup = Supervisor(child_specs(plan), log_dir=log_dir, restart=args.restart,
                      console=None if args.quiet else sys.stdout, host=args.host)
     reporter = None

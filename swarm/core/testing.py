@@ -158,10 +158,11 @@ def swarm_command(*args: str) -> list[str]:
     return [sys.executable, "-m", "swarm", *args]
 
 
-def swarm_cli(*args: str, timeout: float = 20.0) -> subprocess.CompletedProcess[str]:
-    """Run a short-lived ``swarm`` command and return its result."""
+def swarm_cli(*args: str, timeout: float = 20.0, env: dict[str, str] | None = None
+              ) -> subprocess.CompletedProcess[str]:
+    """Run a short-lived ``swarm`` command and return its result (``env``: more environment variables)."""
     return subprocess.run(swarm_command(*args), capture_output=True, text=True, timeout=timeout, cwd=ROOT,
-                          stdin=subprocess.DEVNULL)
+                          stdin=subprocess.DEVNULL, env=None if env is None else {**os.environ, **env})
 
 
 class SwarmProcess:

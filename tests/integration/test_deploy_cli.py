@@ -28,8 +28,11 @@ def test_render_writes_every_config_of_the_host(tmp_path: Path) -> None:
     missing = swarm_cli("deploy", "render", str(path), "--host", "room2", "--out", str(tmp_path / "out"))
     assert missing.returncode == 0 and missing.stderr.count("\n") == 1  # rendered for inspection, with a warning
     assert "no certificate for" in missing.stderr and f"swarm certs {path}" in missing.stderr
-    refused = swarm_cli("up", str(path), "--host", "room2")  # but not run
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    refused = swarm_cli("up", str(path), "--host", "room2", env={"TMPDIR": str(tmp)})  # but not run
     assert refused.returncode == 1 and "no certificate for" in refused.stderr
+    assert list(tmp.iterdir()) == []  # and its refused start left no log folder behind
     assert swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs")).returncode == 0
     key = tmp_path / "lab-certs" / "robot-r3.key"
     assert stat.S_IMODE(key.stat().st_mode) == 0o600
