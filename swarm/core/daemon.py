@@ -59,7 +59,7 @@ class Daemon:
         self.keys = keys
         self.id = id
         self.bad = bad_input
-        self.queries_refused = 0  # queries answered "busy" by a queryable's rate limit
+        self._buckets: list[TokenBucket] = []  # the queryables' rate limits
         self.log = log
         self.clock = clock
         self.monotonic = monotonic
@@ -188,6 +188,7 @@ class Daemon:
         an error reply ``busy`` at once (counted as ``queries_refused``); None: no limit."""
         if rate is not None:
             bucket = TokenBucket(rate=rate[0], burst=rate[1], clock=self.monotonic)
+            self._buckets.append(bucket)
             lock = threading.Lock()
             inner = handler
 
@@ -195,7 +196,6 @@ class Daemon:
                 with lock:
                     ok = bucket.take()
                 if not ok:
-                    self.queries_refused += 1
                     query.reply_err(f"busy: {key} answers at most {rate[0]:g} queries/s; ask again later")
                     return None
                 return inner(query)
@@ -203,6 +203,11 @@ class Daemon:
         queryable = self.session.declare_queryable(key, handler)
         self.on_close(queryable.undeclare)
         return queryable
+
+    @property
+    def queries_refused(self) -> int:
+        """Queries answered "busy" by the queryables' rate limits (each bucket counts its own)."""
+        return sum(b.refused for b in self._buckets)
 
     # --- status -----------------------------------------------------------------------------------
 
