@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -20,16 +21,18 @@ DEFAULT_FOLDER_FPS = 10.0
 
 
 class _Pacer:
-    """Frames at ``fps`` (0: as fast as they are read), waiting on ``stop`` so close() interrupts."""
+    """Frames at ``fps`` (0: as fast as they are read), waiting on ``stop`` so close() interrupts;
+    ``now`` is the monotonic clock in seconds (a parameter so tests can drive time)."""
 
-    def __init__(self, fps: float, stop: threading.Event) -> None:
+    def __init__(self, fps: float, stop: threading.Event, now: Callable[[], float] = time.monotonic) -> None:
         self.period = 1.0 / fps if fps > 0 else 0.0
         self.stop = stop
-        self.next_due = time.monotonic()
+        self.now = now
+        self.next_due = now()
 
     def wait(self, timeout: float) -> bool:
         """Wait for the next frame's time; False if it is not due within ``timeout``."""
-        delay = self.next_due - time.monotonic()
+        delay = self.next_due - self.now()
         if delay > timeout:
             self.stop.wait(timeout)
             return False
@@ -40,7 +43,7 @@ class _Pacer:
     def done(self) -> None:
         """A frame went out now: the next is due a period after this one's due time, or now if the
         reader is later than that (it catches up by one frame, never a burst, and never drifts slow)."""
-        self.next_due = max(self.next_due + self.period, time.monotonic())
+        self.next_due = max(self.next_due + self.period, self.now())
 
 
 class VideoFileCamera:

@@ -170,19 +170,60 @@ def test_video_file_frames_then_the_end(tmp_path: Path) -> None:
     camera.close()
 
 
+class _SimulatedTime(threading.Event):
+    """A stop event whose wait() advances a simulated clock instead of sleeping: the pacer's timing
+    is then exact, whatever the machine's load."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.t = 100.0
+
+    def now(self) -> float:
+        return self.t
+
+    def wait(self, timeout: float | None = None) -> bool:
+        self.t += timeout or 0.0
+        return self.is_set()
+
+
 def test_a_late_reader_catches_up_by_one_frame_not_a_burst() -> None:
     """A reader that comes 50 ms late to a 100 fps replay gets one frame at once, then one per period:
     never the backlog in a burst (what a consumer of a live camera would never see)."""
-    stop = threading.Event()
-    pacer = _Pacer(100.0, stop)
-    stop.wait(0.05)  # the reader is late (not a synchronisation: the lateness is the case under test)
+    time_ = _SimulatedTime()
+    pacer = _Pacer(100.0, time_, now=time_.now)
+    time_.t += 0.05  # the reader is late
     out = []
     for _ in range(4):
         assert pacer.wait(1.0)
-        out.append(time.monotonic())
+        out.append(time_.t)
         pacer.done()
-    assert out[2] - out[0] >= 0.0099  # frames 0 and 1 together (the one catch-up), frame 2 a period later
-    assert out[3] - out[2] >= 0.0099
+    assert np.allclose(np.diff(out), [0.0, 0.01, 0.01])  # frames 0 and 1 together (the one catch-up), then paced
+
+
+def test_a_reader_late_for_one_frame_does_not_slow_the_next() -> None:
+    """A frame read 4 ms late (a busy scheduler) moves the next one by nothing: the pace keeps to its
+    due times and does not drift slow."""
+    time_ = _SimulatedTime()
+    pacer = _Pacer(100.0, time_, now=time_.now)
+    out = []
+    for i in range(4):
+        assert pacer.wait(1.0)
+        if i == 1:
+            time_.t += 0.004
+        out.append(time_.t)
+        pacer.done()
+    assert np.allclose(np.array(out) - out[0], [0.0, 0.014, 0.02, 0.03])
+
+
+def test_a_frame_not_due_within_the_timeout_is_not_given() -> None:
+    time_ = _SimulatedTime()
+    pacer = _Pacer(10.0, time_, now=time_.now)
+    assert pacer.wait(1.0)
+    pacer.done()
+    assert not pacer.wait(0.05)  # due in 100 ms
+    assert pacer.wait(0.06)  # 50 ms passed in the refused wait; 50 more is within 60 ms
+    time_.set()
+    assert not pacer.wait(1.0)  # closed
 
 
 def test_video_file_colour_and_loop(tmp_path: Path) -> None:
