@@ -2,10 +2,47 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Annotated
+import math
+from dataclasses import dataclass, field
+from typing import Annotated, Literal
 
-from swarm.core.fields import at_least, positive
+from swarm.core.fields import at_least, positive, within
+
+Stop = tuple[float, float, float, float]  # X_b, Y_b, Phi_b (B in G: where to project) and dwell, s
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """A mobile navigator (``kind: sim``): a diff-drive body in the simulator that projects the beacon
+    above itself and moves it along ``plan`` (navigator.relocation)."""
+
+    kind: Literal["fixed", "sim"] = "fixed"  # fixed: the beacon stays at beacon_pose for good
+    # the stops; the first is where the navigator starts (default: beacon_pose, for good)
+    plan: tuple[Stop, ...] = ()
+    loop: bool = False  # after the last stop, start the plan again
+    notice: Annotated[float, within(0.0, 60.0, "s between a relocation's announcement and the dark")] = 1.0
+    settle: Annotated[float, within(0.0, 60.0, "s standing at a stop before projecting again")] = 1.0
+    move_timeout: Annotated[float, positive("s of driving before it settles where it is")] = 120.0
+    speed: Annotated[float, within(0.01, 2.0, "m/s")] = 0.2
+    wheel_base: Annotated[float, within(0.01, 2.0, "m")] = 0.10
+    # the external fix of its body in G: "sim" (the simulator's truth plus noise) or none (odometry only)
+    fix: Literal["sim", "none"] = "sim"
+    fix_sigma_xy: Annotated[float, within(0.0, 1.0, "m")] = 0.003
+    fix_sigma_theta: Annotated[float, within(0.0, 1.0, "rad")] = math.radians(0.2)
+    fix_period: Annotated[float, within(0.01, 60.0, "s")] = 0.1
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ProjectorConfig:
+    """Where the beacon's image goes: none (not the navigator's to switch), sim (the simulator lights
+    the ceiling), or file:PATH.png (the image a real projector shows; navigator.projector)."""
+
+    output: str = "none"
+    brightness: Annotated[float, within(0.0, 1.0, "of the projector's full output")] = 1.0
+    width: Annotated[int, at_least(64, "px")] = 1920
+    height: Annotated[int, at_least(64, "px")] = 1080
+    pixels_per_metre: Annotated[float, positive("the projector's px per metre on the ceiling")] = 1000.0
 
 
 @dataclass(frozen=True)
@@ -23,3 +60,5 @@ class NavigatorConfig:
     # s a pose's stamp may be ahead of the navigator's clock (clocks differ a little)
     max_future: Annotated[float, positive("s a pose's stamp may be ahead of the navigator's clock")] = 2.0
     max_robots: Annotated[int, at_least(1, "robots kept: a new id beyond is refused and counted")] = 1024
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    projector: ProjectorConfig = field(default_factory=ProjectorConfig)

@@ -5,7 +5,14 @@ Callbacks only post raw events to a mailbox with one bounded queue per robot key
 validates and applies them on the daemon's own thread, so a malformed payload is counted and
 dropped without touching the state. A pose stamped more than ``max_future`` seconds ahead of the
 navigator's clock is refused and counted (one stamped 2^63-1 froze its robot's entry); robots
-lost for ``expire_after`` seconds are forgotten. Conversion (conventions.md): T_GR = T_GB * T_BR.
+lost for ``expire_after`` seconds are forgotten. Conversion (conventions.md): T_GR = T_GB * T_BR,
+with T_GB the pose's own epoch's (``swarm.core.beacon_epochs``): a pose of an epoch it no longer
+knows is ignored and counted, never converted with another epoch's beacon pose.
+
+A mobile navigator (``motion.kind: sim``) also has a body (``navigator.body``), a projector
+(``navigator.projector``) and an external fix, and relocates along its plan
+(``navigator.relocation``): the announcement of the epoch's end, the dark drive, the settle, the
+projection of the next epoch from where it believes it stands.
 """
 
 from __future__ import annotations
@@ -20,9 +27,14 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
+from navigator.external_fix import ExternalFix
+from navigator.projector import NoProjector, Projector, Shown
+from navigator.relocation import Phase, Relocation, RelocationParams, Stop
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
+from swarm.core.beacon_epochs import Epoch, EpochHistory
 from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import KeyExprError, SchemaError
@@ -58,12 +70,22 @@ class NavigatorDaemon(Daemon):
     def __init__(
         self, *, session: zenoh.Session, config: NavigatorConfig, keys: Keys, bad_input: BadInput,
         log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic,
+        body: NavigatorBody | None = None, projector: Projector | None = None, fixes: ExternalFix | None = None,
     ) -> None:
-        BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
+        self.geometry = BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
                          monotonic=monotonic)
         self.config = checked(config, "NavigatorConfig")
-        self.beacon_in_global = Pose2(*config.beacon_pose)
+        self.body, self.fixes = body, fixes
+        self.projector: Projector = projector or NoProjector()
+        m = config.motion
+        stops = [Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in m.plan]
+        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop), monotonic())
+        first = stops[0].beacon_in_global if stops else Pose2(*config.beacon_pose)
+        self.epochs = EpochHistory()
+        self.epochs.record(Epoch(0, first, since=clock() if body is not None else None))
+        self.arrived = False
+        self.relocations = 0
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)
         self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
@@ -74,6 +96,7 @@ class NavigatorDaemon(Daemon):
         self.next_announce = monotonic()
         self.converted = 0
         self.ignored = 0
+        self.ignored_epoch = 0
 
     def declare(self) -> None:
         k, c = self.keys, self.config
@@ -83,6 +106,12 @@ class NavigatorDaemon(Daemon):
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.on_close(self._pub_global.clear)
+        self.on_close(self.projector.close)
+        if self.fixes is not None:
+            self.on_close(self.fixes.close)
+        if self.body is not None:
+            self.on_close(self.body.stop)
+        self.projector.show(Shown(True, self.geometry, self.config.projector.brightness))
 
     # --- callbacks: post only ---------------------------------------------------------------------
 
@@ -101,9 +130,20 @@ class NavigatorDaemon(Daemon):
 
     # --- the work ---------------------------------------------------------------------------------
 
+    @property
+    def beacon_in_global(self) -> Pose2:
+        """B in G of the current epoch."""
+        latest = self.epochs.latest
+        assert latest is not None  # epoch 0 is recorded at construction
+        return latest.beacon_in_global
+
     def step(self) -> None:
-        wait = max(0.0, min(self.next_announce - self.monotonic(), 0.1))
+        # a mobile navigator drives at 20 Hz at least (its motor controller's watchdog wants commands)
+        period = 0.05 if self.body is not None else 0.1
+        wait = max(0.0, min(self.next_announce - self.monotonic(), period))
         self._events.wait(wait)
+        if self.body is not None:
+            self.move()
         events = self._liveliness.drain() + self._events.drain()
         for ev in events:
             if ev.kind == "pose":
@@ -111,12 +151,61 @@ class NavigatorDaemon(Daemon):
             else:
                 self.apply_alive(ev.key, ev.present)
         if self.monotonic() >= self.next_announce:
-            self.pub_beacon.put(encode(self.beacon_message()))
-            self.next_announce = self.monotonic() + self.config.announce_period
+            self.announce()
             with self._lock:
                 gone = self.table.expire(self.clock())
             for rid in gone:
                 self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
+
+    def move(self) -> None:
+        """A mobile navigator's control step: odometry and fixes in, the plan's phase, the wheels."""
+        body = self.body
+        assert body is not None
+        body.update()
+        standing = self.relocation.phase is not Phase.MOVING
+        for t_ns, fix in self.fixes.drain() if self.fixes is not None else ():
+            body.external_fix(fix, t_ns, standing)
+        change = self.relocation.step(self.monotonic(), self.arrived)
+        if change is not None:
+            self.apply_change(change.kind, timed_out=change.timed_out)
+        goal = self.relocation.goal
+        if goal is not None:
+            self.arrived = body.drive_to(goal.beacon_in_global)
+        else:
+            body.stop()  # standing: zero speeds, every step (the controller's watchdog wants them)
+        self.projector.refresh(self.monotonic())
+
+    def apply_change(self, kind: str, *, timed_out: bool = False) -> None:
+        """A relocation's change of phase: announce, dark, settle, project (navigator.relocation)."""
+        current = self.epochs.latest
+        assert current is not None and self.body is not None
+        brightness = self.config.projector.brightness
+        if kind == "announce":
+            until = self.clock() + int(self.config.motion.notice * 1e9)
+            self.epochs.record(Epoch(current.number, current.beacon_in_global, current.since, until))
+            self.log.info("relocation announced: epoch %d ends in %.1f s", current.number, self.config.motion.notice)
+            self.announce()
+        elif kind == "dark":
+            self.projector.show(Shown(False, self.geometry, brightness))
+            self.arrived = False
+            self.log.info("beacon dark: driving to stop %d", self.relocation.index)
+        elif kind == "settle":
+            self.body.stop()
+            self.body.begin_stand()
+            if timed_out:
+                self.log.warning("stop %d not reached in %.0f s: settling where it is", self.relocation.index,
+                                 self.config.motion.move_timeout)
+        elif kind == "project":
+            pose = self.body.pose
+            self.epochs.record(Epoch(current.number + 1, pose, since=self.clock()))
+            self.projector.show(Shown(True, self.geometry, brightness))
+            self.relocations += 1
+            self.log.info("epoch %d: beacon at (%.3f, %.3f, %.4f) in G", current.number + 1, pose.x, pose.y, pose.theta)
+            self.announce()
+
+    def announce(self) -> None:
+        self.pub_beacon.put(encode(self.beacon_message()))
+        self.next_announce = self.monotonic() + self.config.announce_period
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         try:
@@ -134,8 +223,13 @@ class NavigatorDaemon(Daemon):
                 key, "t", msg.t, f"stamped {(msg.t - now) * 1e-9:.3g} s ahead of the navigator's clock "
                                  f"(at most {self.config.max_future:g} s)"))
             return None
+        epoch = self.epochs.get(msg.epoch)
+        if epoch is None:
+            self.ignored_epoch += 1  # an epoch forgotten (or never announced): no beacon pose to convert with
+            return None
+        beacon_in_global = epoch.beacon_in_global
         try:
-            robot_in_global = self.beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
+            robot_in_global = beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
         except ValueError as exc:  # within the schema's bounds, but not a pose that composes
             self.bad.record("beacon-frame pose", exc)
             return None
@@ -148,8 +242,8 @@ class NavigatorDaemon(Daemon):
         out = PoseGlobal(
             t=msg.t, x=robot_in_global.x, y=robot_in_global.y, theta=robot_in_global.theta,
             beacon=msg.beacon, navigator=self.config.id, seq=msg.seq,
-            cov=None if msg.cov is None else rotate_covariance(msg.cov, self.beacon_in_global.theta),
-            fix=msg.fix, age=msg.age,
+            cov=None if msg.cov is None else rotate_covariance(msg.cov, beacon_in_global.theta),
+            fix=msg.fix, age=msg.age, epoch=msg.epoch,
         )
         pub = self._pub_global.get(robot_id)
         if pub is None:
@@ -171,8 +265,10 @@ class NavigatorDaemon(Daemon):
     # --- answers ----------------------------------------------------------------------------------
 
     def beacon_message(self) -> Beacon:
-        c = self.config
-        return Beacon(t=self.clock(), ceiling=c.ceiling, a=c.a, b=c.b, r=c.r, pose=list(c.beacon_pose))
+        c, e = self.config, self.epochs.latest
+        assert e is not None
+        return Beacon(t=self.clock(), ceiling=c.ceiling, a=c.a, b=c.b, r=c.r, pose=list(e.beacon_in_global.as_tuple()),
+                      epoch=e.number, since=e.since, until=e.until, navigator=c.id)
 
     def state(self) -> SwarmState:
         with self._lock:
@@ -183,5 +279,14 @@ class NavigatorDaemon(Daemon):
     def status_fields(self) -> dict[str, Any]:
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped,
-                    "robots_refused": self._events.refused + self.table.refused}
-        return {"config": to_dict(self.config), "counters": counters, "mode": "serving"}
+                    "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": self.ignored_epoch,
+                    "relocations": self.relocations}
+        if self.body is not None:
+            counters["external_fixes"] = self.body.fixes
+        e = self.epochs.latest
+        assert e is not None
+        phase = self.relocation.phase
+        return {"config": to_dict(self.config), "counters": counters,
+                "mode": "serving" if phase is Phase.DONE else phase.value,
+                "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(e.beacon_in_global.as_tuple()),
+                           "since": e.since, "until": e.until}}

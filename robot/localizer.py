@@ -8,6 +8,11 @@ Each frame's fix is carried forward by odometry from the frame's exposure to now
 extended Kalman filter (``robot.pose_filter``); the pose published for the frame is the filter's
 carried back to the exposure. A pose is published only while the last fix is younger than
 ``localization.max_fix_age``: never a stale pose.
+
+A mobile navigator's beacon has epochs (``swarm.core.beacon_epochs``): a frame is located only if
+the beacon was projected at its capture time (not while it is dark and moving), every pose carries
+the epoch of the frame B it is in, and when frames of a new epoch come the filter is re-expressed
+in the new B through both epochs' announced poses in G, so the robot's pose holds across a move.
 """
 
 from __future__ import annotations
@@ -18,13 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from robot.beacon_locator import BeaconFix
+from robot.beacon_locator import BeaconFix, NoBeacon
 from robot.config import RobotConfig
 from robot.hardware import EncoderReading
 from robot.locators import Locator, make_locator
 from robot.odometry import Odometry
 from robot.pose_filter import FilterParams, PoseFilter, fix_covariance
 from swarm.core.beacon import BeaconGeometry
+from swarm.core.beacon_epochs import Epoch, EpochHistory
 from swarm.core.camera import UpwardCamera
 from swarm.core.camera_feed import Frame
 from swarm.core.daemon import WallClock
@@ -45,7 +51,8 @@ class Localizer:
         self.counters: Counter[str] = Counter() if counters is None else counters
         b = config.beacon
         self.beacon_id = b.id
-        self.beacon_in_global: Pose2 | None = None  # from the navigator's announcement
+        self.epochs = EpochHistory()  # the navigator's announcements of this robot's beacon
+        self.epoch = 0  # the epoch whose frame B the filter is in
         self.geometry = BeaconGeometry(b.a, b.b, b.r)
         self.ceiling = b.ceiling
         self.locator: Locator = make_locator(self.loc.method, camera=upward, geometry=self.geometry,
@@ -70,21 +77,50 @@ class Localizer:
 
         Raises ConfigError or ValueError for one that cannot be used (the old beacon is kept).
         """
-        beacon_in_global = Pose2(*msg.pose)
+        epoch = Epoch.of(msg)
         geometry = BeaconGeometry(msg.a, msg.b, msg.r)
         locator = None
         if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
             locator = make_locator(self.loc.method, camera=self.upward, geometry=geometry, ceiling_height=msg.ceiling)
-        self.beacon_in_global = beacon_in_global
+        self.epochs.record(epoch)
         if locator is None:
             return False
         self.geometry, self.ceiling, self.locator = geometry, msg.ceiling, locator
         return True
 
+    @property
+    def beacon_in_global(self) -> Pose2 | None:
+        """B in G of the filter's epoch, as its navigator announced it (None before any announcement)."""
+        epoch = self.epochs.get(self.epoch)
+        return None if epoch is None else epoch.beacon_in_global
+
+    def enter_epoch(self, number: int) -> None:
+        """Frames of epoch ``number`` come: carry the filter into its frame B (or, when the two
+        epochs' poses in G are not both known, start again from the next fix)."""
+        new_from_old = self.epochs.transfer(self.epoch, number)
+        if new_from_old is not None:
+            self.filter.transfer(new_from_old)
+            self.counters["epochs_entered"] += 1
+        else:
+            self.filter = PoseFilter(self.filter.params)
+            self.last_fix_t = None
+            self.counters["epochs_restarted"] += 1
+        self.epoch = number
+
     def locate(self, frame: Frame) -> PoseBeacon | None:
         """Locate the beacon in ``frame``, fuse the fix; the pose at the frame's time, or None when stale."""
         self.counters["frames"] += 1
-        result = self.locator.locate(frame.image)
+        epoch = self.epochs.at(frame.t_ns)
+        if epoch is not None and epoch.number != self.epoch:
+            self.estimate()  # the filter up to date in the old frame, then carried into the new one
+            self.enter_epoch(epoch.number)
+        if epoch is None and len(self.epochs):
+            last = self.epochs.latest
+            ended = last.number if last else 0
+            result: BeaconFix | NoBeacon = NoBeacon(f"the beacon is dark: relocating after epoch {ended}")
+            self.counters["beacon_dark"] += 1
+        else:
+            result = self.locator.locate(frame.image)
         self.estimate()
         # odometry from the frame's exposure to now: fixes are carried forward by it, and the
         # published pose is carried back by it to the exposure time
@@ -121,7 +157,7 @@ class Localizer:
         return PoseBeacon(
             t=frame.t_ns, beacon=self.beacon_id, x=pose.x, y=pose.y, theta=pose.theta, q=self.last_quality * decay,
             seq=self.seq, cov=[float(v) for v in self.filter.P.ravel()], fix=fixed, age=age,
-            rate=self.fix_rate(frame.t_ns),
+            rate=self.fix_rate(frame.t_ns), epoch=self.epoch,
         )
 
     # --- answers ----------------------------------------------------------------------------------

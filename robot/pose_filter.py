@@ -45,6 +45,16 @@ class PoseFilter:
         self.P = np.array(cov, dtype=np.float64)
         self.refused_in_a_row = 0
 
+    def transfer(self, new_from_old: Pose2) -> None:
+        """Re-express the state in another frame: the pose left-composed with ``new_from_old``
+        (T_{new old}), the covariance turned with it. The beacon moved: the robot did not."""
+        if self.x is None:
+            return
+        self.x = np.array(new_from_old.compose(Pose2(*self.x)).as_tuple())
+        c, s = math.cos(new_from_old.theta), math.sin(new_from_old.theta)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.P = rot @ self.P @ rot.T
+
     def predict(self, delta: Pose2) -> None:
         """Move by ``delta``, the odometry increment in the robot frame since the last call."""
         if self.x is None:

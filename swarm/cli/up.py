@@ -27,12 +27,16 @@ import threading
 import time
 from pathlib import Path
 
+import yaml
+
+from navigator.config import MotionConfig, NavigatorConfig, ProjectorConfig
 from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import save_homography
 from observer.web.auth import ensure_token_file
 from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
 from swarm.cli.up_deployment import run_deployment
 from swarm.core.camera import dump_camera_info
+from swarm.core.config import layer_config, to_dict
 from swarm.core.errors import ConfigError, SupervisionError
 from swarm.core.geometry import Pose2
 from swarm.core.runtime import host_name
@@ -74,6 +78,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--explorer", metavar="ID",
                    help="the robot that tours sites beyond the beacon's area (s1, s7, back to the beacon) and "
                         "publishes robot/ID/site there (default: r2, r1 alone; 'none' for none)")
+    p.add_argument("--navigator-plan", type=Path, metavar="PLAN.yaml",
+                   help="make the navigator mobile: a body in the sim that projects the beacon above itself and "
+                        "relocates along the plan (keys of the navigator's motion.*: 'plan: [[X, Y, PHI, DWELL], ...]' "
+                        "beacon poses in G and seconds at each; loop, notice, settle, speed, fix); docs/navigator.md")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -121,8 +129,8 @@ EXPLORER_DWELL = 10.0  # s at each stop
 
 
 def explorer_id(args: argparse.Namespace) -> str | None:
-    if args.explorer == "none":
-        return None
+    if args.explorer == "none" or (args.explorer is None and args.navigator_plan is not None):
+        return None  # its tour is in B, which a mobile navigator moves: no explorer unless asked for
     if args.explorer is not None:
         return str(args.explorer)
     return "r2" if args.robots >= 2 else "r1"
@@ -153,6 +161,19 @@ def explorer_overrides() -> list[str]:
             "localization.lost_after=300"]
 
 
+def navigator_plan(path: Path, log_dir: Path) -> tuple[Path, list[str]]:
+    """A mobile navigator's config (LOG_DIR/navigator-n1.yaml) from a plan file, and the sim's overrides
+    that put its body at the plan's first stop; ConfigError for a plan that cannot be driven."""
+    motion = layer_config(MotionConfig(kind="sim"), file=path)
+    if motion.kind != "sim" or len(motion.plan) < 1:
+        raise ConfigError(f"{path}: a plan needs kind sim (the default) and at least one stop under 'plan'")
+    x, y, phi, _ = motion.plan[0]
+    config = NavigatorConfig(beacon_pose=(x, y, phi), motion=motion, projector=ProjectorConfig(output="sim"))
+    out = log_dir / "navigator-n1.yaml"
+    out.write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+    return out, ["navigators=[n1]", f"beacon.pose=[{x},{y},{phi}]"]
+
+
 def page_token_file(log_dir: Path) -> Path:
     """Where the demo page's login token is kept (made by ``swarm up``, mode 0600)."""
     return log_dir / "page.token"
@@ -169,12 +190,17 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
         keys_path, h_path, camera_path = observer_files(log_dir, args.robots, args.profile, args.sim_arg)
         sim_extra = [f"overhead.keys_file={keys_path}"]
     sim_extra.append("scene.fixtures=true")
+    navigator_extra: list[str] = []
+    if args.navigator_plan is not None:
+        nav_file, sim_nav = navigator_plan(args.navigator_plan, log_dir)
+        sim_extra += sim_nav
+        navigator_extra = ["--config", str(nav_file)]
     ports = free_ports(args.robots) if args.motors == "serial" else []
     if ports:
         sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
     out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed),
                                  "--profile", args.profile, *zargs, *sim_extra, *args.sim_arg], stop_wave=1))
-    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs]))
+    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs, *navigator_extra]))
     if not args.no_observer:
         # the demo's page commands robots, so it has a login (on loopback too): the token in the logs folder
         http = [] if args.http == "off" else ["--http", args.http, "--http-commands", "--http-token-file",

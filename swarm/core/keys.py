@@ -54,6 +54,8 @@ KEY_PATTERNS: dict[str, str] = {
     "robot_site": "robot/{robot}/site",
     "robot_site_learn": "robot/{robot}/site/learn",
     "sim_lighting": "sim/lighting",
+    # addition: a mobile navigator's projector in the simulator (docs/keys-and-messages.md, "relocation")
+    "sim_projector": "sim/projector/{navigator}",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -222,3 +224,6 @@ class Keys:
 
     def sim_lighting(self) -> str:
         return self.build("sim_lighting")
+
+    def sim_projector(self, navigator: str) -> str:
+        return self.build("sim_projector", navigator=navigator)

@@ -45,6 +45,8 @@ class PoseBeacon(Schema):
     fix: bool = True
     age: Annotated[float, within(0.0, 1e9)] = 0.0
     rate: Float | None = None
+    # addition: the beacon's epoch (``Beacon.epoch``) whose frame B this pose is in
+    epoch: Annotated[int, COUNT] = 0
 
     def check(self, key: str) -> None:
         _check_cov(key, self.cov)
@@ -64,6 +66,7 @@ class PoseGlobal(Schema):
     cov: Annotated[list[Float], length(9)] | None = None  # of (X, Y, Theta) in G
     fix: bool = True
     age: Annotated[float, within(0.0, 1e9)] = 0.0  # seconds since the last fix, at t
+    epoch: Annotated[int, COUNT] = 0  # the beacon's epoch: converted with that epoch's pose of B in G
 
     def check(self, key: str) -> None:
         _check_cov(key, self.cov)
@@ -192,10 +195,38 @@ class Beacon(Schema):
     b: Annotated[float, within(1e-3, 10.0)]
     r: Annotated[float, within(1e-4, 1.0)]
     pose: Annotated[list[Float], length(3)]
+    # additions (docs/keys-and-messages.md, "relocation"): the beacon's epoch, one per place it is
+    # projected at; it is projected there from ``since`` and, once a relocation is announced, until
+    # ``until`` (then dark while the navigator moves); a frame captured outside [since, until)
+    # is not of this epoch
+    epoch: Annotated[int, COUNT] = 0
+    since: Annotated[Time, TIME] | None = None
+    until: Annotated[Time, TIME] | None = None
+    navigator: Annotated[str, length(32)] = ""
 
     def check(self, key: str) -> None:
         if len(self.pose) != 3:
             raise SchemaError(key, "pose", self.pose, "must be [X_b, Y_b, Phi_b]")
+        if self.since is not None and self.until is not None and self.until < self.since:
+            raise SchemaError(key, "until", self.until, f"must not be before since ({self.since})")
+
+    def projected_at(self, t_ns: int) -> bool:
+        """Whether a frame captured at ``t_ns`` saw this epoch's beacon (inside [since, until))."""
+        return (self.since is None or t_ns >= self.since) and (self.until is None or t_ns < self.until)
+
+
+@dataclass(frozen=True)
+class Projection(Schema):
+    """``sim/projector/{navigator}`` (addition): what a navigator's projector shows, for the simulator
+    to light the ceiling with: the beacon's disks (``a``, ``b``, ``r`` in metres on the ceiling) at
+    ``brightness`` (0..1 of the projector's full output), or nothing when ``on`` is false."""
+
+    t: Annotated[Time, TIME]
+    on: bool = True
+    a: Annotated[float, within(1e-3, 10.0)] = 0.45
+    b: Annotated[float, within(1e-3, 10.0)] = 0.30
+    r: Annotated[float, within(1e-4, 1.0)] = 0.04
+    brightness: Annotated[float, within(0.0, 1.0)] = 1.0
 
 
 @dataclass(frozen=True)
@@ -350,6 +381,8 @@ class Status(Schema):
     mode: str = ""
     host: Annotated[str, length(64)] = ""  # where it runs: the deployment's host name, or hostname
     pid: Annotated[int, COUNT] = 0
+    # a navigator's beacon now: epoch, pose [X_b, Y_b, Phi_b] in G, since, until (docs/navigator.md)
+    beacon: Annotated[dict[str, Any], length(16)] | None = None
 
 
 SCHEMA_BY_KIND: dict[str, type[Schema]] = {
@@ -375,4 +408,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "robot_site": SiteRecognition,
     "robot_site_learn": SiteLearned,
     "sim_lighting": SimLighting,
+    "sim_projector": Projection,
 }

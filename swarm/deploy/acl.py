@@ -57,10 +57,14 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
                       token=(f"alive/robot/{id_}",))
-    if role == "navigator":  # it announces and serves its own beacon only
-        beacon = next(n.beacon_id for n in dep.navigators if n.id == id_)
-        return Grants(put=("robot/*/pose/global", f"beacon/{beacon}"),
-                      serve=("state", f"beacon/{beacon}", f"navigator/{id_}/status"), token=(f"alive/navigator/{id_}",))
+    if role == "navigator":  # it announces and serves its own beacon only; a mobile one drives its own body
+        nav = next(n for n in dep.navigators if n.id == id_)
+        overrides = dict(nav.config)
+        mobile = (f"sim/wheels/{id_}",) if overrides.get("motion.kind") == "sim" else ()
+        projector = (f"sim/projector/{id_}",) if overrides.get("projector.output") == "sim" else ()
+        return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", *mobile, *projector),
+                      serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status"),
+                      token=(f"alive/navigator/{id_}",))
     if role == "observer":
         obs = next(o for o in dep.observers if o.id == id_)
         cmd = ("robot/*/cmd",) if isinstance(obs, Observer) and obs.command else ()

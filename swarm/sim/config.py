@@ -102,6 +102,11 @@ class SimConfig:
     exposure: Annotated[float, at_least(0.0, "s of motion blur (0: none)")] = 0.0
     subframes: Annotated[int, at_least(1, "sub-poses averaged over an exposure")] = 8
     beacon: SimBeacon = field(default_factory=SimBeacon)
+    # mobile navigators (navigator motion.kind=sim): bodies driven on sim/wheels/{id}, their truth on
+    # sim/truth/{id}; the beacon is lit above the first one's body while its projector
+    # (sim/projector/{id}) is on, and beacon.pose is where that body starts
+    navigators: tuple[str, ...] = ()
+    navigator_wheel_base: Annotated[float, positive("m")] = 0.10
     overhead: SimOverhead = field(default_factory=SimOverhead)
     scene: SimScene = field(default_factory=SimScene)
 
@@ -112,3 +117,9 @@ class SimConfig:
             raise ConfigError(f"robots: duplicate ids in {list(self.robots)}")
         for rid in self.robots:
             check_id(rid, "robot id")
+        for nid in self.navigators:
+            check_id(nid, "navigator id")
+        if set(self.navigators) & set(self.robots) or len(set(self.navigators)) != len(self.navigators):
+            raise ConfigError(f"navigators: ids must be distinct and not robots', got {list(self.navigators)}")
+        if len(self.navigators) > 1:
+            raise ConfigError("navigators: one mobile navigator for now (one beacon is lit)")

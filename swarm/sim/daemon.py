@@ -38,7 +38,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import body_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
+from swarm.core.messages import CameraFrame, Encoders, Projection, SimLighting, Truth, WheelCommand
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 from swarm.sim.auto_exposure import AutoExposure
@@ -157,11 +157,16 @@ class SimDaemon(Daemon):
             motor_timeout=config.motor_timeout,
         )
         b = config.beacon
+        for nid in config.navigators:  # a mobile navigator's body starts where its beacon is
+            self.world.add_body(nid, Pose2(*b.pose), config.navigator_wheel_base)
         self.renderer = CeilingRenderer(
             camera=UpwardCamera(camera_info, h_cam=config.h_cam), ceiling_height=config.ceiling,
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
             extent=config.arena, params=RenderParams(noise_sigma=config.noise_sigma), seed=config.seed,
+            show_beacon=not config.navigators,  # a mobile navigator's is dark until its projector says
         )
+        self._projections: Mailbox[tuple[str, Projection]] = Mailbox(64)
+        self.projection: Projection | None = None  # the mobile navigator's projector's state
         self.scene: CeilingScene | None = None
         self.lighting = config.scene.lighting
         self._light_rng = np.random.default_rng(config.seed + 1)  # flicker, drawn per frame
@@ -191,10 +196,12 @@ class SimDaemon(Daemon):
         k = self.keys
         self.pub_truth = {rid: self.declare_publisher(k.sim_truth(rid)) for rid in self.world.robots}
         self.pub_enc = {rid: self.declare_publisher(k.sim_encoders(rid)) for rid in self.world.robots}
-        self.pub_cam = {rid: self.declare_publisher(k.sim_camera(rid)) for rid in self.world.robots}
+        self.pub_cam = {rid: self.declare_publisher(k.sim_camera(rid)) for rid in self.config.robots}
         if self.overhead is not None:
             self.pub_overhead = self.declare_publisher(k.sim_overhead(self.config.overhead.id))
         self.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels)
+        if self.config.navigators:
+            self.declare_subscriber(k.sim_projector(self.config.navigators[0]), self._on_projection)
         self.declare_queryable(k.sim_lighting(), self._on_lighting, rate=(5.0, 5))
         if self.config.motor_ports:
             self.motor_server = MotorControllerServer(log=self.log)
@@ -297,6 +304,29 @@ class SimDaemon(Daemon):
             self.renderer.set_texture(self.scene.texture(state))
             self._light_key = state.key()
 
+    def _on_projection(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            self._projections.put((key, decode(Projection, sample.payload.to_bytes(), key)))
+        except SchemaError as exc:
+            self.bad.record("projection", exc)
+
+    def project(self, navigator_pose: Pose2) -> None:
+        """Light the beacon above the mobile navigator's body as its projector's newest state says."""
+        for _, msg in self._projections.drain():
+            if self.projection is None or msg.t >= self.projection.t:
+                self.projection = msg
+        p = self.projection
+        if p is None:
+            return
+        try:
+            geometry = BeaconGeometry(p.a, p.b, p.r)
+        except ConfigError as exc:
+            self.bad.record("projection", exc)
+            self.projection = None
+            return
+        self.renderer.set_beacon(geometry, navigator_pose, shown=p.on, brightness=p.brightness)
+
     def _on_wheels(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         try:
@@ -322,7 +352,11 @@ class SimDaemon(Daemon):
         if render:
             c = self.config
             self._light(now - self.started)
+            if c.navigators:
+                self.project(state[c.navigators[0]][0])
             for rid, (p, _, _, left, right) in state.items():
+                if rid in c.navigators:
+                    continue  # a navigator's body has no upward camera
                 v, w = body_speeds(left, right, c.wheel_base)
                 ae = self._exposure.get(rid)
                 image = self.renderer.render(p, velocity=(v, w), exposure=c.exposure, subframes=c.subframes,
@@ -334,7 +368,7 @@ class SimDaemon(Daemon):
                     encoding="mono8", data=image.tobytes(),
                 )))
             self.frames += 1
-        self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items()}
+        self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items() if rid not in self.config.navigators}
 
     def render_overhead(self) -> None:
         """The due capture of the overhead camera (LEDs blinking their codes), with the robots where

@@ -99,6 +99,7 @@ class CeilingRenderer:
         self.clutter = tuple(clutter)
         self.marker = marker
         self.show_beacon = show_beacon
+        self.beacon_brightness = 1.0
         self.width, self.height = camera.info.width, camera.info.height
         rng = np.random.default_rng(seed)
         m = params.margin_m
@@ -111,6 +112,15 @@ class CeilingRenderer:
         self.noise = rng.normal(0.0, params.noise_sigma, size=(2 * self.height, 2 * self.width)).astype(np.float32)
         self.rng = rng
         self._sheet = None if marker is None else MarkerSheet(marker)
+
+    def set_beacon(self, geometry: BeaconGeometry, beacon_in_world: Pose2, *, shown: bool = True,
+                   brightness: float = 1.0) -> None:
+        """Project the beacon elsewhere (a mobile navigator's), of another size or brightness (1: the
+        disks at ``params.disk_level``), or not at all; the next frames show it."""
+        self.geometry = geometry
+        self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels)
+        self.show_beacon = shown
+        self.beacon_brightness = brightness
 
     def set_texture(self, texture: U8Image) -> None:
         """Replace the ceiling texture by another of the same shape over the same extent (e.g. a lit
@@ -163,5 +173,7 @@ class CeilingRenderer:
         if self._sheet is not None:
             self._sheet.draw(img, self.pixels, robot_in_world, n2w)
         if self.show_beacon:
-            self.beacon.draw(img, self.params.disk_level, robot_in_world, n2w)
+            ceiling = self.params.ceiling_level
+            level = ceiling + self.beacon_brightness * (self.params.disk_level - ceiling)
+            self.beacon.draw(img, level, robot_in_world, n2w)
         return img

@@ -36,6 +36,7 @@ class SimRobot:
     command_time: float = float("-inf")  # when the last wheel command came (world clock, s)
     enc_left: float = 0.0  # cumulative wheel travel, m
     enc_right: float = 0.0
+    wheel_base: float | None = None  # its own (a navigator's body), else the world's
 
 
 class World:
@@ -56,6 +57,10 @@ class World:
         self.robot_radius = robot_radius
         self.robots = {rid: SimRobot(rid, pose) for rid, pose in robots.items()}
 
+    def add_body(self, body_id: str, pose: Pose2, wheel_base: float) -> None:
+        """A body of its own wheel base (a mobile navigator): driven, integrated and walled like a robot."""
+        self.robots[body_id] = SimRobot(body_id, pose, wheel_base=wheel_base)
+
     def command(self, robot_id: str, left: float, right: float, now: float) -> bool:
         """Set a robot's wheel speeds (clamped to the motors' limit); False if no such robot."""
         robot = self.robots.get(robot_id)
@@ -75,7 +80,7 @@ class World:
             d_left, d_right = robot.left * dt, robot.right * dt
             robot.enc_left += d_left
             robot.enc_right += d_right
-            moved = integrate_arc(robot.pose, d_left, d_right, self.wheel_base)
+            moved = integrate_arc(robot.pose, d_left, d_right, robot.wheel_base or self.wheel_base)
             m = self.robot_radius
             a = self.arena
             x = min(max(moved.x, a.x_min + m), a.x_max - m)

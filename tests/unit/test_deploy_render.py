@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -175,3 +176,12 @@ def test_a_page_beyond_loopback_is_https_with_the_observers_own_certificate(tmp_
     assert "--http-token-file" in o1.args  # and a login
     plain = next(p for p in render_host(lab(), "room1", out=tmp_path).processes if p.id == "o1")
     assert "--http-cert" not in plain.args  # on loopback: plain HTTP
+
+
+def test_only_a_mobile_navigator_may_drive_and_light_its_own_body() -> None:
+    dep = lab("password")
+    assert not any(k.startswith("sim/") for k in grants(dep, "navigator", "n1").put)
+    mobile = dataclasses.replace(dep.navigators[0], config=(("motion.kind", "sim"), ("projector.output", "sim")))
+    dep = dataclasses.replace(dep, navigators=(mobile, *dep.navigators[1:]))
+    assert {k for k in grants(dep, "navigator", "n1").put if k.startswith("sim/")} == {"sim/wheels/n1",
+                                                                                        "sim/projector/n1"}

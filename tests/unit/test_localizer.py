@@ -82,3 +82,51 @@ def test_an_announcement_that_cannot_be_used_keeps_the_old_beacon() -> None:
     assert loc.geometry == BeaconGeometry() and loc.ceiling == 2.70 and loc.beacon_in_global is None
     assert loc.apply_beacon(Beacon(t=clock.ns(), ceiling=2.5, a=0.45, b=0.3, r=0.04, pose=[1.5, 1.5, 0.5])) is True
     assert loc.ceiling == 2.5 and loc.beacon_in_global == Pose2(1.5, 1.5, 0.5)
+
+
+MOVED = Pose2(1.8, 1.35, 0.9)  # where the navigator projects the beacon after a relocation
+
+
+def announce(t: int, pose: Pose2, epoch: int, since: int | None, until: int | None = None) -> Beacon:
+    return Beacon(t=t, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[pose.x, pose.y, pose.theta], epoch=epoch,
+                  since=since, until=until, navigator="n1")
+
+
+def test_a_relocated_beacon_carries_the_pose_into_its_new_epoch(frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    """A standing robot across a relocation: fixes of epoch 0, no fix while the beacon is dark (the
+    frame is not even looked at), then the filter carried into epoch 1's frame, where the first
+    fix agrees with it; every pose names the epoch of its frame B."""
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=BeaconGeometry(), beacon_in_world=MOVED, extent=(0, 0, 3, 3), seed=4)
+    moved_frame = renderer.render(HERE)
+    loc, clock = localizer()
+    t0 = clock.ns()
+    loc.apply_beacon(announce(t0, BEACON_IN_WORLD, 0, t0 - 10**9))
+    first = loc.locate(Frame(frames["here"], clock.ns(), 1))
+    assert first is not None and first.fix and first.epoch == 0
+    loc.apply_beacon(announce(clock.ns(), BEACON_IN_WORLD, 0, t0 - 10**9, until=t0 + 5 * 10**8))  # notice
+    clock.advance(0.6)  # dark now: the frame still shows the old beacon (a late projector), and is not used
+    dark = loc.locate(Frame(frames["here"], clock.ns(), 2))
+    assert dark is not None and not dark.fix and dark.epoch == 0 and "dark" in loc.last_reason
+    assert loc.counters["beacon_dark"] == 1 and loc.counters["fixes"] == 1
+    loc.apply_beacon(announce(clock.ns(), MOVED, 1, t0 + 8 * 10**8))
+    clock.advance(0.3)
+    after = loc.locate(Frame(moved_frame, clock.ns(), 3))
+    assert after is not None and after.fix and after.epoch == 1 and loc.counters["epochs_entered"] == 1
+    in_global = MOVED.compose(Pose2(after.x, after.y, after.theta))
+    assert math.hypot(in_global.x - HERE.x, in_global.y - HERE.y) < 0.005
+    assert loc.beacon_in_global == MOVED
+
+
+def test_an_epoch_whose_predecessor_is_unknown_starts_again_from_a_fix(
+        frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    """Without both epochs' poses in G the filter cannot be carried: it restarts, never mixing frames."""
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=BeaconGeometry(), beacon_in_world=MOVED, extent=(0, 0, 3, 3), seed=4)
+    loc, clock = localizer()
+    assert loc.locate(Frame(frames["here"], clock.ns(), 1)) is not None  # no announcement yet: epoch 0
+    loc.apply_beacon(announce(clock.ns(), MOVED, 2, clock.ns() - 1))
+    after = loc.locate(Frame(renderer.render(HERE), clock.ns(), 2))
+    assert after is not None and after.fix and after.epoch == 2 and loc.counters["epochs_restarted"] == 1
+    in_global = MOVED.compose(Pose2(after.x, after.y, after.theta))
+    assert math.hypot(in_global.x - HERE.x, in_global.y - HERE.y) < 0.005

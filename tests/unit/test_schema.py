@@ -24,6 +24,7 @@ from swarm.core.messages import (
     Odom,
     PoseBeacon,
     PoseGlobal,
+    Projection,
     RobotState,
     SimLighting,
     SiteLearned,
@@ -46,6 +47,7 @@ EXAMPLES: list[Schema] = [
     PoseBeacon(t=T, beacon="b0", x=0.412, y=-0.173, theta=1.0472, q=0.93, seq=17, cov=[0.1 * i for i in range(9)]),
     PoseBeacon(t=T, beacon="b0", x=0.0, y=0.0, theta=-math.pi, q=0.0, seq=0),
     PoseGlobal(t=T, x=1.2, y=0.55, theta=math.pi, beacon="b0", navigator="nav1", seq=4),
+    PoseGlobal(t=T, x=1.2, y=0.55, theta=0.0, beacon="b0", navigator="nav1", seq=5, epoch=2),
     Odom(t=T, x=0.5, y=-0.25, theta=-3.0, v=0.08, w=-0.3),
     Viz(
         t=T,
@@ -77,6 +79,10 @@ EXAMPLES: list[Schema] = [
         mode="auto",
     ),
     Beacon(t=T, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[1.5, 1.5, 0.5236]),
+    Beacon(t=T, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[2.5, 1.5, 0.0], epoch=3, since=T - 10**9, until=T + 10**9,
+           navigator="n1"),
+    Projection(t=T, on=True, a=0.6, b=0.4, r=0.05, brightness=0.8),
+    Projection(t=T, on=False),
     Track(t=T, u=312.4, v=201.9, x=1.203, y=0.551, theta=None),
     Track(t=T, u=312.4, v=201.9, x=1.203, y=0.551, theta=0.25),
     Truth(t=T, x=1.0, y=2.0, theta=0.1),
@@ -312,13 +318,26 @@ def test_beacon_pose_too_short() -> None:
     assert err.value == [1.0, 2.0]
 
 
+def test_a_beacon_epoch_ending_before_it_began_is_refused() -> None:
+    data = valid_map(next(m for m in EXAMPLES if isinstance(m, Beacon) and m.until is not None))
+    data["until"] = data["since"] - 1
+    err = expect_error(Beacon, data, "until")
+    assert "before since" in err.reason
+
+
+def test_a_frame_is_of_an_epoch_only_inside_its_projection() -> None:
+    beacon = Beacon(t=T, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[0.0, 0.0, 0.0], epoch=1, since=100, until=200)
+    assert [beacon.projected_at(t) for t in (99, 100, 199, 200)] == [False, True, True, False]
+    assert Beacon(t=T, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[0.0, 0.0, 0.0]).projected_at(0)
+
+
 def test_nested_fields_are_named_by_dotted_path() -> None:
     data = valid_map(EXAMPLES[-1])
     data["robots"]["r1"]["x"] = "far"
     err = expect_error(SwarmState, data, "robots.r1.x")
     assert err.value == "far"
 
-    viz = valid_map(EXAMPLES[4])
+    viz = valid_map(next(m for m in EXAMPLES if isinstance(m, Viz) and m.items))
     del viz["items"][1]["wkt"]
     expect_error(Viz, viz, "items[1].wkt")
 
@@ -359,10 +378,11 @@ def test_error_message_truncates_long_values() -> None:
 # the bytes the hand-written engine (before msgspec) encoded these messages to: the wire is unchanged
 WIRE_T = 1_700_000_000_123_456_789
 WIRE = [
+    # epoch (an addition of issue 15, 0 by default) comes last, before the schema version
     (PoseBeacon(t=WIRE_T, beacon="b1", x=1.0, y=-2.5, theta=0.5, q=0.9, seq=5, cov=[0.01] * 9, age=0.1, rate=10.0),
-     "8ca174cf17979cfe3d85cd15a6626561636f6ea26231a178cb3ff0000000000000a179cbc004000000000000a57468657461cb3fe000"
+     "8da174cf17979cfe3d85cd15a6626561636f6ea26231a178cb3ff0000000000000a179cbc004000000000000a57468657461cb3fe000"
      "0000000000a171cb3feccccccccccccda373657105a3636f7699" + "cb3f847ae147ae147b" * 9 + "a3666978c3a3616765cb3fb9"
-     "99999999999aa472617465cb4024000000000000a25f7601"),
+     "99999999999aa472617465cb4024000000000000a565706f636800a25f7601"),
     (Command(t=WIRE_T, kind="velocity", v=0.1, w=-0.2),
      # the contract's addition id (nil when no ack is asked for) follows kind
      "8ca174cf17979cfe3d85cd15a46b696e64a876656c6f63697479a26964c0a176cb3fb999999999999aa177cbbfc999999999999aa178c0a179c0"
@@ -377,3 +397,11 @@ WIRE = [
 def test_wire_bytes_unchanged(msg: Schema, wire: str) -> None:
     assert encode(msg).hex() == wire
     assert decode(type(msg), bytes.fromhex(wire), KEY) == msg
+
+
+def test_a_pose_from_before_epochs_decodes_as_epoch_0() -> None:
+    """A robot of an older release sends no epoch: its pose is of the beacon's first epoch."""
+    before = ("8ca174cf17979cfe3d85cd15a6626561636f6ea26231a178cb3ff0000000000000a179cbc004000000000000a574686574"
+              "61cb3fe0000000000000a171cb3feccccccccccccda373657105a3636f7699" + "cb3f847ae147ae147b" * 9 +
+              "a3666978c3a3616765cb3fb999999999999aa472617465cb4024000000000000a25f7601")
+    assert decode(PoseBeacon, bytes.fromhex(before), KEY).epoch == 0

@@ -1,0 +1,49 @@
+"""navigator.relocation on a fake clock: the phases of a plan, their timings, a move that times out."""
+
+from __future__ import annotations
+
+from navigator.relocation import Phase, Relocation, RelocationParams, Stop
+from swarm.core.geometry import Pose2
+
+A, B, C = Stop(Pose2(1.0, 1.0, 0.0), 5.0), Stop(Pose2(2.0, 1.0, 0.0), 3.0), Stop(Pose2(3.0, 1.0, 0.0), 1.0)
+
+
+def run(r: Relocation, t: float, arrived: bool = False) -> str | None:
+    change = r.step(t, arrived)
+    return None if change is None else change.kind
+
+
+def test_a_relocation_goes_announce_dark_settle_project() -> None:
+    r = Relocation([A, B], RelocationParams(notice=1.0, settle=0.5), now=0.0)
+    assert r.phase is Phase.SERVING and r.projecting and r.goal is None
+    assert run(r, 4.9) is None
+    assert run(r, 5.0) == "announce" and r.phase is Phase.ANNOUNCED and r.projecting and r.until == 6.0
+    assert run(r, 5.9) is None
+    assert run(r, 6.0) == "dark" and r.phase is Phase.MOVING and not r.projecting and r.goal == B
+    assert run(r, 30.0) is None  # driving, not there yet
+    assert run(r, 31.0, arrived=True) == "settle" and r.phase is Phase.SETTLING and r.goal is None
+    assert run(r, 31.4) is None
+    assert run(r, 31.5) == "project" and r.phase is Phase.DONE and r.projecting
+    assert run(r, 1000.0) is None  # the last stop: serving there for good
+
+
+def test_a_move_that_takes_too_long_settles_where_it_is() -> None:
+    r = Relocation([A, B], RelocationParams(notice=0.0, settle=0.0, move_timeout=10.0), now=0.0)
+    assert run(r, 5.0) == "announce"
+    assert run(r, 5.0) == "dark"
+    change = r.step(15.0, False)
+    assert change is not None and change.kind == "settle" and change.timed_out
+
+
+def test_a_looping_plan_goes_round_and_a_single_stop_never_moves() -> None:
+    r = Relocation([A, B, C], RelocationParams(notice=0.0, settle=0.0, loop=True), now=0.0)
+    visited = []
+    t = 0.0
+    for _ in range(40):
+        t += 1.0
+        change = r.step(t, arrived=True)
+        if change is not None and change.kind == "dark":
+            visited.append(r.index)
+    assert visited[:4] == [1, 2, 0, 1]
+    still = Relocation([A], RelocationParams(), now=0.0)
+    assert still.phase is Phase.DONE and run(still, 1e6) is None
