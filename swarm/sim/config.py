@@ -107,6 +107,9 @@ class SimConfig:
     # (sim/projector/{id}) is on, and beacon.pose is where that body starts
     navigators: tuple[str, ...] = ()
     navigator_wheel_base: Annotated[float, positive("m")] = 0.10
+    # each of a navigator's wheels' radius is off by up to this share (seeded): its odometry drifts as a
+    # real body's does (0: exact encoders, the ideal profile)
+    navigator_wheel_error: Annotated[float, within(0.0, 0.2, "share of a wheel's travel")] = 0.005
     overhead: SimOverhead = field(default_factory=SimOverhead)
     scene: SimScene = field(default_factory=SimScene)
 

@@ -157,8 +157,11 @@ class SimDaemon(Daemon):
             motor_timeout=config.motor_timeout,
         )
         b = config.beacon
+        wheel_rng = np.random.default_rng([config.seed, 29])
         for nid in config.navigators:  # a mobile navigator's body starts where its beacon is
-            self.world.add_body(nid, Pose2(*b.pose), config.navigator_wheel_base)
+            e = config.navigator_wheel_error
+            scale = (1.0 + float(wheel_rng.uniform(-e, e)), 1.0 + float(wheel_rng.uniform(-e, e)))
+            self.world.add_body(nid, Pose2(*b.pose), config.navigator_wheel_base, enc_scale=scale)
         self.renderer = CeilingRenderer(
             camera=UpwardCamera(camera_info, h_cam=config.h_cam), ceiling_height=config.ceiling,
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),

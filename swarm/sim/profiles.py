@@ -31,15 +31,18 @@ EFFECTS_OFF: dict[str, dict[str, Any]] = {
     # the ceiling's lighting effects and the robots' cameras' auto-exposure (swarm.sim.ceilings, render)
     "scene": {"lamp_level": 1.0, "failing_lamp": -1, "day_swing": 0.0, "auto_exposure": False},
 }
+# top-level keys of SimConfig: a mobile navigator's wheels (swarm.sim.world)
+TOP_OFF: dict[str, Any] = {"navigator_wheel_error": 0.0}
 
 
-def profile_values(profile: str) -> dict[str, dict[str, Any]]:
-    """The config values (section -> key -> value) a profile sets; ConfigError for an unknown one."""
+def profile_values(profile: str) -> dict[str, Any]:
+    """The config values (section -> key -> value, and top-level key -> value) a profile sets;
+    ConfigError for an unknown one."""
     if profile not in PROFILES:
         raise ConfigError(f"profile {profile!r} is not one of {', '.join(PROFILES)}")
     if profile == "realistic":
         return {}
-    return copy.deepcopy(EFFECTS_OFF)
+    return {**copy.deepcopy(EFFECTS_OFF), **TOP_OFF}
 
 
 def apply_profile(cfg: SimConfig, profile: str) -> SimConfig:

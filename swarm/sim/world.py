@@ -37,6 +37,7 @@ class SimRobot:
     enc_left: float = 0.0  # cumulative wheel travel, m
     enc_right: float = 0.0
     wheel_base: float | None = None  # its own (a navigator's body), else the world's
+    enc_scale: tuple[float, float] = (1.0, 1.0)  # what each encoder counts per metre rolled (a wheel's radius error)
 
 
 class World:
@@ -57,9 +58,11 @@ class World:
         self.robot_radius = robot_radius
         self.robots = {rid: SimRobot(rid, pose) for rid, pose in robots.items()}
 
-    def add_body(self, body_id: str, pose: Pose2, wheel_base: float) -> None:
-        """A body of its own wheel base (a mobile navigator): driven, integrated and walled like a robot."""
-        self.robots[body_id] = SimRobot(body_id, pose, wheel_base=wheel_base)
+    def add_body(self, body_id: str, pose: Pose2, wheel_base: float,
+                 enc_scale: tuple[float, float] = (1.0, 1.0)) -> None:
+        """A body of its own wheel base (a mobile navigator): driven, integrated and walled like a robot;
+        ``enc_scale``: its encoders' counts per metre rolled (1: exact), so its odometry drifts."""
+        self.robots[body_id] = SimRobot(body_id, pose, wheel_base=wheel_base, enc_scale=enc_scale)
 
     def command(self, robot_id: str, left: float, right: float, now: float) -> bool:
         """Set a robot's wheel speeds (clamped to the motors' limit); False if no such robot."""
@@ -78,8 +81,8 @@ class World:
             if now - robot.command_time > self.motor_timeout:
                 robot.left = robot.right = 0.0
             d_left, d_right = robot.left * dt, robot.right * dt
-            robot.enc_left += d_left
-            robot.enc_right += d_right
+            robot.enc_left += d_left * robot.enc_scale[0]
+            robot.enc_right += d_right * robot.enc_scale[1]
             moved = integrate_arc(robot.pose, d_left, d_right, robot.wheel_base or self.wheel_base)
             m = self.robot_radius
             a = self.arena

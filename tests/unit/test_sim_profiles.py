@@ -116,3 +116,8 @@ def test_swarm_up_passes_the_profile_and_writes_the_overhead_camera_file(tmp_pat
     assert info.has_distortion == (profile == "realistic")
     assert np.allclose(info.D, feed.camera.D)
     assert np.allclose(info.K, feed.camera.K) and np.allclose(H, feed.camera.H_image_to_world)
+
+
+def test_the_ideal_profile_gives_a_navigator_exact_wheels() -> None:
+    assert layer_sim_config().navigator_wheel_error > 0
+    assert layer_sim_config(flags={"profile": "ideal"}).navigator_wheel_error == 0.0

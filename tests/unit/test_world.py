@@ -108,3 +108,14 @@ def test_several_robots_move_independently() -> None:
     w.step(0.1, 0.1)
     assert w.robots["a"].pose.x == pytest.approx(1.01)
     assert w.robots["b"].pose == Pose2(2.0, 2.0, 0.0)
+
+
+def test_a_body_with_a_wheel_radius_error_counts_more_than_it_rolls() -> None:
+    world = World(arena=Arena(0, 0, 10, 10), robots={})
+    world.add_body("n1", Pose2(5.0, 5.0, 0.0), wheel_base=0.1, enc_scale=(1.01, 0.99))
+    body = world.robots["n1"]
+    world.command("n1", 0.2, 0.2, 0.0)
+    for i in range(5):  # 0.5 s: within the motor controller's watchdog
+        world.step(0.1 * (i + 1), 0.1)
+    assert body.pose.x == pytest.approx(5.1) and body.pose.theta == pytest.approx(0.0)  # it went straight
+    assert (body.enc_left, body.enc_right) == pytest.approx((0.101, 0.099))  # its encoders say it turned
