@@ -43,6 +43,19 @@ class ProjectorConfig:
     width: Annotated[int, at_least(64, "px")] = 1920
     height: Annotated[int, at_least(64, "px")] = 1080
     pixels_per_metre: Annotated[float, positive("the projector's px per metre on the ceiling")] = 1000.0
+    # s from a new image to its light on the ceiling: frames in between are of no epoch
+    latency: Annotated[float, within(0.0, 5.0, "s")] = 0.1
+    notice: Annotated[float, within(0.0, 60.0, "s between a change's announcement and the switch")] = 0.5
+
+
+@dataclass(frozen=True)
+class AdaptiveConfig:
+    """The beacon's size by policy (navigator.beacon_shape): the small beacon (``scale``) while a robot
+    is farther than ``far`` m from B's origin, the full one once all are within ``near`` m."""
+
+    far: Annotated[float, at_least(0.0, "m (0: off)")] = 0.0
+    near: Annotated[float, at_least(0.0, "m")] = 0.6
+    scale: Annotated[float, within(0.2, 3.0, "of the configured beacon's size")] = 0.67
 
 
 @dataclass(frozen=True)
@@ -62,3 +75,4 @@ class NavigatorConfig:
     max_robots: Annotated[int, at_least(1, "robots kept: a new id beyond is refused and counted")] = 1024
     motion: MotionConfig = field(default_factory=MotionConfig)
     projector: ProjectorConfig = field(default_factory=ProjectorConfig)
+    adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)

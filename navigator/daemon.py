@@ -17,6 +17,7 @@ projection of the next epoch from where it believes it stands.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import threading
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled, schedule
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
@@ -37,7 +39,7 @@ from swarm.core.beacon import BeaconGeometry
 from swarm.core.beacon_epochs import Epoch, EpochHistory
 from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
-from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.errors import ConfigError, KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
@@ -56,6 +58,15 @@ def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
     return [float(v) for v in out.ravel()]
 
 
+@dataclass
+class Reshape:
+    """A change of the projected beacon asked on ``navigator/{id}/beacon``, answered by the daemon's thread."""
+
+    values: dict[str, float]
+    error: str = ""
+    done: threading.Event = dataclasses.field(default_factory=threading.Event)
+
+
 @dataclass(frozen=True)
 class Event:
     kind: str  # "pose" or "alive"
@@ -72,7 +83,10 @@ class NavigatorDaemon(Daemon):
         log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic,
         body: NavigatorBody | None = None, projector: Projector | None = None, fixes: ExternalFix | None = None,
     ) -> None:
-        self.geometry = BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
+        self.base_geometry = BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
+        self.geometry = self.base_geometry  # projected now (a change switches it at its epoch's end)
+        self.brightness = config.projector.brightness
+        self.scale = 1.0  # of base_geometry
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
                          monotonic=monotonic)
         self.config = checked(config, "NavigatorConfig")
@@ -83,7 +97,11 @@ class NavigatorDaemon(Daemon):
         self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop), monotonic())
         first = stops[0].beacon_in_global if stops else Pose2(*config.beacon_pose)
         self.epochs = EpochHistory()
-        self.epochs.record(Epoch(0, first, since=clock() if body is not None else None))
+        self.epochs.record(Epoch(0, first, since=clock() if body is not None else None, geometry=self.geometry,
+                                 ceiling=config.ceiling))
+        self._switch: tuple[float, Shown] | None = None  # (monotonic s, what to show then): a change under way
+        self._reshapes: Mailbox[Reshape] = Mailbox(8)
+        self.reshaped = 0
         self.arrived = False
         self.relocations = 0
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
@@ -103,6 +121,7 @@ class NavigatorDaemon(Daemon):
         self.pub_beacon = self.declare_publisher(k.beacon(c.beacon_id))
         self.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query)
         self.declare_queryable(k.state(), self._on_state_query)
+        self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.on_close(self._pub_global.clear)
@@ -111,7 +130,7 @@ class NavigatorDaemon(Daemon):
             self.on_close(self.fixes.close)
         if self.body is not None:
             self.on_close(self.body.stop)
-        self.projector.show(Shown(True, self.geometry, self.config.projector.brightness))
+        self.projector.show(Shown(True, self.geometry, self.brightness))
 
     # --- callbacks: post only ---------------------------------------------------------------------
 
@@ -128,6 +147,31 @@ class NavigatorDaemon(Daemon):
     def _on_beacon_query(self, query: zenoh.Query) -> None:
         reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())
 
+    def _on_reshape_query(self, query: zenoh.Query) -> None:
+        """``navigator/{id}/beacon?scale=S`` or ``?a=A;b=B;r=R`` and/or ``brightness=X``: change the projected
+        beacon (a new epoch, docs/navigator.md); no parameter: the beacon now. Answers the new epoch's
+        announcement once the daemon's thread has scheduled it (an error reply says why not)."""
+        params = query.parameters
+        wanted = {k: params.get(k) for k in ("scale", "a", "b", "r", "brightness") if params.get(k)}
+        if not wanted:
+            reply(query, self.keys.navigator_beacon(self.config.id), self.beacon_message())
+            return
+        try:
+            values = {k: float(v) for k, v in wanted.items() if v is not None}
+            if not all(math.isfinite(v) for v in values.values()):
+                raise ValueError("not finite")
+        except ValueError:
+            query.reply_err(f"navigator/{self.config.id}/beacon: parameters must be numbers, got {wanted}")
+            return
+        request = Reshape(values)
+        self._reshapes.put(request)
+        if not request.done.wait(2.0):
+            query.reply_err("the navigator did not take the change within 2 s (busy)")
+        elif request.error:
+            query.reply_err(request.error)
+        else:
+            reply(query, self.keys.navigator_beacon(self.config.id), self.beacon_message())
+
     # --- the work ---------------------------------------------------------------------------------
 
     @property
@@ -142,6 +186,13 @@ class NavigatorDaemon(Daemon):
         period = 0.05 if self.body is not None else 0.1
         wait = max(0.0, min(self.next_announce - self.monotonic(), period))
         self._events.wait(wait)
+        for request in self._reshapes.drain():
+            request.error = self.apply_reshape(request.values)
+            request.done.set()
+        if self._switch is not None and self.monotonic() >= self._switch[0]:
+            self.projector.show(self._switch[1])
+            self.geometry, self.brightness = self._switch[1].geometry, self._switch[1].brightness
+            self._switch = None
         if self.body is not None:
             self.move()
         events = self._liveliness.drain() + self._events.drain()
@@ -152,6 +203,7 @@ class NavigatorDaemon(Daemon):
                 self.apply_alive(ev.key, ev.present)
         if self.monotonic() >= self.next_announce:
             self.announce()
+            self.adapt()
             with self._lock:
                 gone = self.table.expire(self.clock())
             for rid in gone:
@@ -165,7 +217,8 @@ class NavigatorDaemon(Daemon):
         standing = self.relocation.phase is not Phase.MOVING
         for t_ns, fix in self.fixes.drain() if self.fixes is not None else ():
             body.external_fix(fix, t_ns, standing)
-        change = self.relocation.step(self.monotonic(), self.arrived)
+        # a change of size under way finishes first (its next epoch is announced already)
+        change = self.relocation.step(self.monotonic(), self.arrived) if self._switch is None else None
         if change is not None:
             self.apply_change(change.kind, timed_out=change.timed_out)
         goal = self.relocation.goal
@@ -179,10 +232,10 @@ class NavigatorDaemon(Daemon):
         """A relocation's change of phase: announce, dark, settle, project (navigator.relocation)."""
         current = self.epochs.latest
         assert current is not None and self.body is not None
-        brightness = self.config.projector.brightness
+        brightness = self.brightness
         if kind == "announce":
             until = self.clock() + int(self.config.motion.notice * 1e9)
-            self.epochs.record(Epoch(current.number, current.beacon_in_global, current.since, until))
+            self.epochs.record(dataclasses.replace(current, until=until))
             self.log.info("relocation announced: epoch %d ends in %.1f s", current.number, self.config.motion.notice)
             self.announce()
         elif kind == "dark":
@@ -197,15 +250,78 @@ class NavigatorDaemon(Daemon):
                                  self.config.motion.move_timeout)
         elif kind == "project":
             pose = self.body.pose
-            self.epochs.record(Epoch(current.number + 1, pose, since=self.clock()))
+            self.epochs.record(Epoch(current.number + 1, pose, since=self.clock(), geometry=self.geometry,
+                                     ceiling=self.config.ceiling))
             self.projector.show(Shown(True, self.geometry, brightness))
             self.relocations += 1
             self.log.info("epoch %d: beacon at (%.3f, %.3f, %.4f) in G", current.number + 1, pose.x, pose.y, pose.theta)
             self.announce()
 
-    def announce(self) -> None:
-        self.pub_beacon.put(encode(self.beacon_message()))
-        self.next_announce = self.monotonic() + self.config.announce_period
+    def apply_reshape(self, values: dict[str, float]) -> str:
+        """Schedule a change of the projected beacon (``scale`` of the configured one, or ``a``, ``b``,
+        ``r``; ``brightness``): "" when scheduled, else why not."""
+        if isinstance(self.projector, NoProjector):
+            return "the beacon is not this navigator's to change (projector.output none)"
+        if self._switch is not None or not self.relocation.projecting or self.relocation.phase is Phase.ANNOUNCED:
+            return f"the beacon is changing already ({self.relocation.phase.value}): ask again once it serves"
+        g, scale = self.geometry, self.scale
+        try:
+            if "scale" in values:
+                scale = values["scale"]
+                g = scaled(self.base_geometry, scale)
+            elif {"a", "b", "r"} & values.keys():
+                g = BeaconGeometry(values.get("a", g.a), values.get("b", g.b), values.get("r", g.r))
+                scale = g.a / self.base_geometry.a
+        except ConfigError as exc:
+            return str(exc)
+        brightness = values.get("brightness", self.brightness)
+        if not 0.0 <= brightness <= 1.0:
+            return f"brightness must be within [0, 1], got {brightness:g}"
+        if (g, brightness) == (self.geometry, self.brightness):
+            return ""
+        self.reshape(g, brightness, scale)
+        return ""
+
+    def reshape(self, geometry: BeaconGeometry, brightness: float, scale: float) -> None:
+        """The current epoch ends ``projector.notice`` s from now, the projector switches then, and the
+        next epoch (same place, this geometry) begins ``projector.latency`` s later: both announced now."""
+        current = self.epochs.latest
+        assert current is not None
+        p = self.config.projector
+        when = schedule(self.clock(), p.notice, p.latency)
+        self.epochs.record(dataclasses.replace(current, until=when.until))
+        self.announce(self.epochs.get(current.number))
+        self.epochs.record(Epoch(current.number + 1, current.beacon_in_global, since=when.since, geometry=geometry,
+                                 ceiling=self.config.ceiling))
+        self.announce()
+        self._switch = (self.monotonic() + p.notice, Shown(True, geometry, brightness))
+        self.scale = scale
+        self.reshaped += 1
+        self.log.info("beacon %s: epoch %d from %.1f s: a=%.3f b=%.3f r=%.3f brightness %.2f", self.config.beacon_id,
+                      current.number + 1, p.notice + p.latency, geometry.a, geometry.b, geometry.r, brightness)
+
+    def adapt(self) -> None:
+        """The adaptive policy (``adaptive.*``), at each announcement: the robots' distances from B's origin."""
+        a = self.config.adaptive
+        if a.far <= 0 or self._switch is not None or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
+            return
+        to_beacon = self.beacon_in_global.inverse()
+        with self._lock:
+            snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
+                                      dropped={})
+        distances = []
+        for r in snap.robots.values():
+            if not r.lost and r.x is not None and r.y is not None:
+                bx, by = to_beacon.apply((r.x, r.y))
+                distances.append(math.hypot(float(bx), float(by)))
+        scale = adaptive_scale(distances, self.scale, AdaptiveParams(a.far, a.near, a.scale))
+        if scale is not None:
+            self.reshape(scaled(self.base_geometry, scale), self.brightness, scale)
+
+    def announce(self, epoch: Epoch | None = None) -> None:
+        self.pub_beacon.put(encode(self.beacon_message(epoch)))
+        if epoch is None:
+            self.next_announce = self.monotonic() + self.config.announce_period
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         try:
@@ -264,10 +380,12 @@ class NavigatorDaemon(Daemon):
 
     # --- answers ----------------------------------------------------------------------------------
 
-    def beacon_message(self) -> Beacon:
-        c, e = self.config, self.epochs.latest
+    def beacon_message(self, epoch: Epoch | None = None) -> Beacon:
+        """The announcement of ``epoch`` (default: the latest)."""
+        c, e = self.config, epoch or self.epochs.latest
         assert e is not None
-        return Beacon(t=self.clock(), ceiling=c.ceiling, a=c.a, b=c.b, r=c.r, pose=list(e.beacon_in_global.as_tuple()),
+        g = e.geometry or self.base_geometry
+        return Beacon(t=self.clock(), ceiling=c.ceiling, a=g.a, b=g.b, r=g.r, pose=list(e.beacon_in_global.as_tuple()),
                       epoch=e.number, since=e.since, until=e.until, navigator=c.id)
 
     def state(self) -> SwarmState:
@@ -280,7 +398,7 @@ class NavigatorDaemon(Daemon):
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped,
                     "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": self.ignored_epoch,
-                    "relocations": self.relocations}
+                    "relocations": self.relocations, "reshaped": self.reshaped}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         e = self.epochs.latest
@@ -289,4 +407,4 @@ class NavigatorDaemon(Daemon):
         return {"config": to_dict(self.config), "counters": counters,
                 "mode": "serving" if phase is Phase.DONE else phase.value,
                 "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(e.beacon_in_global.as_tuple()),
-                           "since": e.since, "until": e.until}}
+                           "since": e.since, "until": e.until, "scale": self.scale, "brightness": self.brightness}}

@@ -57,6 +57,7 @@ class Localizer:
         self.ceiling = b.ceiling
         self.locator: Locator = make_locator(self.loc.method, camera=upward, geometry=self.geometry,
                                              ceiling_height=self.ceiling)
+        self._locators: dict[tuple[BeaconGeometry, float], Locator] = {(self.geometry, self.ceiling): self.locator}
         self.odometry = Odometry(wheel_base=config.drive.wheel_base)
         self.filter = PoseFilter(FilterParams(trans_noise=self.loc.trans_noise, rot_noise=self.loc.rot_noise))
         self.filter_odom = Pose2()  # odometry pose the filter has been predicted up to
@@ -73,20 +74,31 @@ class Localizer:
         self.odometry.update(reading)
 
     def apply_beacon(self, msg: Beacon) -> bool:
-        """Take a navigator's announcement; True when the beacon's geometry or ceiling changed.
+        """Take a navigator's announcement; True when it is news and its epoch's geometry or ceiling
+        differs from the one frames are located with now (it applies from that epoch's frames on,
+        never to another's).
 
-        Raises ConfigError or ValueError for one that cannot be used (the old beacon is kept).
+        Raises ConfigError or ValueError for one that cannot be used (nothing is changed).
         """
         epoch = Epoch.of(msg)
-        geometry = BeaconGeometry(msg.a, msg.b, msg.r)
-        locator = None
-        if (geometry, msg.ceiling) != (self.geometry, self.ceiling):
-            locator = make_locator(self.loc.method, camera=self.upward, geometry=geometry, ceiling_height=msg.ceiling)
-        self.epochs.record(epoch)
+        news = self.epochs.record(epoch)
+        return news and (epoch.geometry, epoch.ceiling) != (self.geometry, self.ceiling)
+
+    def use_epoch_geometry(self, epoch: Epoch) -> None:
+        """Locate with the geometry and ceiling ``epoch`` was projected with (locators kept per geometry)."""
+        geometry = epoch.geometry or self.geometry
+        ceiling = epoch.ceiling or self.ceiling
+        if (geometry, ceiling) == (self.geometry, self.ceiling):
+            return
+        key = (geometry, ceiling)
+        locator = self._locators.get(key)
         if locator is None:
-            return False
-        self.geometry, self.ceiling, self.locator = geometry, msg.ceiling, locator
-        return True
+            if len(self._locators) >= 8:
+                self._locators.clear()
+            locator = self._locators[key] = make_locator(self.loc.method, camera=self.upward, geometry=geometry,
+                                                         ceiling_height=ceiling)
+        self.geometry, self.ceiling, self.locator = geometry, ceiling, locator
+        self.counters["geometry_changes"] += 1
 
     @property
     def beacon_in_global(self) -> Pose2 | None:
@@ -114,6 +126,8 @@ class Localizer:
         if epoch is not None and epoch.number != self.epoch:
             self.estimate()  # the filter up to date in the old frame, then carried into the new one
             self.enter_epoch(epoch.number)
+        if epoch is not None:
+            self.use_epoch_geometry(epoch)  # the frame's own epoch's: never a geometry announced after it
         if epoch is None and len(self.epochs):
             last = self.epochs.latest
             ended = last.number if last else 0

@@ -1,8 +1,10 @@
 """A beacon's epochs: each place a navigator projects it at, and when. Pure.
 
-A mobile navigator's beacon frame B moves with it. Each place it projects the beacon at is an
-epoch (``Beacon.epoch``, counting up): the beacon is there from ``since`` and, once a relocation is
-announced, until ``until``; between two epochs it is dark while the navigator drives. A fix is of
+A mobile navigator's beacon frame B moves with it. Each place it projects the beacon at, and each
+geometry it projects there, is an epoch (``Beacon.epoch``, counting up): the beacon is there from
+``since`` and, once a relocation or a change of size is announced, until ``until``; between two
+epochs it is dark (while the navigator drives, or while the projector switches images). An epoch
+announced with a ``since`` ends any older one still open at that time. A fix is of
 the epoch projected at its frame's capture time, a pose in B carries that epoch, and a navigator
 converts it with that epoch's pose of B in G, never another's (docs/keys-and-messages.md,
 "relocation"). The robot and the navigator keep the same history of the announcements.
@@ -11,8 +13,9 @@ converts it with that epoch's pose of B in G, never another's (docs/keys-and-mes
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from swarm.core.beacon import BeaconGeometry
 from swarm.core.geometry import Pose2
 from swarm.core.messages import Beacon
 
@@ -22,17 +25,22 @@ KEEP = 8  # epochs remembered: a pose of an older one is of no use to anyone any
 @dataclass(frozen=True)
 class Epoch:
     """Epoch ``number`` of a beacon: B at ``beacon_in_global``, projected during [since, until)
-    (ns since the Unix epoch; None: from the start, or until further notice)."""
+    (ns since the Unix epoch; None: from the start, or until further notice), of ``geometry`` under
+    a ceiling ``ceiling`` m above the floor (None: the robot's configured ones)."""
 
     number: int
     beacon_in_global: Pose2
     since: int | None = None
     until: int | None = None
+    geometry: BeaconGeometry | None = None
+    ceiling: float | None = None
 
     @staticmethod
     def of(msg: Beacon) -> Epoch:
-        """The epoch a beacon announcement describes (ValueError for a pose that is not finite)."""
-        return Epoch(msg.epoch, Pose2(*msg.pose), msg.since, msg.until)
+        """The epoch a beacon announcement describes (ConfigError for a geometry that is no beacon's,
+        ValueError for a pose that is not finite)."""
+        return Epoch(msg.epoch, Pose2(*msg.pose), msg.since, msg.until, BeaconGeometry(msg.a, msg.b, msg.r),
+                     msg.ceiling)
 
     def projected_at(self, t_ns: int) -> bool:
         return (self.since is None or t_ns >= self.since) and (self.until is None or t_ns < self.until)
@@ -55,6 +63,13 @@ class EpochHistory:
             return False
         self._epochs[epoch.number] = epoch
         self._epochs = OrderedDict(sorted(self._epochs.items()))
+        ends: int | None = None  # the earliest since of the newer epochs: an older one ends by then
+        for n in reversed(list(self._epochs)):
+            e = self._epochs[n]
+            if ends is not None and (e.until is None or e.until > ends):
+                self._epochs[n] = replace(e, until=max(ends, e.since if e.since is not None else ends))
+            if e.since is not None:
+                ends = e.since if ends is None else min(ends, e.since)
         while len(self._epochs) > self.keep:
             self._epochs.popitem(last=False)
         return True

@@ -56,6 +56,8 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_lighting": "sim/lighting",
     # addition: a mobile navigator's projector in the simulator (docs/keys-and-messages.md, "relocation")
     "sim_projector": "sim/projector/{navigator}",
+    # addition: a navigator's projected beacon, asked to change size or brightness (docs/navigator.md)
+    "navigator_beacon": "navigator/{navigator}/beacon",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -224,6 +226,9 @@ class Keys:
 
     def sim_lighting(self) -> str:
         return self.build("sim_lighting")
+
+    def navigator_beacon(self, navigator: str) -> str:
+        return self.build("navigator_beacon", navigator=navigator)
 
     def sim_projector(self, navigator: str) -> str:
         return self.build("sim_projector", navigator=navigator)

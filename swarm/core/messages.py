@@ -409,4 +409,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "robot_site_learn": SiteLearned,
     "sim_lighting": SimLighting,
     "sim_projector": Projection,
+    "navigator_beacon": Beacon,
 }

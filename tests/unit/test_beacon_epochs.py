@@ -40,3 +40,14 @@ def test_a_pose_transferred_between_epochs_is_the_same_place_in_g() -> None:
     in_g_before, in_g_after = b0.compose(robot_in_b0), b1.compose(moved.compose(robot_in_b0))
     assert in_g_after.as_tuple() == pytest.approx(in_g_before.as_tuple(), abs=1e-12)
     assert h.transfer(0, 5) is None
+
+
+def test_a_newer_epoch_ends_the_older_ones_whatever_order_they_come_in() -> None:
+    """Announcements can cross (a query's answer after a newer put): an epoch never stays open past
+    the start of a newer one, so a frame of the gap between them is of neither."""
+    h = EpochHistory()
+    h.record(Epoch(1, Pose2(2.0, 1.0, 0.0), since=200))
+    h.record(Epoch(0, Pose2(1.0, 1.0, 0.0), since=None, until=None))  # the old, open announcement, late
+    assert h.get(0) is not None and h.get(0).until == 200  # type: ignore[union-attr]
+    h.record(Epoch(2, Pose2(2.0, 1.0, 0.0), since=500))  # a change of size, announced ahead
+    assert [e.number if e else None for e in (h.at(150), h.at(250), h.at(499), h.at(500))] == [0, 1, 1, 2]

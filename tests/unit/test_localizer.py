@@ -81,7 +81,9 @@ def test_an_announcement_that_cannot_be_used_keeps_the_old_beacon() -> None:
         loc.apply_beacon(Beacon(t=clock.ns(), ceiling=2.7, a=0.26, b=0.30, r=0.04, pose=[1.5, 1.5, 0.5]))
     assert loc.geometry == BeaconGeometry() and loc.ceiling == 2.70 and loc.beacon_in_global is None
     assert loc.apply_beacon(Beacon(t=clock.ns(), ceiling=2.5, a=0.45, b=0.3, r=0.04, pose=[1.5, 1.5, 0.5])) is True
-    assert loc.ceiling == 2.5 and loc.beacon_in_global == Pose2(1.5, 1.5, 0.5)
+    assert loc.beacon_in_global == Pose2(1.5, 1.5, 0.5)
+    loc.locate(Frame(np.zeros((480, 640), np.uint8), clock.ns(), 1))
+    assert loc.ceiling == 2.5  # from the announced epoch's frames on
 
 
 MOVED = Pose2(1.8, 1.35, 0.9)  # where the navigator projects the beacon after a relocation
@@ -130,3 +132,27 @@ def test_an_epoch_whose_predecessor_is_unknown_starts_again_from_a_fix(
     assert after is not None and after.fix and after.epoch == 2 and loc.counters["epochs_restarted"] == 1
     in_global = MOVED.compose(Pose2(after.x, after.y, after.theta))
     assert math.hypot(in_global.x - HERE.x, in_global.y - HERE.y) < 0.005
+
+
+def test_a_frame_is_located_with_its_own_epochs_geometry(frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    """A change of size announced ahead (epoch 1 from a later time, with a dark gap while the
+    projector switches): a frame captured before the change is located with the old geometry even
+    when it is processed after the announcement; one of the gap is not located; one of epoch 1 with
+    the new geometry."""
+    small = BeaconGeometry(0.30, 0.20, 0.027)
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=small, beacon_in_world=BEACON_IN_WORLD, extent=(0, 0, 3, 3), seed=5)
+    loc, clock = localizer()
+    t0 = clock.ns()
+    b = BEACON_IN_WORLD
+    loc.apply_beacon(announce(t0, b, 0, t0 - 10**9, until=t0 + 2 * 10**8))
+    assert loc.apply_beacon(Beacon(t=t0, ceiling=2.7, a=small.a, b=small.b, r=small.r, pose=[b.x, b.y, b.theta],
+                                   epoch=1, since=t0 + 3 * 10**8, navigator="n1")) is True
+    old = loc.locate(Frame(frames["here"], t0 + 10**8, 1))  # before the switch, processed after the news
+    assert old is not None and old.fix and old.epoch == 0 and loc.geometry == BeaconGeometry()
+    gap = loc.locate(Frame(frames["here"], t0 + 25 * 10**7, 2))
+    assert gap is not None and not gap.fix and "dark" in loc.last_reason
+    new = loc.locate(Frame(renderer.render(HERE), t0 + 4 * 10**8, 3))
+    assert new is not None and new.fix and new.epoch == 1 and loc.geometry == small
+    truth = BEACON_IN_WORLD.inverse().compose(HERE)
+    assert math.hypot(new.x - truth.x, new.y - truth.y) < 0.01
