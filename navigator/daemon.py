@@ -69,7 +69,7 @@ class Reshape:
 
 @dataclass(frozen=True)
 class Event:
-    kind: str  # "pose" or "alive"
+    kind: str  # "pose", "global" (another navigator's) or "alive"
     key: str
     payload: bytes = b""
     present: bool = True  # for "alive": PUT (True) or DELETE (False)
@@ -123,6 +123,8 @@ class NavigatorDaemon(Daemon):
         self.declare_queryable(k.state(), self._on_state_query)
         self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
+        # the other navigators' robots (not its own publications)
+        self.declare_subscriber(k.pattern("robot_pose_global"), self._on_global, remote_only=True)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.on_close(self._pub_global.clear)
         self.on_close(self.projector.close)
@@ -137,6 +139,10 @@ class NavigatorDaemon(Daemon):
     def _on_pose(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         self._events.put(key, Event("pose", key, sample.payload.to_bytes()))
+
+    def _on_global(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        self._events.put(key, Event("global", key, sample.payload.to_bytes()))
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
@@ -199,6 +205,8 @@ class NavigatorDaemon(Daemon):
         for ev in events:
             if ev.kind == "pose":
                 self.apply_pose(ev.key, ev.payload)
+            elif ev.kind == "global":
+                self.apply_foreign(ev.key, ev.payload)
             else:
                 self.apply_alive(ev.key, ev.present)
         if self.monotonic() >= self.next_announce:
@@ -332,6 +340,9 @@ class NavigatorDaemon(Daemon):
             return None
         if msg.beacon != self.config.beacon_id:
             self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
+            with self._lock:
+                if self.table.hand_over(robot_id):
+                    self.log.info("robot %s handed over to beacon %s", robot_id, msg.beacon)
             return None
         now = self.clock()
         if msg.t > now + int(self.config.max_future * 1e9):
@@ -368,6 +379,24 @@ class NavigatorDaemon(Daemon):
         self.converted += 1
         return out
 
+    def apply_foreign(self, key: str, payload: bytes) -> None:
+        """Another navigator's global pose: its robot, listed in this navigator's answers too."""
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            msg = decode(PoseGlobal, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("global pose", exc)
+            return
+        if msg.navigator == self.config.id:
+            return  # its own
+        now = self.clock()
+        if msg.t > now + int(self.config.max_future * 1e9):
+            self.bad.record("global pose", SchemaError(key, "t", msg.t, "stamped ahead of the navigator's clock"))
+            return
+        with self._lock:
+            self.table.update_foreign(robot_id, Pose2(msg.x, msg.y, msg.theta), msg.t, msg.seq, msg.beacon,
+                                      msg.navigator, msg.age, received_ns=now)
+
     def apply_alive(self, key: str, present: bool) -> None:
         try:
             robot_id = self.keys.parse(key).ids["id"]
@@ -398,7 +427,8 @@ class NavigatorDaemon(Daemon):
         counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped,
                     "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": self.ignored_epoch,
-                    "relocations": self.relocations, "reshaped": self.reshaped}
+                    "relocations": self.relocations, "reshaped": self.reshaped,
+                    "handed_over": self.table.handed_over}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         e = self.epochs.latest

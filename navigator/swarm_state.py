@@ -10,6 +10,13 @@ stepped back, and its entry would freeze otherwise. (The navigator refuses stamp
 few seconds ahead of its own clock before they get here: one pose stamped 2^63-1 would freeze
 the entry for good.)
 
+With several navigators each robot is under the one whose beacon its poses are in: a robot seen
+under another beacon is handed over (``hand_over``: dropped from this table, and its liveliness
+ignored here until its poses come under this navigator's beacon again). Every navigator also
+keeps the other navigators' robots as their ``pose/global`` says (``update_foreign``), so each
+one's answer to ``state`` is the whole swarm, every robot once with the navigator it is under
+(zenoh consolidates the answers of several queryables on one key to one: each must be whole).
+
 Bounded: at most ``max_robots`` entries (a new id beyond is refused and counted), and an entry
 lost for ``expire_after`` seconds is forgotten.
 """
@@ -33,6 +40,7 @@ class Entry:
     fix_age: float = 0.0  # seconds since the robot's last fix, at t_ns
     received_ns: int | None = None  # our clock when the pose was taken (None: unknown)
     changed_ns: int | None = None  # our clock at the latest pose or liveliness change
+    navigator: str | None = None  # a foreign entry's navigator
 
 
 class SwarmStateTable:
@@ -43,7 +51,10 @@ class SwarmStateTable:
         self.expire_after = expire_after
         self.max_robots = max_robots
         self.entries: dict[str, Entry] = {}
+        self.elsewhere: set[str] = set()  # robots under another navigator's beacon
+        self.foreign: dict[str, Entry] = {}  # those robots, as their navigator's pose/global says
         self.refused = 0  # updates for a new robot while the table was full
+        self.handed_over = 0
 
     def _entry(self, robot_id: str) -> Entry | None:
         """The robot's entry, a new one if there is room, None if the table is full."""
@@ -60,6 +71,9 @@ class SwarmStateTable:
         old = self._entry(robot_id)
         if old is None:
             return False
+        if robot_id in self.elsewhere:  # back under this navigator's beacon
+            self.elsewhere.discard(robot_id)
+            old = Entry(alive=True, token_seen=True)  # it publishes: its token is there
         if old.t_ns is not None and (t_ns, seq) <= (old.t_ns, old.seq or 0):
             reset = (received_ns is not None and old.received_ns is not None
                      and (received_ns - old.received_ns) * 1e-9 > self.reset_after)
@@ -69,7 +83,36 @@ class SwarmStateTable:
                                          received_ns=received_ns, changed_ns=received_ns)
         return True
 
+    def hand_over(self, robot_id: str) -> bool:
+        """The robot's poses are in another navigator's beacon now: forget it here; True if it was held."""
+        if robot_id in self.elsewhere:
+            return False
+        if len(self.elsewhere) < 4 * self.max_robots:  # bounded: beyond, its entry just stays lost here
+            self.elsewhere.add(robot_id)
+        held = self.entries.pop(robot_id, None) is not None
+        self.handed_over += held
+        return held
+
+    def update_foreign(self, robot_id: str, pose: Pose2, t_ns: int, seq: int, beacon: str, navigator: str,
+                       fix_age: float = 0.0, received_ns: int | None = None) -> bool:
+        """Another navigator's global pose of a robot it converts: listed under that navigator while
+        this table does not hold the robot itself; False when ignored (older, or no room)."""
+        old = self.foreign.get(robot_id)
+        if old is None and len(self.foreign) >= self.max_robots:
+            self.refused += 1
+            return False
+        if old is not None and old.t_ns is not None and (t_ns, seq) <= (old.t_ns, old.seq or 0) \
+                and old.navigator == navigator:
+            return False
+        self.foreign[robot_id] = Entry(pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, alive=True, fix_age=fix_age,
+                                       received_ns=received_ns, changed_ns=received_ns, navigator=navigator)
+        return True
+
     def set_alive(self, robot_id: str, alive: bool, now_ns: int | None = None) -> None:
+        if robot_id in self.elsewhere:
+            if robot_id in self.foreign:
+                self.foreign[robot_id] = replace(self.foreign[robot_id], alive=alive, token_seen=True)
+            return  # another navigator's robot
         old = self._entry(robot_id)
         if old is None:
             return
@@ -83,6 +126,9 @@ class SwarmStateTable:
                 and (now_ns - e.changed_ns) * 1e-9 > self.expire_after]
         for rid in gone:
             del self.entries[rid]
+        for rid in [rid for rid, e in self.foreign.items()
+                    if e.t_ns is None or (now_ns - e.t_ns) * 1e-9 > self.expire_after]:
+            del self.foreign[rid]
         return gone
 
     def is_lost(self, entry: Entry, now_ns: int) -> bool:
@@ -92,7 +138,9 @@ class SwarmStateTable:
 
     def snapshot(self, now_ns: int, *, navigator: str, beacon: str, dropped: dict[str, int]) -> SwarmState:
         robots = {}
-        for rid, e in sorted(self.entries.items()):
+        held = {rid: replace(e, navigator=navigator) for rid, e in self.entries.items()}
+        theirs = {rid: e for rid, e in self.foreign.items() if rid not in held}
+        for rid, e in sorted({**held, **theirs}.items()):
             robots[rid] = RobotState(
                 x=e.pose.x if e.pose else None,
                 y=e.pose.y if e.pose else None,
@@ -104,5 +152,6 @@ class SwarmStateTable:
                 beacon=e.beacon,
                 seq=e.seq,
                 fix_age=None if e.t_ns is None else e.fix_age + max(0.0, (now_ns - e.t_ns) * 1e-9),
+                navigator=e.navigator,
             )
         return SwarmState(t=now_ns, navigator=navigator, beacon=beacon, robots=robots, dropped=dropped)

@@ -85,7 +85,7 @@ class RobotDaemon(Daemon):
         self.modes = ModeController(config=config, limits=self.limits, monotonic=monotonic, say=self._say)
         self.next_control = monotonic()
         self._commands: Mailbox[Command] = Mailbox(32)
-        self._beacons: Mailbox[Beacon] = Mailbox(8)
+        self._beacons: Mailbox[tuple[str, Beacon]] = Mailbox(32)  # (beacon id, announcement)
         self._neighbours: Mailbox[tuple[str, PoseBeacon]] = Mailbox(256)
         self.neighbours: dict[str, tuple[int, Pose2]] = {}
         self.next_report = monotonic()
@@ -122,7 +122,7 @@ class RobotDaemon(Daemon):
         self.declare_queryable(k.robot_site_learn(rid), self._on_learn, rate=(2.0, 4))  # a reference written each
 
     def on_started(self) -> None:
-        for r in self.session.get(self.keys.beacon(self.localizer.beacon_id), timeout=1.0):
+        for r in self.session.get(self.keys.pattern("beacon"), timeout=1.0):  # every navigator's beacon
             if r.ok is not None:
                 self._on_beacon(r.ok)
         self.publish_log("info", f"robot {self.config.id} up: behaviour {self.config.behaviour}, "
@@ -145,11 +145,10 @@ class RobotDaemon(Daemon):
 
     def _on_beacon(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
-        if key != self.keys.beacon(self.localizer.beacon_id):
-            return  # another navigator's beacon: this robot localizes against its configured one
         try:
-            self._beacons.put(decode(Beacon, sample.payload.to_bytes(), key))
-        except SchemaError as exc:
+            beacon_id = self.keys.parse(key).ids["beacon"]
+            self._beacons.put((beacon_id, decode(Beacon, sample.payload.to_bytes(), key)))
+        except (SchemaError, KeyExprError) as exc:
             self.bad.record("beacon announcement", exc)
 
     def _on_neighbour(self, sample: zenoh.Sample) -> None:
@@ -208,8 +207,8 @@ class RobotDaemon(Daemon):
                 self.motors.request_encoders()  # the reading that covers it, now rather than in up to 50 ms
         for held in self.frame_hold.ready(None if latest is None else latest.t_ns, self.monotonic()):
             self.process_frame(held)
-        for beacon in self._beacons.drain():
-            self.apply_beacon(beacon)
+        for beacon_id, beacon in self._beacons.drain():
+            self.apply_beacon(beacon, beacon_id)
         for cmd in self._commands.drain():
             self.apply_command(cmd)
         for robot_id, msg in self._neighbours.drain():
@@ -250,20 +249,25 @@ class RobotDaemon(Daemon):
         if self.sites is not None:
             self.sites.keep(frame)
         msg = self.localizer.locate(frame)
+        for change in self.localizer.frame_changes:
+            self.modes.change_frame(change)
+            self.publish_log("info", f"beacon frame now {self.localizer.beacon_id} epoch {self.localizer.epoch}")
+        self.localizer.frame_changes.clear()
         if msg is not None:
             self.pub_pose.put(encode(msg))
         return msg
 
-    def apply_beacon(self, msg: Beacon) -> None:
-        """Take a navigator's announcement; one that cannot be used is counted and the old beacon kept."""
+    def apply_beacon(self, msg: Beacon, beacon_id: str | None = None) -> None:
+        """Take a navigator's announcement of ``beacon_id`` (default: the configured beacon); one that
+        cannot be used is counted and the old beacon kept."""
         try:
-            changed = self.localizer.apply_beacon(msg)
+            changed = self.localizer.apply_beacon(msg, beacon_id)
         except (ConfigError, ValueError) as exc:
             self.bad.record("beacon announcement", exc)
             return
         if changed:
-            self.log.info("beacon %s: a=%.3f b=%.3f r=%.3f ceiling=%.2f",
-                          self.localizer.beacon_id, msg.a, msg.b, msg.r, msg.ceiling)
+            self.log.info("beacon %s epoch %d: a=%.3f b=%.3f r=%.3f ceiling=%.2f",
+                          beacon_id or self.localizer.beacon_id, msg.epoch, msg.a, msg.b, msg.r, msg.ceiling)
 
     def apply_command(self, cmd: Command) -> None:
         """Apply a command; one that carries an ``id`` is acknowledged on ``robot/{id}/ack`` and in the log."""

@@ -38,6 +38,8 @@ from swarm.core.errors import CommandRefused
 from swarm.core.geometry import Pose2
 from swarm.core.messages import Beacon, Command, PoseBeacon
 
+MAX_BEACONS = 8  # beacons a robot keeps announcements of: a building's worth, and bounded
+
 
 class Localizer:
     """Fixes, odometry, the filter and freshness of one robot; ``counters`` may be shared with its daemon."""
@@ -50,8 +52,8 @@ class Localizer:
         self.clock = clock
         self.counters: Counter[str] = Counter() if counters is None else counters
         b = config.beacon
-        self.beacon_id = b.id
-        self.epochs = EpochHistory()  # the navigator's announcements of this robot's beacon
+        self.beacon_id = b.id  # the beacon whose frame B the filter is in (at first: the configured one)
+        self.beacons: dict[str, EpochHistory] = {b.id: EpochHistory()}  # announcements, per beacon id
         self.epoch = 0  # the epoch whose frame B the filter is in
         self.geometry = BeaconGeometry(b.a, b.b, b.r)
         self.ceiling = b.ceiling
@@ -67,38 +69,72 @@ class Localizer:
         self.last_reason = ""  # why the last frame gave no fix ("" when it did)
         self.fix_times: deque[int] = deque(maxlen=64)
         self.seq = 0
+        # each change of the filter's frame B since the daemon last looked: T_{B'B}, or None when the
+        # filter had to start again (no way to carry a goal across)
+        self.frame_changes: list[Pose2 | None] = []
 
     # --- inputs -----------------------------------------------------------------------------------
 
     def odometry_update(self, reading: EncoderReading) -> None:
         self.odometry.update(reading)
 
-    def apply_beacon(self, msg: Beacon) -> bool:
-        """Take a navigator's announcement; True when it is news and its epoch's geometry or ceiling
-        differs from the one frames are located with now (it applies from that epoch's frames on,
-        never to another's).
+    @property
+    def epochs(self) -> EpochHistory:
+        """The epochs of the beacon the filter is in."""
+        return self.beacons[self.beacon_id]
+
+    def apply_beacon(self, msg: Beacon, beacon_id: str | None = None) -> bool:
+        """Take a navigator's announcement of beacon ``beacon_id`` (default: the configured one); True
+        when it is news and its epoch's geometry or ceiling differs from the one frames are located
+        with now (it applies from that epoch's frames on, never to another's).
 
         Raises ConfigError or ValueError for one that cannot be used (nothing is changed).
         """
         epoch = Epoch.of(msg)
-        news = self.epochs.record(epoch)
+        bid = beacon_id or self.config.beacon.id
+        history = self.beacons.get(bid)
+        if history is None:
+            if len(self.beacons) >= MAX_BEACONS:
+                raise ValueError(f"beacon {bid}: this robot already knows {MAX_BEACONS} beacons")
+            history = self.beacons[bid] = EpochHistory()
+        news = history.record(epoch)
         return news and (epoch.geometry, epoch.ceiling) != (self.geometry, self.ceiling)
 
-    def use_epoch_geometry(self, epoch: Epoch) -> None:
-        """Locate with the geometry and ceiling ``epoch`` was projected with (locators kept per geometry)."""
+    def locator_for(self, epoch: Epoch) -> tuple[BeaconGeometry, float, Locator]:
+        """The geometry, ceiling and locator ``epoch`` was projected with (locators kept per geometry)."""
         geometry = epoch.geometry or self.geometry
         ceiling = epoch.ceiling or self.ceiling
-        if (geometry, ceiling) == (self.geometry, self.ceiling):
-            return
         key = (geometry, ceiling)
         locator = self._locators.get(key)
         if locator is None:
-            if len(self._locators) >= 8:
+            if len(self._locators) >= 2 * MAX_BEACONS:
                 self._locators.clear()
             locator = self._locators[key] = make_locator(self.loc.method, camera=self.upward, geometry=geometry,
                                                          ceiling_height=ceiling)
-        self.geometry, self.ceiling, self.locator = geometry, ceiling, locator
-        self.counters["geometry_changes"] += 1
+        return geometry, ceiling, locator
+
+    def use_epoch_geometry(self, epoch: Epoch) -> None:
+        """Locate with the geometry and ceiling ``epoch`` was projected with."""
+        geometry, ceiling, locator = self.locator_for(epoch)
+        if (geometry, ceiling) != (self.geometry, self.ceiling):
+            self.geometry, self.ceiling, self.locator = geometry, ceiling, locator
+            self.counters["geometry_changes"] += 1
+
+    def hand_over(self, beacon_id: str, number: int) -> None:
+        """A verified fix of another beacon: carry the filter into its frame B through both beacons'
+        poses in G (or, without both, start again from this fix)."""
+        old = self.epochs.get(self.epoch)
+        new = self.beacons[beacon_id].get(number)
+        new_from_old = None
+        if old is not None and new is not None:
+            new_from_old = new.beacon_in_global.inverse().compose(old.beacon_in_global)
+            self.filter.transfer(new_from_old)
+        else:
+            self.filter = PoseFilter(self.filter.params)
+            self.last_fix_t = None
+        self.frame_changes.append(new_from_old)
+        self.counters["handovers"] += 1
+        self.beacon_id, self.epoch = beacon_id, number
 
     @property
     def beacon_in_global(self) -> Pose2 | None:
@@ -117,6 +153,7 @@ class Localizer:
             self.filter = PoseFilter(self.filter.params)
             self.last_fix_t = None
             self.counters["epochs_restarted"] += 1
+        self.frame_changes.append(new_from_old)
         self.epoch = number
 
     def locate(self, frame: Frame) -> PoseBeacon | None:
@@ -128,13 +165,26 @@ class Localizer:
             self.enter_epoch(epoch.number)
         if epoch is not None:
             self.use_epoch_geometry(epoch)  # the frame's own epoch's: never a geometry announced after it
-        if epoch is None and len(self.epochs):
+        others = [(bid, e) for bid, h in sorted(self.beacons.items())
+                  if bid != self.beacon_id and (e := h.at(frame.t_ns)) is not None]
+        result: BeaconFix | NoBeacon
+        if epoch is None and (len(self.epochs) or others):
             last = self.epochs.latest
-            ended = last.number if last else 0
-            result: BeaconFix | NoBeacon = NoBeacon(f"the beacon is dark: relocating after epoch {ended}")
+            result = NoBeacon(f"the beacon is dark: relocating after epoch {last.number if last else 0}")
             self.counters["beacon_dark"] += 1
         else:
             result = self.locator.locate(frame.image)
+        if not isinstance(result, BeaconFix):
+            # the beacon the filter is in is not in view: another one may be (a handover)
+            for bid, other in others:
+                geometry, ceiling, locator = self.locator_for(other)
+                found = locator.locate(frame.image)
+                if isinstance(found, BeaconFix):
+                    self.estimate()
+                    self.hand_over(bid, other.number)
+                    self.geometry, self.ceiling, self.locator = geometry, ceiling, locator
+                    result = found
+                    break
         self.estimate()
         # odometry from the frame's exposure to now: fixes are carried forward by it, and the
         # published pose is carried back by it to the exposure time

@@ -80,6 +80,15 @@ class ModeController:
         self.goal_in_beacon = goal_in_beacon
         self.set_mode("waypoint", f"waypoint ({goal_in_beacon[0]:.3f}, {goal_in_beacon[1]:.3f}) in the beacon frame")
 
+    def change_frame(self, new_from_old: Pose2 | None) -> None:
+        """The filter's frame B changed (a relocation, a handover): carry the waypoint into the new B
+        (``new_from_old``: T_{B'B}); None: no way to, so a waypoint or trajectory under way stops."""
+        if new_from_old is not None and self.goal_in_beacon is not None:
+            x, y = new_from_old.apply(self.goal_in_beacon)
+            self.goal_in_beacon = (float(x), float(y))
+        if self.mode == "trajectory" or (new_from_old is None and self.mode == "waypoint"):
+            self.stop("the beacon frame changed under the robot's goal")
+
     def follow(self, shape: str, size: float, direction: Literal["left", "right"], frame: str, here: Pose2 | None,
                beacon_in_global: Pose2 | None) -> None:
         """Plan the paper's ``shape`` from ``here`` (R in B), in B or G; CommandRefused saying why not."""

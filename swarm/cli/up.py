@@ -78,10 +78,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--explorer", metavar="ID",
                    help="the robot that tours sites beyond the beacon's area (s1, s7, back to the beacon) and "
                         "publishes robot/ID/site there (default: r2, r1 alone; 'none' for none)")
-    p.add_argument("--navigator-plan", type=Path, metavar="PLAN.yaml",
+    p.add_argument("--navigator-plan", type=Path, metavar="PLAN.yaml", action="append", default=[],
                    help="make the navigator mobile: a body in the sim that projects the beacon above itself and "
                         "relocates along the plan (keys of the navigator's motion.*: 'plan: [[X, Y, PHI, DWELL], ...]' "
-                        "beacon poses in G and seconds at each; loop, notice, settle, speed, fix); docs/navigator.md")
+                        "beacon poses in G and seconds at each; loop, notice, settle, speed, fix); repeat it for "
+                        f"more navigators (n2, n3: beacons b2, b3 of other shapes, at most {len(BEACON_SHAPES)}); "
+                        "docs/navigator.md")
+    p.add_argument("--navigator-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override passed to every navigator, repeatable (e.g. adaptive.far=0.9)")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -129,7 +133,7 @@ EXPLORER_DWELL = 10.0  # s at each stop
 
 
 def explorer_id(args: argparse.Namespace) -> str | None:
-    if args.explorer == "none" or (args.explorer is None and args.navigator_plan is not None):
+    if args.explorer == "none" or (args.explorer is None and args.navigator_plan):
         return None  # its tour is in B, which a mobile navigator moves: no explorer unless asked for
     if args.explorer is not None:
         return str(args.explorer)
@@ -161,17 +165,32 @@ def explorer_overrides() -> list[str]:
             "localization.lost_after=300"]
 
 
-def navigator_plan(path: Path, log_dir: Path) -> tuple[Path, list[str]]:
-    """A mobile navigator's config (LOG_DIR/navigator-n1.yaml) from a plan file, and the sim's overrides
-    that put its body at the plan's first stop; ConfigError for a plan that cannot be driven."""
-    motion = layer_config(MotionConfig(kind="sim"), file=path)
-    if motion.kind != "sim" or len(motion.plan) < 1:
-        raise ConfigError(f"{path}: a plan needs kind sim (the default) and at least one stop under 'plan'")
-    x, y, phi, _ = motion.plan[0]
-    config = NavigatorConfig(beacon_pose=(x, y, phi), motion=motion, projector=ProjectorConfig(output="sim"))
-    out = log_dir / "navigator-n1.yaml"
-    out.write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
-    return out, ["navigators=[n1]", f"beacon.pose=[{x},{y},{phi}]"]
+# the beacons of swarm up's navigators n1, n2, n3 (a, b, r): told apart by their shape (the base
+# against the legs, which a change of size keeps), docs/navigator.md "Several beacons"
+BEACON_SHAPES = ((0.45, 0.30, 0.04), (0.45, 0.20, 0.04), (0.45, 0.40, 0.04))
+
+
+def navigator_plans(paths: list[Path], log_dir: Path) -> tuple[list[Path], list[str]]:
+    """Each mobile navigator's config (LOG_DIR/navigator-nI.yaml) from its plan file, and the sim's
+    overrides that put the bodies at their plans' first stops; ConfigError for a plan that cannot be driven."""
+    if len(paths) > len(BEACON_SHAPES):
+        raise ConfigError(f"--navigator-plan: at most {len(BEACON_SHAPES)} navigators, got {len(paths)}")
+    files, starts = [], []
+    for i, path in enumerate(paths, start=1):
+        motion = layer_config(MotionConfig(kind="sim", seed=i), file=path)
+        if motion.kind != "sim" or len(motion.plan) < 1:
+            raise ConfigError(f"{path}: a plan needs kind sim (the default) and at least one stop under 'plan'")
+        x, y, phi, _ = motion.plan[0]
+        a, b, r = BEACON_SHAPES[i - 1]
+        config = NavigatorConfig(id=f"n{i}", beacon_id=f"b{i}", a=a, b=b, r=r, beacon_pose=(x, y, phi), motion=motion,
+                                 projector=ProjectorConfig(output="sim"))
+        out = log_dir / f"navigator-n{i}.yaml"
+        out.write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+        files.append(out)
+        starts.append(f"[{x},{y},{phi}]")
+    ids = ",".join(f"n{i}" for i in range(1, len(paths) + 1))
+    # the starts before the navigators: each override is validated as it comes
+    return files, [f"navigator_starts=[{','.join(starts[1:])}]", f"navigators=[{ids}]", f"beacon.pose={starts[0]}"]
 
 
 def page_token_file(log_dir: Path) -> Path:
@@ -190,17 +209,20 @@ def specs(args: argparse.Namespace, log_dir: Path) -> list[ChildSpec]:
         keys_path, h_path, camera_path = observer_files(log_dir, args.robots, args.profile, args.sim_arg)
         sim_extra = [f"overhead.keys_file={keys_path}"]
     sim_extra.append("scene.fixtures=true")
-    navigator_extra: list[str] = []
-    if args.navigator_plan is not None:
-        nav_file, sim_nav = navigator_plan(args.navigator_plan, log_dir)
+    nav_files: list[Path] = []
+    if args.navigator_plan:
+        nav_files, sim_nav = navigator_plans(args.navigator_plan, log_dir)
         sim_extra += sim_nav
-        navigator_extra = ["--config", str(nav_file)]
     ports = free_ports(args.robots) if args.motors == "serial" else []
     if ports:
         sim_extra.append(f"motor_ports=[{','.join(map(str, ports))}]")
     out.append(ChildSpec("sim", [*base, "sim", "--robots", str(args.robots), "--seed", str(args.seed),
                                  "--profile", args.profile, *zargs, *sim_extra, *args.sim_arg], stop_wave=1))
-    out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs, *navigator_extra]))
+    if not nav_files:
+        out.append(ChildSpec("navigator n1", [*base, "navigator", "--id", "n1", *zargs, *args.navigator_arg]))
+    for i, nav_file in enumerate(nav_files, start=1):
+        out.append(ChildSpec(f"navigator n{i}", [*base, "navigator", "--id", f"n{i}", "--config", str(nav_file),
+                                                 *zargs, *args.navigator_arg]))
     if not args.no_observer:
         # the demo's page commands robots, so it has a login (on loopback too): the token in the logs folder
         http = [] if args.http == "off" else ["--http", args.http, "--http-commands", "--http-token-file",

@@ -171,8 +171,11 @@ class Daemon:
         self.on_close(pub.undeclare)
         return pub
 
-    def declare_subscriber(self, key: str, handler: Callable[[zenoh.Sample], Any]) -> zenoh.Subscriber:
-        sub = self.session.declare_subscriber(key, handler)
+    def declare_subscriber(self, key: str, handler: Callable[[zenoh.Sample], Any], *,
+                           remote_only: bool = False) -> zenoh.Subscriber:
+        """``remote_only``: not the samples this daemon's own session puts (zenoh delivers those too)."""
+        sub = self.session.declare_subscriber(key, handler,
+                                              allowed_origin=zenoh.Locality.REMOTE if remote_only else None)
         self.on_close(sub.undeclare)
         return sub
 

@@ -352,6 +352,7 @@ class RobotState:
     beacon: str | None = None
     seq: int | None = None
     fix_age: Float | None = None  # seconds since the robot's last beacon fix, at the moment served
+    navigator: str | None = None  # addition: the navigator whose beacon its pose is in (several navigators)
 
 
 @dataclass(frozen=True)

@@ -103,9 +103,10 @@ class SimConfig:
     subframes: Annotated[int, at_least(1, "sub-poses averaged over an exposure")] = 8
     beacon: SimBeacon = field(default_factory=SimBeacon)
     # mobile navigators (navigator motion.kind=sim): bodies driven on sim/wheels/{id}, their truth on
-    # sim/truth/{id}; the beacon is lit above the first one's body while its projector
-    # (sim/projector/{id}) is on, and beacon.pose is where that body starts
+    # sim/truth/{id}; each one's beacon is lit above its body while its projector (sim/projector/{id})
+    # is on; the first starts at beacon.pose, the others at navigator_starts (one pose each: X, Y, Phi)
     navigators: tuple[str, ...] = ()
+    navigator_starts: tuple[tuple[float, float, float], ...] = ()
     navigator_wheel_base: Annotated[float, positive("m")] = 0.10
     # each of a navigator's wheels' radius is off by up to this share (seeded): its odometry drifts as a
     # real body's does (0: exact encoders, the ideal profile)
@@ -124,5 +125,6 @@ class SimConfig:
             check_id(nid, "navigator id")
         if set(self.navigators) & set(self.robots) or len(set(self.navigators)) != len(self.navigators):
             raise ConfigError(f"navigators: ids must be distinct and not robots', got {list(self.navigators)}")
-        if len(self.navigators) > 1:
-            raise ConfigError("navigators: one mobile navigator for now (one beacon is lit)")
+        if len(self.navigator_starts) < len(self.navigators) - 1:
+            raise ConfigError(f"navigator_starts: one start pose for each navigator after the first "
+                              f"({len(self.navigators) - 1}), got {len(self.navigator_starts)}")

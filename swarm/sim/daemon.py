@@ -158,10 +158,11 @@ class SimDaemon(Daemon):
         )
         b = config.beacon
         wheel_rng = np.random.default_rng([config.seed, 29])
-        for nid in config.navigators:  # a mobile navigator's body starts where its beacon is
+        starts = [b.pose, *config.navigator_starts]
+        for nid, start in zip(config.navigators, starts):  # a mobile navigator's body starts where its beacon is
             e = config.navigator_wheel_error
             scale = (1.0 + float(wheel_rng.uniform(-e, e)), 1.0 + float(wheel_rng.uniform(-e, e)))
-            self.world.add_body(nid, Pose2(*b.pose), config.navigator_wheel_base, enc_scale=scale)
+            self.world.add_body(nid, Pose2(*start), config.navigator_wheel_base, enc_scale=scale)
         self.renderer = CeilingRenderer(
             camera=UpwardCamera(camera_info, h_cam=config.h_cam), ceiling_height=config.ceiling,
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
@@ -169,7 +170,7 @@ class SimDaemon(Daemon):
             show_beacon=not config.navigators,  # a mobile navigator's is dark until its projector says
         )
         self._projections: Mailbox[tuple[str, Projection]] = Mailbox(64)
-        self.projection: Projection | None = None  # the mobile navigator's projector's state
+        self.projections: dict[str, Projection] = {}  # each mobile navigator's projector's state
         self.scene: CeilingScene | None = None
         self.lighting = config.scene.lighting
         self._light_rng = np.random.default_rng(config.seed + 1)  # flicker, drawn per frame
@@ -203,8 +204,8 @@ class SimDaemon(Daemon):
         if self.overhead is not None:
             self.pub_overhead = self.declare_publisher(k.sim_overhead(self.config.overhead.id))
         self.declare_subscriber(k.pattern("sim_wheels"), self._on_wheels)
-        if self.config.navigators:
-            self.declare_subscriber(k.sim_projector(self.config.navigators[0]), self._on_projection)
+        for nid in self.config.navigators:
+            self.declare_subscriber(k.sim_projector(nid), self._on_projection)
         self.declare_queryable(k.sim_lighting(), self._on_lighting, rate=(5.0, 5))
         if self.config.motor_ports:
             self.motor_server = MotorControllerServer(log=self.log)
@@ -314,21 +315,26 @@ class SimDaemon(Daemon):
         except SchemaError as exc:
             self.bad.record("projection", exc)
 
-    def project(self, navigator_pose: Pose2) -> None:
-        """Light the beacon above the mobile navigator's body as its projector's newest state says."""
-        for _, msg in self._projections.drain():
-            if self.projection is None or msg.t >= self.projection.t:
-                self.projection = msg
-        p = self.projection
-        if p is None:
-            return
-        try:
-            geometry = BeaconGeometry(p.a, p.b, p.r)
-        except ConfigError as exc:
-            self.bad.record("projection", exc)
-            self.projection = None
-            return
-        self.renderer.set_beacon(geometry, navigator_pose, shown=p.on, brightness=p.brightness)
+    def project(self, navigator_poses: dict[str, Pose2]) -> None:
+        """Light each mobile navigator's beacon above its body as its projector's newest state says
+        (the first navigator's is the renderer's own beacon, the others' more beacons)."""
+        for key, msg in self._projections.drain():
+            nid = key.rsplit("/", 1)[-1]
+            known = self.projections.get(nid)
+            if known is None or msg.t >= known.t:
+                self.projections[nid] = msg
+        for i, nid in enumerate(self.config.navigators):
+            p = self.projections.get(nid)
+            if p is None:
+                continue
+            try:
+                geometry = BeaconGeometry(p.a, p.b, p.r)
+            except ConfigError as exc:
+                self.bad.record("projection", exc)
+                del self.projections[nid]
+                continue
+            self.renderer.set_beacon(geometry, navigator_poses[nid], shown=p.on, brightness=p.brightness,
+                                     name="" if i == 0 else nid)
 
     def _on_wheels(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -356,7 +362,7 @@ class SimDaemon(Daemon):
             c = self.config
             self._light(now - self.started)
             if c.navigators:
-                self.project(state[c.navigators[0]][0])
+                self.project({nid: state[nid][0] for nid in c.navigators})
             for rid, (p, _, _, left, right) in state.items():
                 if rid in c.navigators:
                     continue  # a navigator's body has no upward camera

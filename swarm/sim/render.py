@@ -100,6 +100,7 @@ class CeilingRenderer:
         self.marker = marker
         self.show_beacon = show_beacon
         self.beacon_brightness = 1.0
+        self.others: dict[str, tuple[BeaconDisks, float, bool]] = {}  # more beacons: disks, brightness, shown
         self.width, self.height = camera.info.width, camera.info.height
         rng = np.random.default_rng(seed)
         m = params.margin_m
@@ -114,9 +115,13 @@ class CeilingRenderer:
         self._sheet = None if marker is None else MarkerSheet(marker)
 
     def set_beacon(self, geometry: BeaconGeometry, beacon_in_world: Pose2, *, shown: bool = True,
-                   brightness: float = 1.0) -> None:
-        """Project the beacon elsewhere (a mobile navigator's), of another size or brightness (1: the
-        disks at ``params.disk_level``), or not at all; the next frames show it."""
+                   brightness: float = 1.0, name: str = "") -> None:
+        """Project beacon ``name`` ("": the renderer's own; another name: one more, a second
+        navigator's) elsewhere, of another size or brightness (1: the disks at ``params.disk_level``),
+        or not at all; the next frames show it."""
+        if name:
+            self.others[name] = (BeaconDisks(geometry, beacon_in_world, self.pixels), brightness, shown)
+            return
         self.geometry = geometry
         self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels)
         self.show_beacon = shown
@@ -172,8 +177,11 @@ class CeilingRenderer:
             draw_clutter(img, item, level, self.pixels, robot_in_world, n2w)
         if self._sheet is not None:
             self._sheet.draw(img, self.pixels, robot_in_world, n2w)
+        ceiling = self.params.ceiling_level
         if self.show_beacon:
-            ceiling = self.params.ceiling_level
             level = ceiling + self.beacon_brightness * (self.params.disk_level - ceiling)
             self.beacon.draw(img, level, robot_in_world, n2w)
+        for disks, brightness, shown in self.others.values():
+            if shown:
+                disks.draw(img, ceiling + brightness * (self.params.disk_level - ceiling), robot_in_world, n2w)
         return img

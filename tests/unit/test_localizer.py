@@ -156,3 +156,33 @@ def test_a_frame_is_located_with_its_own_epochs_geometry(frames: dict[str, npt.N
     assert new is not None and new.fix and new.epoch == 1 and loc.geometry == small
     truth = BEACON_IN_WORLD.inverse().compose(HERE)
     assert math.hypot(new.x - truth.x, new.y - truth.y) < 0.01
+
+
+SECOND = Pose2(2.6, 1.6, -0.4)  # a second navigator's beacon, of another shape
+NARROW = BeaconGeometry(0.45, 0.20, 0.04)
+
+
+def test_a_robot_hands_over_to_a_second_beacon_without_a_jump(frames: dict[str, npt.NDArray[np.uint8]]) -> None:
+    """Filter in b1; a frame where only b2 (another shape) verifies: the filter is carried into b2's
+    frame through both beacons' poses in G, the fix agrees with it, and the pose names b2."""
+    there = Pose2(2.3, 1.4, 1.0)  # under b2, b1 out of view
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=NARROW, beacon_in_world=SECOND, extent=(0, 0, 4, 3), seed=6)
+    loc, clock = localizer()
+    t = clock.ns()
+    loc.apply_beacon(announce(t, BEACON_IN_WORLD, 0, None), "b1")
+    loc.apply_beacon(Beacon(t=t, ceiling=2.7, a=NARROW.a, b=NARROW.b, r=NARROW.r,
+                            pose=[SECOND.x, SECOND.y, SECOND.theta], navigator="n2"), "b2")
+    first = loc.locate(Frame(frames["here"], t, 1))
+    assert first is not None and first.fix and first.beacon == "b1"
+    assert loc.locate(Frame(renderer.render(HERE), t + 1, 2)) is not None  # b2 out of view from HERE: still b1
+    assert loc.beacon_id == "b1"
+    # the robot drove from HERE to ``there`` (no odometry in this test: the filter is put there)
+    loc.filter.reset(BEACON_IN_WORLD.inverse().compose(there), np.diag([1e-4, 1e-4, 1e-3]))
+    clock.advance(0.1)
+    after = loc.locate(Frame(renderer.render(there), clock.ns(), 3))
+    assert after is not None and after.fix and after.beacon == "b2" and loc.counters["handovers"] == 1
+    in_global = SECOND.compose(Pose2(after.x, after.y, after.theta))
+    assert math.hypot(in_global.x - there.x, in_global.y - there.y) < 0.005
+    assert loc.counters["fixes_refused"] == 0  # the carried filter agreed with b2's first fix
+    assert len(loc.frame_changes) == 1 and loc.frame_changes[0] is not None

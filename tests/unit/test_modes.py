@@ -108,3 +108,12 @@ def test_a_waypoint_stops_for_good_when_cut_off() -> None:
     assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
     assert modes.control(HERE, 0.0, connected=True) == Drive(0.0, 0.0, "stopped")  # no one asked it to go on
     assert said[-2][1].startswith("mode waypoint -> stopped (cut off from its router")
+
+
+def test_a_waypoint_is_carried_into_a_new_beacon_frame_or_stopped() -> None:
+    modes = ModeController(config=RobotConfig(id="r1"), limits=DriveLimits())
+    modes.go_to((1.0, 0.0))
+    modes.change_frame(Pose2(-1.0, 0.0, 0.0))  # B' is 1 m along B's x
+    assert modes.mode == "waypoint" and modes.goal_in_beacon == (0.0, 0.0)
+    modes.change_frame(None)  # the filter restarted: the goal cannot be carried
+    assert modes.mode == "stopped"

@@ -113,3 +113,15 @@ def test_lost_robots_are_forgotten_and_the_table_is_bounded() -> None:
     assert table.expire(T0 + 5 * S) == []
     assert table.expire(T0 + 12 * S) == ["r1", "r2"]  # r1 lost 11 s ago; r2 stale (no token) since T0
     assert table.update_pose("r3", Pose2(), T0 + 12 * S, 1, "b0", received_ns=T0 + 12 * S)
+
+
+def test_a_robot_handed_over_to_another_beacon_is_listed_by_that_navigator_only() -> None:
+    table = SwarmStateTable()
+    table.set_alive("r1", True, 0)
+    assert table.update_pose("r1", Pose2(1.0, 1.0, 0.0), 10, 1, "b1", received_ns=10)
+    assert table.hand_over("r1") and "r1" not in table.entries and table.handed_over == 1
+    table.set_alive("r1", False, 20)  # its token goes: not this navigator's robot any more
+    assert "r1" not in table.entries and not table.hand_over("r1")
+    assert table.update_pose("r1", Pose2(1.1, 1.0, 0.0), 30, 2, "b1", received_ns=30)  # back under b1
+    entry = table.entries["r1"]
+    assert entry.alive and entry.pose == Pose2(1.1, 1.0, 0.0)

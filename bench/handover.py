@@ -1,0 +1,179 @@
+"""Benchmark of handovers between navigators: robots crossing the areas of three beacons.
+
+Runs ``swarm up`` with three navigators (``--navigator-plan`` x 3, standing: one stop each), beacons
+b1, b2, b3 of three shapes 1.6 m apart along a 6 x 3 m strip (their areas overlap by about 0.4 m),
+and robots sent from b1's area to beyond b3 and back (global waypoints). Prints, per run: handovers
+(changes of the beacon a robot's served fixes are in), wrong-beacon fixes (a served fix more than
+5 cm from the sim's truth: a fix attributed to the wrong beacon lands metres away), the largest
+jump at a handover (the served pose's step less the true motion over it), and the served poses'
+error against the sim's truth per beacon. Two runs: the beacons at their size, and with the
+adaptive policy on (``adaptive.far=0.9``: the small beacon while a robot is far out).
+
+    .venv/bin/python bench/handover.py [--robots 3] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseGlobal, Truth
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, swarm_cli, wait_until
+
+KEYS = Keys()
+BEACONS = [(1.3, 1.5, 0.0), (2.9, 1.5, 0.3), (4.5, 1.5, -0.2)]
+STRIP = (0.0, 0.0, 6.0, 3.0)
+WRONG = 0.05  # m: a served fix this far from truth is attributed to the wrong beacon
+
+
+def run(tmp: Path, name: str, robots: int, navigator_args: list[str]) -> dict[str, Any]:
+    plans = []
+    for i, (x, y, phi) in enumerate(BEACONS, start=1):
+        plan = tmp / f"{name}-n{i}.yaml"
+        plan.write_text(f"plan:\n  - [{x}, {y}, {phi}, 6000]\n")
+        plans += ["--navigator-plan", str(plan)]
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    extra = [a for arg in navigator_args for a in ("--navigator-arg", arg)]
+    proc = SwarmProcess(["up", "--listen", endpoint, "--log-dir", str(tmp / f"logs-{name}"), "--robots", str(robots),
+                         "--no-observer", "--http", "off", *plans, *extra, "--robot-arg", "behaviour=idle",
+                         "--sim-arg", f"arena=[{','.join(map(str, STRIP))}]"], tmp / f"{name}.log")
+    session = open_client(endpoint)
+    ids = [f"r{i}" for i in range(1, robots + 1)]
+    try:
+        with SampleRecorder(session, KEYS.pattern("robot_pose_global"), PoseGlobal) as poses, \
+                SampleRecorder(session, KEYS.pattern("sim_truth"), Truth) as truth:
+            wait_until(lambda: {p.id for p in poses.snapshot() if p.value.fix} >= set(ids), 90.0,
+                       f"{name}: every robot localized")
+            lanes = [1.5 + 0.25 * (i - (robots - 1) / 2) for i in range(robots)]
+            for leg_x in (5.0, 0.9):  # out beyond b3, and back into b1's area
+                for rid, y in zip(ids, lanes):
+                    sent = swarm_cli("send", rid, "waypoint", str(leg_x), f"{y:.3f}", "--frame", "global",
+                                     "--connect", endpoint)
+                    if sent.returncode != 0:
+                        raise RuntimeError(f"swarm send {rid}: {sent.stderr.strip()}")
+
+                def arrived(x: float = leg_x) -> bool:
+                    last = {}
+                    for p in poses.snapshot():
+                        last[p.id] = p.value
+                    return all(rid in last and abs(last[rid].x - x) < 0.1 for rid in ids)
+
+                wait_until(arrived, 240.0, f"{name}: robots at x = {leg_x}")
+            return {"poses": poses.snapshot(), "truth": truth.snapshot(), "ids": ids}
+    finally:
+        session.close()
+        proc.stop()
+
+
+def measure(rec: dict[str, Any]) -> dict[str, Any]:
+    truth: dict[str, list[Truth]] = {}
+    for s in rec["truth"]:
+        truth.setdefault(s.id, []).append(s.value)
+    times = {rid: np.array([s.t for s in samples]) for rid, samples in truth.items()}
+
+    def at(rid: str, t: int) -> Truth:
+        i = int(np.clip(np.searchsorted(times[rid], t), 1, len(times[rid]) - 1))
+        a, b = truth[rid][i - 1], truth[rid][i]
+        return a if abs(a.t - t) <= abs(b.t - t) else b
+
+    handovers, wrong, jumps = 0, 0, []
+    errors: dict[str, list[float]] = {}
+    fixes = 0
+    for rid in rec["ids"]:
+        served = [p.value for p in rec["poses"] if p.id == rid and p.value.fix]
+        fixes += len(served)
+        for p in served:
+            tr = at(rid, p.t)
+            e = math.hypot(p.x - tr.x, p.y - tr.y)
+            errors.setdefault(p.beacon, []).append(e)
+            wrong += e > WRONG
+        for a, b in itertools.pairwise(served):
+            if a.beacon != b.beacon:
+                handovers += 1
+                ta, tb = at(rid, a.t), at(rid, b.t)
+                moved = math.hypot(tb.x - ta.x, tb.y - ta.y)
+                jumps.append(abs(math.hypot(b.x - a.x, b.y - a.y) - moved))
+    per_beacon = {b: {"fixes": len(v), "median_mm": 1e3 * float(np.median(v)),
+                      "p95_mm": 1e3 * float(np.percentile(v, 95))} for b, v in sorted(errors.items())}
+    return {"fixes": fixes, "handovers": handovers, "wrong": wrong, "jump_mm_max": 1e3 * max(jumps, default=math.nan),
+            "per_beacon": per_beacon}
+
+
+SHAPES = {"b1": (0.45, 0.30, 0.04), "b2": (0.45, 0.20, 0.04), "b3": (0.45, 0.40, 0.04),
+          "b1 at 0.67": (0.30, 0.20, 0.0268)}
+
+
+def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, int]]:
+    """Fixes by each shape's locator on ``frames`` renders of each shape (robots within 0.7 m of B)."""
+    from robot.beacon_locator import BeaconFix
+    from robot.locators import make_locator
+    from swarm.core.beacon import BeaconGeometry
+    from swarm.core.camera import CameraInfo, UpwardCamera
+    from swarm.core.geometry import Pose2
+    from swarm.sim.render import CeilingRenderer
+
+    camera = UpwardCamera(CameraInfo.reference())
+    rng = np.random.default_rng(seed)
+    beacon = Pose2(1.5, 1.5, 0.5)
+    geometries = {k: BeaconGeometry(*v) for k, v in SHAPES.items()}
+    locators = {k: make_locator("disks", camera=camera, geometry=g, ceiling_height=2.7) for k, g in geometries.items()}
+    out = {}
+    for name, g in geometries.items():
+        renderer = CeilingRenderer(camera=camera, ceiling_height=2.7, geometry=g, beacon_in_world=beacon,
+                                   extent=(0, 0, 3, 3), seed=seed)
+        counts = dict.fromkeys(geometries, 0)
+        for _ in range(frames):
+            radius, angle = 0.7 * math.sqrt(rng.uniform()), rng.uniform(-math.pi, math.pi)
+            image = renderer.render(Pose2(1.5 + radius * math.cos(angle), 1.5 + radius * math.sin(angle),
+                                          rng.uniform(-math.pi, math.pi)))
+            for k, locator in locators.items():
+                counts[k] += isinstance(locator.locate(image), BeaconFix)
+        out[name] = counts
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", type=int, default=3)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    shapes = shapes_table()
+    results: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="bench-handover-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        for name, nav_args in (("beacons at full size", []),
+                               ("adaptive size (far 0.9 m)", ["adaptive.far=0.9", "adaptive.near=0.6"])):
+            results[name] = measure(run(tmp, name.split()[0], args.robots, nav_args))
+    if args.json:
+        print(json.dumps({"shapes": shapes, **results}, indent=1))
+        return
+    print("Fixes by each beacon's locator (columns) on 150 renders of each beacon (rows):\n")
+    print("| rendered | " + " | ".join(shapes) + " |")
+    print("| --- |" + " --- |" * len(shapes))
+    for name, counts in shapes.items():
+        print(f"| {name} | " + " | ".join(str(counts[k]) for k in shapes) + " |")
+    print()
+    print(f"{args.robots} robots across three beacons 1.6 m apart (6 x 3 m), out and back\n")
+    print("| run | fixes served | handovers | wrong-beacon fixes (target 0) | largest jump at a handover | "
+          "error b1 (median / p95) | b2 | b3 |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name, r in results.items():
+        cells = [f"{r['per_beacon'][b]['median_mm']:.1f} / {r['per_beacon'][b]['p95_mm']:.1f} mm"
+                 if b in r["per_beacon"] else "-" for b in ("b1", "b2", "b3")]
+        print(f"| {name} | {r['fixes']} | {r['handovers']} | {r['wrong']} | {r['jump_mm_max']:.1f} mm | "
+              f"{' | '.join(cells)} |")
+
+
+if __name__ == "__main__":
+    main()
