@@ -9,7 +9,10 @@ jump at a handover (the served pose's step less the true motion over it), and th
 error against the sim's truth per beacon. Two runs: the beacons at their size, and with the
 adaptive policy on (``adaptive.far=0.9``: the small beacon while a robot is far out).
 
-    .venv/bin/python bench/handover.py [--robots 3] [--json]
+    .venv/bin/python bench/handover.py [--robots 3] [--json] [--plot docs/handover.png]
+
+``--plot`` draws the first run: each beacon's effective area (``swarm coverage``'s full-turn
+criterion, in G) and the robots' served global poses, coloured by the beacon they were in.
 """
 
 from __future__ import annotations
@@ -143,10 +146,56 @@ def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, int]]:
     return out
 
 
+def plot(rec: dict[str, Any], path: Path) -> None:
+    """The robots' served paths over the beacons' effective areas, in G (matplotlib, PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from swarm.core.beacon import BeaconGeometry
+    from swarm.core.camera import CameraInfo, UpwardCamera
+    from swarm.core.coverage import compute_coverage
+    from swarm.core.geometry import Pose2
+
+    colours = {"b1": "tab:blue", "b2": "tab:orange", "b3": "tab:green"}
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    camera = UpwardCamera(CameraInfo.reference())
+    for (bid, shape), pose in zip(list(SHAPES.items())[:3], BEACONS):
+        cov = compute_coverage(camera, BeaconGeometry(*shape), 2.7, step=0.02)
+        gx, gy = np.meshgrid(cov.xs, cov.ys)
+        b = Pose2(*pose)
+        wx = b.x + math.cos(b.theta) * gx - math.sin(b.theta) * gy
+        wy = b.y + math.sin(b.theta) * gx + math.cos(b.theta) * gy
+        ax.contourf(wx, wy, cov.covered.astype(float), levels=[0.5, 1.5], colors=[colours[bid]], alpha=0.12)
+        ax.contour(wx, wy, cov.covered.astype(float), levels=[0.5], colors=[colours[bid]], linewidths=1)
+        disks = b.apply(BeaconGeometry(*shape).points_in_beacon())
+        ax.plot(*np.vstack([disks, disks[:1]]).T, color=colours[bid], lw=2)
+        ax.annotate(f"{bid} ({shape[0]:.2f}, {shape[1]:.2f})", (b.x, b.y - 0.25), ha="center", color=colours[bid])
+    for rid in rec["ids"]:
+        served = [p.value for p in rec["poses"] if p.id == rid and p.value.fix]
+        for bid, colour in colours.items():
+            pts = np.array([(p.x, p.y) for p in served if p.beacon == bid])
+            if len(pts):
+                ax.plot(pts[:, 0], pts[:, 1], ".", ms=2, color=colour)
+        truth = np.array([(s.value.x, s.value.y) for s in rec["truth"] if s.id == rid])
+        ax.plot(truth[:, 0], truth[:, 1], "-", color="black", lw=0.4, alpha=0.6)
+    ax.set_xlim(STRIP[0], STRIP[2])
+    ax.set_ylim(STRIP[1], STRIP[3])
+    ax.set_aspect("equal")
+    ax.set_xlabel("X in G (m)")
+    ax.set_ylabel("Y in G (m)")
+    ax.set_title("Robots handed over across three beacons: served poses by beacon (dots), sim truth (line)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--plot", type=Path, metavar="PNG", help="draw the first run's paths over the beacons' areas")
     args = ap.parse_args()
     shapes = shapes_table()
     results: dict[str, Any] = {}
@@ -154,7 +203,10 @@ def main() -> None:
         tmp = Path(tmp_dir)
         for name, nav_args in (("beacons at full size", []),
                                ("adaptive size (far 0.9 m)", ["adaptive.far=0.9", "adaptive.near=0.6"])):
-            results[name] = measure(run(tmp, name.split()[0], args.robots, nav_args))
+            rec = run(tmp, name.split()[0], args.robots, nav_args)
+            results[name] = measure(rec)
+            if args.plot is not None and not nav_args:
+                plot(rec, args.plot)
     if args.json:
         print(json.dumps({"shapes": shapes, **results}, indent=1))
         return
