@@ -73,6 +73,9 @@ class NavigatorConfig:
     # s a pose's stamp may be ahead of the navigator's clock (clocks differ a little)
     max_future: Annotated[float, positive("s a pose's stamp may be ahead of the navigator's clock")] = 2.0
     max_robots: Annotated[int, at_least(1, "robots kept: a new id beyond is refused and counted")] = 1024
+    # the robots' camera file (camera_info YAML) for the effective area drawn on the observer's page
+    # (default: the packaged reference camera)
+    coverage_camera: str = ""
     motion: MotionConfig = field(default_factory=MotionConfig)
     projector: ProjectorConfig = field(default_factory=ProjectorConfig)
     adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from navigator.beacon_area import area_in_global, area_outline_in_beacon, polygon_wkt
 from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled, schedule
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
@@ -37,13 +38,14 @@ from navigator.relocation import Phase, Relocation, RelocationParams, Stop
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.beacon_epochs import Epoch, EpochHistory
+from swarm.core.camera import CameraInfo, UpwardCamera, load_camera_info
 from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
 from swarm.core.errors import ConfigError, KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
-from swarm.core.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState
+from swarm.core.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState, Viz, VizItem
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -101,6 +103,9 @@ class NavigatorDaemon(Daemon):
                                  ceiling=config.ceiling))
         self._switch: tuple[float, Shown] | None = None  # (monotonic s, what to show then): a change under way
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
+        self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
+                                   else CameraInfo.reference())  # the robots' camera, for the area drawn
+        self._outlines: dict[tuple[BeaconGeometry, float], Any] = {}
         self.reshaped = 0
         self.arrived = False
         self.relocations = 0
@@ -119,6 +124,7 @@ class NavigatorDaemon(Daemon):
     def declare(self) -> None:
         k, c = self.keys, self.config
         self.pub_beacon = self.declare_publisher(k.beacon(c.beacon_id))
+        self.pub_area = self.declare_publisher(k.navigator_viz(c.id, "beacon_area"))
         self.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query)
         self.declare_queryable(k.state(), self._on_state_query)
         self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
@@ -330,6 +336,30 @@ class NavigatorDaemon(Daemon):
         self.pub_beacon.put(encode(self.beacon_message(epoch)))
         if epoch is None:
             self.next_announce = self.monotonic() + self.config.announce_period
+            self.pub_area.put(encode(self.area_viz()))
+
+    def area_viz(self) -> Viz:
+        """The beacon's effective area and its disks' triangle in G (nothing while the beacon is dark),
+        for the observer's page; the outline is computed once per geometry."""
+        e = self.epochs.latest
+        assert e is not None
+        now = self.clock()
+        if not e.projected_at(now):
+            return Viz(t=now, frame="world", items=[])
+        geometry = e.geometry or self.base_geometry
+        key = (geometry, self.config.ceiling)
+        outline = self._outlines.get(key)
+        if outline is None:
+            if len(self._outlines) >= 8:
+                self._outlines.clear()
+            outline = self._outlines[key] = area_outline_in_beacon(self.upward, geometry, self.config.ceiling)
+        label = f"{self.config.beacon_id} epoch {e.number}"
+        disks = e.beacon_in_global.apply(geometry.points_in_beacon())
+        return Viz(t=now, frame="world", items=[
+            VizItem(wkt=polygon_wkt(area_in_global(outline, e.beacon_in_global)), label=label,
+                    style={"color": "#4da3ff", "alpha": 0.5}),
+            VizItem(wkt=polygon_wkt(disks), style={"color": "#4da3ff"}),
+        ])
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         try:

@@ -214,14 +214,16 @@ def _draw_item(p: _Pass, item: VizItem, st: ClassStyle, rid: str, to_image: ToIm
 
 
 def _draw_layers(p: _Pass, viz: Mapping[tuple[str, str], Viz]) -> None:
-    """Every shown layer of every tracked robot; robot-frame geometry through the robot's pose."""
+    """Every shown layer of every tracked robot, robot-frame geometry through the robot's pose; and
+    the world-frame layers of what is no robot (a source keyed "navigator/ID": its beacon's area)."""
     for (rid, layer), msg in sorted(viz.items()):
         r = p.tracked.get(rid)
         st = p.style(layer)
-        if r is None or not st.visible or not msg.items:
+        untracked_ok = "/" in rid and msg.frame == "world"
+        if (r is None and not untracked_ok) or not st.visible or not msg.items:
             continue
         to_image: ToImage = p.plane.to_image
-        if msg.frame == "robot":
+        if msg.frame == "robot" and r is not None:
             if r.theta is None:
                 p.stats.skipped += len(msg.items)
                 continue

@@ -69,8 +69,8 @@ class RobotCache:
         self._declared: list[zenoh.Subscriber[Any]] = []
 
     def start(self) -> None:
-        for kind, callback in (("robot_viz", self._on_viz), ("robot_symbol", self._on_symbol),
-                               ("robot_log", self._on_log)):
+        for kind, callback in (("robot_viz", self._on_viz), ("navigator_viz", self._on_viz),
+                               ("robot_symbol", self._on_symbol), ("robot_log", self._on_log)):
             self._declared.append(self.session.declare_subscriber(self.keys.pattern(kind), callback))
 
     def close(self) -> None:
@@ -132,7 +132,9 @@ class RobotCache:
             ids, msg = got
             if self.on_class is not None:
                 self.on_class(ids["layer"])
-            robot, name = ids["robot"], ids["layer"]
+            # a navigator's layer (its beacon's area) is keyed "navigator/ID": no robot id has a slash
+            robot = ids["robot"] if "robot" in ids else f"navigator/{ids['navigator']}"
+            name = ids["layer"]
             with self._lock:
                 self._room(into, robot)
                 layers = into.setdefault(robot, OrderedDict())

@@ -58,6 +58,8 @@ KEY_PATTERNS: dict[str, str] = {
     "sim_projector": "sim/projector/{navigator}",
     # addition: a navigator's projected beacon, asked to change size or brightness (docs/navigator.md)
     "navigator_beacon": "navigator/{navigator}/beacon",
+    # addition: what a navigator draws on the observer's page (its beacon's effective area), in G
+    "navigator_viz": "navigator/{navigator}/viz/{layer}",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -226,6 +228,9 @@ class Keys:
 
     def sim_lighting(self) -> str:
         return self.build("sim_lighting")
+
+    def navigator_viz(self, navigator: str, layer: str) -> str:
+        return self.build("navigator_viz", navigator=navigator, layer=layer)
 
     def navigator_beacon(self, navigator: str) -> str:
         return self.build("navigator_beacon", navigator=navigator)

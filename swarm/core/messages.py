@@ -411,4 +411,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "sim_lighting": SimLighting,
     "sim_projector": Projection,
     "navigator_beacon": Beacon,
+    "navigator_viz": Viz,
 }

@@ -62,7 +62,8 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
         overrides = dict(nav.config)
         mobile = (f"sim/wheels/{id_}",) if overrides.get("motion.kind") == "sim" else ()
         projector = (f"sim/projector/{id_}",) if overrides.get("projector.output") == "sim" else ()
-        return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", *mobile, *projector),
+        return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", f"navigator/{id_}/viz/*", *mobile,
+                           *projector),
                       serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status", f"navigator/{id_}/beacon"),
                       token=(f"alive/navigator/{id_}",))
     if role == "observer":

@@ -14,7 +14,7 @@ import numpy as np
 import zenoh
 
 from swarm.core.keys import Keys
-from swarm.core.messages import MSGPACK, Beacon, PoseBeacon
+from swarm.core.messages import MSGPACK, Beacon, PoseBeacon, Viz
 from swarm.core.schema import decode, encode
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 
@@ -53,6 +53,11 @@ def test_a_change_of_size_is_a_new_epoch_with_a_dark_gap(spawn: Callable[..., Sw
                    20.0, "navigator n1 up, its image shown")
         wait_until(lambda: get_json(session, f"{KEYS.navigator_status('n2')}?format=json"), 20.0, "n2 up")
         full = disk_spread(image)
+        with SampleRecorder(session, KEYS.navigator_viz("n1", "beacon_area"), Viz) as areas:
+            drawn = wait_until(lambda: next((a.value for a in areas.snapshot() if a.value.items), None), 5.0,
+                               "n1's beacon area drawn")
+            assert drawn.frame == "world" and drawn.items[0].wkt.startswith("POLYGON ((")
+            assert drawn.items[0].label == "b1 epoch 0"
         with SampleRecorder(session, KEYS.beacon("b1"), Beacon) as announced:
             asked_at = time.time_ns()
             answer = ask(session, f"{KEYS.navigator_beacon('n1')}?scale=0.5")

@@ -121,7 +121,8 @@ def test_access_rules_default_deny_and_own_keys_only() -> None:
     assert rules["put:robot-r3"]["key_exprs"] == [f"swarm/{k}" for k in grants(dep, "robot", "r3").put]
     assert not any("cmd" in k for k in rules["put:robot-r3"]["key_exprs"])
     assert rules["put:operator-op"]["key_exprs"] == ["swarm/robot/*/cmd"]
-    assert rules["put:navigator-n1"]["key_exprs"] == ["swarm/robot/*/pose/global", "swarm/beacon/b1"]
+    assert rules["put:navigator-n1"]["key_exprs"] == ["swarm/robot/*/pose/global", "swarm/beacon/b1",
+                                                      "swarm/navigator/n1/viz/*"]
     assert "swarm/state" in rules["serve:navigator-n1"]["key_exprs"]
     assert rules["token:robot-r3"]["key_exprs"] == ["swarm/alive/robot/r3"]
     assert "swarm/robot/*/cmd" in rules["put:observer-o1"]["key_exprs"]  # the lab's observer has command: true

@@ -227,3 +227,17 @@ def test_http_address() -> None:
     assert parse_http_address(":81") == ("127.0.0.1", 81)
     with pytest.raises(ConfigError):
         parse_http_address("host:http")
+
+
+def test_a_navigators_world_geometry_is_drawn_and_an_untracked_robots_is_not() -> None:
+    """A navigator's beacon area (world frame, keyed "navigator/ID": nothing to track) is drawn; the
+    layers of a robot the observer does not track are not (they belong with the robot on the page)."""
+    area = Viz(t=1, frame="world", items=[VizItem(wkt="POLYGON ((1 0.5, 2 0.5, 2 1.5, 1 1.5, 1 0.5))",
+                                                  style={"color": "#00ff00"})])
+    mine = Viz(t=1, frame="robot", items=[VizItem(wkt="POINT (0.2 0)", style={"color": "#00ff00"})])
+    out = draw_overlay(blank(), H_image_to_world=H, robots=[], viz={("navigator/n1", "beacon_area"): area},
+                       settings=quiet())
+    assert np.count_nonzero((out[:, :, 1] > 200) & (out[:, :, 2] < 80)) > 100
+    none = draw_overlay(blank(), H_image_to_world=H, robots=[], viz={("r9", "plan"): mine, ("r9", "zone"): area},
+                        settings=quiet())
+    assert np.count_nonzero((none[:, :, 1] > 200) & (none[:, :, 2] < 80)) == 0
