@@ -114,15 +114,18 @@ def measure(rec: dict[str, Any]) -> dict[str, Any]:
 
 
 SHAPES = {"b1": (0.45, 0.30, 0.04), "b2": (0.45, 0.20, 0.04), "b3": (0.45, 0.40, 0.04),
-          "b1 at 0.67": (0.30, 0.20, 0.0268)}
+          "b1 at 0.67": (0.30, 0.20, 0.0268), "b1 at 1.33": (0.60, 0.40, 0.0533)}
 
 
-def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, int]]:
-    """Fixes by each shape's locator on ``frames`` renders of each shape (robots within 0.7 m of B)."""
+def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, Any]]:
+    """Fixes by each shape's locator on ``frames`` renders of each shape (robots within 0.7 m of B),
+    and each shape's own fixes' error against the rendered pose (``"error"``: median and p95, mm and
+    degrees), with its effective area (``swarm coverage``'s full-turn criterion)."""
     from robot.beacon_locator import BeaconFix
     from robot.locators import make_locator
     from swarm.core.beacon import BeaconGeometry
     from swarm.core.camera import CameraInfo, UpwardCamera
+    from swarm.core.coverage import compute_coverage
     from swarm.core.geometry import Pose2
     from swarm.sim.render import CeilingRenderer
 
@@ -131,17 +134,28 @@ def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, int]]:
     beacon = Pose2(1.5, 1.5, 0.5)
     geometries = {k: BeaconGeometry(*v) for k, v in SHAPES.items()}
     locators = {k: make_locator("disks", camera=camera, geometry=g, ceiling_height=2.7) for k, g in geometries.items()}
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for name, g in geometries.items():
         renderer = CeilingRenderer(camera=camera, ceiling_height=2.7, geometry=g, beacon_in_world=beacon,
                                    extent=(0, 0, 3, 3), seed=seed)
-        counts = dict.fromkeys(geometries, 0)
+        counts: dict[str, Any] = dict.fromkeys(geometries, 0)
+        pos, ang = [], []
         for _ in range(frames):
             radius, angle = 0.7 * math.sqrt(rng.uniform()), rng.uniform(-math.pi, math.pi)
-            image = renderer.render(Pose2(1.5 + radius * math.cos(angle), 1.5 + radius * math.sin(angle),
-                                          rng.uniform(-math.pi, math.pi)))
+            robot = Pose2(1.5 + radius * math.cos(angle), 1.5 + radius * math.sin(angle),
+                          rng.uniform(-math.pi, math.pi))
+            image = renderer.render(robot)
+            truth = beacon.inverse().compose(robot)
             for k, locator in locators.items():
-                counts[k] += isinstance(locator.locate(image), BeaconFix)
+                found = locator.locate(image)
+                counts[k] += isinstance(found, BeaconFix)
+                if k == name and isinstance(found, BeaconFix):
+                    p = found.robot_in_beacon
+                    pos.append(math.hypot(p.x - truth.x, p.y - truth.y))
+                    ang.append(abs(math.degrees(math.remainder(p.theta - truth.theta, 2 * math.pi))))
+        area = compute_coverage(camera, g, 2.7, step=0.02).area_m2
+        counts["error"] = (1e3 * float(np.median(pos)), 1e3 * float(np.percentile(pos, 95)),
+                           float(np.median(ang)), float(np.percentile(ang, 95)), area)
         out[name] = counts
     return out
 
@@ -196,13 +210,16 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=3)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--plot", type=Path, metavar="PNG", help="draw the first run's paths over the beacons' areas")
+    ap.add_argument("--shapes-only", action="store_true", help="only the first table (no swarm run)")
     args = ap.parse_args()
     shapes = shapes_table()
     results: dict[str, Any] = {}
+    if args.shapes_only:
+        args.robots = 0
     with tempfile.TemporaryDirectory(prefix="bench-handover-") as tmp_dir:
         tmp = Path(tmp_dir)
-        for name, nav_args in (("beacons at full size", []),
-                               ("adaptive size (far 0.9 m)", ["adaptive.far=0.9", "adaptive.near=0.6"])):
+        for name, nav_args in () if args.shapes_only else (
+                ("beacons at full size", []), ("adaptive size (far 0.9 m)", ["adaptive.far=0.9", "adaptive.near=0.6"])):
             rec = run(tmp, name.split()[0], args.robots, nav_args)
             results[name] = measure(rec)
             if args.plot is not None and not nav_args:
@@ -210,12 +227,17 @@ def main() -> None:
     if args.json:
         print(json.dumps({"shapes": shapes, **results}, indent=1))
         return
-    print("Fixes by each beacon's locator (columns) on 150 renders of each beacon (rows):\n")
-    print("| rendered | " + " | ".join(shapes) + " |")
-    print("| --- |" + " --- |" * len(shapes))
+    print("Fixes by each beacon's locator (columns) on 150 renders of each beacon (rows), the own fixes' error\n"
+          "against the rendered pose, and the beacon's effective area:\n")
+    print("| rendered | " + " | ".join(shapes) + " | error, median / p95 | heading, median / p95 | area |")
+    print("| --- |" + " --- |" * (len(shapes) + 3))
     for name, counts in shapes.items():
-        print(f"| {name} | " + " | ".join(str(counts[k]) for k in shapes) + " |")
+        e = counts["error"]
+        print(f"| {name} | " + " | ".join(str(counts[k]) for k in shapes) +
+              f" | {e[0]:.2f} / {e[1]:.2f} mm | {e[2]:.3f} / {e[3]:.3f} deg | {e[4]:.2f} m2 |")
     print()
+    if args.shapes_only:
+        return
     print(f"{args.robots} robots across three beacons 1.6 m apart (6 x 3 m), out and back\n")
     print("| run | fixes served | handovers | wrong-beacon fixes (target 0) | largest jump at a handover | "
           "error b1 (median / p95) | b2 | b3 |")

@@ -45,7 +45,7 @@ from swarm.core.errors import ConfigError, KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
-from swarm.core.messages import Beacon, PoseBeacon, PoseGlobal, SwarmState, Viz, VizItem
+from swarm.core.messages import Beacon, NavigatorPlan, PoseBeacon, PoseGlobal, SwarmState, Viz, VizItem
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -62,9 +62,11 @@ def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
 
 @dataclass
 class Reshape:
-    """A change of the projected beacon asked on ``navigator/{id}/beacon``, answered by the daemon's thread."""
+    """A change asked by a query (of the projected beacon on ``navigator/{id}/beacon``, or a ``plan``
+    on ``navigator/{id}/plan``), taken and answered by the daemon's thread."""
 
     values: dict[str, float]
+    plan: NavigatorPlan | None = None
     error: str = ""
     done: threading.Event = dataclasses.field(default_factory=threading.Event)
 
@@ -103,6 +105,8 @@ class NavigatorDaemon(Daemon):
                                  ceiling=config.ceiling))
         self._switch: tuple[float, Shown] | None = None  # (monotonic s, what to show then): a change under way
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
+        self.pending_plan: NavigatorPlan | None = None  # taken once it serves (not mid-move)
+        self.plans = 0
         self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
         self._outlines: dict[tuple[BeaconGeometry, float], Any] = {}
@@ -138,6 +142,7 @@ class NavigatorDaemon(Daemon):
             self.on_close(self.fixes.close)
         if self.body is not None:
             self.on_close(self.body.stop)
+            self.declare_queryable(k.navigator_plan(c.id), self._on_plan, rate=(1.0, 3))
         self.projector.show(Shown(True, self.geometry, self.brightness))
 
     # --- callbacks: post only ---------------------------------------------------------------------
@@ -145,6 +150,27 @@ class NavigatorDaemon(Daemon):
     def _on_pose(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         self._events.put(key, Event("pose", key, sample.payload.to_bytes()))
+
+    def _on_plan(self, query: zenoh.Query) -> None:
+        """``navigator/{id}/plan`` with a ``NavigatorPlan`` as the query's payload (``swarm plan``): the
+        daemon takes it once it serves (at once, or after the move under way); answers its status."""
+        key = self.keys.navigator_plan(self.config.id)
+        payload = query.payload
+        if payload is None:
+            query.reply_err(f"{key}: the plan goes in the query's payload (swarm plan {self.config.id} PLAN.yaml)")
+            return
+        try:
+            plan = decode(NavigatorPlan, payload.to_bytes(), key)
+        except SchemaError as exc:
+            self.bad.record("plan", exc)
+            query.reply_err(str(exc))
+            return
+        request = Reshape({}, plan=plan)
+        self._reshapes.put(request)
+        if not request.done.wait(2.0):
+            query.reply_err("the navigator did not take the plan within 2 s (busy)")
+        else:
+            reply(query, key, self.status())
 
     def _on_global(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -199,7 +225,10 @@ class NavigatorDaemon(Daemon):
         wait = max(0.0, min(self.next_announce - self.monotonic(), period))
         self._events.wait(wait)
         for request in self._reshapes.drain():
-            request.error = self.apply_reshape(request.values)
+            if request.plan is not None:
+                self.pending_plan = request.plan  # the newest wins; taken once it serves
+            else:
+                request.error = self.apply_reshape(request.values)
             request.done.set()
         if self._switch is not None and self.monotonic() >= self._switch[0]:
             self.projector.show(self._switch[1])
@@ -231,6 +260,10 @@ class NavigatorDaemon(Daemon):
         standing = self.relocation.phase is not Phase.MOVING
         for t_ns, fix in self.fixes.drain() if self.fixes is not None else ():
             body.external_fix(fix, t_ns, standing)
+        if self.pending_plan is not None and self._switch is None and self.relocation.phase in (Phase.SERVING,
+                                                                                                Phase.DONE):
+            self.take_plan(self.pending_plan)
+            self.pending_plan = None
         # a change of size under way finishes first (its next epoch is announced already)
         change = self.relocation.step(self.monotonic(), self.arrived) if self._switch is None else None
         if change is not None:
@@ -241,6 +274,16 @@ class NavigatorDaemon(Daemon):
         else:
             body.stop()  # standing: zero speeds, every step (the controller's watchdog wants them)
         self.projector.refresh(self.monotonic())
+
+    def take_plan(self, plan: NavigatorPlan) -> None:
+        """Drive the plan's stops from where it stands: the current place first, for no dwell."""
+        m = self.config.motion
+        here = Stop(self.beacon_in_global, 0.0)
+        stops = [here, *(Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in plan.stops)]
+        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, plan.loop),
+                                     self.monotonic(), wrap_to=1)
+        self.plans += 1
+        self.log.info("plan %d: %d stop(s)%s", self.plans, len(plan.stops), ", looping" if plan.loop else "")
 
     def apply_change(self, kind: str, *, timed_out: bool = False) -> None:
         """A relocation's change of phase: announce, dark, settle, project (navigator.relocation)."""
@@ -458,7 +501,7 @@ class NavigatorDaemon(Daemon):
                     "mailbox_dropped": self._events.dropped,
                     "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": self.ignored_epoch,
                     "relocations": self.relocations, "reshaped": self.reshaped,
-                    "handed_over": self.table.handed_over}
+                    "handed_over": self.table.handed_over, "plans": self.plans}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         e = self.epochs.latest

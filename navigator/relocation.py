@@ -54,8 +54,11 @@ class Change:
 class Relocation:
     """The phases over a plan of stops; ``step(now, arrived)`` gives at most one change per call."""
 
-    def __init__(self, stops: list[Stop], params: RelocationParams, now: float) -> None:
+    def __init__(self, stops: list[Stop], params: RelocationParams, now: float, wrap_to: int = 0) -> None:
+        """``wrap_to``: the stop a looping plan goes on to after its last (1: the first is only where
+        the navigator stood when it took the plan)."""
         self.stops = stops
+        self.wrap_to = wrap_to
         self.params = params
         self.index = 0  # the stop served (or driven to)
         self.phase = Phase.DONE if len(stops) < 2 else Phase.SERVING
@@ -81,7 +84,7 @@ class Relocation:
             self.until = now + p.notice
             return Change("announce")
         if self.phase is Phase.ANNOUNCED and now >= self.until:
-            self.index = (self.index + 1) % len(self.stops)
+            self.index = self.index + 1 if self.index + 1 < len(self.stops) else self.wrap_to
             self._enter(Phase.MOVING, now)
             return Change("dark", goal=self.stops[self.index])
         if self.phase is Phase.MOVING:

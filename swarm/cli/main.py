@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "get": ("swarm.cli.inspect_get", "query a key (e.g. swarm/state) and print the replies as JSON"),
     "echo": ("swarm.cli.inspect_echo", "print every sample on a key expression, one JSON line each"),
     "send": ("swarm.cli.send", "command a robot: stop, resume, velocity V W, waypoint X Y"),
+    "plan": ("swarm.cli.plan", "give a mobile navigator new stops: swarm plan n1 PLAN.yaml"),
     "coverage": ("swarm.cli.coverage", "the effective localization area of a beacon, as numbers and a plot"),
     "locate": ("swarm.cli.locate", "offline: beacon-frame pose from upward-camera images, one JSON line each"),
     "sites": ("swarm.cli.sites", "offline: place recognition from ceiling images (learn, recognize)"),

@@ -60,6 +60,8 @@ KEY_PATTERNS: dict[str, str] = {
     "navigator_beacon": "navigator/{navigator}/beacon",
     # addition: what a navigator draws on the observer's page (its beacon's effective area), in G
     "navigator_viz": "navigator/{navigator}/viz/{layer}",
+    # addition: a mobile navigator's plan, put by an operator
+    "navigator_plan": "navigator/{navigator}/plan",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -231,6 +233,9 @@ class Keys:
 
     def navigator_viz(self, navigator: str, layer: str) -> str:
         return self.build("navigator_viz", navigator=navigator, layer=layer)
+
+    def navigator_plan(self, navigator: str) -> str:
+        return self.build("navigator_plan", navigator=navigator)
 
     def navigator_beacon(self, navigator: str) -> str:
         return self.build("navigator_beacon", navigator=navigator)

@@ -327,6 +327,27 @@ class SiteLearned(Schema):
 
 
 @dataclass(frozen=True)
+class NavigatorPlan(Schema):
+    """``navigator/{id}/plan`` (addition, put by an operator): a mobile navigator's new stops, B in G
+    (X, Y, Phi) and the seconds at each, driven from where it stands (docs/navigator.md)."""
+
+    t: Annotated[Time, TIME]
+    stops: Annotated[list[Annotated[list[Float], length(4)]], length(64)] = field(default_factory=list)
+    loop: bool = False
+
+    def check(self, key: str) -> None:
+        if not self.stops:
+            raise SchemaError(key, "stops", self.stops, "a plan needs at least one stop")
+        for i, stop in enumerate(self.stops):
+            if len(stop) != 4:
+                raise SchemaError(key, f"stops[{i}]", stop, "must be [X, Y, PHI, DWELL]")
+            if not 0.0 <= stop[3] <= 86400.0:
+                raise SchemaError(key, f"stops[{i}]", stop, "its dwell must be within [0, 86400] s")
+            if max(abs(stop[0]), abs(stop[1])) > 1e4:
+                raise SchemaError(key, f"stops[{i}]", stop, "must be within 10 km of G's origin")
+
+
+@dataclass(frozen=True)
 class SimLighting(Schema):
     """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C8, swarm.sim.ceilings)."""
 
@@ -412,4 +433,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "sim_projector": Projection,
     "navigator_beacon": Beacon,
     "navigator_viz": Viz,
+    "navigator_plan": NavigatorPlan,
 }

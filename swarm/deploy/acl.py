@@ -7,7 +7,8 @@ Pure. The model is default-deny, enforced on every router for the sessions conne
   (``ANSWERS``: ``state``, ``beacon/*``, ``robot/*/site``, every status), and be *delivered*
   anything under the prefix (egress: samples, replies, queries for its queryables, tokens);
 - only operators may query the rest: the state-changing queryables (``robot/{id}/site/learn``,
-  ``sim/lighting``, ``navigator/{id}/beacon``, which a robot, the sim and a navigator serve) and any key at all;
+  ``sim/lighting``, ``navigator/{id}/beacon`` and ``/plan``, which a robot, the sim and a navigator serve)
+  and any key at all;
 - each principal may *write* (ingress ``put``/``delete``), *serve* (``declare_queryable``/``reply``)
   and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
   ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and each on its own ``beacon/{id}``, and serve
@@ -64,7 +65,8 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
         projector = (f"sim/projector/{id_}",) if overrides.get("projector.output") == "sim" else ()
         return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", f"navigator/{id_}/viz/*", *mobile,
                            *projector),
-                      serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status", f"navigator/{id_}/beacon"),
+                      serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status", f"navigator/{id_}/beacon",
+                             f"navigator/{id_}/plan"),
                       token=(f"alive/navigator/{id_}",))
     if role == "observer":
         obs = next(o for o in dep.observers if o.id == id_)

@@ -35,15 +35,24 @@ def test_a_move_that_takes_too_long_settles_where_it_is() -> None:
     assert change is not None and change.kind == "settle" and change.timed_out
 
 
-def test_a_looping_plan_goes_round_and_a_single_stop_never_moves() -> None:
-    r = Relocation([A, B, C], RelocationParams(notice=0.0, settle=0.0, loop=True), now=0.0)
+def stops_driven_to(r: Relocation, seconds: int = 40) -> list[int]:
+    """The stops a plan drives to over ``seconds`` of 1 s steps, arriving at once."""
     visited = []
-    t = 0.0
-    for _ in range(40):
-        t += 1.0
-        change = r.step(t, arrived=True)
+    for t in range(1, seconds + 1):
+        change = r.step(float(t), arrived=True)
         if change is not None and change.kind == "dark":
             visited.append(r.index)
-    assert visited[:4] == [1, 2, 0, 1]
+    return visited
+
+
+def test_a_looping_plan_goes_round_and_a_single_stop_never_moves() -> None:
+    r = Relocation([A, B, C], RelocationParams(notice=0.0, settle=0.0, loop=True), now=0.0)
+    assert stops_driven_to(r)[:4] == [1, 2, 0, 1]
     still = Relocation([A], RelocationParams(), now=0.0)
     assert still.phase is Phase.DONE and run(still, 1e6) is None
+
+
+def test_a_plan_taken_where_it_stands_loops_over_its_own_stops_only() -> None:
+    here = Stop(Pose2(0.0, 0.0, 0.0), 0.0)
+    r = Relocation([here, B, C], RelocationParams(notice=0.0, settle=0.0, loop=True), now=0.0, wrap_to=1)
+    assert stops_driven_to(r)[:4] == [1, 2, 1, 2]

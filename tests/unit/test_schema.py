@@ -21,6 +21,7 @@ from swarm.core.messages import (
     CommandKind,
     Encoders,
     Log,
+    NavigatorPlan,
     Odom,
     PoseBeacon,
     PoseGlobal,
@@ -83,6 +84,7 @@ EXAMPLES: list[Schema] = [
            navigator="n1"),
     Projection(t=T, on=True, a=0.6, b=0.4, r=0.05, brightness=0.8),
     Projection(t=T, on=False),
+    NavigatorPlan(t=T, stops=[[1.5, 1.5, 0.5236, 20.0], [2.0, 1.5, 0.0, 30.0]], loop=True),
     Track(t=T, u=312.4, v=201.9, x=1.203, y=0.551, theta=None),
     Track(t=T, u=312.4, v=201.9, x=1.203, y=0.551, theta=0.25),
     Truth(t=T, x=1.0, y=2.0, theta=0.1),
@@ -316,6 +318,15 @@ def test_beacon_pose_too_short() -> None:
     data["pose"] = [1.0, 2.0]
     err = expect_error(Beacon, data, "pose")
     assert err.value == [1.0, 2.0]
+
+
+def test_a_plan_must_have_stops_of_four_numbers_and_a_sane_dwell() -> None:
+    plan = valid_map(next(m for m in EXAMPLES if isinstance(m, NavigatorPlan)))
+    for stops, field, why in [([], "stops", "at least one stop"), ([[1.0, 2.0]], "stops[0]", "[X, Y, PHI, DWELL]"),
+                              ([[1.0, 2.0, 0.0, -1.0]], "stops[0]", "dwell"),
+                              ([[1e5, 2.0, 0.0, 1.0]], "stops[0]", "10 km")]:
+        err = expect_error(NavigatorPlan, {**plan, "stops": stops}, field)
+        assert why in err.reason
 
 
 def test_a_beacon_epoch_ending_before_it_began_is_refused() -> None:

@@ -1,0 +1,60 @@
+"""Integration test: a mobile navigator in the simulator takes a plan given on navigator/{id}/plan by
+`swarm plan` (a real router, sim and navigator process): it relocates its beacon to the plan's stop;
+a bad plan gets an error reply and is counted, not taken; a file that is no plan is one clear line."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import msgpack
+
+from swarm.core.keys import Keys
+from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+
+KEYS = Keys()
+
+
+def test_a_plan_given_live_moves_the_beacon(spawn: Callable[..., SwarmProcess], tmp_path: Path) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    spawn("sim", "--robots", "1", "--connect", endpoint, "overhead.enabled=false", "navigators=[n1]",
+          "beacon.pose=[1.5,1.5,0.5236]")
+    spawn("navigator", "--id", "n1", "--connect", endpoint, "motion.kind=sim", "projector.output=sim",
+          "motion.notice=0.2", "motion.settle=0.5")
+
+    def status() -> dict:
+        replies = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")
+        return replies[0] if replies else {}
+
+    try:
+        wait_until(lambda: status().get("mode") == "serving", 20.0, "the mobile navigator serving")
+        bad = [r.err.payload.to_string() for r in session.get(
+            KEYS.navigator_plan("n1"), payload=msgpack.packb({"t": time.time_ns(), "stops": [[1.8, 1.5]]}),
+            timeout=5.0) if r.err is not None]  # a stop without heading and dwell
+        assert bad and "stops[0]" in bad[0] and status()["counters"]["bad_input"] == 1
+        plan = tmp_path / "plan.yaml"
+        plan.write_text("plan:\n  - [1.8, 1.4, 0.5236, 30]\n")
+        sent = swarm_cli("plan", "n1", str(plan), "--connect", endpoint)
+        assert sent.returncode == 0, sent.stderr
+        assert json.loads(sent.stdout)["stops"] == 1
+        moved = wait_until(lambda: (s := status()) and s["counters"]["relocations"] == 1 and s, 60.0,
+                           "the beacon relocated to the plan's stop")
+        x, y, phi = moved["beacon"]["pose"]
+        assert moved["beacon"]["epoch"] == 1 and moved["counters"]["plans"] == 1
+        assert math.hypot(x - 1.8, y - 1.4) < 0.03 and abs(phi - 0.5236) < math.radians(3)
+    finally:
+        session.close()
+
+
+def test_a_file_that_is_no_plan_is_one_clear_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    for text, why in [("plan: [[1, 2]]\n", "list of [X, Y, PHI, DWELL]"), ("stops: []\n", "unknown key"),
+                      ("plan: [[1, 2, 0, 5]]\nloop: maybe\n", "'loop' must be")]:
+        bad.write_text(text)
+        out = swarm_cli("plan", "n1", str(bad), "--connect", f"tcp/127.0.0.1:{free_port()}")
+        assert out.returncode != 0 and why in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
