@@ -212,7 +212,8 @@ class RobotDaemon(Daemon):
         for cmd in self._commands.drain():
             self.apply_command(cmd)
         for robot_id, msg in self._neighbours.drain():
-            if msg.beacon == self.localizer.beacon_id:
+            # in the same frame B as this robot's filter: the same beacon, and the same epoch of it
+            if msg.beacon == self.localizer.beacon_id and msg.epoch == self.localizer.epoch:
                 self.neighbours[robot_id] = (msg.t, Pose2(msg.x, msg.y, msg.theta))
         now = self.monotonic()
         if self.modes.manual_expired():
@@ -251,6 +252,7 @@ class RobotDaemon(Daemon):
         msg = self.localizer.locate(frame)
         for change in self.localizer.frame_changes:
             self.modes.change_frame(change)
+            self.neighbours.clear()  # their poses were in the old frame B
             self.publish_log("info", f"beacon frame now {self.localizer.beacon_id} epoch {self.localizer.epoch}")
         self.localizer.frame_changes.clear()
         if msg is not None:
