@@ -167,10 +167,12 @@ class Localizer:
             self.use_epoch_geometry(epoch)  # the frame's own epoch's: never a geometry announced after it
         others = [(bid, e) for bid, h in sorted(self.beacons.items())
                   if bid != self.beacon_id and (e := h.at(frame.t_ns)) is not None]
+        latest = self.epochs.latest
+        if epoch is None and latest is not None and latest.since is not None and latest.since > frame.t_ns:
+            others = []  # its own beacon's next epoch is announced (a change of size): a short gap, no handover
         result: BeaconFix | NoBeacon
         if epoch is None and (len(self.epochs) or others):
-            last = self.epochs.latest
-            result = NoBeacon(f"the beacon is dark: relocating after epoch {last.number if last else 0}")
+            result = NoBeacon(f"the beacon is dark: between epochs (the last {latest.number if latest else 0})")
             self.counters["beacon_dark"] += 1
         else:
             result = self.locator.locate(frame.image)

@@ -186,3 +186,23 @@ def test_a_robot_hands_over_to_a_second_beacon_without_a_jump(frames: dict[str, 
     assert math.hypot(in_global.x - there.x, in_global.y - there.y) < 0.005
     assert loc.counters["fixes_refused"] == 0  # the carried filter agreed with b2's first fix
     assert len(loc.frame_changes) == 1 and loc.frame_changes[0] is not None
+
+
+def test_no_handover_during_its_own_beacons_short_switch_of_size() -> None:
+    """While its beacon switches images (the next epoch announced, not begun), a robot that sees
+    another beacon waits for its own rather than handing over (it would hand back a moment later)."""
+    there = Pose2(2.3, 1.4, 1.0)
+    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
+                               geometry=NARROW, beacon_in_world=SECOND, extent=(0, 0, 4, 3), seed=6)
+    loc, clock = localizer()
+    t = clock.ns()
+    b = BEACON_IN_WORLD
+    loc.apply_beacon(announce(t, b, 0, None, until=t + 10**8), "b1")
+    loc.apply_beacon(Beacon(t=t, ceiling=2.7, a=0.30, b=0.20, r=0.027, pose=[b.x, b.y, b.theta], epoch=1,
+                            since=t + 2 * 10**8), "b1")
+    loc.apply_beacon(Beacon(t=t, ceiling=2.7, a=NARROW.a, b=NARROW.b, r=NARROW.r,
+                            pose=[SECOND.x, SECOND.y, SECOND.theta]), "b2")
+    gap = loc.locate(Frame(renderer.render(there), t + 15 * 10**7, 1))  # b2 in view, b1 between its epochs
+    assert gap is None and loc.beacon_id == "b1" and loc.counters["handovers"] == 0
+    later = loc.locate(Frame(renderer.render(there), t + 3 * 10**8, 2))  # b1's epoch 1 begun, not in view: b2
+    assert later is not None and later.beacon == "b2" and loc.counters["handovers"] == 1
