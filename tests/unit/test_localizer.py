@@ -26,9 +26,15 @@ HERE, FAR = Pose2(1.7, 1.2, 2.0), Pose2(2.9, 2.9, 0.0)  # FAR: the beacon out of
 
 @pytest.fixture(scope="module")
 def frames() -> dict[str, npt.NDArray[np.uint8]]:
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=BeaconGeometry(), beacon_in_world=BEACON_IN_WORLD, extent=(0, 0, 3, 3), seed=3)
+    renderer = ceiling(BeaconGeometry(), BEACON_IN_WORLD, seed=3)
     return {"here": renderer.render(HERE), "far": renderer.render(FAR)}
+
+
+def ceiling(geometry: BeaconGeometry, beacon_in_world: Pose2, *, seed: int,
+            extent: tuple[float, float, float, float] = (0, 0, 3, 3)) -> CeilingRenderer:
+    """The reference camera's view of a ceiling 2.70 m up with this beacon on it."""
+    return CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70, geometry=geometry,
+                           beacon_in_world=beacon_in_world, extent=extent, seed=seed)
 
 
 def localizer() -> tuple[Localizer, FakeClock]:
@@ -98,8 +104,7 @@ def test_a_relocated_beacon_carries_the_pose_into_its_new_epoch(frames: dict[str
     """A standing robot across a relocation: fixes of epoch 0, no fix while the beacon is dark (the
     frame is not even looked at), then the filter carried into epoch 1's frame, where the first
     fix agrees with it; every pose names the epoch of its frame B."""
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=BeaconGeometry(), beacon_in_world=MOVED, extent=(0, 0, 3, 3), seed=4)
+    renderer = ceiling(BeaconGeometry(), MOVED, seed=4)
     moved_frame = renderer.render(HERE)
     loc, clock = localizer()
     t0 = clock.ns()
@@ -123,8 +128,7 @@ def test_a_relocated_beacon_carries_the_pose_into_its_new_epoch(frames: dict[str
 def test_an_epoch_whose_predecessor_is_unknown_starts_again_from_a_fix(
         frames: dict[str, npt.NDArray[np.uint8]]) -> None:
     """Without both epochs' poses in G the filter cannot be carried: it restarts, never mixing frames."""
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=BeaconGeometry(), beacon_in_world=MOVED, extent=(0, 0, 3, 3), seed=4)
+    renderer = ceiling(BeaconGeometry(), MOVED, seed=4)
     loc, clock = localizer()
     assert loc.locate(Frame(frames["here"], clock.ns(), 1)) is not None  # no announcement yet: epoch 0
     loc.apply_beacon(announce(clock.ns(), MOVED, 2, clock.ns() - 1))
@@ -140,8 +144,7 @@ def test_a_frame_is_located_with_its_own_epochs_geometry(frames: dict[str, npt.N
     when it is processed after the announcement; one of the gap is not located; one of epoch 1 with
     the new geometry."""
     small = BeaconGeometry(0.30, 0.20, 0.027)
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=small, beacon_in_world=BEACON_IN_WORLD, extent=(0, 0, 3, 3), seed=5)
+    renderer = ceiling(small, BEACON_IN_WORLD, seed=5)
     loc, clock = localizer()
     t0 = clock.ns()
     b = BEACON_IN_WORLD
@@ -166,8 +169,7 @@ def test_a_robot_hands_over_to_a_second_beacon_without_a_jump(frames: dict[str, 
     """Filter in b1; a frame where only b2 (another shape) verifies: the filter is carried into b2's
     frame through both beacons' poses in G, the fix agrees with it, and the pose names b2."""
     there = Pose2(2.3, 1.4, 1.0)  # under b2, b1 out of view
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=NARROW, beacon_in_world=SECOND, extent=(0, 0, 4, 3), seed=6)
+    renderer = ceiling(NARROW, SECOND, seed=6, extent=(0, 0, 4, 3))
     loc, clock = localizer()
     t = clock.ns()
     loc.apply_beacon(announce(t, BEACON_IN_WORLD, 0, None), "b1")
@@ -192,8 +194,7 @@ def test_no_handover_during_its_own_beacons_short_switch_of_size() -> None:
     """While its beacon switches images (the next epoch announced, not begun), a robot that sees
     another beacon waits for its own rather than handing over (it would hand back a moment later)."""
     there = Pose2(2.3, 1.4, 1.0)
-    renderer = CeilingRenderer(camera=UpwardCamera(CameraInfo.reference()), ceiling_height=2.70,
-                               geometry=NARROW, beacon_in_world=SECOND, extent=(0, 0, 4, 3), seed=6)
+    renderer = ceiling(NARROW, SECOND, seed=6, extent=(0, 0, 4, 3))
     loc, clock = localizer()
     t = clock.ns()
     b = BEACON_IN_WORLD
