@@ -35,6 +35,7 @@ from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
 from navigator.projector import NoProjector, Projector, Shown
 from navigator.relocation import Phase, Relocation, RelocationParams, Stop
+from navigator.state_query import StateQuery
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.beacon_epochs import Epoch, EpochHistory
@@ -180,7 +181,15 @@ class NavigatorDaemon(Daemon):
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
 
     def _on_state_query(self, query: zenoh.Query) -> None:
-        reply(query, self.keys.state(), self.state())
+        """``state``, or ``state?robots=r1,r2`` / ``?within=x0,y0,x1,y1`` for a part (navigator.state_query)."""
+        params = query.parameters
+        try:
+            asked = StateQuery.parse(params.get("robots"), params.get("within"))
+        except ValueError as exc:
+            self.bad.record("state query", exc)
+            query.reply_err(f"{self.keys.state()}: {exc}")
+            return
+        reply(query, self.keys.state(), asked.select(self.state()))
 
     def _on_beacon_query(self, query: zenoh.Query) -> None:
         reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())

@@ -1,0 +1,65 @@
+"""What a ``state`` query asks for: a subset of robots, a region of G, or everything. Pure.
+
+    swarm/state                          every robot
+    swarm/state?robots=r1,r2             those robots (ids; at most 1024)
+    swarm/state?within=0,0,2.5,3         the robots whose pose lies in that rectangle of G (x0,y0,x1,y1, m)
+
+Both may be given (the robots of the list within the rectangle). A parameter that is not one of
+these forms raises ``ValueError`` with the reason, which the navigator sends back as its error reply.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from swarm.core.errors import KeyExprError
+from swarm.core.keys import check_id
+from swarm.core.messages import SwarmState
+
+MAX_IDS = 1024
+
+
+@dataclass(frozen=True)
+class StateQuery:
+    robots: frozenset[str] | None = None  # None: every robot
+    within: tuple[float, float, float, float] | None = None  # x0, y0, x1, y1 in G
+
+    @staticmethod
+    def parse(robots: str | None, within: str | None) -> StateQuery:
+        ids = None
+        if robots is not None:
+            parts = [p for p in robots.split(",") if p]
+            if not parts or len(parts) > MAX_IDS:
+                raise ValueError(f"robots= must list 1 to {MAX_IDS} robot ids, comma-separated")
+            for p in parts:
+                try:
+                    check_id(p, "robot id")
+                except KeyExprError as exc:
+                    raise ValueError(f"robots=: {exc}") from None
+            ids = frozenset(parts)
+        box = None
+        if within is not None:
+            try:
+                x0, y0, x1, y1 = (float(v) for v in within.split(","))
+            except ValueError:
+                raise ValueError(f"within= must be x0,y0,x1,y1 in metres, got {within!r}") from None
+            if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x1 <= x0 or y1 <= y0:
+                raise ValueError(f"within= must be a finite rectangle with x0 < x1 and y0 < y1, got {within!r}")
+            box = (x0, y0, x1, y1)
+        return StateQuery(ids, box)
+
+    def select(self, state: SwarmState) -> SwarmState:
+        """``state`` with only the robots asked for (a robot with no pose is never within a region)."""
+        if self.robots is None and self.within is None:
+            return state
+        kept = {}
+        for rid, r in state.robots.items():
+            if self.robots is not None and rid not in self.robots:
+                continue
+            if self.within is not None:
+                x0, y0, x1, y1 = self.within
+                if r.x is None or r.y is None or not (x0 <= r.x <= x1 and y0 <= r.y <= y1):
+                    continue
+            kept[rid] = r
+        return replace(state, robots=kept)
