@@ -4,6 +4,7 @@ attributed to the beacon it saw, and a query on `state` (answered by both naviga
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import pytest
 import zenoh
 
+from swarm.core.geometry import Pose2, interpolate_pose
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseGlobal, Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
@@ -41,13 +43,18 @@ def test_a_robot_driven_across_the_overlap_hands_over_without_a_jump(tmp_path: P
             wait_until(lambda: sum(p.value.fix and p.value.beacon == "b2" for p in poses.snapshot()) >= 10, 90.0,
                        "r1 fixed under b2")
             served = [p.value for p in poses.snapshot() if p.value.fix]
-            samples = [s.value for s in truth.snapshot()]
+            samples = sorted((s.value for s in truth.snapshot()), key=lambda s: s.t)
             switch = next(i for i, p in enumerate(served) if p.beacon == "b2")
             assert all(p.beacon == "b1" for p in served[:switch]) and all(p.beacon == "b2" for p in served[switch:])
             assert served[switch].navigator == "n2" and served[switch - 1].navigator == "n1"
 
-            def at(t: int) -> Truth:
-                return min(samples, key=lambda s: abs(s.t - t))
+            times = [s.t for s in samples]
+
+            def at(t: int) -> Pose2:
+                """The sim's truth at ``t``, interpolated between its samples (a busy sim ticks late)."""
+                i = min(max(bisect.bisect_left(times, t), 1), len(samples) - 1)
+                a, b = samples[i - 1], samples[i]
+                return interpolate_pose(Pose2(a.x, a.y, a.theta), a.t, Pose2(b.x, b.y, b.theta), b.t, t)
 
             errors = [math.hypot(p.x - at(p.t).x, p.y - at(p.t).y) for p in served]
             assert max(errors) <= 0.01, f"a served pose {max(errors) * 1e3:.1f} mm from the sim's truth"

@@ -22,7 +22,7 @@ KEYS = Keys()
 ROBOTS = ("r1", "r2")
 PLAN = """\
 plan:
-  - [1.5, 1.5, 0.5236, 20.0]   # where it starts: 20 s there (the robots localize meanwhile)
+  - [1.5, 1.5, 0.5236, 30.0]   # where it starts: 30 s there (the robots localize meanwhile, even on a busy machine)
   - [1.8, 1.4, 0.5236, 600.0]  # then 0.3 m away, for good
 notice: 0.5
 settle: 1.0
@@ -62,7 +62,7 @@ def test_a_standing_robots_global_pose_holds_across_a_relocation(tmp_path: Path)
                 jump = math.hypot(after[0].x - before[-1].x, after[0].y - before[-1].y)
                 assert jump <= 0.01, f"{rid}: served pose jumped {jump * 1e3:.1f} mm across the relocation"
                 samples = [s.value for s in truth.snapshot() if s.id == rid]
-                nearest = min(samples, key=lambda s: abs(s.t - after[0].t))
+                nearest = min(samples, key=lambda s: abs(s.t - after[0].t))  # it stands: the nearest will do
                 error = math.hypot(after[0].x - nearest.x, after[0].y - nearest.y)
                 assert error <= 0.01, f"{rid}: {error * 1e3:.1f} mm from the sim's truth in the new epoch"
                 print(f"{rid}: jump {jump * 1e3:.1f} mm, error in epoch 1 {error * 1e3:.1f} mm")
