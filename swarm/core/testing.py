@@ -9,6 +9,7 @@ zenoh configs keep traffic on loopback with scouting off (zenoh facts, shared/no
 
 from __future__ import annotations
 
+import bisect
 import json
 import os
 import signal
@@ -28,7 +29,9 @@ from typing import Any, Generic, Literal, TypeVar
 import zenoh
 
 from swarm.core.errors import KeyExprError, WaitTimeout
+from swarm.core.geometry import Pose2, interpolate_pose
 from swarm.core.keys import Keys
+from swarm.core.messages import Truth
 from swarm.core.schema import Schema, decode
 from swarm.core.session import RECONNECT
 
@@ -274,3 +277,18 @@ class SampleRecorder(Generic[S]):
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
+
+
+def truth_at(samples: Sequence[Truth], t: int) -> Pose2 | None:
+    """The sim's truth at ``t`` from ``samples`` sorted by time: a sample's own pose at its time, else
+    interpolated between the two around ``t``; None outside their span (a busy sim ticks late, so
+    the nearest sample can be tens of ms off)."""
+    times = [m.t for m in samples]
+    i = bisect.bisect_left(times, t)
+    if i < len(samples) and times[i] == t:
+        m = samples[i]
+        return Pose2(m.x, m.y, m.theta)
+    if i == 0 or i == len(samples):
+        return None
+    a, b = samples[i - 1], samples[i]
+    return interpolate_pose(Pose2(a.x, a.y, a.theta), a.t, Pose2(b.x, b.y, b.theta), b.t, t)

@@ -4,7 +4,6 @@ attributed to the beacon it saw, and a query on `state` (answered by both naviga
 
 from __future__ import annotations
 
-import bisect
 import json
 import math
 from pathlib import Path
@@ -12,10 +11,19 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from swarm.core.geometry import Pose2, interpolate_pose
+from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseGlobal, Truth
-from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
+from swarm.core.testing import (
+    SampleRecorder,
+    SwarmProcess,
+    free_port,
+    get_json,
+    open_client,
+    swarm_cli,
+    truth_at,
+    wait_until,
+)
 
 pytestmark = pytest.mark.system
 KEYS = Keys()
@@ -48,13 +56,10 @@ def test_a_robot_driven_across_the_overlap_hands_over_without_a_jump(tmp_path: P
             assert all(p.beacon == "b1" for p in served[:switch]) and all(p.beacon == "b2" for p in served[switch:])
             assert served[switch].navigator == "n2" and served[switch - 1].navigator == "n1"
 
-            times = [s.t for s in samples]
-
             def at(t: int) -> Pose2:
-                """The sim's truth at ``t``, interpolated between its samples (a busy sim ticks late)."""
-                i = min(max(bisect.bisect_left(times, t), 1), len(samples) - 1)
-                a, b = samples[i - 1], samples[i]
-                return interpolate_pose(Pose2(a.x, a.y, a.theta), a.t, Pose2(b.x, b.y, b.theta), b.t, t)
+                pose = truth_at(samples, t)
+                assert pose is not None, "a served pose outside the recorded truth"
+                return pose
 
             errors = [math.hypot(p.x - at(p.t).x, p.y - at(p.t).y) for p in served]
             assert max(errors) <= 0.01, f"a served pose {max(errors) * 1e3:.1f} mm from the sim's truth"

@@ -25,7 +25,7 @@ import pytest
 import zenoh
 
 from swarm.cli.inspect_ls import alive
-from swarm.core.geometry import Pose2, angle_diff, interpolate_pose
+from swarm.core.geometry import Pose2, angle_diff
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseGlobal, SiteRecognition, Track, Truth
 from swarm.core.testing import (
@@ -37,6 +37,7 @@ from swarm.core.testing import (
     open_client,
     page_get,
     swarm_cli,
+    truth_at,
     wait_until,
 )
 
@@ -139,16 +140,7 @@ class TruthTable(SampleRecorder[Truth]):
         super().__init__(session, KEYS.pattern("sim_truth"), Truth, keys=KEYS)
 
     def at(self, robot: str, t: int) -> Pose2 | None:
-        samples = {m.t: Pose2(m.x, m.y, m.theta) for m in self.values(robot)}
-        if t in samples:
-            return samples[t]
-        times = sorted(samples)
-        before = [s for s in times if s < t]
-        after = [s for s in times if s > t]
-        if not before or not after:
-            return None
-        t0, t1 = before[-1], after[0]
-        return interpolate_pose(samples[t0], t0, samples[t1], t1, t)
+        return truth_at(sorted(self.values(robot), key=lambda m: m.t), t)
 
 
 def test_global_poses_match_sim_truth(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
