@@ -62,6 +62,7 @@ class BlinkParams:
     min_span: float = 24.0  # ... spanning at least this many frames (evidence grows with time, not runs)
     max_runs: int = 8  # runs looked at for a match
     reacquire_runs: int = 2  # runs that give a lost robot back its identity near where it was lost
+    return_runs: int = 1  # ... to a light that appeared only since it was lost (back from behind something)
 
     def __post_init__(self) -> None:
         for name in ("duration_tol", "span_tol", "max_rate_error", "min_span"):
@@ -74,6 +75,8 @@ class BlinkParams:
             raise ConfigError(f"blink: need 2 <= min_runs <= max_runs, got {self.min_runs}, {self.max_runs}")
         if not 1 <= self.reacquire_runs <= self.max_runs:
             raise ConfigError(f"blink.reacquire_runs must be in 1..max_runs, got {self.reacquire_runs}")
+        if not 1 <= self.return_runs <= self.reacquire_runs:
+            raise ConfigError(f"blink.return_runs must be in 1..reacquire_runs, got {self.return_runs}")
 
 
 @dataclass

@@ -14,7 +14,9 @@ that completed a run:
   a candidate that appeared since or once had an identity (not a light seen all along and never
   named), within reach (``reacquire_radius_m`` plus ``max_speed_mps`` times the time lost), whose
   latest ``blink.reacquire_runs`` runs fit that code and no other free code as well, takes the
-  identity back. An identity unconfirmed since a close encounter counts as lost there.
+  identity back; a light that appeared only since the loss (back from behind something) needs only
+  ``blink.return_runs`` when those already single the code out. An identity unconfirmed since a
+  close encounter counts as lost there.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from observer.blink import SLIP_COST, best_code, match_runs
+from observer.blink import SLIP_COST, RunMatch, best_code, match_runs
 from observer.track_state import IntArray, LostRobot
 
 if TYPE_CHECKING:
@@ -92,21 +94,22 @@ def reacquire(tr: IdentityTracker, cand: IntArray) -> None:
     free = ~tr.held_codes()
     claims: dict[int, list[int]] = {}
     for i, row in enumerate(cand):
-        # its latest runs only: the first ones back may be cut short by the edge of what hid it
-        sides, durs = tr.last_runs(int(row), limit=b.reacquire_runs)
-        if len(durs) < b.reacquire_runs or len(set(sides.tolist())) < min(2, b.reacquire_runs):
-            continue
-        m = match_runs(sides, durs, tr.code_blue, tr.code_green, b)
+        matches: dict[int, RunMatch | None] = {}
         for j, rec in enumerate(records):
             if T.birth[row] < rec.slot - p.max_missed_identified and T.identified_slot[row] < 0:
                 continue  # a light seen all along while the robot was tracked elsewhere is not a robot
             reach = p.reacquire_radius_m + p.max_speed_mps * max(0.0, (tr.t or 0.0) - rec.t)
             if math.hypot(xy[i, 0] - rec.xy[0], xy[i, 1] - rec.xy[1]) > reach:
                 continue
-            allowed = np.zeros(len(tr.codes), dtype=bool)
-            allowed[rec.code] = True
-            if best_code(m, allowed | ~free, max_cost=0, margin=1) == rec.code and m.cost[rec.code] == 0:
-                claims.setdefault(j, []).append(int(row))
+            # a light that appeared since the robot was lost (back from behind something) may show its
+            # code in fewer runs than one that may be the other robot's of a close encounter
+            fresh = holders[j] < 0 and T.birth[row] >= rec.slot
+            for need in dict.fromkeys((b.return_runs, b.reacquire_runs) if fresh else (b.reacquire_runs,)):
+                if need not in matches:
+                    matches[need] = latest_match(tr, int(row), need)
+                if shows_code(matches[need], rec.code, free):
+                    claims.setdefault(j, []).append(int(row))
+                    break
     taken: set[int] = set()
     for j, rows in claims.items():
         rec = records[j]
@@ -123,6 +126,26 @@ def reacquire(tr: IdentityTracker, cand: IntArray) -> None:
         taken.add(rows[0])
         tr.claim(rows[0], rec.code, rec.rate, rec.offset, 1.0)
         tr.counters["reacquisitions"] += 1
+
+
+def latest_match(tr: IdentityTracker, row: int, runs: int) -> RunMatch | None:
+    """Every code against a track's latest ``runs`` complete runs (both colours from two runs on);
+    None when it has fewer. Its latest runs only: the first ones back may be cut short by the edge
+    of what hid it."""
+    b = tr.params.blink
+    sides, durs = tr.last_runs(row, limit=runs)
+    if len(durs) < runs or len(set(sides.tolist())) < min(2, runs):
+        return None
+    return match_runs(sides, durs, tr.code_blue, tr.code_green, b)
+
+
+def shows_code(m: RunMatch | None, code: int, free: npt.NDArray[np.bool_]) -> bool:
+    """Runs that fit ``code`` exactly and every other free code at least one slip worse."""
+    if m is None:
+        return False
+    allowed = np.zeros(len(free), dtype=bool)
+    allowed[code] = True
+    return best_code(m, allowed | ~free, max_cost=0, margin=1) == code and int(m.cost[code]) == 0
 
 
 def contested(tr: IdentityTracker) -> list[tuple[LostRobot, int]]:

@@ -224,6 +224,42 @@ def test_re_identified_after_an_occlusion() -> None:
     assert wrong(seen) == 0
 
 
+def test_a_robot_back_from_behind_something_is_named_by_its_first_run_no_other_code_has() -> None:
+    tr = make()
+    robots = spread(8, seed=2)
+    r7 = robots[6]  # r7: blue 5, green 3; no other code has a blue run of 5
+    assert CODES[6].blue == 5 and [k.blue for k in CODES].count(5) == 1
+    robots[6] = Robot(6, r7.start, r7.vel, (6.0 - 90 * r7.rate) % CODES[6].period, r7.rate)  # back mid-green
+
+    def hidden(f: int, i: int) -> bool:
+        return i == 6 and 50 <= f < 90
+
+    seen = run(tr, robots, range(150), hidden)
+    # back at 90 in green (a run cut short), blue from about 92 to 97: named once that blue run ends, not
+    # a green run later (two runs: about 100)
+    back = [f for f in range(90, 150) if seen[f].get(6) == CODES[6].id]
+    assert back and back[0] <= 98
+    assert all(seen[f].get(6) == CODES[6].id for f in range(back[0], 150))
+    assert tr.counters["robots_lost"] == 1 and tr.counters["reacquisitions"] == 1
+    assert wrong(seen) == 0
+
+
+def test_a_run_other_codes_share_is_not_enough_to_name_a_robot_back() -> None:
+    tr = make()
+    robots = spread(8, seed=2)
+    r1 = robots[0]  # r1: blue 2, green 2: r3 and r8 have blue runs of 2, r4 green runs of 2
+    robots[0] = Robot(0, r1.start, r1.vel, (3.0 - 90 * r1.rate) % CODES[0].period, r1.rate)  # back mid-green
+
+    def hidden(f: int, i: int) -> bool:
+        return i == 0 and 50 <= f < 90
+
+    seen = run(tr, robots, range(150), hidden)
+    back = [f for f in range(90, 150) if seen[f].get(0) == CODES[0].id]
+    # green to about 91, blue to 93, green to 95: the blue run alone fits three codes, with the green one only r1
+    assert back and 94 <= back[0] <= 97
+    assert wrong(seen) == 0
+
+
 def test_a_lost_robot_is_found_again_by_its_code_far_from_where_it_was_lost() -> None:
     tr = make()
     robots = spread(2, seed=4)
