@@ -78,6 +78,6 @@ def learn(
                 refs[i] = replace(ref, templates=tuple(again))
                 changed = True
         if changed:
-            out = SitesMap(out.width, out.height, {**out.sites, other: Site(other, tuple(refs))})
+            out = replace(out, sites={**out.sites, other: Site(other, tuple(refs))})
             rechosen.append(other)
     return Learned(out, templates, tuple(rechosen))

@@ -1,4 +1,5 @@
-"""The sites map in memory: sites, their reference images and templates. Pure.
+"""The sites map in memory: sites, their reference images and templates, and the edges between
+sites (the topological map: how a robot gets from one site to the next). Pure.
 
 A template is a K x K sub-image of a reference, kept as its position: (x, y) = its top-left
 pixel in the reference (image frame I: x column, y row), and K. A site has one or more
@@ -8,6 +9,7 @@ map has the map's image size.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -83,6 +85,54 @@ class Site:
     references: tuple[Reference, ...]
 
 
+BEHAVIOURS: dict[str, tuple[str, ...]] = {  # an edge's behaviour -> the parameters it needs
+    "go-towards": ("heading_deg", "distance_m"),  # turn by heading_deg from the site's learned heading, drive
+    "follow-wall": ("side", "offset_m", "distance_m"),  # side +1: the wall on the left, -1: on the right
+    "follow-corridor": ("distance_m",),  # keep to the corridor's middle
+}
+
+
+@dataclass(frozen=True)
+class Edge:
+    """How a robot gets from site ``src`` to site ``dst``: a behaviour started at ``src``'s learned
+    pose (``BEHAVIOURS``: its parameters, numbers), and the length it takes (m, measured on
+    ``measured`` drives, or given), by which routes are planned. Edges are directed: the way back
+    is an edge of its own (another heading, the wall on the other side)."""
+
+    src: str
+    dst: str
+    behaviour: str
+    params: tuple[tuple[str, float], ...]
+    length_m: float
+    measured: int = 1  # drives the length is the mean of (0: given by hand)
+
+    def __post_init__(self) -> None:
+        check_name(self.src)
+        check_name(self.dst)
+        if self.src == self.dst:
+            raise SitesError(f"an edge joins two sites, got {self.src!r} to itself")
+        need = BEHAVIOURS.get(self.behaviour)
+        if need is None:
+            raise SitesError(f"edge {self.src} -> {self.dst}: unknown behaviour {self.behaviour!r} "
+                             f"(one of {', '.join(BEHAVIOURS)})")
+        given = dict(self.params)
+        if sorted(given) != sorted(need) or len(given) != len(self.params):
+            raise SitesError(f"edge {self.src} -> {self.dst}: {self.behaviour} takes {', '.join(need)}, "
+                             f"got {', '.join(given) or 'none'}")
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in given.values()):
+            raise SitesError(f"edge {self.src} -> {self.dst}: parameters must be finite numbers")
+        if "side" in given and given["side"] not in (-1, 1):
+            raise SitesError(f"edge {self.src} -> {self.dst}: side is +1 (wall on the left) or -1 (on the right)")
+        if not (isinstance(self.measured, int) and 0 <= self.measured <= 10**6):
+            raise SitesError(f"edge {self.src} -> {self.dst}: measured must be a count >= 0, got {self.measured!r}")
+        if not (isinstance(self.length_m, (int, float)) and math.isfinite(self.length_m) and 0 < self.length_m <= 1e4):
+            raise SitesError(f"edge {self.src} -> {self.dst}: length_m must be in (0, 10000] m, got {self.length_m}")
+
+    @property
+    def param(self) -> dict[str, float]:
+        return dict(self.params)
+
+
 @dataclass(frozen=True)
 class SitesMap:
     """Every site of a map, in the order they were learned; all images are ``width`` x ``height``."""
@@ -90,6 +140,7 @@ class SitesMap:
     width: int = 0
     height: int = 0
     sites: dict[str, Site] = field(default_factory=dict)
+    edges: tuple[Edge, ...] = ()  # at most one per (src, dst), between sites of the map
 
     @property
     def empty(self) -> bool:
@@ -113,4 +164,18 @@ class SitesMap:
             sites[name] = replace(old, references=(*old.references, reference))
         else:
             sites[name] = Site(name, (reference,))
-        return SitesMap(width=w, height=h, sites=sites)
+        return SitesMap(width=w, height=h, sites=sites, edges=self.edges)
+
+    def with_edge(self, edge: Edge) -> SitesMap:
+        """A new map with ``edge``, replacing the edge from the same site to the same site."""
+        for end in (edge.src, edge.dst):
+            if end not in self.sites:
+                raise SitesError(f"edge {edge.src} -> {edge.dst}: no site {end!r} in the map")
+        kept = tuple(e for e in self.edges if (e.src, e.dst) != (edge.src, edge.dst))
+        return replace(self, edges=(*kept, edge))
+
+    def without_edge(self, src: str, dst: str) -> SitesMap:
+        kept = tuple(e for e in self.edges if (e.src, e.dst) != (src, dst))
+        if len(kept) == len(self.edges):
+            raise SitesError(f"no edge {src} -> {dst} in the map")
+        return replace(self, edges=kept)

@@ -5,7 +5,10 @@
                                    "sites": [{"name": N, "references": [
                                        {"image": "N/0.png", "templates": [[x, y, K], ...],
                                         "learned_at": ISO-8601 UTC, "camera": ..., "source": ...,
-                                        "auto": true, "adapted": false}]}]}
+                                        "auto": true, "adapted": false}]}],
+                                   "edges": [{"from": A, "to": B, "behaviour": "go-towards",
+                                              "params": {"heading_deg": 90, "distance_m": 3.0},
+                                              "length_m": 3.0, "measured": 1}]}
     SITES_DIR/N/0.png, 1.png ...  grey 8-bit references (lossless), W x H
 
 Templates are the K x K sub-images of their reference at (x, y) (top-left pixel), so the PNG is
@@ -24,7 +27,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from robot.sites.model import NAME_RE, Reference, Site, SitesMap, Template
+from robot.sites.model import NAME_RE, Edge, Reference, Site, SitesMap, Template
 from swarm.core.errors import SitesError
 
 FORMAT = "swarm-sites"
@@ -81,9 +84,28 @@ def load(folder: str | Path) -> SitesMap:
             if not refs:
                 raise SitesError(f"{index}: site {name!r} has no reference")
             sites[name] = Site(name, tuple(refs))
+        out = SitesMap(width=width, height=height, sites=sites)
+        for e in data.get("edges", []):  # absent in maps written before the topological map
+            out = _with_edge(index, out, e)
     except (KeyError, TypeError, ValueError) as exc:
         raise SitesError(f"{index}: malformed ({type(exc).__name__}: {exc})") from None
-    return SitesMap(width=width, height=height, sites=sites)
+    return out
+
+
+def _with_edge(index: Path, sites_map: SitesMap, entry: Any) -> SitesMap:
+    """``sites_map`` with the edge of one ``edges`` entry of ``index``; SitesError naming the file."""
+    params = entry["params"]
+    if not isinstance(params, dict):
+        raise SitesError(f"{index}: an edge's params must be an object, got {params!r}")
+    try:
+        edge = Edge(src=str(entry["from"]), dst=str(entry["to"]), behaviour=str(entry["behaviour"]),
+                    params=tuple((str(k), float(v)) for k, v in params.items()), length_m=float(entry["length_m"]),
+                    measured=int(entry.get("measured", 1)))
+        if any((x.src, x.dst) == (edge.src, edge.dst) for x in sites_map.edges):
+            raise SitesError(f"two edges {edge.src} -> {edge.dst}")
+        return sites_map.with_edge(edge)
+    except SitesError as exc:
+        raise SitesError(f"{index}: {exc}") from None
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
@@ -119,8 +141,11 @@ def save(folder: str | Path, sites_map: SitesMap) -> None:
                 if stale.stem.isdigit() and int(stale.stem) >= len(site.references):
                     stale.unlink()
             entries.append({"name": name, "references": refs})
+        edges = [{"from": e.src, "to": e.dst, "behaviour": e.behaviour, "params": e.param, "length_m": e.length_m,
+                  "measured": e.measured}
+                 for e in sites_map.edges]
         index = {"format": FORMAT, "version": VERSION,
-                 "image": {"width": sites_map.width, "height": sites_map.height}, "sites": entries}
+                 "image": {"width": sites_map.width, "height": sites_map.height}, "sites": entries, "edges": edges}
         _write_atomic(root / INDEX, (json.dumps(index, indent=1) + "\n").encode())
     except OSError as exc:
         raise SitesError(f"{root}: cannot write the sites map ({exc.strerror or exc})") from None

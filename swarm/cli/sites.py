@@ -6,6 +6,7 @@
                           [--rule strict|paper] [--margin M] [--min-share S] [--features KIND]
                           [--adapt [--max-references N]]
     swarm sites list SITES_DIR
+    swarm sites edge | unlink | route | map ...   the topological map (swarm.cli.sites_map)
 
 learn: stores IMAGE (converted to grey) as site NAME's reference in SITES_DIR (created if
 needed), with N templates of K x K pixels chosen automatically (or at the top-left pixels given
@@ -48,6 +49,7 @@ from robot.sites.features import DEFAULT_FEATURES
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognizer
+from swarm.cli import sites_map as topology_cli
 from swarm.cli.jsonout import dumps
 from swarm.core.errors import SitesError
 
@@ -107,6 +109,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           description="One JSON line per site: its references, and how many were learned on the way.")
     show.add_argument("sites_dir", metavar="SITES_DIR", help="the sites map")
     show.set_defaults(_sites_main=_list)
+    topology_cli.add_arguments(sub)  # the topological map: edge, unlink, route, map
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:

@@ -162,3 +162,34 @@ def test_adapt_learns_references_under_new_lighting_and_list_counts_them(images:
     assert [r["adapted"] for r in refs] == [False, True, True]
     assert [r["source"] for r in refs[1:]] == [dim, sun]
     assert "not a sites map" in one_line_error("list", str(tmp_path / "nothing"))
+
+
+def test_edges_routes_and_the_map_picture(images: dict[str, str], tmp_path: Path) -> None:
+    sites_dir = tmp_path / "map"
+    for site in ("s1", "s2", "s4"):
+        ok_json("learn", str(sites_dir), site, images[site])
+    edge = ok_json("edge", str(sites_dir), "s1", "s2", "--behaviour", "go-towards", "--param", "heading_deg=90",
+              "--param", "distance_m=2.5")
+    assert edge == [{"from": "s1", "to": "s2", "behaviour": "go-towards",
+                     "params": {"distance_m": 2.5, "heading_deg": 90.0}, "length_m": 2.5, "measured": 0}]
+    ok_json("edge", str(sites_dir), "s2", "s4", "--behaviour", "follow-wall", "--param", "side=-1", "--param",
+       "offset_m=0.4", "--param", "distance_m=3", "--length", "3.4")
+    ok_json("edge", str(sites_dir), "s1", "s4", "--behaviour", "follow-corridor", "--param", "distance_m=7")
+    route = ok_json("route", str(sites_dir), "s1", "s4")
+    assert [(e["from"], e["to"]) for e in route] == [("s1", "s2"), ("s2", "s4")]  # 5.9 m, not 7
+    lines = ok_json("map", str(sites_dir), "--png", str(tmp_path / "map.png"))
+    assert {"site": "s1", "references": 1, "out": ["s2", "s4"]} in lines and len(lines) == 6
+    picture = cv2.imread(str(tmp_path / "map.png"))
+    assert picture is not None and picture.shape == (640, 640, 3) and (picture < 128).any()
+    ok_json("unlink", str(sites_dir), "s2", "s4")
+    assert [(e["from"], e["to"]) for e in ok_json("route", str(sites_dir), "s1", "s4")] == [("s1", "s4")]
+    ok_json("learn", str(sites_dir), "s1", images["s1"], "--force")
+    assert len(ok_json("map", str(sites_dir))) == 5  # learning a site again keeps its edges
+    assert one_line_error("route", str(sites_dir), "s4", "s1") == (
+        "SitesError: no route from 's4' to 's1' over the map's 2 edges")
+    assert "go-towards takes heading_deg, distance_m" in one_line_error(
+        "edge", str(sites_dir), "s1", "s2", "--behaviour", "go-towards", "--param", "distance_m=1")
+    assert "no site 'nowhere'" in one_line_error("edge", str(sites_dir), "s1", "nowhere", "--behaviour",
+                                                 "follow-corridor", "--param", "distance_m=1")
+    assert "NAME=NUMBER" in one_line_error("edge", str(sites_dir), "s1", "s2", "--behaviour", "follow-corridor",
+                                           "--param", "distance_m", code=2)
