@@ -30,7 +30,7 @@ import numpy as np
 from robot.sites.correlation import U8Image
 from robot.sites.features import DEFAULT_FEATURES, Features
 from robot.sites.learning import Learned, learn
-from robot.sites.model import Site, SitesMap
+from robot.sites.model import SitesMap
 from robot.sites.recognition import Recognition
 from swarm.core.errors import SitesError
 
@@ -99,6 +99,6 @@ def adapt(sites_map: SitesMap, result: Recognition, image: U8Image, policy: Adap
     if len(refs) >= policy.max_references:  # full: the oldest adapted one gives way (wanted: there is one)
         oldest = next(i for i, ref in enumerate(refs) if ref.adapted)
         refs = refs[:oldest] + refs[oldest + 1:]
-        sites_map = replace(sites_map, sites={**sites_map.sites, site.name: Site(site.name, refs)})
+        sites_map = replace(sites_map, sites={**sites_map.sites, site.name: replace(site, references=refs)})
     return learn(sites_map, site.name, image, n=n, k=k, shift=shift, threshold=threshold, mode="add",
                  camera=camera, source=source, learned_at=learned_at, adapted=True, features=features)

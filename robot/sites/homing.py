@@ -6,7 +6,8 @@ from L. Standing at P near L, the robot sees the same ceiling points elsewhere i
 template's match moved by (dx, dy) pixels. Through the upward camera's model
 (``UpwardCamera.pixels_to_ceiling``, conventions.md: u to the robot's front, v to its left) a
 template's centre gives a ceiling point in L's robot frame, and its match the same point in P's;
-the rigid 2-D transform that takes the second set onto the first (least squares, ``rigid_2d``) is
+the rigid 2-D transform that takes the second set onto the first (least squares,
+``swarm.core.geometry.fit_rigid_2d``) is
 P in L's frame. Shifts are refined to a fraction of a pixel (a parabola through the correlation
 around S2's peak, ``refined_shift``): a pixel is about a centimetre on a ceiling 2.6 m above a
 320-pixel-wide camera.
@@ -18,7 +19,6 @@ around S2's peak, ``refined_shift``): a pixel is about a centimetre on a ceiling
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +28,7 @@ from robot.sites.correlation import correlation_map, half
 from robot.sites.features import structure_image
 from robot.sites.recognition import Recognizer
 from swarm.core.camera import UpwardCamera
-from swarm.core.geometry import Pose2
+from swarm.core.geometry import Pose2, fit_rigid_2d
 
 U8Image = npt.NDArray[np.uint8]
 FloatArray = npt.NDArray[np.float64]
@@ -42,19 +42,6 @@ class Offset:
     pose: Pose2
     templates: int
     rms_m: float
-
-
-def rigid_2d(src: FloatArray, dst: FloatArray) -> tuple[float, float, float]:
-    """(tx, ty, theta) of the rotation and translation that take points ``src`` (N, 2) onto ``dst``
-    (N, 2) in the least-squares sense (N >= 2; the 2-D Kabsch solution)."""
-    a, b = np.asarray(src, dtype=np.float64), np.asarray(dst, dtype=np.float64)
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
-    da, db = a - ca, b - cb
-    theta = math.atan2(float(np.sum(da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0])), float(np.sum(da * db)))
-    c, s = math.cos(theta), math.sin(theta)
-    tx = float(cb[0] - (c * ca[0] - s * ca[1]))
-    ty = float(cb[1] - (s * ca[0] + c * ca[1]))
-    return tx, ty, theta
 
 
 def refined_shift(image: U8Image, patch: U8Image, x: int, y: int) -> tuple[float, float] | None:
@@ -102,8 +89,5 @@ def site_offset(recognizer: Recognizer, image: U8Image, site: str, camera: Upwar
         return None
     in_learned = camera.pixels_to_ceiling(np.array(learned), ceiling_height)  # ceiling points in L's frame
     in_now = camera.pixels_to_ceiling(np.array(now), ceiling_height)  # the same points in P's frame
-    tx, ty, theta = rigid_2d(in_now, in_learned)  # P's frame onto L's: P in L
-    c, s = math.cos(theta), math.sin(theta)
-    fitted = in_now @ np.array([[c, s], [-s, c]]) + np.array([tx, ty])
-    rms = float(np.sqrt(np.mean(np.sum((fitted - in_learned) ** 2, axis=1))))
-    return Offset(Pose2(tx, ty, theta), len(learned), rms)
+    now_in_learned, rms = fit_rigid_2d(in_now, in_learned)  # P's frame onto L's: P in L
+    return Offset(now_in_learned, len(learned), rms)

@@ -17,7 +17,7 @@ import numpy as np
 
 from robot.sites.correlation import U8Image, window_match
 from robot.sites.features import DEFAULT_FEATURES, Features, structure_image
-from robot.sites.model import Reference, Site, SitesMap, Template
+from robot.sites.model import Reference, SitesMap, Template
 from robot.sites.templates import choose_templates
 from swarm.core.errors import SitesError
 
@@ -78,6 +78,6 @@ def learn(
                 refs[i] = replace(ref, templates=tuple(again))
                 changed = True
         if changed:
-            out = replace(out, sites={**out.sites, other: Site(other, tuple(refs))})
+            out = replace(out, sites={**out.sites, other: replace(out.sites[other], references=tuple(refs))})
             rechosen.append(other)
     return Learned(out, templates, tuple(rechosen))

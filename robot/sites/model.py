@@ -81,8 +81,12 @@ class Reference:
 
 @dataclass(frozen=True)
 class Site:
+    """A learned place: its references, and (when known) the robot's pose in G where it was learned:
+    (x, y, theta), m and rad, from which a robot homed there knows its global pose."""
+
     name: str
     references: tuple[Reference, ...]
+    pose: tuple[float, float, float] | None = None
 
 
 BEHAVIOURS: dict[str, tuple[str, ...]] = {  # an edge's behaviour -> the parameters it needs
@@ -161,10 +165,20 @@ class SitesMap:
         if old is not None and mode == "new":
             raise SitesError(f"site {name!r} exists already: --force to replace it, --add for another reference")
         if old is not None and mode == "add":
-            sites[name] = replace(old, references=(*old.references, reference))
+            sites[name] = replace(old, references=(*old.references, reference))  # where it was learned stays
         else:
             sites[name] = Site(name, (reference,))
         return SitesMap(width=w, height=h, sites=sites, edges=self.edges)
+
+    def with_pose(self, name: str, pose: tuple[float, float, float] | None) -> SitesMap:
+        """A new map in which site ``name`` was learned at ``pose`` in G (None: not known)."""
+        site = self.sites.get(name)
+        if site is None:
+            raise SitesError(f"no site {name!r} in the map")
+        if pose is not None and not (len(pose) == 3 and all(math.isfinite(v) and abs(v) <= 1e5 for v in pose)):
+            raise SitesError(f"site {name!r}: a pose is 3 finite numbers x, y, theta, got {pose!r}")
+        fixed = None if pose is None else (float(pose[0]), float(pose[1]), float(pose[2]))
+        return replace(self, sites={**self.sites, name: replace(site, pose=fixed)})
 
     def with_edge(self, edge: Edge) -> SitesMap:
         """A new map with ``edge``, replacing the edge from the same site to the same site."""

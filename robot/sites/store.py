@@ -5,7 +5,8 @@
                                    "sites": [{"name": N, "references": [
                                        {"image": "N/0.png", "templates": [[x, y, K], ...],
                                         "learned_at": ISO-8601 UTC, "camera": ..., "source": ...,
-                                        "auto": true, "adapted": false}]}],
+                                        "auto": true, "adapted": false}],
+                                    "pose": [x, y, theta]}],        (optional: where it was learned, in G)
                                    "edges": [{"from": A, "to": B, "behaviour": "go-towards",
                                               "params": {"heading_deg": 90, "distance_m": 3.0},
                                               "length_m": 3.0, "measured": 1}]}
@@ -83,8 +84,18 @@ def load(folder: str | Path) -> SitesMap:
                                       auto=bool(r.get("auto", True)), adapted=bool(r.get("adapted", False))))
             if not refs:
                 raise SitesError(f"{index}: site {name!r} has no reference")
+            pose = entry.get("pose")  # where the site was learned, in G (absent: not known)
+            if pose is not None and not (isinstance(pose, list) and len(pose) == 3):
+                raise SitesError(f"{index}: site {name!r}: pose is [x, y, theta], got {pose!r}")
             sites[name] = Site(name, tuple(refs))
         out = SitesMap(width=width, height=height, sites=sites)
+        for entry in data["sites"]:
+            if entry.get("pose") is not None:
+                try:
+                    x, y, theta = (float(v) for v in entry["pose"])
+                    out = out.with_pose(str(entry["name"]), (x, y, theta))
+                except SitesError as exc:
+                    raise SitesError(f"{index}: {exc}") from None
         for e in data.get("edges", []):  # absent in maps written before the topological map
             out = _with_edge(index, out, e)
     except (KeyError, TypeError, ValueError) as exc:
@@ -140,7 +151,10 @@ def save(folder: str | Path, sites_map: SitesMap) -> None:
             for stale in sorted((root / name).glob("*.png")):  # references a --force replaced
                 if stale.stem.isdigit() and int(stale.stem) >= len(site.references):
                     stale.unlink()
-            entries.append({"name": name, "references": refs})
+            entry: dict[str, Any] = {"name": name, "references": refs}
+            if site.pose is not None:
+                entry["pose"] = list(site.pose)
+            entries.append(entry)
         edges = [{"from": e.src, "to": e.dst, "behaviour": e.behaviour, "params": e.param, "length_m": e.length_m,
                   "measured": e.measured}
                  for e in sites_map.edges]

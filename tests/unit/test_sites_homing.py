@@ -1,4 +1,4 @@
-"""robot.sites.homing: the rigid fit, the sub-pixel shift, and the robot's pose against a site's learned
+"""robot.sites.homing: the sub-pixel shift, and the robot's pose against a site's learned
 pose from its templates, on the sim's renders of its sites (seeded)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from robot.sites.homing import refined_shift, rigid_2d, site_offset
+from robot.sites.homing import refined_shift, site_offset
 from robot.sites.learning import learn
 from robot.sites.model import SitesMap
 from robot.sites.recognition import Params, Recognizer
@@ -19,16 +19,6 @@ from swarm.sim.ceilings import SPOTS, SiteViews, default_site_views
 from swarm.sim.config import SimConfig
 
 SIZE = (320, 240)
-
-
-def test_the_rigid_fit_recovers_a_rotation_and_a_translation() -> None:
-    rng = np.random.default_rng(3)
-    src = rng.uniform(-1, 1, (5, 2))
-    theta, t = 0.3, np.array([0.12, -0.05])
-    c, s = math.cos(theta), math.sin(theta)
-    dst = src @ np.array([[c, s], [-s, c]]) + t
-    tx, ty, th = rigid_2d(src, dst)
-    assert (tx, ty, th) == pytest.approx((0.12, -0.05, 0.3), abs=1e-12)
 
 
 def test_a_shift_is_found_to_a_fraction_of_a_pixel() -> None:
