@@ -5,9 +5,9 @@ intensity thresholding and connected components, each with its centre and its me
 small region around the centre. Spurious spots (lamps, reflections) are expected; identification
 removes them later.
 
-Coarse to fine, so the cost hardly grows with the resolution: the frame is decimated (nearest
-neighbour, a stride that keeps an LED about two coarse pixels in radius), turned grey and
-thresholded, and the components' outer contours give candidate boxes. A box much larger than
+Coarse to fine, so the cost hardly grows with the resolution: the frame is turned grey (one
+vectorised pass), decimated (nearest neighbour, a stride that keeps an LED about two coarse
+pixels in radius) and thresholded, and the components' outer contours give candidate boxes. A box much larger than
 one LED (a lamp, a glow, or two robots' LEDs whose halos touch) is split at full resolution into
 its bright cores (components at a level halfway to its peak). Each candidate is then measured at
 full resolution in a window around it, all candidates at once (one gather): the
@@ -87,11 +87,9 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     """The bright spots of ``frame_bgr`` (H, W, 3) uint8, largest first."""
     if frame_bgr.ndim != 3 or frame_bgr.shape[2] != 3 or frame_bgr.dtype != np.uint8:
         raise ValueError(f"frame must be (H, W, 3) uint8 BGR, got {frame_bgr.shape} {frame_bgr.dtype}")
-    height, width = frame_bgr.shape[:2]
     s = params.stride
-    coarse = cv2.resize(frame_bgr, (width // s, height // s), interpolation=cv2.INTER_NEAREST) if s > 1 \
-        else frame_bgr
-    grey = np.asarray(cv2.cvtColor(coarse, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+    full_grey = np.asarray(cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+    grey = _decimate(full_grey, s)
     # rows of the coarse frame: the median for the background, neighbours' differences for the
     # noise (a textured floor must not count as noise)
     sample = grey[:: max(1, grey.shape[0] // 12), :: max(1, grey.shape[1] // 160)].astype(np.int16)
@@ -112,7 +110,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     r = params.led_radius_px
     big = np.flatnonzero(np.maximum(boxes[:, 2], boxes[:, 3]) * s > params.split_factor * r)
     if len(big):  # a lamp, a glow, or lights so close that their halos merged: split them at a higher level
-        extra = [_split(frame_bgr, grey, boxes[i], s, threshold, params) for i in big]
+        extra = [_split(full_grey, grey, boxes[i], s, threshold, params) for i in big]
         keep = np.ones(len(centre), dtype=bool)
         keep[big] = False
         centre = np.vstack([centre[keep], *extra])
@@ -172,7 +170,23 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
                  area=area, threshold=threshold)
 
 
-def _split(frame: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: float, params: SpotParams
+def _decimate(grey: U8Image, s: int) -> U8Image:
+    """Every ``s``-th pixel of every ``s``-th row: what ``cv2.resize(..., INTER_NEAREST)`` to (W // s, H // s)
+    picks, exactly. The frame is turned grey first and then decimated (the same pixels as decimating
+    the colour frame first, since grey is per pixel): a grey conversion of the whole frame and a
+    strided copy cost half what a colour resize does, and ``_split`` reuses the full grey frame.
+    Where ``s`` does not divide the frame's size, resize's sampling is not a plain stride: resize
+    itself."""
+    if s == 1:
+        return grey
+    height, width = grey.shape
+    if height % s or width % s:
+        return np.asarray(cv2.resize(grey, (width // s, height // s), interpolation=cv2.INTER_NEAREST),
+                          dtype=np.uint8)
+    return np.ascontiguousarray(grey[::s, ::s])
+
+
+def _split(full_grey: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: float, params: SpotParams
            ) -> FloatArray:
     """Centres (M, 2) of the bright cores inside one large coarse box, at full resolution (at least
     one: the box's centre): the components at a level halfway between the threshold and the box's
@@ -181,10 +195,10 @@ def _split(frame: U8Image, coarse: U8Image, box: FloatArray, s: int, threshold: 
     grey level above the window's opening by a disk wider than an LED, on the coarse frame
     ``coarse``: the same disk costs a tenth there), which finds an LED on a glare's slope that the
     halfway level drowns in the glare."""
-    height, width = frame.shape[:2]
+    height, width = full_grey.shape
     x0, y0 = max(int(box[0]) * s - s, 0), max(int(box[1]) * s - s, 0)
     x1, y1 = min(int(box[0] + box[2]) * s + s, width), min(int(box[1] + box[3]) * s + s, height)
-    grey = cv2.cvtColor(np.ascontiguousarray(frame[y0:y1, x0:x1]), cv2.COLOR_BGR2GRAY)
+    grey = full_grey[y0:y1, x0:x1]
     level = threshold + 0.5 * (float(grey.max()) - threshold)
     _, binary = cv2.threshold(grey, level, 255, cv2.THRESH_BINARY)
     # contours, not connectedComponentsWithStats: several times cheaper on a small window

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
 from observer.colours import ColourClassifier
-from observer.spots import SpotParams, find_spots
+from observer.spots import SpotParams, _decimate, find_spots
 from swarm.sim.overhead import Distractor, Led, OverheadRenderer, default_overhead_camera
 
 LEDS = [Led(0.5, 0.5, "blue"), Led(1.5, 1.2, "green"), Led(2.6, 2.7, "blue"), Led(1.0, 2.2, "green"),
@@ -88,3 +89,12 @@ def test_a_light_inside_a_large_components_box_is_not_found_twice() -> None:
     at_b = np.linalg.norm(spots.uv - cam.world_to_image([[leds[1].x, leds[1].y]])[0], axis=1)
     assert (at_b < 2 * renderer.led_radius_px).sum() == 1, np.round(spots.uv, 1)
     assert at_b.min() < 0.5
+
+
+@pytest.mark.parametrize(("width", "height", "stride"), [(640, 480, 2), (1280, 720, 4), (641, 479, 2), (100, 75, 3)])
+def test_decimation_picks_the_pixels_resize_does(width: int, height: int, stride: int) -> None:
+    # the grey frame decimated is the colour frame decimated (nearest neighbour), then grey: exactly
+    frame = np.random.default_rng(width).integers(0, 256, (height, width, 3), dtype=np.uint8)
+    size = (width // stride, height // stride)
+    expected = cv2.cvtColor(cv2.resize(frame, size, interpolation=cv2.INTER_NEAREST), cv2.COLOR_BGR2GRAY)
+    assert np.array_equal(_decimate(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), stride), expected)
