@@ -33,6 +33,7 @@ from robot.hardware import Camera, MotorController
 from robot.localizer import Localizer
 from robot.modes import ModeController
 from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.site_route import RouteParams, SiteRoute
 from robot.site_service import SiteService
 from robot.viz import RobotViz
 from swarm.core.camera import CameraInfo, UpwardCamera
@@ -44,7 +45,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon
+from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon, PoseSite
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -118,6 +119,7 @@ class RobotDaemon(Daemon):
         self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self.on_close(self.viz.close)
         self.pub_site = self.declare_publisher(k.robot_site(rid))
+        self.pub_pose_site = self.declare_publisher(k.robot_pose_site(rid))
         self.declare_queryable(k.robot_site(rid), self._on_site_query, rate=(5.0, 5))  # a recognition each
         self.declare_queryable(k.robot_site_learn(rid), self._on_learn, rate=(2.0, 4))  # a reference written each
 
@@ -222,6 +224,7 @@ class RobotDaemon(Daemon):
             self.control()
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
+        self.step_route()
         if self.sites is not None and now >= self.next_site and self.beacon_lost():
             self.publish_site()
             self.next_site = now + self.config.sites.period
@@ -288,6 +291,8 @@ class RobotDaemon(Daemon):
                                   cmd.frame or "beacon", self.localizer.estimate(), self.localizer.beacon_in_global)
             elif cmd.kind == "waypoint":
                 self.modes.go_to(self.localizer.goal_in_beacon(cmd))
+            elif cmd.kind == "goto-site":
+                self.modes.go_to_site(self._site_route(cmd.site or ""))
         except CommandRefused as exc:
             refused = str(exc)
             self.publish_log("warning", refused)
@@ -296,6 +301,40 @@ class RobotDaemon(Daemon):
                                                result="refused" if refused else "done", reason=refused)))
             if not refused and cmd.kind != "velocity":  # a teleoperator repeats velocities: not each logged
                 self.publish_log("info", f"command {cmd.id} {cmd.kind}: done")
+
+    def _site_route(self, goal: str) -> SiteRoute:
+        """A goto-site from the site the robot's newest view shows; CommandRefused when it cannot go."""
+        if self.sites is None:
+            raise CommandRefused("goto-site: place recognition is off (no sites map: sites.map=DIR)")
+        try:
+            start = self.sites.newest_site()
+            d = self.config.drive
+            return SiteRoute(self.sites.sites_map, start, goal, self.monotonic(),
+                             RouteParams(period=d.control_period, speed=d.v_max, turn_rate=min(0.8, d.w_max)))
+        except SitesError as exc:
+            raise CommandRefused(f"goto-site {goal}: {exc}") from None
+
+    def step_route(self) -> None:
+        """A goto-site that needs a view gets the newest one taken after the robot stood still, with
+        its recognition and homing; a homing is published on ``robot/{id}/pose/site``."""
+        route = self.modes.route
+        if self.modes.mode != "site" or route is None or self.sites is None:
+            return
+        now = self.monotonic()
+        after = route.wants_view(now)
+        if after is None:
+            return
+        after_ns = self.clock() - int((now - after) * 1e9)
+        homed = route.homed
+        got = self.sites.route_view(route.site, after_ns, self.upward, self.localizer.ceiling)
+        if got is None:
+            return
+        route.on_view(*got, self.localizer.odometry.pose, now)
+        if route.homed is not None and route.homed is not homed and route.homed.in_global is not None:
+            p, o = route.homed.in_global, route.homed.offset
+            self.pub_pose_site.put(encode(PoseSite(t=after_ns, site=route.homed.site, x=p.x, y=p.y, theta=p.theta,
+                                                   offset=[o.x, o.y, o.theta])))
+            self.counters["site_homings"] += 1
 
     def linked(self) -> bool:
         """Whether the robot reaches its router (asked at most twice a second)."""
@@ -309,7 +348,8 @@ class RobotDaemon(Daemon):
     def control(self) -> Drive:
         """One control tick: the mode's drive to the wheels, the odometry published."""
         loc = self.localizer
-        drive = self.modes.control(loc.estimate(), loc.fix_age(), loc.beacon_in_global, connected=self.linked())
+        drive = self.modes.control(loc.estimate(), loc.fix_age(), loc.beacon_in_global, connected=self.linked(),
+                                   odom=loc.odometry.pose)
         self.motors.set_wheel_speeds(*wheel_speeds(drive.v, drive.w, self.limits.wheel_base))
         odometry = loc.odometry
         sample, o = odometry.latest, odometry.pose

@@ -20,6 +20,7 @@ from typing import Literal
 
 from robot.behaviour import Drive, Tour, Wander, go_to
 from robot.config import RobotConfig
+from robot.site_route import SiteRoute
 from robot.trajectories import TrajectoryRunner, plan
 from swarm.core.daemon import Monotonic
 from swarm.core.errors import CommandRefused, ConfigError
@@ -52,6 +53,7 @@ class ModeController:
         self.goal_in_beacon: tuple[float, float] | None = None
         self.trajectory: TrajectoryRunner | None = None
         self.trajectory_start: Pose2 | None = None
+        self.route: SiteRoute | None = None  # goto-site: driven on odometry, the beacon not needed
         self.behaviour_state = ""
         self.last_drive = Drive(0.0, 0.0, "")
         self.started = monotonic()
@@ -79,6 +81,10 @@ class ModeController:
     def go_to(self, goal_in_beacon: tuple[float, float]) -> None:
         self.goal_in_beacon = goal_in_beacon
         self.set_mode("waypoint", f"waypoint ({goal_in_beacon[0]:.3f}, {goal_in_beacon[1]:.3f}) in the beacon frame")
+
+    def go_to_site(self, route: SiteRoute) -> None:
+        self.route = route
+        self.set_mode("site", f"going to site {route.goal} over {len(route.route)} edge(s)")
 
     def change_frame(self, new_from_old: Pose2 | None) -> None:
         """The filter's frame B changed (a relocation, a handover): carry the waypoint into the new B
@@ -116,10 +122,11 @@ class ModeController:
     # --- one control tick -------------------------------------------------------------------------
 
     def control(self, here: Pose2 | None, fix_age: float | None, beacon_in_global: Pose2 | None = None,
-                connected: bool = True) -> Drive:
-        """The drive now, given the pose of R in B (None: unknown), the last fix's age (s, None: never)
-        and whether the robot reaches its router: cut off for ``drive.cut_off_after`` it holds still
-        (a waypoint or trajectory stops; its own behaviour waits and drives on when the router is back)."""
+                connected: bool = True, odom: Pose2 | None = None) -> Drive:
+        """The drive now, given the pose of R in B (None: unknown), the last fix's age (s, None: never),
+        whether the robot reaches its router (cut off for ``drive.cut_off_after`` it holds still: a
+        waypoint, trajectory or goto-site stops; its own behaviour waits and drives on when the router
+        is back) and its odometry pose (its own frame: what a goto-site drives on)."""
         now = self.monotonic()
         loc = self.config.localization
         limit = self.config.drive.cut_off_after
@@ -130,7 +137,7 @@ class ModeController:
         elif self.cut_since is None:
             self.cut_since = now
         cut_off = limit > 0 and self.cut_since is not None and now - self.cut_since > limit
-        if cut_off and self.mode in ("waypoint", "trajectory"):
+        if cut_off and self.mode in ("waypoint", "trajectory", "site"):
             self.set_mode("stopped", f"cut off from its router for over {limit:g} s")
         if self.mode == "manual" and now > self.manual_until:
             self.set_mode("stopped", "velocity commands stopped")
@@ -153,6 +160,14 @@ class ModeController:
             drive = self.trajectory.step(pose, now)
             if self.trajectory.done:
                 self.set_mode("stopped", "trajectory done")
+                drive = STILL
+        elif self.mode == "site" and self.route is not None and odom is not None:
+            drive = Drive(*self.route.drive(odom, now), "site")
+            for line in self.route.log:
+                self.say("info", line)
+            self.route.log.clear()
+            if self.route.over:
+                self.set_mode("stopped", f"goto-site {self.route.goal}: {self.route.why}")
                 drive = STILL
         elif self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
             drive = go_to(here, self.goal_in_beacon, self.config.goto)

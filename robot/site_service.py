@@ -20,9 +20,11 @@ import numpy.typing as npt
 from robot.config import SitesConfig
 from robot.sites import store
 from robot.sites.adapt import AdaptPolicy, adapt, wanted
+from robot.sites.homing import Offset, site_offset
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognition, Recognizer
+from swarm.core.camera import UpwardCamera
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import SitesError
 from swarm.core.messages import SiteLearned, SiteRecognition
@@ -93,6 +95,36 @@ class SiteService:
                 self._adapting.start()
         return SiteRecognition(t=t_ns, site=result.site, scores=result.scores, method=self.config.method,
                                ms=ms, reason=result.reason, lost=lost)
+
+    def newest_site(self) -> str:
+        """The site the newest view shows (the start of a goto-site); SitesError when none or unsure."""
+        msg = self.recognize(lost=False)
+        if msg.site is None:
+            raise SitesError(f"not at a known site ({msg.reason or 'no site'}): goto-site starts at one")
+        return msg.site
+
+    def route_view(self, site: str, after_ns: int, camera: UpwardCamera, ceiling_height: float
+                   ) -> tuple[Recognition, Offset | None] | None:
+        """For a goto-site standing at ``site``: the strict rule's answer for the newest view and the
+        homing estimate there (``robot.sites.homing``), once a view taken at or after ``after_ns``
+        has come (None before). ``camera``: the robot's, scaled here to the map's size."""
+        with self._lock:
+            if self._recognizer is None or self._frame is None or self._frame[0] < after_ns:
+                return None
+            _, image = self._frame
+            recognizer = self._recognizer
+            h, w = image.shape[:2]
+        if (camera.info.width, camera.info.height) != (w, h):
+            camera = UpwardCamera(camera.info.scaled(w, h), h_cam=camera.h_cam)
+        result = recognizer.recognize(image)
+        offset = site_offset(recognizer, image, site, camera, ceiling_height=ceiling_height) \
+            if site in recognizer.map.sites else None
+        return result, offset
+
+    @property
+    def sites_map(self) -> SitesMap:
+        with self._lock:
+            return self.map
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Wait (at most ``timeout_s``) for a reference being learned: a thread still inside OpenCV

@@ -5,6 +5,7 @@
     swarm send r1 velocity 0.05 0.3     v (m/s) and w (rad/s), repeated for --for seconds, then stop
     swarm send r1 waypoint 0.2 0.1 --frame beacon    drive to a point (frame: robot, beacon, global)
     swarm send r1 trajectory square --size 1.0       the paper's straight, square or semicircle, from here
+    swarm send r1 goto-site s8          over the sites map's edges from the site it is at, and home there
 
 A robot obeys a velocity command only for its command timeout (0.3 s by default), so this
 repeats it at 10 Hz: when the sender stops, the robot stops.
@@ -23,6 +24,7 @@ import threading
 import time
 from dataclasses import replace
 
+from robot.sites.model import check_name
 from swarm.cli.jsonout import dumps
 from swarm.core.acks import ACK_TIMEOUT_S, AckWaiter, new_command_id
 from swarm.core.errors import AckError, ConfigError
@@ -35,9 +37,11 @@ from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("id", metavar="ID", help="robot id")
-    p.add_argument("kind", choices=["stop", "resume", "velocity", "waypoint", "trajectory"], help="what to send")
+    p.add_argument("kind", choices=["stop", "resume", "velocity", "waypoint", "trajectory", "goto-site"],
+                   help="what to send")
     p.add_argument("values", nargs="*", metavar="N",
-                   help="velocity: V W (m/s, rad/s); waypoint: X Y (m); trajectory: straight|square|semicircle")
+                   help="velocity: V W (m/s, rad/s); waypoint: X Y (m); trajectory: straight|square|semicircle; "
+                        "goto-site: SITE")
     p.add_argument("--size", type=float, default=1.0,
                    help="trajectory: length of a straight, side of a square, diameter of a semicircle (m; default 1)")
     p.add_argument("--direction", choices=["left", "right"], default="left", help="trajectory: turning side")
@@ -55,10 +59,13 @@ SHAPES = ("straight", "square", "semicircle")
 
 
 def build(args: argparse.Namespace, t_ns: int) -> Command:
-    need = {"velocity": 2, "waypoint": 2, "trajectory": 1}.get(args.kind, 0)
+    need = {"velocity": 2, "waypoint": 2, "trajectory": 1, "goto-site": 1}.get(args.kind, 0)
     if len(args.values) != need:
-        what = {"velocity": "V W", "waypoint": "X Y", "trajectory": "a shape"}.get(args.kind, "no values")
+        what = {"velocity": "V W", "waypoint": "X Y", "trajectory": "a shape", "goto-site": "a site"}.get(
+            args.kind, "no values")
         raise ConfigError(f"swarm send {args.kind} takes {what}, got {len(args.values)} value(s)")
+    if args.kind == "goto-site":
+        return Command(t=t_ns, kind="goto-site", site=check_name(args.values[0]))
     if args.kind == "trajectory":
         if args.values[0] not in SHAPES:
             raise ConfigError(f"trajectory shape {args.values[0]!r} is not one of {', '.join(SHAPES)}")

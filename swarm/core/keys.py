@@ -53,6 +53,7 @@ KEY_PATTERNS: dict[str, str] = {
     # additions: place recognition (docs/sites.md) and the simulated lighting
     "robot_site": "robot/{robot}/site",
     "robot_site_learn": "robot/{robot}/site/learn",
+    "robot_pose_site": "robot/{robot}/pose/site",  # the pose in G of a robot homed at a site
     "sim_lighting": "sim/lighting",
     # addition: a mobile navigator's projector in the simulator (docs/keys-and-messages.md, "relocation")
     "sim_projector": "sim/projector/{navigator}",
@@ -224,6 +225,9 @@ class Keys:
 
     def robot_site(self, robot: str) -> str:
         return self.build("robot_site", robot=robot)
+
+    def robot_pose_site(self, robot: str) -> str:
+        return self.build("robot_pose_site", robot=robot)
 
     def robot_site_learn(self, robot: str) -> str:
         return self.build("robot_site_learn", robot=robot)

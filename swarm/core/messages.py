@@ -139,7 +139,7 @@ class Log(Schema):
     text: Annotated[str, length(8192)] = ""
 
 
-CommandKind = Literal["velocity", "waypoint", "stop", "resume", "trajectory"]
+CommandKind = Literal["velocity", "waypoint", "stop", "resume", "trajectory", "goto-site"]
 WaypointFrame = Literal["robot", "beacon", "global", "world"]
 
 
@@ -149,7 +149,9 @@ class Command(Schema):
 
     Additions: ``resume`` hands control back to the robot's own behaviour after a stop;
     ``trajectory`` {shape: straight/square/semicircle, size (m), frame beacon/global, direction
-    left/right} drives one of the source paper's test trajectories from where the robot stands.
+    left/right} drives one of the source paper's test trajectories from where the robot stands;
+    ``goto-site`` {site} drives over the sites map's edges from the site the robot is at to that
+    one and homes there (docs/sites.md).
     A velocity command holds only for the robot's command timeout: a teleoperator repeats it.
     """
 
@@ -164,9 +166,11 @@ class Command(Schema):
     shape: Literal["straight", "square", "semicircle"] | None = None
     size: Annotated[float, within(0.01, 20.0)] | None = None
     direction: Literal["left", "right"] | None = None
+    site: Annotated[str, length(64)] | None = None
 
     def check(self, key: str) -> None:
-        needs = {"velocity": ("v", "w"), "waypoint": ("x", "y", "frame"), "trajectory": ("shape", "size")}.get(
+        needs = {"velocity": ("v", "w"), "waypoint": ("x", "y", "frame"), "trajectory": ("shape", "size"),
+                 "goto-site": ("site",)}.get(
             self.kind, ())
         for name in needs:
             if getattr(self, name) is None:
@@ -314,6 +318,21 @@ class SiteRecognition(Schema):
 
 
 @dataclass(frozen=True)
+class PoseSite(Schema):
+    """``robot/{id}/pose/site`` (an addition): the robot's pose in G from a site it homed at: the
+    site's learned pose (the map's) composed with the homing estimate; ``t`` the view's time,
+    ``offset`` the robot's pose in the site's learned pose frame [x, y, theta] (m, rad). Published
+    once per homing: its age is the reader's now minus ``t``."""
+
+    t: Annotated[Time, TIME]
+    site: Annotated[str, length(64)]
+    x: Annotated[float, POS]
+    y: Annotated[float, POS]
+    theta: Annotated[float, ANGLE]
+    offset: Annotated[list[Float], length(3)] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
 class SiteLearned(Schema):
     """The answer of ``robot/{id}/site/learn?name=NAME``: the newest frame stored as site NAME's
     reference, its templates [[x, y, K], ...] (pixels of the map's images), how many references the
@@ -428,6 +447,7 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "sim_encoders": Encoders,
     "state": SwarmState,
     "robot_site": SiteRecognition,
+    "robot_pose_site": PoseSite,
     "robot_site_learn": SiteLearned,
     "sim_lighting": SimLighting,
     "sim_projector": Projection,

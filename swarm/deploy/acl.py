@@ -54,7 +54,8 @@ class Grants:
 def grants(dep: Deployment, role: str, id_: str) -> Grants:
     """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
     if role == "robot":  # it serves its place recognition, and site learning (which only operators ask)
-        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/odom", f"robot/{id_}/log", f"robot/{id_}/ack",
+        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/pose/site", f"robot/{id_}/odom",
+                           f"robot/{id_}/log", f"robot/{id_}/ack",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
                       token=(f"alive/robot/{id_}",))

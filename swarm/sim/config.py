@@ -87,6 +87,9 @@ class SimConfig:
     robots: tuple[str, ...] = ("r1", "r2", "r3", "r4")
     arena: tuple[float, float, float, float] = (0.0, 0.0, 3.0, 3.0)  # x_min, y_min, x_max, y_max in G
     start_radius: float = 0.5  # robots start within this distance (m) of the beacon origin
+    # the first robots' start poses in G (X, Y, Theta), one each, in the order of ``robots``; the
+    # others start at random within start_radius
+    robot_starts: tuple[tuple[float, float, float], ...] = ()
     seed: int = 0
     physics_hz: Annotated[float, positive("integration, truth and encoder rate (Hz)")] = 50.0
     camera_hz: Annotated[float, positive("frames per second per robot")] = 10.0
@@ -125,6 +128,9 @@ class SimConfig:
             check_id(nid, "navigator id")
         if set(self.navigators) & set(self.robots) or len(set(self.navigators)) != len(self.navigators):
             raise ConfigError(f"navigators: ids must be distinct and not robots', got {list(self.navigators)}")
+        if len(self.robot_starts) > len(self.robots):
+            raise ConfigError(f"robot_starts: at most one start pose per robot ({len(self.robots)}), "
+                              f"got {len(self.robot_starts)}")
         if len(self.navigator_starts) < len(self.navigators) - 1:
             raise ConfigError(f"navigator_starts: one start pose for each navigator after the first "
                               f"({len(self.navigators) - 1}), got {len(self.navigator_starts)}")

@@ -56,15 +56,17 @@ from swarm.sim.world import Arena, World
 
 
 def initial_poses(config: SimConfig) -> dict[str, Pose2]:
-    """Seeded start poses within ``start_radius`` of the beacon origin, random headings."""
+    """The first robots at ``robot_starts``; the others at seeded start poses within
+    ``start_radius`` of the beacon origin, random headings (the same ones whatever the starts)."""
     rng = np.random.default_rng(config.seed)
     bx, by, _ = config.beacon.pose
     poses = {}
-    for rid in config.robots:
+    for i, rid in enumerate(config.robots):
         radius = config.start_radius * math.sqrt(float(rng.uniform()))
         angle = float(rng.uniform(-math.pi, math.pi))
-        poses[rid] = Pose2(bx + radius * math.cos(angle), by + radius * math.sin(angle),
-                           float(rng.uniform(-math.pi, math.pi)))
+        heading = float(rng.uniform(-math.pi, math.pi))
+        poses[rid] = Pose2(*config.robot_starts[i]) if i < len(config.robot_starts) else \
+            Pose2(bx + radius * math.cos(angle), by + radius * math.sin(angle), heading)
     return poses
 
 

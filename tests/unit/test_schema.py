@@ -25,6 +25,7 @@ from swarm.core.messages import (
     Odom,
     PoseBeacon,
     PoseGlobal,
+    PoseSite,
     Projection,
     RobotState,
     SimLighting,
@@ -94,6 +95,8 @@ EXAMPLES: list[Schema] = [
     Encoders(t=T, left=12.25, right=-3.5),
     SiteRecognition(t=T, site="hall-2", scores={"hall-1": None, "hall-2": 0.87}, method="S2", ms=3.1, lost=True),
     SiteRecognition(t=T, site=None, scores={"hall-1": 0.81, "hall-2": 0.79}, reason="ambiguous"),
+    PoseSite(t=T, site="s8", x=2.7, y=1.5, theta=-1.5708, offset=[0.0011, -0.0002, -0.0054]),
+    Command(t=T, kind="goto-site", id="c9", site="s8"),
     SiteLearned(t=T, site="hall-3", templates=[[10, 20, 64], [200, 100, 64]], references=2, rechosen=["hall-1"]),
     SimLighting(t=T, lighting="C3", description="eastern lamps only"),
     HostStatus(t=T, host="room1", pid=4242, uptime=30.5, children=[
@@ -395,9 +398,10 @@ WIRE = [
      "0000000000a171cb3feccccccccccccda373657105a3636f7699" + "cb3f847ae147ae147b" * 9 + "a3666978c3a3616765cb3fb9"
      "99999999999aa472617465cb4024000000000000a565706f636800a25f7601"),
     (Command(t=WIRE_T, kind="velocity", v=0.1, w=-0.2),
-     # the contract's addition id (nil when no ack is asked for) follows kind
-     "8ca174cf17979cfe3d85cd15a46b696e64a876656c6f63697479a26964c0a176cb3fb999999999999aa177cbbfc999999999999aa178c0a179c0"
-     "a56672616d65c0a57368617065c0a473697a65c0a9646972656374696f6ec0a25f7601"),
+     # the contract's addition id (nil when no ack is asked for) follows kind; site (goto-site, nil
+     # otherwise) comes last, before the schema version
+     "8da174cf17979cfe3d85cd15a46b696e64a876656c6f63697479a26964c0a176cb3fb999999999999aa177cbbfc999999999999aa178c0a179c0"
+     "a56672616d65c0a57368617065c0a473697a65c0a9646972656374696f6ec0a473697465c0a25f7601"),
     (CameraFrame(t=WIRE_T, seq=1, width=2, height=1, encoding="mono8", data=b"\x00\xff"),
      "87a174cf17979cfe3d85cd15a373657101a5776964746802a668656967687401a8656e636f64696e67a56d6f6e6f38a464617461c402"
      "00ffa25f7601"),
@@ -416,3 +420,16 @@ def test_a_pose_from_before_epochs_decodes_as_epoch_0() -> None:
               "61cb3fe0000000000000a171cb3feccccccccccccda373657105a3636f7699" + "cb3f847ae147ae147b" * 9 +
               "a3666978c3a3616765cb3fb999999999999aa472617465cb4024000000000000a25f7601")
     assert decode(PoseBeacon, bytes.fromhex(before), KEY).epoch == 0
+
+
+def test_a_command_from_before_goto_site_decodes_without_a_site() -> None:
+    """A controller of an older release sends no site field: its commands decode as before."""
+    before = ("8ca174cf17979cfe3d85cd15a46b696e64a876656c6f63697479a26964c0a176cb3fb999999999999aa177cbbfc99999"
+              "9999999aa178c0a179c0a56672616d65c0a57368617065c0a473697a65c0a9646972656374696f6ec0a25f7601")
+    cmd = decode(Command, bytes.fromhex(before), KEY)
+    assert cmd.kind == "velocity" and cmd.site is None and cmd.v == 0.1
+
+
+def test_goto_site_needs_its_site() -> None:
+    with pytest.raises(SchemaError, match="site"):
+        Command(t=WIRE_T, kind="goto-site").check(KEY)
