@@ -11,15 +11,13 @@ import pytest
 
 from robot.site_route import RouteParams, SiteRoute
 from robot.sites import store
-from robot.sites.homing import site_offset
 from robot.sites.model import Edge, SitesMap
 from robot.sites.recognition import Params, Recognition, Recognizer
-from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.errors import SitesError
 from swarm.core.geometry import Pose2
 from swarm.sim.ceilings import SPOTS, SiteViews, default_site_views
-from swarm.sim.config import SimConfig
 from swarm.sim.demo_sites import learn_demo_sites
+from swarm.sim.site_drive import drive_route
 
 
 @pytest.fixture(scope="module")
@@ -30,34 +28,15 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> tuple[SitesMap, SiteViews
     return m, default_site_views(0), Recognizer(m, Params())
 
 
-def drive_route(world: tuple[SitesMap, SiteViews, Recognizer], start: str, goal: str, *, slip: float = 0.02
-                ) -> tuple[SiteRoute, Pose2, list[str]]:
-    """Run a route at 5 Hz: the true pose moves by the commanded motion ``slip`` longer than odometry says."""
-    m, views, rec = world
-    camera = UpwardCamera(CameraInfo.reference().scaled(m.width, m.height))
-    true = SPOTS[start].compose(Pose2(0.02, -0.015, math.radians(1.5)))
-    odom, now, dt = Pose2(0.0, 0.0, 0.0), 0.0, 0.2
-    route = SiteRoute(m, start, goal, now, RouteParams(period=dt))
-    log: list[str] = []
-    while not route.over and now < 400.0:
-        if route.wants_view(now) is not None:
-            view = views.render(true, "C1", (m.width, m.height))
-            route.on_view(rec.recognize(view), site_offset(rec, view, route.site, camera,
-                                                           ceiling_height=SimConfig().ceiling), odom, now)
-        v, w = route.drive(odom, now)
-        odom = odom.compose(Pose2(v * dt, 0.0, w * dt))
-        true = true.compose(Pose2(v * dt * (1 + slip), 0.0, w * dt * (1 + slip / 2)))
-        now += dt
-        log += route.log
-        route.log.clear()
-    return route, true, log
-
-
 def test_a_robot_drives_four_edges_one_of_them_backing_up_and_homes_at_the_goal(
         world: tuple[SitesMap, SiteViews, Recognizer]) -> None:
-    route, true, log = drive_route(world, "s3", "s2")  # s3 s7 s1 s5 s2: s7 -> s1 is almost behind s7's heading
-    assert route.phase == "done", log
-    assert [line.split()[2] for line in log if line.startswith("homed")] == ["s3", "s7", "s1", "s5", "s2"]
+    m, views, rec = world
+    run = drive_route(m, views, rec, SPOTS, "s3", "s2", start_offset=Pose2(0.02, -0.015, math.radians(1.5)),
+                      slip=0.02)  # s3 s7 s1 s5 s2: s7 -> s1 is almost behind s7's heading
+    route, true = run.route, run.true
+    assert route.phase == "done", run.log
+    assert [site for site, _, _ in run.homings] == ["s3", "s7", "s1", "s5", "s2"]
+    assert all(err_m < 0.02 and err_deg < 2.0 for _, err_m, err_deg in run.homings)
     err = SPOTS["s2"].inverse().compose(true)
     assert math.hypot(err.x, err.y) < 0.005 and abs(math.degrees(err.theta)) < 0.6
     assert route.homed is not None and route.homed.in_global is not None
