@@ -3,11 +3,16 @@ and localization say, and every change is told."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from robot.behaviour import Drive
 from robot.config import RobotConfig
 from robot.modes import ModeController
+from robot.site_route import RouteParams, SiteRoute
+from robot.sites.homing import Offset
+from robot.sites.model import Edge, Reference, Site, SitesMap, Template
+from robot.sites.recognition import Recognition
 from swarm.core.errors import CommandRefused
 from swarm.core.geometry import Pose2
 from swarm.core.kinematics import DriveLimits
@@ -117,3 +122,36 @@ def test_a_waypoint_is_carried_into_a_new_beacon_frame_or_stopped() -> None:
     assert modes.mode == "waypoint" and modes.goal_in_beacon == (0.0, 0.0)
     modes.change_frame(None)  # the filter restarted: the goal cannot be carried
     assert modes.mode == "stopped"
+
+
+def two_sites() -> SitesMap:
+    image = np.zeros((24, 32), dtype=np.uint8)
+    sites = {n: Site(n, (Reference(image=image, templates=(Template(0, 0, 8),)),)) for n in ("a", "b")}
+    return SitesMap(32, 24, sites).with_edge(
+        Edge("a", "b", "go-towards", (("distance_m", 1.0), ("heading_deg", 0.0)), 1.0))
+
+
+def test_a_goto_site_drives_without_a_fix_and_stops_when_cut_off() -> None:
+    modes, clock, said = controller()
+    route = SiteRoute(two_sites(), "a", "b", clock(), RouteParams(settle_s=0.0))
+    modes.go_to_site(route)
+    assert modes.mode == "site"
+    route.on_view(Recognition("a", {"a": 0.9, "b": None}), Offset(Pose2(0.0, 0.0, 0.0), 3, 0.0), Pose2(0, 0, 0),
+                  clock())  # homed at a: the edge to b starts
+    drive = modes.control(None, None, connected=True, odom=Pose2(0.0, 0.0, 0.0))  # no fix at all: it drives
+    assert drive.v > 0 and modes.mode == "site"
+    assert any("homed at a" in text for _, text in said)
+    modes.control(None, None, connected=False, odom=Pose2(0.1, 0.0, 0.0))
+    clock.advance(modes.config.drive.cut_off_after + 0.1)
+    drive = modes.control(None, None, connected=False, odom=Pose2(0.1, 0.0, 0.0))
+    assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
+
+
+def test_a_goto_site_that_fails_stops_the_robot_and_says_why() -> None:
+    modes, clock, said = controller()
+    route = SiteRoute(two_sites(), "a", "b", clock(), RouteParams(settle_s=0.0, view_timeout_s=1.0))
+    modes.go_to_site(route)
+    clock.advance(1.5)  # no view came
+    drive = modes.control(None, None, odom=Pose2(0.0, 0.0, 0.0))
+    assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
+    assert said[-1][1].startswith("mode site -> stopped (goto-site b: no view in time")
