@@ -46,22 +46,6 @@ SIZE = (320, 240)
 MAX_STEPS = 4  # servo drives at most
 
 
-def compose(a: Pose2, b: Pose2) -> Pose2:
-    """b (given in a's frame) in a's parent frame."""
-    c, s = math.cos(a.theta), math.sin(a.theta)
-    return Pose2(a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, a.theta + b.theta)
-
-
-def inverse(p: Pose2) -> Pose2:
-    c, s = math.cos(p.theta), math.sin(p.theta)
-    return Pose2(-(c * p.x + s * p.y), s * p.x - c * p.y, -p.theta)
-
-
-def relative(a: Pose2, b: Pose2) -> Pose2:
-    """b in a's frame."""
-    return compose(inverse(a), b)
-
-
 def errors(est: Pose2, truth: Pose2) -> tuple[float, float]:
     dth = (est.theta - truth.theta + math.pi) % (2 * math.pi) - math.pi
     return math.hypot(est.x - truth.x, est.y - truth.y), abs(math.degrees(dth))
@@ -101,7 +85,7 @@ def main() -> int:
             for _ in range(args.repeats):
                 arrived = Pose2(rng.normal(0, args.sigma_cm / 100), rng.normal(0, args.sigma_cm / 100),
                                 math.radians(rng.normal(0, args.sigma_deg)))
-                view = views.render(compose(learned, arrived), lighting, SIZE)
+                view = views.render(learned.compose(arrived), lighting, SIZE)
                 t0 = time.perf_counter()
                 rec.recognize(view)
                 t1 = time.perf_counter()
@@ -120,13 +104,13 @@ def main() -> int:
                 now, est, steps = arrived, off, 0
                 while est is not None and steps < MAX_STEPS and (
                         math.hypot(est.pose.x, est.pose.y) > 0.003 or abs(math.degrees(est.pose.theta)) > 0.2):
-                    move = inverse(est.pose)
+                    move = est.pose.inverse()
                     turn_error = math.radians(rng.normal(0, 0.5)) * min(1.0, abs(math.degrees(move.theta)))
                     drive = Pose2(move.x * (1 + rng.normal(0, 0.03)), move.y * (1 + rng.normal(0, 0.03)),
                                   move.theta + turn_error)
-                    now = compose(now, drive)
+                    now = now.compose(drive)
                     steps += 1
-                    view = views.render(compose(learned, now), lighting, SIZE)
+                    view = views.render(learned.compose(now), lighting, SIZE)
                     est = site_offset(rec, view, name, camera, ceiling_height=ceiling)
                 if est is None:
                     failed[lighting] = failed.get(lighting, 0) + 1
