@@ -17,7 +17,9 @@ Optional scene content, all off by default (a default renderer's frames are unch
   driven during the exposure (centred on the given pose), noise added once;
 - ``render(..., blur_sigma=...)``: another defocus for one frame;
 - ``render(..., gain=g)``: the exposure of an auto-exposing camera (``swarm.sim.auto_exposure``):
-  the scene times g before the sensor's noise and its clipping at 255.
+  the scene times g before the sensor's noise and its clipping at 255;
+- ``projector``: a real projector's optics (``swarm.sim.projector_optics``: tilt, defocus,
+  vignetting, room light) for the beacon's disks; None, the default, draws them ideal.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from swarm.sim.beacon_disks import BeaconDisks
 from swarm.sim.ceiling_texture import make_ceiling_texture, warp_texture, world_to_texture
 from swarm.sim.clutter import Clutter, draw_clutter
 from swarm.sim.pixel_geometry import PixelGeometry
+from swarm.sim.projector_optics import ProjectorOptics
 
 U8Image = npt.NDArray[np.uint8]
 F32Image = npt.NDArray[np.float32]
@@ -91,6 +94,7 @@ class CeilingRenderer:
         clutter: tuple[Clutter, ...] = (),
         marker: ArucoMarker | None = None,
         show_beacon: bool = True,
+        projector: ProjectorOptics | None = None,
     ) -> None:
         self.camera = camera
         self.H = ceiling_height
@@ -109,7 +113,8 @@ class CeilingRenderer:
                                             tile_m=params.tile_m, rng=rng)
         self.world_to_texture = world_to_texture(self.extent, params.texture_m_per_px)
         self.pixels = PixelGeometry(camera, ceiling_height)
-        self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels)
+        self.projector = projector  # the projector's optics (None: ideal disks, exactly where designed)
+        self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels, projector)
         self.noise = rng.normal(0.0, params.noise_sigma, size=(2 * self.height, 2 * self.width)).astype(np.float32)
         self.rng = rng
         self._sheet = None if marker is None else MarkerSheet(marker)
@@ -120,10 +125,11 @@ class CeilingRenderer:
         navigator's) elsewhere, of another size or brightness (1: the disks at ``params.disk_level``),
         or not at all; the next frames show it."""
         if name:
-            self.others[name] = (BeaconDisks(geometry, beacon_in_world, self.pixels), brightness, shown)
+            self.others[name] = (BeaconDisks(geometry, beacon_in_world, self.pixels, self.projector), brightness,
+                                 shown)
             return
         self.geometry = geometry
-        self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels)
+        self.beacon = BeaconDisks(geometry, beacon_in_world, self.pixels, self.projector)
         self.show_beacon = shown
         self.beacon_brightness = brightness
 
@@ -178,10 +184,15 @@ class CeilingRenderer:
         if self._sheet is not None:
             self._sheet.draw(img, self.pixels, robot_in_world, n2w)
         ceiling = self.params.ceiling_level
+        disk_level = self.params.disk_level
+        if self.projector is not None and self.projector.ambient > 0:  # room light on ceiling and disks alike
+            img += np.float32(self.projector.ambient)
+            ceiling += self.projector.ambient
+            disk_level += self.projector.ambient
         if self.show_beacon:
-            level = ceiling + self.beacon_brightness * (self.params.disk_level - ceiling)
-            self.beacon.draw(img, level, robot_in_world, n2w)
+            level = ceiling + self.beacon_brightness * (disk_level - ceiling)
+            self.beacon.draw(img, level, robot_in_world, n2w, floor=ceiling)
         for disks, brightness, shown in self.others.values():
             if shown:
-                disks.draw(img, ceiling + brightness * (self.params.disk_level - ceiling), robot_in_world, n2w)
+                disks.draw(img, ceiling + brightness * (disk_level - ceiling), robot_in_world, n2w, floor=ceiling)
         return img
