@@ -9,6 +9,7 @@ from swarm.core.errors import ConfigError
 from swarm.core.fields import at_least, positive, within
 from swarm.core.keys import check_id
 from swarm.sim.lighting import lighting
+from swarm.sim.projector_optics import ProjectorOptics
 from swarm.sim.realism import WEBCAM_DISTORTION, check_world_values
 
 
@@ -20,6 +21,20 @@ class SimBeacon:
     b: float = 0.30
     r: float = 0.04
     pose: tuple[float, float, float] = (1.5, 1.5, 0.5236)  # B in G: X_b, Y_b, Phi_b
+    # the projector's optics (swarm.sim.projector_optics; all off with profile=ideal): the disks' edges
+    # blurred on the ceiling (sigma, m), the share of light lost 0.6 m from its axis, room light on the
+    # ceiling (grey levels), and a tilt of its mount (rad, about G's x and y) that the navigator does not
+    # know (0 by default: a projector levelled when it was mounted; 1 deg moves every fix by 45 mm)
+    defocus: Annotated[float, within(0.0, 0.05, "m")] = 0.003
+    vignetting: Annotated[float, within(0.0, 0.9, "share")] = 0.2
+    ambient: Annotated[float, within(0.0, 150.0, "grey levels")] = 15.0
+    tilt_x: Annotated[float, within(-0.2, 0.2, "rad")] = 0.0
+    tilt_y: Annotated[float, within(-0.2, 0.2, "rad")] = 0.0
+    projector_height: Annotated[float, within(0.0, 2.0, "m above the floor")] = 0.15
+
+    def optics(self) -> ProjectorOptics:
+        return ProjectorOptics(height_m=self.projector_height, tilt_x=self.tilt_x, tilt_y=self.tilt_y,
+                               defocus_m=self.defocus, vignetting=self.vignetting, ambient=self.ambient)
 
 
 @dataclass(frozen=True)

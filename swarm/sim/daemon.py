@@ -170,6 +170,7 @@ class SimDaemon(Daemon):
             geometry=BeaconGeometry(b.a, b.b, b.r), beacon_in_world=Pose2(*b.pose),
             extent=config.arena, params=RenderParams(noise_sigma=config.noise_sigma), seed=config.seed,
             show_beacon=not config.navigators,  # a mobile navigator's is dark until its projector says
+            projector=b.optics(),
         )
         self._projections: Mailbox[tuple[str, Projection]] = Mailbox(64)
         self.projections: dict[str, Projection] = {}  # each mobile navigator's projector's state

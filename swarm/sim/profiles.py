@@ -30,6 +30,8 @@ EFFECTS_OFF: dict[str, dict[str, Any]] = {
     "overhead": {k: v for k, v in OVERHEAD_OFF.items() if k != "close_passes"},  # a clip's, not the sim's
     # the ceiling's lighting effects and the robots' cameras' auto-exposure (swarm.sim.ceilings, render)
     "scene": {"lamp_level": 1.0, "failing_lamp": -1, "day_swing": 0.0, "auto_exposure": False},
+    # the projector's optics (swarm.sim.projector_optics)
+    "beacon": {"defocus": 0.0, "vignetting": 0.0, "ambient": 0.0, "tilt_x": 0.0, "tilt_y": 0.0},
 }
 # top-level keys of SimConfig: a mobile navigator's wheels (swarm.sim.world)
 TOP_OFF: dict[str, Any] = {"navigator_wheel_error": 0.0}
