@@ -6,8 +6,8 @@ sim's reference camera and the beacon projected through optics that are each a l
 of focus, vignetting, room light on the ceiling, a projector tilted by a fraction of a degree that
 the navigator does not know (it announces the nominal beacon pose), and all of them at once; at the
 default beacon size and at 0.67 of it (the adaptive size's small beacon, docs/navigator.md). Per
-case: frames with a fix, the position and heading error of the fixes against the truth in the
-nominal B, and each beside the ideal projector's in the same run (the ratio).
+case: frames with a fix, the position and heading error of the fixes in G (through the beacon pose
+the navigator announces) against the truth, and each beside the ideal projector's in the same run.
 
     .venv/bin/python bench/projector_optics.py [--frames 60] [--seed 0] [--json]   # about 20 s
 """
@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench.locate_bench.scenes import BEACON_IN_WORLD, GEOMETRY, H_CAM, SIM, H, random_truths  # noqa: E402
+from navigator.keystone import beacon_as_projected  # noqa: E402
 from robot.beacon_locator import NoBeacon  # noqa: E402
 from robot.locators import make_locator  # noqa: E402
 from swarm.core.beacon import BeaconGeometry  # noqa: E402
@@ -36,33 +37,42 @@ from swarm.core.geometry import angle_diff  # noqa: E402
 from swarm.sim.projector_optics import ProjectorOptics  # noqa: E402
 from swarm.sim.render import CeilingRenderer  # noqa: E402
 
-CASES: dict[str, ProjectorOptics] = {
-    "ideal": ProjectorOptics(),
-    "defocus 5 mm": ProjectorOptics(defocus_m=0.005),
-    "defocus 10 mm": ProjectorOptics(defocus_m=0.010),
-    "vignetting 30 %": ProjectorOptics(vignetting=0.3),
-    "room light +80 grey": ProjectorOptics(ambient=80.0),
-    "tilt 0.25 deg, unknown": ProjectorOptics(tilt_x=math.radians(0.25)),
-    "tilt 1 deg, unknown": ProjectorOptics(tilt_y=math.radians(1.0)),
-    "all: 5 mm, 30 %, +40, 0.25 deg": ProjectorOptics(defocus_m=0.005, vignetting=0.3, ambient=40.0,
-                                                      tilt_x=math.radians(0.25)),
+# name -> (the projector's optics, whether the navigator knows its tilt: navigator.keystone)
+CASES: dict[str, tuple[ProjectorOptics, bool]] = {
+    "ideal": (ProjectorOptics(), False),
+    "defocus 5 mm": (ProjectorOptics(defocus_m=0.005), False),
+    "defocus 10 mm": (ProjectorOptics(defocus_m=0.010), False),
+    "vignetting 30 %": (ProjectorOptics(vignetting=0.3), False),
+    "room light +80 grey": (ProjectorOptics(ambient=80.0), False),
+    "tilt 0.25 deg, unknown": (ProjectorOptics(tilt_x=math.radians(0.25)), False),
+    "tilt 1 deg, unknown": (ProjectorOptics(tilt_y=math.radians(1.0)), False),
+    "tilt 1 deg, calibrated": (ProjectorOptics(tilt_y=math.radians(1.0)), True),
+    "all: 5 mm, 30 %, +40, 0.25 deg": (ProjectorOptics(defocus_m=0.005, vignetting=0.3, ambient=40.0,
+                                                       tilt_x=math.radians(0.25)), False),
+    "all, the tilt calibrated": (ProjectorOptics(defocus_m=0.005, vignetting=0.3, ambient=40.0,
+                                                 tilt_x=math.radians(0.25)), True),
 }
 SCALES = (1.0, 0.67)
 
 
-def measure(optics: ProjectorOptics, geometry: BeaconGeometry, truths: list, seed: int) -> dict[str, float]:
+def measure(optics: ProjectorOptics, calibrated: bool, geometry: BeaconGeometry, truths: list, seed: int
+            ) -> dict[str, float]:
+    """Fixes of robots at ``truths`` (in the nominal B), their errors in G through the beacon pose the
+    navigator announces: the nominal one, or where a mount of known tilt puts it (``calibrated``)."""
     camera = UpwardCamera(CameraInfo.reference(), h_cam=H_CAM)
     renderer = CeilingRenderer(camera=camera, ceiling_height=H, geometry=geometry, beacon_in_world=BEACON_IN_WORLD,
                                extent=SIM.arena, seed=seed, projector=optics)
     locator = make_locator("disks", camera=camera, geometry=geometry, ceiling_height=H)
+    announced = beacon_as_projected(geometry, BEACON_IN_WORLD, H, lens_height=optics.height_m, tilt_x=optics.tilt_x,
+                                    tilt_y=optics.tilt_y) if calibrated else BEACON_IN_WORLD
     pos, hdg = [], []
     for truth in truths:
         fix = locator.locate(renderer.render(BEACON_IN_WORLD.compose(truth)))
         if isinstance(fix, NoBeacon):
             continue
-        got = fix.robot_in_beacon
-        pos.append(1e3 * math.hypot(got.x - truth.x, got.y - truth.y))
-        hdg.append(math.degrees(abs(angle_diff(got.theta, truth.theta))))
+        got, want = announced.compose(fix.robot_in_beacon), BEACON_IN_WORLD.compose(truth)
+        pos.append(1e3 * math.hypot(got.x - want.x, got.y - want.y))
+        hdg.append(math.degrees(abs(angle_diff(got.theta, want.theta))))
     if not pos:
         return {"found": 0.0, "pos_median_mm": math.nan, "pos_p95_mm": math.nan, "hdg_p95_deg": math.nan}
     return {"found": len(pos) / len(truths), "pos_median_mm": float(np.median(pos)),
@@ -85,8 +95,8 @@ def main() -> int:
     for scale in SCALES:
         geometry = BeaconGeometry(GEOMETRY.a * scale, GEOMETRY.b * scale, GEOMETRY.r * scale)
         base: dict[str, float] | None = None
-        for name, optics in CASES.items():
-            row = measure(optics, geometry, truths, args.seed)
+        for name, (optics, calibrated) in CASES.items():
+            row = measure(optics, calibrated, geometry, truths, args.seed)
             base = row if base is None else base
             ratio = row["pos_p95_mm"] / base["pos_p95_mm"] if base["pos_p95_mm"] > 0 else math.nan
             figures.setdefault(name, {})[f"{scale:g}"] = {**row, "p95_x_ideal": ratio}

@@ -46,6 +46,11 @@ class ProjectorConfig:
     # s from a new image to its light on the ceiling: frames in between are of no epoch
     latency: Annotated[float, within(0.0, 5.0, "s")] = 0.1
     notice: Annotated[float, within(0.0, 60.0, "s between a change's announcement and the switch")] = 0.5
+    # the projector's mount as calibrated (navigator.keystone): its lens's height and its tilt about G's
+    # x and y axes; the beacon is announced where a mount so tilted puts it (0: a levelled mount)
+    lens_height: Annotated[float, within(0.0, 2.0, "m above the floor")] = 0.15
+    tilt_x: Annotated[float, within(-0.2, 0.2, "rad")] = 0.0
+    tilt_y: Annotated[float, within(-0.2, 0.2, "rad")] = 0.0
 
 
 @dataclass(frozen=True)

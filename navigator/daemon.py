@@ -33,6 +33,7 @@ from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled, sched
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
+from navigator.keystone import beacon_as_projected
 from navigator.projector import NoProjector, Projector, Shown
 from navigator.relocation import Phase, Relocation, RelocationParams, Stop
 from navigator.state_query import StateQuery
@@ -406,9 +407,10 @@ class NavigatorDaemon(Daemon):
                 self._outlines.clear()
             outline = self._outlines[key] = area_outline_in_beacon(self.upward, geometry, self.config.ceiling)
         label = f"{self.config.beacon_id} epoch {e.number}"
-        disks = e.beacon_in_global.apply(geometry.points_in_beacon())
+        where = self.projected(e)
+        disks = where.apply(geometry.points_in_beacon())
         return Viz(t=now, frame="world", items=[
-            VizItem(wkt=polygon_wkt(area_in_global(outline, e.beacon_in_global)), label=label,
+            VizItem(wkt=polygon_wkt(area_in_global(outline, where)), label=label,
                     style={"color": "#4da3ff", "alpha": 0.5}),
             VizItem(wkt=polygon_wkt(disks), style={"color": "#4da3ff"}),
         ])
@@ -436,7 +438,7 @@ class NavigatorDaemon(Daemon):
         if epoch is None:
             self.ignored_epoch += 1  # an epoch forgotten (or never announced): no beacon pose to convert with
             return None
-        beacon_in_global = epoch.beacon_in_global
+        beacon_in_global = self.projected(epoch)
         try:
             robot_in_global = beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
         except ValueError as exc:  # within the schema's bounds, but not a pose that composes
@@ -491,12 +493,19 @@ class NavigatorDaemon(Daemon):
 
     # --- answers ----------------------------------------------------------------------------------
 
+    def projected(self, e: Epoch) -> Pose2:
+        """B in G as epoch ``e``'s beacon really lands: the projector's calibrated keystone
+        (``navigator.keystone``) applied to where the navigator projects it from."""
+        p = self.config.projector
+        return beacon_as_projected(e.geometry or self.base_geometry, e.beacon_in_global, self.config.ceiling,
+                                   lens_height=p.lens_height, tilt_x=p.tilt_x, tilt_y=p.tilt_y)
+
     def beacon_message(self, epoch: Epoch | None = None) -> Beacon:
-        """The announcement of ``epoch`` (default: the latest)."""
+        """The announcement of ``epoch`` (default: the latest), where its beacon lands."""
         c, e = self.config, epoch or self.epochs.latest
         assert e is not None
         g = e.geometry or self.base_geometry
-        return Beacon(t=self.clock(), ceiling=c.ceiling, a=g.a, b=g.b, r=g.r, pose=list(e.beacon_in_global.as_tuple()),
+        return Beacon(t=self.clock(), ceiling=c.ceiling, a=g.a, b=g.b, r=g.r, pose=list(self.projected(e).as_tuple()),
                       epoch=e.number, since=e.since, until=e.until, navigator=c.id)
 
     def state(self) -> SwarmState:
@@ -518,5 +527,5 @@ class NavigatorDaemon(Daemon):
         phase = self.relocation.phase
         return {"config": to_dict(self.config), "counters": counters,
                 "mode": "serving" if phase is Phase.DONE else phase.value,
-                "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(e.beacon_in_global.as_tuple()),
+                "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(self.projected(e).as_tuple()),
                            "since": e.since, "until": e.until, "scale": self.scale, "brightness": self.brightness}}

@@ -15,6 +15,8 @@ and is designed to put the three disks at their nominal places on the ceiling. R
 
 ``place`` maps the disks' nominal centres to where this projector puts them, with each one's local
 shape (the Jacobian of the mapping: a disk's image is that affine map of a circle) and brightness.
+The rays' geometry is the navigator's own model of its projector (``navigator.keystone``): a
+navigator calibrated to the sim's tilt announces the beacon where these disks land.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from navigator.keystone import landed
 from swarm.core.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
@@ -54,17 +57,8 @@ class ProjectorOptics:
     def ideal(self) -> bool:
         return self == ProjectorOptics(height_m=self.height_m, edge_m=self.edge_m)
 
-    def _rotation(self) -> FloatArray:
-        cx, sx = math.cos(self.tilt_x), math.sin(self.tilt_x)
-        cy, sy = math.cos(self.tilt_y), math.sin(self.tilt_y)
-        rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
-        ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
-        return np.asarray(ry @ rx)
-
     def _map(self, nominal_xy: FloatArray, lens_xy: FloatArray, ceiling: float) -> FloatArray:
-        depth = ceiling - self.height_m
-        rays = np.column_stack([nominal_xy - lens_xy, np.full(len(nominal_xy), depth)]) @ self._rotation().T
-        return np.asarray(lens_xy + depth * rays[:, :2] / rays[:, 2:3])
+        return landed(nominal_xy, lens_xy, ceiling, lens_height=self.height_m, tilt_x=self.tilt_x, tilt_y=self.tilt_y)
 
     def place(self, nominal_xy: npt.ArrayLike, lens_xy: npt.ArrayLike, ceiling: float
               ) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from navigator.keystone import beacon_as_projected, landed
 from robot.beacon_locator import BeaconFix
 from robot.locators import make_locator
 from swarm.core.beacon import BeaconGeometry
@@ -80,3 +81,21 @@ def test_defocus_vignetting_and_room_light_leave_the_fix_in_place() -> None:
     got = fix(ProjectorOptics(defocus_m=0.005, vignetting=0.3, ambient=60.0), TRUTH)
     assert math.hypot(got.x - TRUTH.x, got.y - TRUTH.y) < 0.001
     assert abs(math.degrees(got.theta - TRUTH.theta)) < 0.1
+
+
+def test_a_navigator_that_knows_its_mount_announces_where_the_beacon_lands() -> None:
+    tilt = math.radians(1.0)
+    where = beacon_as_projected(GEOMETRY, BEACON, H, lens_height=0.15, tilt_x=0.0, tilt_y=tilt)
+    assert where.x - BEACON.x == pytest.approx((H - 0.15) * math.tan(tilt), rel=0.05)
+    landed_disks = landed(NOMINAL, (BEACON.x, BEACON.y), H, lens_height=0.15, tilt_x=0.0, tilt_y=tilt)
+    # the triangle itself is stretched by under a millimetre at a degree (the robots fit the nominal one)
+    assert np.abs(where.apply(GEOMETRY.points_in_beacon()) - landed_disks).max() < 1.5e-3
+    assert beacon_as_projected(GEOMETRY, BEACON, H, lens_height=0.15, tilt_x=0.0, tilt_y=0.0) == BEACON
+
+
+def test_with_the_mount_calibrated_the_robots_pose_in_g_is_right_again() -> None:
+    tilt = math.radians(0.5)
+    got = fix(ProjectorOptics(tilt_y=tilt, height_m=0.15), TRUTH)
+    served = beacon_as_projected(GEOMETRY, BEACON, H, lens_height=0.15, tilt_x=0.0, tilt_y=tilt).compose(got)
+    truth = BEACON.compose(TRUTH)
+    assert math.hypot(served.x - truth.x, served.y - truth.y) < 0.001  # 22 mm off when not calibrated
