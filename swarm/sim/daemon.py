@@ -379,6 +379,7 @@ class SimDaemon(Daemon):
                     t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
                     encoding="mono8", data=image.tobytes(),
                 )))
+                self.serve_overhead()  # its capture may have come due while this frame rendered
             self.frames += 1
         self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items() if rid not in self.config.navigators}
 
@@ -424,9 +425,18 @@ class SimDaemon(Daemon):
             self._next_tick = max(self._next_tick + 1.0 / self.config.physics_hz, now - 1.0 / self.config.physics_hz)
             if render:
                 self._next_frame = max(self._next_frame + 1.0 / self.config.camera_hz, now)
-        if self.overhead is not None and now >= self.overhead.due:
-            # the camera's own clock: captures at start + k / fps (+ jitter); a late one is
-            # rendered late, and one more than a frame late is lost, as a busy camera loses it
-            while self.overhead.due < now - 1.0 / self.overhead.fps:
-                self.overhead.skip()
-            self.render_overhead()
+        self.serve_overhead()
+
+    def serve_overhead(self) -> None:
+        """The overhead camera's capture, if one is due. The camera keeps its own clock: captures at
+        start + k / fps (+ jitter); a late one is rendered late, and one more than a frame late is
+        lost, as a busy camera loses it. Asked between the robots' frames too, so that a burst of
+        them (4 robots at once, slow on a loaded machine) does not make the camera lose frames."""
+        if self.overhead is None:
+            return
+        now = time.monotonic()
+        if now < self.overhead.due:
+            return
+        while self.overhead.due < now - 1.0 / self.overhead.fps:
+            self.overhead.skip()
+        self.render_overhead()
