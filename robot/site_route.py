@@ -95,8 +95,8 @@ class SiteRoute:
         self._retries = 0
         self._segments: list[Segment] = []
         self._speed = params.speed
-        # an edge to lay out at the next control tick: the robot's pose in the learned pose frame, the
-        # edge's end in that frame, the heading to turn to there (odometry is read when it starts)
+        # an edge to lay out at the next control tick: the robot's pose in the learned pose frame, and the
+        # edge's end in that frame with the heading to turn to there (odometry is read when it starts)
         self._pending_edge: tuple[Pose2, Pose2] | None = None
 
     def _plan(self, start: str) -> list[Edge]:

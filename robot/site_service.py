@@ -117,8 +117,9 @@ class SiteService:
         if (camera.info.width, camera.info.height) != (w, h):
             camera = UpwardCamera(camera.info.scaled(w, h), h_cam=camera.h_cam)
         result = recognizer.recognize(image)
-        offset = site_offset(recognizer, image, site, camera, ceiling_height=ceiling_height) \
-            if site in recognizer.map.sites else None
+        score = next((d for d in result.details if d.name == site), None)
+        offset = None if score is None else site_offset(recognizer, image, site, camera, ceiling_height=ceiling_height,
+                                                        score=score)
         return result, offset
 
     @property

@@ -26,7 +26,7 @@ import numpy.typing as npt
 
 from robot.sites.correlation import correlation_map, half
 from robot.sites.features import structure_image
-from robot.sites.recognition import Recognizer
+from robot.sites.recognition import Recognizer, SiteScore
 from swarm.core.camera import UpwardCamera
 from swarm.core.geometry import Pose2, fit_rigid_2d
 
@@ -65,13 +65,15 @@ def refined_shift(image: U8Image, patch: U8Image, x: int, y: int) -> tuple[float
 
 
 def site_offset(recognizer: Recognizer, image: U8Image, site: str, camera: UpwardCamera, *,
-                ceiling_height: float, min_templates: int = 2) -> Offset | None:
+                ceiling_height: float, min_templates: int = 2, score: SiteScore | None = None) -> Offset | None:
     """The robot's pose in ``site``'s learned pose frame from the grey view ``image`` (the map's
     size; ``camera``: the upward camera at that size): the site's best reference's matched
     templates (non-NIL under the recogniser's rule), their shifts refined, fitted rigidly. None
-    when fewer than ``min_templates`` (at least 2) matched."""
+    when fewer than ``min_templates`` (at least 2) matched. ``score``: the site's score in a
+    recognition of this very image (``Recognition.details``), when there is one: not computed again."""
     feat = structure_image(image, recognizer.params.features)
-    score = recognizer.site_score(feat, site, half(feat) if recognizer.halves else None)
+    if score is None:
+        score = recognizer.site_score(feat, site, half(feat) if recognizer.halves else None)
     if score.score is None:
         return None
     ref = recognizer.map.sites[site].references[score.reference]

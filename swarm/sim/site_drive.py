@@ -52,8 +52,11 @@ def drive_route(sites_map: SitesMap, views: SiteViews, recognizer: Recognizer, s
     while not route.over and now < limit_s:
         if route.wants_view(now) is not None:
             view = views.render(true, lighting, (sites_map.width, sites_map.height))
-            route.on_view(recognizer.recognize(view),
-                          site_offset(recognizer, view, route.site, camera, ceiling_height=ceiling), odom, now)
+            seen = recognizer.recognize(view)
+            score = next((d for d in seen.details if d.name == route.site), None)
+            offset = None if score is None else site_offset(recognizer, view, route.site, camera,
+                                                            ceiling_height=ceiling, score=score)
+            route.on_view(seen, offset, odom, now)
             if route.homed is not None and route.homed is not homed:
                 homed = route.homed
                 err = spots[homed.site].inverse().compose(true)
