@@ -6,10 +6,11 @@ at the camera rate it renders each robot's upward frame at that same instant and
 ``sim/camera/{id}``, so a pose computed from a frame can be checked against truth at its ``t``.
 With ``scene.fixtures`` the ceiling has the sites' fixtures (swarm.sim.ceilings), lit by
 ``scene.lighting``; ``sim/lighting?set=C3`` switches the lighting live (answers the lighting).
-With ``overhead.enabled`` it also renders the observer's overhead camera (``OverheadFeed``) on that
-camera's own clock, in the world of the ``overhead.*`` realism keys (``profile``: realistic or
-ideal, swarm.sim.profiles): frames on ``sim/overhead/{oid}`` with ``t`` the exposure's start and
-``seq`` the capture index (it jumps over a dropped frame, repeats for a doubled one).
+With ``overhead.enabled`` it also renders the observer's overhead camera (``OverheadFeed``) in a
+thread of its own, on that camera's own clock, in the world of the ``overhead.*`` realism keys
+(``profile``: realistic or ideal, swarm.sim.profiles): frames on ``sim/overhead/{oid}`` with ``t``
+the exposure's start and ``seq`` the capture index (it jumps over a dropped frame, repeats for a
+doubled one).
 The lighting's effects (``scene.lamp_level``, ``failing_lamp``/``flicker``, ``day_swing``/``day_period``)
 are drawn per frame (seeded) and each robot's camera has its own auto-exposure (``scene.auto_exposure``).
 """
@@ -24,10 +25,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import zenoh
 
-from observer.blink_codes import generate_blink_codes, load_blink_codes
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
@@ -44,13 +43,8 @@ from swarm.core.schema import decode, encode
 from swarm.sim.auto_exposure import AutoExposure
 from swarm.sim.ceilings import CeilingScene, light_at, scene_for
 from swarm.sim.config import SimConfig
-from swarm.sim.distractors import DistractorScene, distractor_scene
-from swarm.sim.frame_timing import FrameFaults
-from swarm.sim.led_clock import LedClock
 from swarm.sim.lighting import lighting
-from swarm.sim.overhead import Led, OverheadRenderer
-from swarm.sim.overhead_camera import sim_overhead_camera
-from swarm.sim.realism import world_from
+from swarm.sim.overhead_feed import OverheadFeed
 from swarm.sim.render import CeilingRenderer, RenderParams
 from swarm.sim.world import Arena, World
 
@@ -68,78 +62,6 @@ def initial_poses(config: SimConfig) -> dict[str, Pose2]:
         poses[rid] = Pose2(*config.robot_starts[i]) if i < len(config.robot_starts) else \
             Pose2(bx + radius * math.cos(angle), by + radius * math.sin(angle), heading)
     return poses
-
-
-class OverheadFeed:
-    """The overhead camera's frames, in the world of ``config.overhead``'s realism keys
-    (swarm.sim.realism): each robot's LED blinks its code on its own clock; capture k's exposure
-    starts at ``start + k / fps + jitter``; a dropped capture is never published, a doubled one is
-    published twice (same image, ``seq`` and ``t``). Pure but for its counters: the daemon gives
-    it the positions at each capture."""
-
-    def __init__(self, config: SimConfig, *, seed: int, start: float = 0.0) -> None:
-        o = config.overhead
-        if o.keys_file:
-            by_id = {k.id: k for k in load_blink_codes(o.keys_file)}
-            missing = [rid for rid in config.robots if rid not in by_id]
-            if missing:
-                raise ConfigError(f"{o.keys_file}: no blink code for robot(s) {', '.join(missing)}")
-            self.codes = {rid: (by_id[rid].blue, by_id[rid].green) for rid in config.robots}
-        else:
-            generated = generate_blink_codes(len(config.robots)) if config.robots else []
-            self.codes = {rid: (k.blue, k.green) for rid, k in zip(config.robots, generated)}
-        self.world = w = world_from(o)
-        self.fps = o.fps
-        rng = np.random.default_rng([seed, 11])
-        self.clocks = {rid: LedClock.random(b, g, rng, w.led_rate_error, whole_phase=not w.led_async)
-                       for rid, (b, g) in self.codes.items()}
-        self.camera = sim_overhead_camera(config)
-        self.renderer = OverheadRenderer(self.camera, seed=seed, arena=config.arena, jpeg_quality=w.jpeg_quality)
-        self.scene = (distractor_scene(config.arena, rng, led_async=w.led_async, led_rate_error=w.led_rate_error,
-                                       glare=w.glare, lamps=w.lamps) if o.distractors else DistractorScene())
-        self.faults = FrameFaults(o.fps, w.jitter_ms / 1e3, w.drop_rate, w.dup_rate)
-        self._captures = self.faults.captures(np.random.default_rng([seed, 23]))
-        self._next = next(self._captures)
-        self.start = start
-        self.frame = 0  # images rendered
-        self.dropped = 0
-        self.doubled = 0
-
-    @property
-    def due(self) -> float:
-        """When (the daemon's clock, s) the next capture's exposure starts."""
-        return self.start + self._next[0].t
-
-    def render(self, positions: dict[str, tuple[float, float]], tau: float | None = None) -> npt.NDArray[np.uint8]:
-        """The frame whose exposure starts at ``tau`` (nominal frames from the start; default: the
-        next rendered frame's number) with the robots at ``positions``."""
-        tau = float(self.frame) if tau is None else tau
-        span = self.world.exposure_frac
-        leds = []
-        for rid, (x, y) in positions.items():
-            if rid in self.clocks:
-                beta = self.clocks[rid].blue_share(tau, tau + span)
-                leds.append(Led(x, y, "blue" if beta >= 0.5 else "green", blue_share=beta))
-        image = self.renderer.render(leds, distractors=self.scene.at(tau / self.fps, tau, span), frame=self.frame)
-        self.frame += 1
-        return image
-
-    def skip(self) -> None:
-        """Lose the due capture (the renderer fell more than a frame behind)."""
-        self._next = next(self._captures)
-        self.dropped += 1
-
-    def capture(self, positions: dict[str, tuple[float, float]]) -> tuple[int, float, list[npt.NDArray[np.uint8]]]:
-        """The due capture: (seq, its exposure start on the daemon's clock, the images to publish:
-        none if dropped, the same twice if doubled); the next one becomes due."""
-        cap, dropped, doubled = self._next
-        self._next = next(self._captures)
-        if dropped:
-            self.dropped += 1
-            return cap.k, self.start + cap.t, []
-        image = self.render(positions, cap.tau)
-        self.doubled += doubled
-        return cap.k, self.start + cap.t, [image, image] if doubled else [image]
 
 
 class SimDaemon(Daemon):
@@ -197,6 +119,7 @@ class SimDaemon(Daemon):
         self.world_time = time.monotonic()
         self.frames = 0
         self.ticks = 0
+        self.overhead_errors = 0  # captures lost to an exception in the overhead camera's thread
         self._last = self._next_tick = self._next_frame = 0.0
 
     def declare(self) -> None:
@@ -244,7 +167,8 @@ class SimDaemon(Daemon):
         o = self.overhead
         if o is None:
             return {}
-        return {"overhead_frames": o.frame, "overhead_dropped": o.dropped, "overhead_doubled": o.doubled}
+        return {"overhead_frames": o.frame, "overhead_dropped": o.dropped, "overhead_doubled": o.doubled,
+                "overhead_errors": self.overhead_errors}
 
     def _controller_callbacks(
         self, robot_id: str
@@ -379,7 +303,6 @@ class SimDaemon(Daemon):
                     t=t_ns, seq=self.frames, width=image.shape[1], height=image.shape[0],
                     encoding="mono8", data=image.tobytes(),
                 )))
-                self.serve_overhead()  # its capture may have come due while this frame rendered
             self.frames += 1
         self._positions = {rid: (p.x, p.y) for rid, (p, *_rest) in state.items() if rid not in self.config.navigators}
 
@@ -402,10 +325,19 @@ class SimDaemon(Daemon):
 
     def run(self, stop: threading.Event) -> None:
         self.begin()
-        with self.watching(stop):
-            while not stop.is_set():
-                self.step(stop.wait)
-                self.beat()
+        camera = None
+        if self.overhead is not None:  # its own thread, so its captures keep time while robot frames render
+            camera = threading.Thread(target=self._overhead_loop, args=(stop,), name="sim-overhead", daemon=True)
+            camera.start()
+        try:
+            with self.watching(stop):
+                while not stop.is_set():
+                    self.step(stop.wait)
+                    self.beat()
+        finally:
+            stop.set()
+            if camera is not None:
+                camera.join(timeout=5.0)
 
     def begin(self) -> None:
         """The clocks start now: the first tick, frame and overhead capture are due at once."""
@@ -414,9 +346,8 @@ class SimDaemon(Daemon):
             self.overhead.start = self._last
 
     def step(self, wait: Callable[[float], object] = time.sleep) -> None:
-        """Wait (with ``wait``) for the next tick or overhead capture, and do what is due."""
-        next_overhead = self.overhead.due if self.overhead is not None else math.inf
-        wait(max(0.0, min(self._next_tick, next_overhead) - time.monotonic()))
+        """Wait (with ``wait``) for the next physics tick and do it (a camera frame set when one is due)."""
+        wait(max(0.0, self._next_tick - time.monotonic()))
         now = time.monotonic()
         if now >= self._next_tick:
             render = now >= self._next_frame
@@ -425,13 +356,26 @@ class SimDaemon(Daemon):
             self._next_tick = max(self._next_tick + 1.0 / self.config.physics_hz, now - 1.0 / self.config.physics_hz)
             if render:
                 self._next_frame = max(self._next_frame + 1.0 / self.config.camera_hz, now)
-        self.serve_overhead()
+
+    def _overhead_loop(self, stop: threading.Event) -> None:
+        """The overhead camera's thread: each capture when it is due, until ``stop``. An error in a
+        capture is logged and counted, and the camera goes on with the next one."""
+        assert self.overhead is not None
+        while not stop.is_set():
+            stop.wait(max(0.0, self.overhead.due - time.monotonic()))
+            if stop.is_set():
+                return
+            try:
+                self.serve_overhead()
+            except Exception:  # a daemon keeps running: the camera loses this capture, not the rest
+                self.overhead_errors += 1
+                self.log.exception("overhead capture failed (%d so far)", self.overhead_errors)
+                stop.wait(1.0 / self.overhead.fps)
 
     def serve_overhead(self) -> None:
         """The overhead camera's capture, if one is due. The camera keeps its own clock: captures at
         start + k / fps (+ jitter); a late one is rendered late, and one more than a frame late is
-        lost, as a busy camera loses it. Asked between the robots' frames too, so that a burst of
-        them (4 robots at once, slow on a loaded machine) does not make the camera lose frames."""
+        lost, as a busy camera loses it."""
         if self.overhead is None:
             return
         now = time.monotonic()

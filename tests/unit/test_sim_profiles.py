@@ -1,5 +1,5 @@
 """The sim's realism config keys (overhead.*), the realistic and ideal profiles, and the live
-overhead feed that follows them (swarm.sim.profiles, swarm.sim.daemon.OverheadFeed)."""
+overhead feed that follows them (swarm.sim.profiles, swarm.sim.overhead_feed.OverheadFeed)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 from swarm.core.errors import ConfigError
 from swarm.sim.config import SimConfig
-from swarm.sim.daemon import OverheadFeed
+from swarm.sim.overhead_feed import OverheadFeed
 from swarm.sim.profiles import EFFECTS_OFF, apply_profile, layer_sim_config, profile_values
 from swarm.sim.realism import IDEAL, OVERHEAD_OFF, REALISTIC, world_from
 
