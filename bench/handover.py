@@ -31,7 +31,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseGlobal, Truth
+from swarm.core.messages import PoseGlobal
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, swarm_cli, wait_until
 
 KEYS = Keys()

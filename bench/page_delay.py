@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from bench.spine import pct
 from observer.web import read_mjpeg_part
 from swarm.core.keys import Keys
-from swarm.core.messages import CameraFrame
+from swarm.core.sim_messages import CameraFrame
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, page_request, wait_until
 
 

@@ -35,7 +35,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from swarm.core.geometry import angle_diff
 from swarm.core.keys import Keys
-from swarm.core.messages import Beacon, PoseGlobal, Truth
+from swarm.core.messages import Beacon, PoseGlobal
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, wait_until
 
 KEYS = Keys()

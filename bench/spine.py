@@ -35,7 +35,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from swarm.core.errors import WaitTimeout
 from swarm.core.geometry import Pose2, angle_diff, interpolate_pose
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseBeacon, PoseGlobal, SwarmState, Truth
+from swarm.core.messages import PoseBeacon, PoseGlobal, SwarmState
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_one, open_client, wait_until
 
 

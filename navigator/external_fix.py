@@ -17,9 +17,9 @@ from swarm.core.errors import SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Truth
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode
+from swarm.core.sim_messages import Truth
 
 
 class ExternalFix(Protocol):

@@ -45,9 +45,10 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon, PoseSite
+from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
+from swarm.core.site_messages import PoseSite
 
 
 class RobotDaemon(Daemon):

@@ -17,9 +17,9 @@ from robot.hardware import EncoderReading
 from swarm.core.camera_feed import ZenohCamera
 from swarm.core.errors import SchemaError
 from swarm.core.keys import Keys
-from swarm.core.messages import Encoders, WheelCommand
 from swarm.core.runtime import BadInput, msgpack_publisher
 from swarm.core.schema import decode, encode
+from swarm.core.sim_messages import Encoders, WheelCommand
 
 log = logging.getLogger("robot.sim_hardware")
 

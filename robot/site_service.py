@@ -27,7 +27,7 @@ from robot.sites.recognition import Params, Recognition, Recognizer
 from swarm.core.camera import UpwardCamera
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import SitesError
-from swarm.core.messages import SiteLearned, SiteRecognition
+from swarm.core.site_messages import SiteLearned, SiteRecognition
 
 U8Image = npt.NDArray[np.uint8]
 

@@ -14,9 +14,9 @@ import zenoh
 
 from swarm.core.errors import SchemaError
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import CameraFrame
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode
+from swarm.core.sim_messages import CameraFrame
 
 
 @dataclass(frozen=True)

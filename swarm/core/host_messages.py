@@ -8,8 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Annotated, ClassVar
 
-from swarm.core.messages import Time
-from swarm.core.schema import COUNT, TIME, Float, Schema, length
+from swarm.core.schema import COUNT, TIME, Float, Schema, Time, length
 
 
 @dataclass(frozen=True)

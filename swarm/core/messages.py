@@ -3,8 +3,9 @@
 Every value on the wire is a msgpack map with string keys (zenoh encoding
 ``application/msgpack``) carrying ``t``: the capture time of the data it describes, integer ns
 since the Unix epoch. Encode with ``swarm.core.schema.encode(msg)``, decode and validate with
-``swarm.core.schema.decode(Cls, payload, key)``; ``SCHEMA_BY_KIND`` maps a key kind (swarm.core.keys) to
-its schema, which is how generic tools decode whatever they receive.
+``swarm.core.schema.decode(Cls, payload, key)``. The simulated hardware's messages are in
+``swarm.core.sim_messages``, place recognition's in ``swarm.core.site_messages``, the supervisors'
+in ``swarm.core.host_messages``; ``swarm.core.message_kinds`` maps every key kind to its schema.
 """
 
 from __future__ import annotations
@@ -13,13 +14,10 @@ from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar, Literal
 
 from swarm.core.errors import SchemaError
-from swarm.core.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Float, Schema, length, within
+from swarm.core.schema import ANGLE, COUNT, PIXEL, POS, SPEED, TIME, Float, Schema, Time, length, within
 
 MSGPACK = "application/msgpack"
 JSON = "application/json"
-
-Time = int  # ns since the Unix epoch
-
 
 def _check_cov(key: str, cov: list[float] | None) -> None:
     if cov is not None and len(cov) != 9:
@@ -246,106 +244,6 @@ class Track(Schema):
 
 
 @dataclass(frozen=True)
-class Truth(Schema):
-    """``sim/truth/{id}``: ground truth pose of a simulated robot in G."""
-
-    t: Annotated[Time, TIME]
-    x: Annotated[float, POS]
-    y: Annotated[float, POS]
-    theta: Annotated[float, ANGLE]
-
-
-# --- the simulated hardware (additions) -------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class CameraFrame(Schema):
-    """``sim/camera/{id}``: one raw camera frame; ``t`` is the exposure instant."""
-
-    MAX_BYTES: ClassVar[int] = 64 * 1024 * 1024
-    t: Annotated[Time, TIME]
-    seq: Annotated[int, COUNT]
-    width: Annotated[int, within(1, 16384)]
-    height: Annotated[int, within(1, 16384)]
-    encoding: Literal["mono8", "bgr8"]
-    data: bytes
-
-    def check(self, key: str) -> None:
-        channels = 1 if self.encoding == "mono8" else 3
-        if len(self.data) != self.width * self.height * channels:
-            raise SchemaError(
-                key, "data", f"<{len(self.data)} bytes>",
-                f"must hold {self.width}x{self.height}x{channels} bytes for {self.encoding}",
-            )
-
-
-@dataclass(frozen=True)
-class WheelCommand(Schema):
-    """``sim/wheels/{id}``: wheel surface speeds (m/s) the motor controller should hold."""
-
-    t: Annotated[Time, TIME]
-    left: Annotated[float, within(-10.0, 10.0)]
-    right: Annotated[float, within(-10.0, 10.0)]
-
-
-@dataclass(frozen=True)
-class Encoders(Schema):
-    """``sim/encoders/{id}``: cumulative distance rolled by each wheel (m) since power-up."""
-
-    t: Annotated[Time, TIME]
-    left: Float
-    right: Float
-
-
-# --- place recognition (additions, docs/sites.md) ---------------------------------------------
-
-
-@dataclass(frozen=True)
-class SiteRecognition(Schema):
-    """``robot/{id}/site``: which learned site the robot's upward camera shows; ``t`` is the frame's
-    exposure time. ``site`` None: no site (every score NIL, or ambiguous: ``reason``); ``scores``
-    by site, None for NIL; ``lost``: the beacon was lost then (published every ``sites.period``
-    while it is; a query answers at any time)."""
-
-    MAX_BYTES: ClassVar[int] = 256 * 1024
-    t: Annotated[Time, TIME]
-    site: Annotated[str, length(64)] | None = None
-    scores: Annotated[dict[str, Float | None], length(4096)] = field(default_factory=dict)
-    method: Literal["F", "S", "S2"] = "S2"
-    ms: Annotated[float, within(0.0, 1e7)] = 0.0
-    reason: Annotated[str, length(512)] = ""
-    lost: bool = False
-
-
-@dataclass(frozen=True)
-class PoseSite(Schema):
-    """``robot/{id}/pose/site`` (an addition): the robot's pose in G from a site it homed at: the
-    site's learned pose (the map's) composed with the homing estimate; ``t`` the view's time,
-    ``offset`` the robot's pose in the site's learned pose frame [x, y, theta] (m, rad). Published
-    once per homing: its age is the reader's now minus ``t``."""
-
-    t: Annotated[Time, TIME]
-    site: Annotated[str, length(64)]
-    x: Annotated[float, POS]
-    y: Annotated[float, POS]
-    theta: Annotated[float, ANGLE]
-    offset: Annotated[list[Float], length(3)] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-
-
-@dataclass(frozen=True)
-class SiteLearned(Schema):
-    """The answer of ``robot/{id}/site/learn?name=NAME``: the newest frame stored as site NAME's
-    reference, its templates [[x, y, K], ...] (pixels of the map's images), how many references the
-    site has now, and the other sites whose automatic templates were chosen again."""
-
-    t: Annotated[Time, TIME]
-    site: Annotated[str, length(64)]
-    templates: Annotated[list[list[int]], length(64)] = field(default_factory=list)
-    references: Annotated[int, COUNT] = 1
-    rechosen: Annotated[list[str], length(4096)] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
 class NavigatorPlan(Schema):
     """``navigator/{id}/plan`` (addition, put by an operator): a mobile navigator's new stops, B in G
     (X, Y, Phi) and the seconds at each, driven from where it stands (docs/navigator.md)."""
@@ -364,15 +262,6 @@ class NavigatorPlan(Schema):
                 raise SchemaError(key, f"stops[{i}]", stop, "its dwell must be within [0, 86400] s")
             if max(abs(stop[0]), abs(stop[1])) > 1e4:
                 raise SchemaError(key, f"stops[{i}]", stop, "must be within 10 km of G's origin")
-
-
-@dataclass(frozen=True)
-class SimLighting(Schema):
-    """``sim/lighting``: the simulated ceiling's lighting configuration (C1..C8, swarm.sim.ceilings)."""
-
-    t: Annotated[Time, TIME]
-    lighting: Annotated[str, length(8)]
-    description: Annotated[str, length(256)] = ""
 
 
 # --- queryable answers -------------------------------------------------------------------------
@@ -424,34 +313,3 @@ class Status(Schema):
     pid: Annotated[int, COUNT] = 0
     # a navigator's beacon now: epoch, pose [X_b, Y_b, Phi_b] in G, since, until (docs/navigator.md)
     beacon: Annotated[dict[str, Any], length(16)] | None = None
-
-
-SCHEMA_BY_KIND: dict[str, type[Schema]] = {
-    "robot_pose_beacon": PoseBeacon,
-    "robot_pose_global": PoseGlobal,
-    "robot_odom": Odom,
-    "robot_viz": Viz,
-    "robot_log": Log,
-    "robot_symbol": Symbol,
-    "robot_cmd": Command,
-    "robot_ack": CommandAck,
-    "robot_status": Status,
-    "navigator_status": Status,
-    "observer_status": Status,
-    "beacon": Beacon,
-    "observer_track": Track,
-    "sim_truth": Truth,
-    "sim_camera": CameraFrame,
-    "sim_overhead": CameraFrame,
-    "sim_wheels": WheelCommand,
-    "sim_encoders": Encoders,
-    "state": SwarmState,
-    "robot_site": SiteRecognition,
-    "robot_pose_site": PoseSite,
-    "robot_site_learn": SiteLearned,
-    "sim_lighting": SimLighting,
-    "sim_projector": Projection,
-    "navigator_beacon": Beacon,
-    "navigator_viz": Viz,
-    "navigator_plan": NavigatorPlan,
-}

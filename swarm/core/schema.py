@@ -40,6 +40,7 @@ VERSION_FIELD = "_v"
 
 # bounds shared by the schemas
 TIME = Meta(ge=0, le=INT64_MAX, description="ns since the Unix epoch")
+Time = int  # ns since the Unix epoch (annotate as Annotated[Time, TIME])
 ANGLE = Meta(ge=-math.pi - 1e-9, le=math.pi + 1e-9, description="radians")
 COUNT = Meta(ge=0, le=INT64_MAX)
 POS = Meta(ge=-1e4, le=1e4, description="metres: a position farther than 10 km is a bug, not a place")

@@ -31,9 +31,9 @@ import zenoh
 from swarm.core.errors import KeyExprError, WaitTimeout
 from swarm.core.geometry import Pose2, interpolate_pose
 from swarm.core.keys import Keys
-from swarm.core.messages import Truth
 from swarm.core.schema import Schema, decode
 from swarm.core.session import RECONNECT
+from swarm.core.sim_messages import Truth
 
 T = TypeVar("T")
 S = TypeVar("S", bound=Schema)

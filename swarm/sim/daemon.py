@@ -37,9 +37,10 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import body_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import CameraFrame, Encoders, Projection, SimLighting, Truth, WheelCommand
+from swarm.core.messages import Projection
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
+from swarm.core.sim_messages import CameraFrame, Encoders, SimLighting, Truth, WheelCommand
 from swarm.sim.auto_exposure import AutoExposure
 from swarm.sim.ceilings import CeilingScene, light_at, scene_for
 from swarm.sim.config import SimConfig

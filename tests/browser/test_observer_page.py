@@ -24,8 +24,8 @@ from observer.image_plane import ImagePlane
 from swarm.core.camera import load_camera_info
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import Truth
 from swarm.core.schema import decode
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import page_request
 from tests.conftest import SwarmProcess, free_port, open_client, swarm_cli, wait_until
 

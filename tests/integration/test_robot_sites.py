@@ -28,9 +28,9 @@ from swarm.core.camera import CameraInfo
 from swarm.core.camera_feed import Frame
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import SiteLearned, SiteRecognition
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode
+from swarm.core.site_messages import SiteLearned, SiteRecognition
 from swarm.core.testing import SwarmProcess, free_port, open_client, wait_until
 from swarm.sim.ceilings import SPOTS, SiteViews, default_site_views
 from tests.integration.test_robot_daemon import RecordingMotors, ScriptedCamera

@@ -11,8 +11,8 @@ import numpy as np
 import zenoh
 
 from swarm.core.keys import Keys
-from swarm.core.messages import CameraFrame
 from swarm.core.schema import decode
+from swarm.core.sim_messages import CameraFrame
 from swarm.core.testing import SwarmProcess, free_port, open_client, wait_until
 
 KEYS = Keys()

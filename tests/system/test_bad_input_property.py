@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 
 from swarm.core.errors import SchemaError
 from swarm.core.keys import Keys
-from swarm.core.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem, WheelCommand
+from swarm.core.messages import Command, Log, Odom, PoseBeacon, Status, Symbol, Viz, VizItem
 from swarm.core.schema import Schema, decode, to_map
+from swarm.core.sim_messages import WheelCommand
 from swarm.core.testing import SwarmProcess, free_port, get_one, open_client, wait_until
 
 pytestmark = pytest.mark.system

@@ -24,8 +24,9 @@ import zenoh
 
 from robot.sites import store
 from swarm.core.keys import Keys
-from swarm.core.messages import Beacon, Command, PoseBeacon, PoseGlobal, Truth
+from swarm.core.messages import Beacon, Command, PoseBeacon, PoseGlobal
 from swarm.core.schema import decode, encode
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_config, swarm_cli, wait_until
 
 pytestmark = pytest.mark.system

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseSite, Truth
+from swarm.core.sim_messages import Truth
+from swarm.core.site_messages import PoseSite
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, swarm_cli, wait_until
 from swarm.sim.ceilings import SPOTS
 

@@ -13,7 +13,8 @@ import zenoh
 
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseGlobal, Truth
+from swarm.core.messages import PoseGlobal
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import (
     SampleRecorder,
     SwarmProcess,

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from swarm.core.keys import Keys
-from swarm.core.messages import Beacon, PoseGlobal, Truth
+from swarm.core.messages import Beacon, PoseGlobal
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 
 pytestmark = pytest.mark.system

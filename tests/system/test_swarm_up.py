@@ -27,7 +27,9 @@ import zenoh
 from swarm.cli.inspect_ls import alive
 from swarm.core.geometry import Pose2, angle_diff
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseGlobal, SiteRecognition, Track, Truth
+from swarm.core.messages import PoseGlobal, Track
+from swarm.core.sim_messages import Truth
+from swarm.core.site_messages import SiteRecognition
 from swarm.core.testing import (
     ROOT,
     SampleRecorder,

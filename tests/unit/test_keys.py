@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import inspect
 import re
 
 import pytest
 
 from swarm.core.errors import KeyExprError
 from swarm.core.keys import KEY_PATTERNS, ROLES, Keys, ParsedKey
+from swarm.core.message_kinds import SCHEMA_BY_KIND
+from swarm.core.schema import Schema
+from tests.unit.test_schema import MESSAGE_MODULES
 
 # a valid value for every slot name that appears in KEY_PATTERNS
 SLOT_VALUES = {
@@ -192,3 +196,11 @@ def test_keys_not_under_prefix(key: str) -> None:
 def test_keys_not_in_contract(key: str) -> None:
     with pytest.raises(KeyExprError, match="not a key of the contract"):
         Keys().parse(key)
+
+
+def test_every_key_kind_but_liveliness_has_its_schema() -> None:
+    """A generic tool decodes whatever key it parsed (swarm.core.message_kinds), so a new key needs its schema."""
+    assert set(KEY_PATTERNS) - {"alive"} == set(SCHEMA_BY_KIND)
+    every = {cls for module in MESSAGE_MODULES for _, cls in inspect.getmembers(module, inspect.isclass)
+             if issubclass(cls, Schema) and cls is not Schema}
+    assert set(SCHEMA_BY_KIND.values()) <= every

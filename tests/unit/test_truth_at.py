@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from swarm.core.messages import Truth
+from swarm.core.sim_messages import Truth
 from swarm.core.testing import truth_at
 
 SAMPLES = [Truth(t=100, x=0.0, y=0.0, theta=0.0), Truth(t=200, x=1.0, y=2.0, theta=0.5)]
