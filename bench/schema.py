@@ -37,7 +37,7 @@ import msgpack
 import msgspec
 import zenoh
 
-import navigator.daemon as navigator_daemon
+import navigator.pose_intake as pose_intake
 from navigator.config import NavigatorConfig
 from navigator.daemon import NavigatorDaemon
 from swarm.core.keys import Keys
@@ -76,8 +76,8 @@ def poses_per_second(session: zenoh.Session, decoder: Callable[[type[Schema], by
     payloads = [(f"swarm/robot/r{i % 4}/pose/beacon", encode(sample_pose(i))) for i in range(n)]
     log = logging.getLogger("bench")
     daemon = NavigatorDaemon(session=session, config=NavigatorConfig(), keys=Keys(), bad_input=BadInput(log), log=log)
-    saved = navigator_daemon.decode
-    navigator_daemon.decode = decoder  # type: ignore[assignment]
+    saved = pose_intake.decode
+    pose_intake.decode = decoder  # type: ignore[assignment]
     try:
         with daemon:
             for key, payload in payloads[:200]:  # publishers declared, caches warm
@@ -87,7 +87,7 @@ def poses_per_second(session: zenoh.Session, decoder: Callable[[type[Schema], by
                 daemon.apply_pose(key, payload)
             elapsed = time.perf_counter() - start
     finally:
-        navigator_daemon.decode = saved
+        pose_intake.decode = saved
     return (n - 200) / elapsed
 
 

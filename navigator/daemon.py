@@ -25,41 +25,32 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import zenoh
 
-from navigator.beacon_area import area_in_global, area_outline_in_beacon, polygon_wkt
-from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled, schedule
+from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
-from navigator.keystone import beacon_as_projected
-from navigator.projector import NoProjector, Projector, Shown
+from navigator.pose_intake import PoseIntake
+from navigator.projected_beacon import ProjectedBeacon
+from navigator.projector import NoProjector, Projector
 from navigator.relocation import Phase, Relocation, RelocationParams, Stop
 from navigator.state_query import StateQuery
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
-from swarm.core.beacon_epochs import Epoch, EpochHistory
+from swarm.core.beacon_epochs import Epoch
 from swarm.core.camera import CameraInfo, UpwardCamera, load_camera_info
 from swarm.core.config import checked, to_dict
 from swarm.core.daemon import Daemon, Monotonic, WallClock
-from swarm.core.errors import ConfigError, KeyExprError, SchemaError
+from swarm.core.errors import ConfigError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
-from swarm.core.messages import Beacon, NavigatorPlan, PoseBeacon, PoseGlobal, SwarmState, Viz, VizItem
+from swarm.core.messages import Beacon, NavigatorPlan, PoseGlobal, SwarmState
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
 POSES_PER_ROBOT = 64  # queued per robot between steps: a robot flooding its key drops its own oldest
-
-
-def rotate_covariance(cov_in_beacon: list[float], phi: float) -> list[float]:
-    """A pose covariance (3x3 row-major) of (x, y, theta) in B, expressed in G (B turned by phi in G)."""
-    c, s = math.cos(phi), math.sin(phi)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    out = rot @ np.array(cov_in_beacon).reshape(3, 3) @ rot.T
-    return [float(v) for v in out.ravel()]
 
 
 @dataclass
@@ -89,30 +80,21 @@ class NavigatorDaemon(Daemon):
         log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic,
         body: NavigatorBody | None = None, projector: Projector | None = None, fixes: ExternalFix | None = None,
     ) -> None:
-        self.base_geometry = BeaconGeometry(config.a, config.b, config.r)  # validates the geometry
-        self.geometry = self.base_geometry  # projected now (a change switches it at its epoch's end)
-        self.brightness = config.projector.brightness
-        self.scale = 1.0  # of base_geometry
+        m = config.motion
+        stops = [Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in m.plan]
+        first = stops[0].beacon_in_global if stops else Pose2(*config.beacon_pose)
+        self.beacon = ProjectedBeacon(config, projector or NoProjector(), first,  # validates the geometry
+                                      since=clock() if body is not None else None)
         super().__init__(session=session, keys=keys, id=config.id, bad_input=bad_input, log=log, clock=clock,
                          monotonic=monotonic)
         self.config = checked(config, "NavigatorConfig")
         self.body, self.fixes = body, fixes
-        self.projector: Projector = projector or NoProjector()
-        m = config.motion
-        stops = [Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in m.plan]
         self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop), monotonic())
-        first = stops[0].beacon_in_global if stops else Pose2(*config.beacon_pose)
-        self.epochs = EpochHistory()
-        self.epochs.record(Epoch(0, first, since=clock() if body is not None else None, geometry=self.geometry,
-                                 ceiling=config.ceiling))
-        self._switch: tuple[float, Shown] | None = None  # (monotonic s, what to show then): a change under way
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
         self.pending_plan: NavigatorPlan | None = None  # taken once it serves (not mid-move)
         self.plans = 0
         self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
-        self._outlines: dict[tuple[BeaconGeometry, float], Any] = {}
-        self.reshaped = 0
         self.arrived = False
         self.relocations = 0
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
@@ -120,12 +102,10 @@ class NavigatorDaemon(Daemon):
         self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
         # its own, never full in practice: a dropped DELETE would be a robot never marked lost
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
-        self._lock = threading.Lock()
+        self.intake = PoseIntake(config=self.config, keys=keys, beacon=self.beacon, table=self.table, bad=self.bad,
+                                 log=log, clock=clock)
         self._pub_global: dict[str, zenoh.Publisher] = {}
         self.next_announce = monotonic()
-        self.converted = 0
-        self.ignored = 0
-        self.ignored_epoch = 0
 
     def declare(self) -> None:
         k, c = self.keys, self.config
@@ -139,13 +119,13 @@ class NavigatorDaemon(Daemon):
         self.declare_subscriber(k.pattern("robot_pose_global"), self._on_global, remote_only=True)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.on_close(self._pub_global.clear)
-        self.on_close(self.projector.close)
+        self.on_close(self.beacon.projector.close)
         if self.fixes is not None:
             self.on_close(self.fixes.close)
         if self.body is not None:
             self.on_close(self.body.stop)
             self.declare_queryable(k.navigator_plan(c.id), self._on_plan, rate=(1.0, 3))
-        self.projector.show(Shown(True, self.geometry, self.brightness))
+        self.beacon.show(True)
 
     # --- callbacks: post only ---------------------------------------------------------------------
 
@@ -222,13 +202,6 @@ class NavigatorDaemon(Daemon):
 
     # --- the work ---------------------------------------------------------------------------------
 
-    @property
-    def beacon_in_global(self) -> Pose2:
-        """B in G of the current epoch."""
-        latest = self.epochs.latest
-        assert latest is not None  # epoch 0 is recorded at construction
-        return latest.beacon_in_global
-
     def step(self) -> None:
         # a mobile navigator drives at 20 Hz at least (its motor controller's watchdog wants commands)
         period = 0.05 if self.body is not None else 0.1
@@ -240,10 +213,7 @@ class NavigatorDaemon(Daemon):
             else:
                 request.error = self.apply_reshape(request.values)
             request.done.set()
-        if self._switch is not None and self.monotonic() >= self._switch[0]:
-            self.projector.show(self._switch[1])
-            self.geometry, self.brightness = self._switch[1].geometry, self._switch[1].brightness
-            self._switch = None
+        self.beacon.switch_if_due(self.monotonic())
         if self.body is not None:
             self.move()
         events = self._liveliness.drain() + self._events.drain()
@@ -251,13 +221,13 @@ class NavigatorDaemon(Daemon):
             if ev.kind == "pose":
                 self.apply_pose(ev.key, ev.payload)
             elif ev.kind == "global":
-                self.apply_foreign(ev.key, ev.payload)
+                self.intake.foreign(ev.key, ev.payload)
             else:
-                self.apply_alive(ev.key, ev.present)
+                self.intake.alive(ev.key, ev.present)
         if self.monotonic() >= self.next_announce:
             self.announce()
             self.adapt()
-            with self._lock:
+            with self.intake.lock:
                 gone = self.table.expire(self.clock())
             for rid in gone:
                 self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
@@ -270,12 +240,12 @@ class NavigatorDaemon(Daemon):
         standing = self.relocation.phase is not Phase.MOVING
         for t_ns, fix in self.fixes.drain() if self.fixes is not None else ():
             body.external_fix(fix, t_ns, standing)
-        if self.pending_plan is not None and self._switch is None and self.relocation.phase in (Phase.SERVING,
+        if self.pending_plan is not None and not self.beacon.changing and self.relocation.phase in (Phase.SERVING,
                                                                                                 Phase.DONE):
             self.take_plan(self.pending_plan)
             self.pending_plan = None
         # a change of size under way finishes first (its next epoch is announced already)
-        change = self.relocation.step(self.monotonic(), self.arrived) if self._switch is None else None
+        change = self.relocation.step(self.monotonic(), self.arrived) if not self.beacon.changing else None
         if change is not None:
             self.apply_change(change.kind, timed_out=change.timed_out)
         goal = self.relocation.goal
@@ -283,12 +253,12 @@ class NavigatorDaemon(Daemon):
             self.arrived = body.drive_to(goal.beacon_in_global)
         else:
             body.stop()  # standing: zero speeds, every step (the controller's watchdog wants them)
-        self.projector.refresh(self.monotonic())
+        self.beacon.projector.refresh(self.monotonic())
 
     def take_plan(self, plan: NavigatorPlan) -> None:
         """Drive the plan's stops from where it stands: the current place first, for no dwell."""
         m = self.config.motion
-        here = Stop(self.beacon_in_global, 0.0)
+        here = Stop(self.beacon.beacon_in_global, 0.0)
         stops = [here, *(Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in plan.stops)]
         self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, plan.loop),
                                      self.monotonic(), wrap_to=1)
@@ -297,16 +267,14 @@ class NavigatorDaemon(Daemon):
 
     def apply_change(self, kind: str, *, timed_out: bool = False) -> None:
         """A relocation's change of phase: announce, dark, settle, project (navigator.relocation)."""
-        current = self.epochs.latest
-        assert current is not None and self.body is not None
-        brightness = self.brightness
+        assert self.body is not None
+        m = self.config.motion
         if kind == "announce":
-            until = self.clock() + int(self.config.motion.notice * 1e9)
-            self.epochs.record(dataclasses.replace(current, until=until))
-            self.log.info("relocation announced: epoch %d ends in %.1f s", current.number, self.config.motion.notice)
+            ending = self.beacon.end_at(self.clock() + int(m.notice * 1e9))
+            self.log.info("relocation announced: epoch %d ends in %.1f s", ending.number, m.notice)
             self.announce()
         elif kind == "dark":
-            self.projector.show(Shown(False, self.geometry, brightness))
+            self.beacon.show(False)
             self.arrived = False
             self.log.info("beacon dark: driving to stop %d", self.relocation.index)
         elif kind == "settle":
@@ -314,66 +282,46 @@ class NavigatorDaemon(Daemon):
             self.body.begin_stand()
             if timed_out:
                 self.log.warning("stop %d not reached in %.0f s: settling where it is", self.relocation.index,
-                                 self.config.motion.move_timeout)
+                                 m.move_timeout)
         elif kind == "project":
             pose = self.body.pose
-            self.epochs.record(Epoch(current.number + 1, pose, since=self.clock(), geometry=self.geometry,
-                                     ceiling=self.config.ceiling))
-            self.projector.show(Shown(True, self.geometry, brightness))
+            e = self.beacon.begin(pose, self.clock())
+            self.beacon.show(True)
             self.relocations += 1
-            self.log.info("epoch %d: beacon at (%.3f, %.3f, %.4f) in G", current.number + 1, pose.x, pose.y, pose.theta)
+            self.log.info("epoch %d: beacon at (%.3f, %.3f, %.4f) in G", e.number, pose.x, pose.y, pose.theta)
             self.announce()
 
     def apply_reshape(self, values: dict[str, float]) -> str:
         """Schedule a change of the projected beacon (``scale`` of the configured one, or ``a``, ``b``,
-        ``r``; ``brightness``): "" when scheduled, else why not."""
-        if isinstance(self.projector, NoProjector):
+        ``r``; ``brightness``): "" when scheduled (or nothing to change), else why not."""
+        if isinstance(self.beacon.projector, NoProjector):
             return "the beacon is not this navigator's to change (projector.output none)"
-        if self._switch is not None or not self.relocation.projecting or self.relocation.phase is Phase.ANNOUNCED:
+        if self.beacon.changing or not self.relocation.projecting or self.relocation.phase is Phase.ANNOUNCED:
             return f"the beacon is changing already ({self.relocation.phase.value}): ask again once it serves"
-        g, scale = self.geometry, self.scale
         try:
-            if "scale" in values:
-                scale = values["scale"]
-                g = scaled(self.base_geometry, scale)
-            elif {"a", "b", "r"} & values.keys():
-                g = BeaconGeometry(values.get("a", g.a), values.get("b", g.b), values.get("r", g.r))
-                scale = g.a / self.base_geometry.a
+            g, brightness, scale = self.beacon.requested(values)
         except ConfigError as exc:
             return str(exc)
-        brightness = values.get("brightness", self.brightness)
-        if not 0.0 <= brightness <= 1.0:
-            return f"brightness must be within [0, 1], got {brightness:g}"
-        if (g, brightness) == (self.geometry, self.brightness):
-            return ""
-        self.reshape(g, brightness, scale)
+        if (g, brightness) != (self.beacon.geometry, self.beacon.brightness):
+            self.reshape(g, brightness, scale)
         return ""
 
     def reshape(self, geometry: BeaconGeometry, brightness: float, scale: float) -> None:
-        """The current epoch ends ``projector.notice`` s from now, the projector switches then, and the
-        next epoch (same place, this geometry) begins ``projector.latency`` s later: both announced now."""
-        current = self.epochs.latest
-        assert current is not None
-        p = self.config.projector
-        when = schedule(self.clock(), p.notice, p.latency)
-        self.epochs.record(dataclasses.replace(current, until=when.until))
-        self.announce(self.epochs.get(current.number))
-        self.epochs.record(Epoch(current.number + 1, current.beacon_in_global, since=when.since, geometry=geometry,
-                                 ceiling=self.config.ceiling))
+        """A change of the beacon (ProjectedBeacon.reshape), both epochs announced now."""
+        ending, following = self.beacon.reshape(geometry, brightness, scale, self.clock(), self.monotonic())
+        self.announce(ending)
         self.announce()
-        self._switch = (self.monotonic() + p.notice, Shown(True, geometry, brightness))
-        self.scale = scale
-        self.reshaped += 1
+        p = self.config.projector
         self.log.info("beacon %s: epoch %d from %.1f s: a=%.3f b=%.3f r=%.3f brightness %.2f", self.config.beacon_id,
-                      current.number + 1, p.notice + p.latency, geometry.a, geometry.b, geometry.r, brightness)
+                      following.number, p.notice + p.latency, geometry.a, geometry.b, geometry.r, brightness)
 
     def adapt(self) -> None:
         """The adaptive policy (``adaptive.*``), at each announcement: the robots' distances from B's origin."""
         a = self.config.adaptive
-        if a.far <= 0 or self._switch is not None or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
+        if a.far <= 0 or self.beacon.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
             return
-        to_beacon = self.beacon_in_global.inverse()
-        with self._lock:
+        to_beacon = self.beacon.beacon_in_global.inverse()
+        with self.intake.lock:
             snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
                                       dropped={})
         distances = []
@@ -381,151 +329,52 @@ class NavigatorDaemon(Daemon):
             if not r.lost and r.x is not None and r.y is not None:
                 bx, by = to_beacon.apply((r.x, r.y))
                 distances.append(math.hypot(float(bx), float(by)))
-        scale = adaptive_scale(distances, self.scale, AdaptiveParams(a.far, a.near, a.scale))
+        scale = adaptive_scale(distances, self.beacon.scale, AdaptiveParams(a.far, a.near, a.scale))
         if scale is not None:
-            self.reshape(scaled(self.base_geometry, scale), self.brightness, scale)
+            self.reshape(scaled(self.beacon.base, scale), self.beacon.brightness, scale)
 
     def announce(self, epoch: Epoch | None = None) -> None:
         self.pub_beacon.put(encode(self.beacon_message(epoch)))
         if epoch is None:
             self.next_announce = self.monotonic() + self.config.announce_period
-            self.pub_area.put(encode(self.area_viz()))
-
-    def area_viz(self) -> Viz:
-        """The beacon's effective area and its disks' triangle in G (nothing while the beacon is dark),
-        for the observer's page; the outline is computed once per geometry."""
-        e = self.epochs.latest
-        assert e is not None
-        now = self.clock()
-        if not e.projected_at(now):
-            return Viz(t=now, frame="world", items=[])
-        geometry = e.geometry or self.base_geometry
-        key = (geometry, self.config.ceiling)
-        outline = self._outlines.get(key)
-        if outline is None:
-            if len(self._outlines) >= 8:
-                self._outlines.clear()
-            outline = self._outlines[key] = area_outline_in_beacon(self.upward, geometry, self.config.ceiling)
-        label = f"{self.config.beacon_id} epoch {e.number}"
-        where = self.projected(e)
-        disks = where.apply(geometry.points_in_beacon())
-        return Viz(t=now, frame="world", items=[
-            VizItem(wkt=polygon_wkt(area_in_global(outline, where)), label=label,
-                    style={"color": "#4da3ff", "alpha": 0.5}),
-            VizItem(wkt=polygon_wkt(disks), style={"color": "#4da3ff"}),
-        ])
+            self.pub_area.put(encode(self.beacon.area_viz(self.clock(), self.upward)))
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
-        try:
-            robot_id = self.keys.parse(key).ids["robot"]
-            msg = decode(PoseBeacon, payload, key)
-        except (SchemaError, KeyExprError) as exc:
-            self.bad.record("beacon-frame pose", exc)
+        """A robot's beacon-frame pose (PoseIntake.pose), its pose in G published when it is new."""
+        converted = self.intake.pose(key, payload)
+        if converted is None:
             return None
-        if msg.beacon != self.config.beacon_id:
-            self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
-            with self._lock:
-                if self.table.hand_over(robot_id):
-                    self.log.info("robot %s handed over to beacon %s", robot_id, msg.beacon)
-            return None
-        now = self.clock()
-        if msg.t > now + int(self.config.max_future * 1e9):
-            self.bad.record("beacon-frame pose", SchemaError(
-                key, "t", msg.t, f"stamped {(msg.t - now) * 1e-9:.3g} s ahead of the navigator's clock "
-                                 f"(at most {self.config.max_future:g} s)"))
-            return None
-        epoch = self.epochs.get(msg.epoch)
-        if epoch is None:
-            self.ignored_epoch += 1  # an epoch forgotten (or never announced): no beacon pose to convert with
-            return None
-        beacon_in_global = self.projected(epoch)
-        try:
-            robot_in_global = beacon_in_global.compose(Pose2(msg.x, msg.y, msg.theta))
-        except ValueError as exc:  # within the schema's bounds, but not a pose that composes
-            self.bad.record("beacon-frame pose", exc)
-            return None
-        with self._lock:
-            fresh = self.table.update_pose(robot_id, robot_in_global, msg.t, msg.seq, msg.beacon, msg.age,
-                                           received_ns=now)
-        if not fresh:
-            self.ignored += 1
-            return None
-        out = PoseGlobal(
-            t=msg.t, x=robot_in_global.x, y=robot_in_global.y, theta=robot_in_global.theta,
-            beacon=msg.beacon, navigator=self.config.id, seq=msg.seq,
-            cov=None if msg.cov is None else rotate_covariance(msg.cov, beacon_in_global.theta),
-            fix=msg.fix, age=msg.age, epoch=msg.epoch,
-        )
+        robot_id, out = converted
         pub = self._pub_global.get(robot_id)
         if pub is None:
             pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
         pub.put(encode(out))
-        self.converted += 1
         return out
-
-    def apply_foreign(self, key: str, payload: bytes) -> None:
-        """Another navigator's global pose: its robot, listed in this navigator's answers too."""
-        try:
-            robot_id = self.keys.parse(key).ids["robot"]
-            msg = decode(PoseGlobal, payload, key)
-        except (SchemaError, KeyExprError) as exc:
-            self.bad.record("global pose", exc)
-            return
-        if msg.navigator == self.config.id:
-            return  # its own
-        now = self.clock()
-        if msg.t > now + int(self.config.max_future * 1e9):
-            self.bad.record("global pose", SchemaError(key, "t", msg.t, "stamped ahead of the navigator's clock"))
-            return
-        with self._lock:
-            self.table.update_foreign(robot_id, Pose2(msg.x, msg.y, msg.theta), msg.t, msg.seq, msg.beacon,
-                                      msg.navigator, msg.age, received_ns=now)
-
-    def apply_alive(self, key: str, present: bool) -> None:
-        try:
-            robot_id = self.keys.parse(key).ids["id"]
-        except KeyExprError as exc:
-            self.bad.record("liveliness token", exc)
-            return
-        with self._lock:
-            self.table.set_alive(robot_id, present, self.clock())
-        self.log.info("robot %s %s", robot_id, "alive" if present else "lost (liveliness token gone)")
 
     # --- answers ----------------------------------------------------------------------------------
 
-    def projected(self, e: Epoch) -> Pose2:
-        """B in G as epoch ``e``'s beacon really lands: the projector's calibrated keystone
-        (``navigator.keystone``) applied to where the navigator projects it from."""
-        p = self.config.projector
-        return beacon_as_projected(e.geometry or self.base_geometry, e.beacon_in_global, self.config.ceiling,
-                                   lens_height=p.lens_height, tilt_x=p.tilt_x, tilt_y=p.tilt_y)
-
     def beacon_message(self, epoch: Epoch | None = None) -> Beacon:
         """The announcement of ``epoch`` (default: the latest), where its beacon lands."""
-        c, e = self.config, epoch or self.epochs.latest
-        assert e is not None
-        g = e.geometry or self.base_geometry
-        return Beacon(t=self.clock(), ceiling=c.ceiling, a=g.a, b=g.b, r=g.r, pose=list(self.projected(e).as_tuple()),
-                      epoch=e.number, since=e.since, until=e.until, navigator=c.id)
+        return self.beacon.message(self.clock(), epoch)
 
     def state(self) -> SwarmState:
-        with self._lock:
+        with self.intake.lock:
             return self.table.snapshot(
                 self.clock(), navigator=self.config.id, beacon=self.config.beacon_id, dropped=self.bad.snapshot()
             )
 
     def status_fields(self) -> dict[str, Any]:
-        counters = {"converted": self.converted, "ignored": self.ignored, "bad_input": self.bad.total,
+        i = self.intake
+        counters = {"converted": i.converted, "ignored": i.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped,
-                    "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": self.ignored_epoch,
-                    "relocations": self.relocations, "reshaped": self.reshaped,
+                    "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": i.ignored_epoch,
+                    "relocations": self.relocations, "reshaped": self.beacon.reshaped,
                     "handed_over": self.table.handed_over, "plans": self.plans}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
-        e = self.epochs.latest
-        assert e is not None
+        b, e = self.beacon, self.beacon.latest
         phase = self.relocation.phase
         return {"config": to_dict(self.config), "counters": counters,
                 "mode": "serving" if phase is Phase.DONE else phase.value,
-                "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(self.projected(e).as_tuple()),
-                           "since": e.since, "until": e.until, "scale": self.scale, "brightness": self.brightness}}
+                "beacon": {"id": self.config.beacon_id, "epoch": e.number, "pose": list(b.projected(e).as_tuple()),
+                           "since": e.since, "until": e.until, "scale": b.scale, "brightness": b.brightness}}

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from navigator.daemon import rotate_covariance
+from navigator.pose_conversion import rotate_covariance
 
 
 def test_quarter_turn_swaps_x_and_y_variances() -> None:

@@ -1,0 +1,109 @@
+"""What a navigator takes in: its robots' beacon-frame poses (converted to G with their own epoch's
+beacon pose), the other navigators' global poses, and the robots' liveliness, each decoded,
+checked and applied to the swarm's table; a bad one is counted and dropped without touching it.
+
+Pure but for the table's lock: the daemon publishes the global poses it returns.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+from navigator.config import NavigatorConfig
+from navigator.pose_conversion import global_pose
+from navigator.projected_beacon import ProjectedBeacon
+from navigator.swarm_state import SwarmStateTable
+from swarm.core.daemon import WallClock
+from swarm.core.errors import KeyExprError, SchemaError
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseBeacon, PoseGlobal
+from swarm.core.runtime import BadInput
+from swarm.core.schema import decode
+
+
+class PoseIntake:
+    """Applies poses and liveliness to ``table`` (under ``lock``, which its readers take too)."""
+
+    def __init__(self, *, config: NavigatorConfig, keys: Keys, beacon: ProjectedBeacon, table: SwarmStateTable,
+                 bad: BadInput, log: logging.Logger, clock: WallClock) -> None:
+        self.config, self.keys, self.beacon, self.table = config, keys, beacon, table
+        self.bad, self.log, self.clock = bad, log, clock
+        self.lock = threading.Lock()
+        self.converted = 0
+        self.ignored = 0  # another beacon's, or not newer than the robot's entry
+        self.ignored_epoch = 0  # of an epoch forgotten or never announced
+
+    def _too_new(self, what: str, key: str, t: int, now: int) -> bool:
+        """``t`` stamped more than ``max_future`` ahead of the navigator's clock: refused and counted
+        (one stamped 2^63-1 froze its robot's entry)."""
+        if t <= now + int(self.config.max_future * 1e9):
+            return False
+        self.bad.record(what, SchemaError(key, "t", t, f"stamped {(t - now) * 1e-9:.3g} s ahead of the navigator's "
+                                                       f"clock (at most {self.config.max_future:g} s)"))
+        return True
+
+    def pose(self, key: str, payload: bytes) -> tuple[str, PoseGlobal] | None:
+        """A robot's pose in B on ``key``: (the robot, its pose in G to publish), or None when it is
+        bad (counted), of another beacon (the robot handed over), of an unknown epoch, or not new."""
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            msg = decode(PoseBeacon, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("beacon-frame pose", exc)
+            return None
+        if msg.beacon != self.config.beacon_id:
+            self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
+            with self.lock:
+                if self.table.hand_over(robot_id):
+                    self.log.info("robot %s handed over to beacon %s", robot_id, msg.beacon)
+            return None
+        now = self.clock()
+        if self._too_new("beacon-frame pose", key, msg.t, now):
+            return None
+        epoch = self.beacon.epochs.get(msg.epoch)
+        if epoch is None:
+            self.ignored_epoch += 1  # no beacon pose to convert with
+            return None
+        try:
+            out = global_pose(msg, self.beacon.projected(epoch), self.config.id)
+        except ValueError as exc:  # within the schema's bounds, but not a pose that composes
+            self.bad.record("beacon-frame pose", exc)
+            return None
+        with self.lock:
+            fresh = self.table.update_pose(robot_id, Pose2(out.x, out.y, out.theta), msg.t, msg.seq, msg.beacon,
+                                           msg.age, received_ns=now)
+        if not fresh:
+            self.ignored += 1
+            return None
+        self.converted += 1
+        return robot_id, out
+
+    def foreign(self, key: str, payload: bytes) -> None:
+        """Another navigator's global pose: its robot, listed in this navigator's answers too."""
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            msg = decode(PoseGlobal, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("global pose", exc)
+            return
+        if msg.navigator == self.config.id:
+            return  # its own
+        now = self.clock()
+        if self._too_new("global pose", key, msg.t, now):
+            return
+        with self.lock:
+            self.table.update_foreign(robot_id, Pose2(msg.x, msg.y, msg.theta), msg.t, msg.seq, msg.beacon,
+                                      msg.navigator, msg.age, received_ns=now)
+
+    def alive(self, key: str, present: bool) -> None:
+        """A robot's liveliness token appeared (``present``) or went."""
+        try:
+            robot_id = self.keys.parse(key).ids["id"]
+        except KeyExprError as exc:
+            self.bad.record("liveliness token", exc)
+            return
+        with self.lock:
+            self.table.set_alive(robot_id, present, self.clock())
+        self.log.info("robot %s %s", robot_id, "alive" if present else "lost (liveliness token gone)")

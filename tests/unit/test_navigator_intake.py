@@ -1,0 +1,123 @@
+"""The navigator's pure pieces: the projected beacon's epochs across a change (navigator.projected_beacon)
+and the intake of poses into the swarm's table (navigator.pose_intake), on fake clocks."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+
+import pytest
+
+from navigator.config import NavigatorConfig
+from navigator.pose_intake import PoseIntake
+from navigator.projected_beacon import ProjectedBeacon
+from navigator.projector import Shown
+from navigator.swarm_state import SwarmStateTable
+from swarm.core.errors import ConfigError
+from swarm.core.geometry import Pose2
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseBeacon, PoseGlobal
+from swarm.core.runtime import BadInput
+from swarm.core.schema import encode
+
+NOW = 1_700_000_000_000_000_000
+LOG = logging.getLogger("test")
+
+
+class Recorder:
+    """A projector that remembers what it was asked to show."""
+
+    def __init__(self) -> None:
+        self.shown: list[Shown] = []
+
+    def show(self, shown: Shown) -> None:
+        self.shown.append(shown)
+
+    def refresh(self, now: float) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def beacon(**projector: float) -> tuple[ProjectedBeacon, Recorder]:
+    config = NavigatorConfig()
+    config = dataclasses.replace(config, projector=dataclasses.replace(config.projector, **projector))
+    rec = Recorder()
+    return ProjectedBeacon(config, rec, Pose2(1.0, 2.0, math.pi / 2), since=None), rec
+
+
+def test_a_change_ends_the_epoch_after_the_notice_and_begins_the_next_after_the_latency() -> None:
+    b, rec = beacon(notice=0.5, latency=0.1)
+    g, brightness, scale = b.requested({"scale": 0.5})
+    ending, following = b.reshape(g, brightness, scale, NOW, now=10.0)
+    assert (ending.number, ending.until) == (0, NOW + 500_000_000)
+    assert (following.number, following.since) == (1, NOW + 600_000_000)
+    assert following.geometry == g and math.isclose(g.a, b.base.a * 0.5)
+    assert b.changing and b.geometry == b.base  # still the old one shown until the switch
+    b.switch_if_due(10.49)
+    assert rec.shown == [] and b.changing
+    b.switch_if_due(10.5)
+    assert rec.shown == [Shown(True, g, brightness)] and not b.changing and b.geometry == g
+    assert b.message(NOW, ending).until == ending.until and b.message(NOW).epoch == 1
+
+
+@pytest.mark.parametrize("values", [{"brightness": 1.5}, {"scale": -1.0}, {"r": 0.0}])
+def test_an_impossible_change_says_why(values: dict[str, float]) -> None:
+    b, _ = beacon()
+    with pytest.raises(ConfigError):
+        b.requested(values)
+
+
+def test_a_relocation_ends_the_epoch_and_begins_the_next_where_it_stands() -> None:
+    b, _ = beacon()
+    assert b.end_at(NOW + 5).until == NOW + 5
+    e = b.begin(Pose2(3.0, 0.0, 0.0), since=NOW + 9)
+    assert (e.number, e.since, e.beacon_in_global) == (1, NOW + 9, Pose2(3.0, 0.0, 0.0))
+    assert b.epochs.get(0) is not None and b.epochs.get(0).until == NOW + 5  # type: ignore[union-attr]
+
+
+def intake() -> tuple[PoseIntake, BadInput]:
+    config = NavigatorConfig()
+    b, _ = beacon()
+    bad = BadInput(LOG)
+    table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
+                            max_robots=config.max_robots)
+    return PoseIntake(config=config, keys=Keys(), beacon=b, table=table, bad=bad, log=LOG, clock=lambda: NOW), bad
+
+
+def pose(**kw: object) -> bytes:
+    fields = {"t": NOW - 10**7, "beacon": NavigatorConfig().beacon_id, "x": 0.5, "y": 0.0, "theta": 0.0, "q": 0.9,
+              "seq": 1, **kw}
+    return encode(PoseBeacon(**fields))  # type: ignore[arg-type]
+
+
+KEY = "swarm/robot/r1/pose/beacon"
+
+
+def test_a_pose_in_b_is_served_in_g_once_and_not_again() -> None:
+    i, bad = intake()
+    out = i.pose(KEY, pose())
+    assert out is not None
+    rid, g = out
+    assert rid == "r1" and isinstance(g, PoseGlobal)
+    assert (g.x, g.y, g.theta) == pytest.approx((1.0, 2.5, math.pi / 2))  # B at (1, 2) turned a quarter
+    assert i.pose(KEY, pose()) is None and i.ignored == 1  # not newer than the entry
+    assert i.converted == 1 and bad.total == 0
+
+
+def test_bad_far_future_and_unknown_epoch_poses_are_counted_and_change_nothing() -> None:
+    i, bad = intake()
+    assert i.pose(KEY, b"\x93\x01") is None
+    assert i.pose(KEY, pose(t=NOW + 10 * 10**9)) is None
+    assert bad.total == 2
+    assert i.pose(KEY, pose(epoch=7)) is None and i.ignored_epoch == 1
+    assert i.table.snapshot(NOW, navigator="n1", beacon="b1", dropped={}).robots == {}
+
+
+def test_a_pose_under_another_beacon_hands_the_robot_over() -> None:
+    i, _ = intake()
+    assert i.pose(KEY, pose()) is not None
+    assert i.pose(KEY, pose(beacon="b2", seq=2, t=NOW)) is None
+    assert i.table.handed_over == 1
