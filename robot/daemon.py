@@ -46,9 +46,8 @@ from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
 from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon
-from swarm.core.runtime import BadInput, reply
+from swarm.core.runtime import BadInput, flag, reply
 from swarm.core.schema import decode, encode
-from swarm.core.site_messages import PoseSite
 
 
 class RobotDaemon(Daemon):
@@ -181,10 +180,8 @@ class RobotDaemon(Daemon):
             return
         params = query.parameters
         name = params.get("name") or ""
-        truthy = ("true", "1", "yes")
         try:
-            msg = self.sites.learn(name, force=(params.get("force") or "").lower() in truthy,
-                                   add=(params.get("add") or "").lower() in truthy)
+            msg = self.sites.learn(name, force=flag(params.get("force")), add=flag(params.get("add")))
         except SitesError as exc:
             query.reply_err(str(exc))
             return
@@ -307,34 +304,23 @@ class RobotDaemon(Daemon):
         """A goto-site from the site the robot's newest view shows; CommandRefused when it cannot go."""
         if self.sites is None:
             raise CommandRefused("goto-site: place recognition is off (no sites map: sites.map=DIR)")
+        d = self.config.drive
         try:
-            start = self.sites.newest_site()
-            d = self.config.drive
-            return SiteRoute(self.sites.sites_map, start, goal, self.monotonic(),
-                             RouteParams(period=d.control_period, speed=d.v_max, turn_rate=min(0.8, d.w_max)))
+            return self.sites.route_to(goal, self.monotonic(),
+                                       RouteParams(period=d.control_period, speed=d.v_max, turn_rate=min(0.8, d.w_max)))
         except SitesError as exc:
             raise CommandRefused(f"goto-site {goal}: {exc}") from None
 
     def step_route(self) -> None:
-        """A goto-site that needs a view gets the newest one taken after the robot stood still, with
-        its recognition and homing; a homing is published on ``robot/{id}/pose/site``."""
+        """A goto-site under way gets its view when it wants one (SiteService.feed_route); a homing is
+        published on ``robot/{id}/pose/site``."""
         route = self.modes.route
         if self.modes.mode != "site" or route is None or self.sites is None:
             return
-        now = self.monotonic()
-        after = route.wants_view(now)
-        if after is None:
-            return
-        after_ns = self.clock() - int((now - after) * 1e9)
-        homed = route.homed
-        got = self.sites.route_view(route.site, after_ns, self.upward, self.localizer.ceiling)
-        if got is None:
-            return
-        route.on_view(*got, self.localizer.odometry.pose, now)
-        if route.homed is not None and route.homed is not homed and route.homed.in_global is not None:
-            p, o = route.homed.in_global, route.homed.offset
-            self.pub_pose_site.put(encode(PoseSite(t=after_ns, site=route.homed.site, x=p.x, y=p.y, theta=p.theta,
-                                                   offset=[o.x, o.y, o.theta])))
+        homing = self.sites.feed_route(route, self.monotonic(), self.clock(), self.upward, self.localizer.ceiling,
+                                       self.localizer.odometry.pose)
+        if homing is not None:
+            self.pub_pose_site.put(encode(homing))
             self.counters["site_homings"] += 1
 
     def linked(self) -> bool:

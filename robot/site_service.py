@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from robot.config import SitesConfig
+from robot.site_route import RouteParams, SiteRoute
 from robot.sites import store
 from robot.sites.adapt import AdaptPolicy, adapt, wanted
 from robot.sites.homing import Offset, site_offset
@@ -27,7 +28,8 @@ from robot.sites.recognition import Params, Recognition, Recognizer
 from swarm.core.camera import UpwardCamera
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import SitesError
-from swarm.core.site_messages import SiteLearned, SiteRecognition
+from swarm.core.geometry import Pose2
+from swarm.core.site_messages import PoseSite, SiteLearned, SiteRecognition
 
 U8Image = npt.NDArray[np.uint8]
 
@@ -102,6 +104,31 @@ class SiteService:
         if msg.site is None:
             raise SitesError(f"not at a known site ({msg.reason or 'no site'}): goto-site starts at one")
         return msg.site
+
+    def route_to(self, goal: str, now: float, params: RouteParams) -> SiteRoute:
+        """A route from the site the newest view shows to ``goal``, begun at ``now`` (monotonic s);
+        SitesError when there is no view, no such site or no route."""
+        return SiteRoute(self.sites_map, self.newest_site(), goal, now, params)
+
+    def feed_route(self, route: SiteRoute, now: float, now_ns: int, camera: UpwardCamera, ceiling_height: float,
+                   odometry: Pose2) -> PoseSite | None:
+        """Give ``route`` (at ``now``, monotonic s; ``now_ns`` the wall clock then) the newest view taken
+        after the robot stood still, when it wants one, with its recognition and homing; the robot's
+        pose in G from the site when this view homed it (else None)."""
+        after = route.wants_view(now)
+        if after is None:
+            return None
+        after_ns = now_ns - int((now - after) * 1e9)
+        homed = route.homed
+        got = self.route_view(route.site, after_ns, camera, ceiling_height)
+        if got is None:
+            return None
+        route.on_view(*got, odometry, now)
+        h = route.homed
+        if h is None or h is homed or h.in_global is None:
+            return None
+        p, o = h.in_global, h.offset
+        return PoseSite(t=after_ns, site=h.site, x=p.x, y=p.y, theta=p.theta, offset=[o.x, o.y, o.theta])
 
     def route_view(self, site: str, after_ns: int, camera: UpwardCamera, ceiling_height: float
                    ) -> tuple[Recognition, Offset | None] | None:

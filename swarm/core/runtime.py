@@ -124,6 +124,11 @@ def wants_json(query: zenoh.Query) -> bool:
     return query.parameters.get("format") == "json"
 
 
+def flag(value: str | None) -> bool:
+    """A selector's yes/no parameter (``force=true``): true, 1 or yes in any case; absent is no."""
+    return (value or "").lower() in ("true", "1", "yes")
+
+
 def reply(query: zenoh.Query, key: str, msg: Schema) -> None:
     """Reply with ``msg`` as msgpack, or as JSON when the query asked ``format=json``."""
     if wants_json(query):

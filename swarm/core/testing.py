@@ -292,3 +292,34 @@ def truth_at(samples: Sequence[Truth], t: int) -> Pose2 | None:
         return None
     a, b = samples[i - 1], samples[i]
     return interpolate_pose(Pose2(a.x, a.y, a.theta), a.t, Pose2(b.x, b.y, b.theta), b.t, t)
+
+
+def children_of(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` now (from /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def cmdline(pid: int) -> bytes:
+    """Process ``pid``'s command line, NUL-separated (b"" once it is gone)."""
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"

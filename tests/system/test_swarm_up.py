@@ -34,10 +34,13 @@ from swarm.core.testing import (
     ROOT,
     SampleRecorder,
     SwarmProcess,
+    children_of,
+    cmdline,
     free_port,
     get_json,
     open_client,
     page_get,
+    pid_alive,
     swarm_cli,
     truth_at,
     wait_until,
@@ -46,34 +49,6 @@ from swarm.core.testing import (
 pytestmark = pytest.mark.system
 ROBOTS = ["r1", "r2", "r3", "r4"]
 KEYS = Keys()
-
-
-def children_of(pid: int) -> list[int]:
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.append(int(entry.name))
-    return out
-
-
-def cmdline(pid: int) -> bytes:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes()
-    except OSError:
-        return b""
-
-
-def pid_alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
 
 
 class Up:
