@@ -30,10 +30,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from robot.beacon_locator import BeaconFix
+from robot.locators import make_locator
+from swarm.core.beacon import BeaconGeometry
+from swarm.core.camera import CameraInfo, UpwardCamera
+from swarm.core.coverage import compute_coverage
+from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseGlobal
 from swarm.core.sim_messages import Truth
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, open_client, swarm_cli, wait_until
+from swarm.sim.render import CeilingRenderer
 
 KEYS = Keys()
 BEACONS = [(1.3, 1.5, 0.0), (2.9, 1.5, 0.3), (4.5, 1.5, -0.2)]
@@ -122,14 +129,6 @@ def shapes_table(frames: int = 150, seed: int = 0) -> dict[str, dict[str, Any]]:
     """Fixes by each shape's locator on ``frames`` renders of each shape (robots within 0.7 m of B),
     and each shape's own fixes' error against the rendered pose (``"error"``: median and p95, mm and
     degrees), with its effective area (``swarm coverage``'s full-turn criterion)."""
-    from robot.beacon_locator import BeaconFix
-    from robot.locators import make_locator
-    from swarm.core.beacon import BeaconGeometry
-    from swarm.core.camera import CameraInfo, UpwardCamera
-    from swarm.core.coverage import compute_coverage
-    from swarm.core.geometry import Pose2
-    from swarm.sim.render import CeilingRenderer
-
     camera = UpwardCamera(CameraInfo.reference())
     rng = np.random.default_rng(seed)
     beacon = Pose2(1.5, 1.5, 0.5)
@@ -167,11 +166,6 @@ def plot(rec: dict[str, Any], path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from swarm.core.beacon import BeaconGeometry
-    from swarm.core.camera import CameraInfo, UpwardCamera
-    from swarm.core.coverage import compute_coverage
-    from swarm.core.geometry import Pose2
 
     colours = {"b1": "tab:blue", "b2": "tab:orange", "b3": "tab:green"}
     fig, ax = plt.subplots(figsize=(9, 4.8))
