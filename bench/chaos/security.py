@@ -26,7 +26,8 @@ def security_deployment(tmp: Path, mode: str, port: int) -> Path:
         "security": {"mode": mode, "certs": "certs"} if mode == "mtls" else {"mode": "off"},
         "hosts": [{"name": "bench", "address": "127.0.0.1"}],
         "routers": [{"id": "main", "host": "bench", "listen": [f"{proto}/127.0.0.1:{port}"]}],
-        "navigators": [{"id": "n1", "host": "bench", "router": "main"}],
+        # the receiver: a robot on real hardware (rendered, never run), which reads its own commands
+        "robots": [{"id": "rbench", "host": "bench", "router": "main", "camera": "0", "serial": "/dev/ttyUSB0"}],
         "operators": [{"id": "op", "host": "bench", "router": "main"}],
     }
     folder = tmp / mode
@@ -49,7 +50,7 @@ def read_conf(path: Path) -> dict[str, Any]:
 
 class SecuredPair:
     """A router (``swarm router`` from the rendered config) and two clients: the operator, which
-    may put on ``robot/*/cmd``, and the navigator, which subscribes to it."""
+    may put on ``robot/*/cmd``, and robot rbench, which subscribes to its own."""
 
     KEY = "swarm/robot/rbench/cmd"
 
@@ -70,7 +71,7 @@ class SecuredPair:
         if self.router.proc.poll() is not None:
             raise BenchError(f"the {mode} router exited: {self.router.output()[-2000:]}")
         self.sender = open_config(read_conf(rendered / "operator-op.json5"), timeout=15.0)
-        self.receiver = open_config(read_conf(rendered / "navigator-n1.json5"), timeout=15.0)
+        self.receiver = open_config(read_conf(rendered / "robot-rbench.json5"), timeout=15.0)
         self.latencies: list[float] = []
         self.count = 0
         self.last_at = 0.0

@@ -21,9 +21,10 @@ from pathlib import Path
 
 import yaml
 
+from observer.web.guard import is_loopback
 from swarm.core.errors import DeploymentError
 from swarm.core.files import private_folder, write_file
-from swarm.deploy.model import Deployment
+from swarm.deploy.model import Deployment, principal
 from swarm.deploy.render import HostPlan, render_host
 from swarm.deploy.schema import load_deployment
 from swarm.deploy.secrets import generate_passwords, host_principals, host_secrets, parse_passwords
@@ -72,15 +73,23 @@ def load_passwords(dep: Deployment, host: str) -> dict[str, str] | None:
 
 
 def missing_certs(dep: Deployment, path: str, host: str) -> str | None:
-    """In mode mtls, what ``host`` lacks of its certificates: the CA's and its own principals' (a
-    router verifies its peers by the CA, not by their certificates); else None."""
-    if dep.security.mode != "mtls":
+    """What ``host`` lacks of its certificates, else None: in mode mtls the CA's and its own
+    principals' (a router verifies its peers by the CA, not by their certificates); in mode password
+    over tls/ the CA's, and its routers' and HTTPS pages' own."""
+    certs = dep.security.certs
+    if dep.security.mode == "off" or certs is None:
         return None
-    assert dep.security.certs is not None
-    missing = [n for n in ["ca", *host_principals(dep, host)] if not (dep.security.certs / f"{n}.pem").is_file()]
+    if dep.security.mode == "mtls":
+        needed = ["ca", *host_principals(dep, host)]
+    else:
+        needed = ["ca", *(principal("router", r.id) for r in dep.routers
+                          if r.host == host and any(e.proto == "tls" for e in r.listen)),
+                  *(principal("observer", o.id) for o in dep.observers
+                    if o.host == host and o.http and not is_loopback(o.http.rsplit(":", 1)[0]))]
+    missing = [n for n in needed if not (certs / f"{n}.pem").is_file()]
     if not missing:
         return None
-    return (f"{dep.source}: security.certs {dep.security.certs}: no certificate for {', '.join(missing)}; "
+    return (f"{dep.source}: security.certs {certs}: no certificate for {', '.join(missing)}; "
             f"copy them here from where `swarm certs {path} --out DIR` made them (by whoever holds ca.key; "
             f"this host needs only ca.pem and its own principals' .pem and .key)")
 

@@ -1,7 +1,7 @@
 """Daemon lifecycle shared by every ``swarm`` daemon: signals, logging, bad-input accounting,
 queryable replies, and the parent watch that keeps supervised children from outliving ``swarm up``.
 
-zenoh facts (shared/notes) this is built around: a declared callback keeps the process alive at
+zenoh facts (docs/zenoh-facts.md) this is built around: a declared callback keeps the process alive at
 exit unless its session is closed, so daemons close their session in ``finally``; SIGTERM and
 SIGINT only set a stop event, and every loop waits with a short timeout so it notices at once.
 """

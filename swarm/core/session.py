@@ -1,6 +1,6 @@
 """The one zenoh session factory, and the flags every daemon and inspection command shares.
 
-Defaults keep traffic on loopback with multicast scouting off (zenoh facts, shared/notes):
+Defaults keep traffic on loopback with multicast scouting off (docs/zenoh-facts.md):
 the router listens on ``tcp/127.0.0.1:7447`` and everything else connects there as a client
 (behind a router, peers would not see each other without gossip). Layering: a zenoh JSON5 file
 (``--zenoh-config``), then flags (``--mode``, ``--connect``, ``--listen``).

@@ -1,7 +1,7 @@
 """Starts daemons as child processes, restarts them with backoff, and stops them cleanly.
 
 Children are separate processes started with ``subprocess`` (never ``fork`` after zenoh is
-open: shared/notes), each in its own session so a terminal's Ctrl-C reaches only the
+open: docs/zenoh-facts.md), each in its own session so a terminal's Ctrl-C reaches only the
 supervisor, which then stops them in order: everything but the routers first, then the routers.
 Each child's output goes to its own log file and, prefixed with its name, to the console; the
 supervisor's own reports (exits, restarts, crash loops, frozen children) go to ``supervisor.log``. A

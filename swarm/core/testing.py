@@ -4,7 +4,7 @@ configs, real ``swarm`` child processes and sample recorders. One copy, used by 
 No sleeps as synchronisation: ``wait_until`` polls a condition until a deadline and raises
 ``WaitTimeout`` (a failed test, a failed benchmark step) saying what it waited for. Children are
 real ``python -m swarm ...`` processes with their output in a log file, to print when a test fails.
-zenoh configs keep traffic on loopback with scouting off (zenoh facts, shared/notes).
+zenoh configs keep traffic on loopback with scouting off (docs/zenoh-facts.md).
 """
 
 from __future__ import annotations

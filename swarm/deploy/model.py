@@ -81,7 +81,7 @@ class Host:
 class Security:
     mode: SecurityMode = "off"
     passwords: Path | None = None  # password mode: YAML map principal -> password
-    certs: Path | None = None  # mtls mode: the folder `swarm certs` writes
+    certs: Path | None = None  # the folder `swarm certs` writes: mode mtls, or password over tls/
 
 
 @dataclass(frozen=True)

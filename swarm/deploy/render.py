@@ -72,12 +72,15 @@ def dial(dep: Deployment, router_id: str) -> list[str]:
 
 
 def _tls(dep: Deployment, name: str, *, listen: bool) -> dict[str, Any]:
-    assert dep.security.certs is not None  # checked by the schema for mode mtls
+    """The TLS link settings of principal ``name``: mutual in mode mtls; in mode password the server
+    side only (a router shows its certificate, a client checks it against the CA; passwords say who
+    the client is)."""
+    assert dep.security.certs is not None  # checked by the schema for mode mtls and for tls/ in password
     certs = dep.security.certs.resolve()
-    tls: dict[str, Any] = {
-        "root_ca_certificate": str(certs / "ca.pem"), "enable_mtls": True,
-        "connect_certificate": str(certs / f"{name}.pem"), "connect_private_key": str(certs / f"{name}.key"),
-    }
+    tls: dict[str, Any] = {"root_ca_certificate": str(certs / "ca.pem")}
+    if dep.security.mode == "mtls":
+        tls.update({"enable_mtls": True, "connect_certificate": str(certs / f"{name}.pem"),
+                    "connect_private_key": str(certs / f"{name}.key")})
     if listen:
         tls["listen_certificate"] = str(certs / f"{name}.pem")
         tls["listen_private_key"] = str(certs / f"{name}.key")
@@ -99,6 +102,8 @@ def router_config(dep: Deployment, router_id: str, *, passwords: Mapping[str, st
         assert passwords is not None and dictionary is not None
         conf["transport"] = {"auth": {"usrpwd": {"user": name, "password": passwords[name],
                                                  "dictionary_file": str(dictionary)}}}
+        if any(e.proto == "tls" for e in r.listen):  # passwords over server-authenticated TLS
+            conf["transport"].update(_tls(dep, name, listen=True))
     elif dep.security.mode == "mtls":
         conf["transport"] = _tls(dep, name, listen=True)
     if dep.security.mode != "off":
@@ -115,6 +120,8 @@ def client_config(dep: Deployment, role: str, device: Device, *, passwords: Mapp
     if dep.security.mode == "password":
         assert passwords is not None
         conf["transport"] = {"auth": {"usrpwd": {"user": name, "password": passwords[name]}}}
+        if any(e.proto == "tls" for e in dep.router(device.router).listen):  # it checks its router's certificate
+            conf["transport"].update(_tls(dep, name, listen=False))
     elif dep.security.mode == "mtls":
         conf["transport"] = _tls(dep, name, listen=False)
     return _liveness(conf, role)
@@ -259,9 +266,9 @@ def render_host(dep: Deployment, host: str, *, out: Path, passwords: Mapping[str
             # a page that commands robots, or is reached beyond loopback, has a login: the observer
             # makes its token here on first start (0600), for the operator to read on this host
             args += ["--http-token-file", str(out / f"observer-{o.id}-page.token")]
-        if o.http and dep.security.mode == "mtls" and not is_loopback(o.http.rsplit(":", 1)[0]):
+        if o.http and dep.security.mode != "off" and dep.security.certs is not None \
+                and not is_loopback(o.http.rsplit(":", 1)[0]):
             # beyond loopback the page is HTTPS, with the observer's own certificate of the lab's CA
-            assert dep.security.certs is not None  # checked by the schema for mode mtls
             certs = dep.security.certs.resolve()
             name = principal("observer", o.id)
             args += ["--http-cert", str(certs / f"{name}.pem"), "--http-key", str(certs / f"{name}.key")]

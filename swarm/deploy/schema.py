@@ -9,8 +9,9 @@ there. ``load_deployment(path)`` is the thin edge that reads the file. The schem
 in docs/deployment.md.
 
 Cross-field checks: ids unique per role, every ``host`` and ``router`` named exists, router
-``links`` name other routers, endpoints agree with the security mode (``tcp/`` for off and
-password, ``tls/`` for mtls), at most one sim, and a robot or observer on sim hardware needs a sim.
+``links`` name other routers (and only in mode mtls), endpoints agree with the security mode
+(``tcp/`` for off, ``tls/`` for mtls, either for password: ``tls/`` with the routers'
+certificates), at most one sim, and a robot or observer on sim hardware needs a sim.
 """
 
 from __future__ import annotations
@@ -112,12 +113,20 @@ def _check_references(r: _Reader, dep: Deployment) -> None:
             if isinstance(item, Device) and item.router not in routers:
                 raise r.fail(f"{name}[{i}].router",
                              f"no router {item.router!r} (routers: {', '.join(sorted(routers))})")
-    want = "tls" if dep.security.mode == "mtls" else "tcp"
+    mode = dep.security.mode
     for i, router in enumerate(dep.routers):
         for j, e in enumerate(router.listen):
-            if e.proto != want:
-                raise r.fail(f"routers[{i}].listen[{j}]", f"security mode {dep.security.mode} needs {want}/ "
-                                                          f"endpoints, got {e}")
+            if mode == "mtls" and e.proto != "tls":
+                raise r.fail(f"routers[{i}].listen[{j}]", f"security mode mtls needs tls/ endpoints, got {e}")
+            if mode == "off" and e.proto != "tcp":
+                raise r.fail(f"routers[{i}].listen[{j}]", f"security mode off needs tcp/ endpoints, got {e}")
+            if mode == "password" and e.proto == "tls" and dep.security.certs is None:
+                raise r.fail(f"routers[{i}].listen[{j}]", "a tls/ endpoint in security mode password needs "
+                                                          "security.certs (the routers' certificates: swarm certs)")
+        if mode == "password" and router.links:
+            raise r.fail(f"routers[{i}].links", "linked routers need security mode mtls: usrpwd authenticates "
+                                                "only the side that connects, so the router that opens a link "
+                                                "would know its peer by a zenoh id anyone can compute")
         for j, link in enumerate(router.links):
             if link not in routers or link == router.id:
                 raise r.fail(f"routers[{i}].links[{j}]", f"{link!r} is not another router "

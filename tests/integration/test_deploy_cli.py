@@ -50,6 +50,7 @@ def test_password_mode_passwords_and_render(tmp_path: Path) -> None:
     doc["security"] = {"mode": "password", "passwords": "pw.yaml"}
     for r in doc["routers"]:
         r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]]
+        r.pop("links", None)  # linked routers need mtls
     path = tmp_path / "lab.yaml"
     path.write_text(yaml.safe_dump(doc))
     assert "passwords" in swarm_cli("deploy", "render", str(path), "--host", "room1").stderr

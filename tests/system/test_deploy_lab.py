@@ -21,14 +21,11 @@ pytestmark = pytest.mark.system
 ROBOTS = ("r1", "r2", "r3", "r4")
 
 
-def lab_on_free_ports(tmp: Path, mode: str) -> Path:
-    """The example lab on free ports; in password mode, with tcp endpoints and a passwords file."""
+def lab_on_free_ports(tmp: Path) -> Path:
+    """The example lab (mutual TLS) on free ports."""
     doc: dict[str, Any] = yaml.safe_load((ROOT / "deploy" / "examples" / "lab.yaml").read_text())
-    proto = "tls" if mode == "mtls" else "tcp"
-    if mode == "password":
-        doc["security"] = {"mode": "password", "passwords": "lab-passwords.yaml"}
     for router in doc["routers"]:
-        router["listen"] = [f"{proto}/127.0.0.1:{free_port()}" for _ in router["listen"]]
+        router["listen"] = [f"tls/127.0.0.1:{free_port()}" for _ in router["listen"]]
     for obs in doc["observers"]:
         obs["http"] = f"127.0.0.1:{free_port()}"
     path = tmp / "lab.yaml"
@@ -36,11 +33,26 @@ def lab_on_free_ports(tmp: Path, mode: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("mode", ["mtls", "password"])
-def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path, mode: str) -> None:
-    path = lab_on_free_ports(tmp_path, mode)
-    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs")) if mode == "mtls" else \
-        swarm_cli("deploy", "passwords", str(path))
+def test_the_lab_in_password_mode_is_refused_for_its_linked_routers(tmp_path: Path) -> None:
+    """usrpwd authenticates only the side that connects: a linked router would be known by a zenoh
+    id anyone can compute, so password mode refuses links and says what to use instead."""
+    doc: dict[str, Any] = yaml.safe_load((ROOT / "deploy" / "examples" / "lab.yaml").read_text())
+    doc["security"] = {"mode": "password", "passwords": "lab-passwords.yaml"}
+    for router in doc["routers"]:
+        router["listen"] = [e.replace("tls/", "tcp/") for e in router["listen"]]
+    path = tmp_path / "lab.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    for args in (("deploy", "check", str(path)), ("up", str(path), "--host", "room2")):
+        out = swarm_cli(*args)
+        assert out.returncode != 0
+        assert "routers[1].links: linked routers need security mode mtls" in out.stderr, out.stderr
+        assert "Traceback" not in out.stderr
+
+
+def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path) -> None:
+    mode = "mtls"
+    path = lab_on_free_ports(tmp_path)
+    made = swarm_cli("certs", str(path), "--out", str(tmp_path / "lab-certs"))
     assert made.returncode == 0, made.stderr
     started = time.monotonic()
     rooms = [SwarmProcess(["up", str(path), "--host", h, "--log-dir", str(tmp_path / h)], tmp_path / f"{h}.log")
@@ -86,7 +98,7 @@ def test_two_rooms_on_one_machine_form_one_swarm(tmp_path: Path, mode: str) -> N
         print(f"two-room lab ({mode}): one swarm, every robot localized, {time.monotonic() - started:.1f} s "
               "after start")
         transport = json.loads(operator_conf.read_text().split("\n", 1)[1])["transport"]
-        assert transport["link"]["tls"]["enable_mtls"] if mode == "mtls" else transport["auth"]["usrpwd"]["user"]
+        assert transport["link"]["tls"]["enable_mtls"]
     finally:
         if session is not None:
             session.close()

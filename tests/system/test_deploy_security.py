@@ -1,11 +1,12 @@
 """Security enforced on the router of a real `swarm up FILE --host lab` (router, sim, navigator, two
-idle robots), in password mode and in mutual-TLS mode.
+idle robots), in password mode (over tcp/ and over server-authenticated tls/) and in mutual-TLS mode.
 
 Unauthorised sessions (no credentials, a wrong password, a certificate from another CA) cannot
 even connect; a robot's own credentials used to command another robot, publish its poses, move
 the beacon, answer for `state` or claim a navigator's liveliness token are all dropped by the
 router: the commanded robot never moves (sim truth) and the served state never changes. The
-operator's credentials do command it (the control that shows the test can see a move).
+operator's credentials do command it (the control that shows the test can see a move). A robot's
+credentials read only what a robot reads: not another robot's camera frames or commands.
 """
 
 from __future__ import annotations
@@ -61,11 +62,13 @@ def refused(conf: dict[str, Any]) -> bool:
 
 
 def write_deployment(root: Path, mode: str, port: int) -> Path:
-    proto = "tls" if mode == "mtls" else "tcp"
+    proto = "tcp" if mode == "password" else "tls"
     device = {"host": "lab", "router": "main"}
+    security = {"password": {"mode": "password", "passwords": "passwords.yaml"},
+                "password-tls": {"mode": "password", "passwords": "passwords.yaml", "certs": "certs"},
+                "mtls": {"mode": "mtls", "certs": "certs"}}[mode]
     doc = {
-        "security": {"mode": mode, "passwords": "passwords.yaml"} if mode == "password"
-        else {"mode": mode, "certs": "certs"},
+        "security": security,
         "hosts": [{"name": "lab", "address": "127.0.0.1"}],
         "routers": [{"id": "main", "host": "lab", "listen": [f"{proto}/127.0.0.1:{port}"]}],
         "sims": [{"id": "sim", **device, "config": {"scene.fixtures": True}}],  # lamps to switch
@@ -79,15 +82,17 @@ def write_deployment(root: Path, mode: str, port: int) -> Path:
     return path
 
 
-@pytest.fixture(scope="module", params=["password", "mtls"])
+@pytest.fixture(scope="module", params=["password", "password-tls", "mtls"])
 def lab(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Lab]:
     mode: str = request.param
     root = tmp_path_factory.mktemp(f"sec-{mode}")
     port = free_port()
     path = write_deployment(root, mode, port)
-    made = swarm_cli("deploy", "passwords", str(path)) if mode == "password" else \
-        swarm_cli("certs", str(path), "--out", str(root / "certs"))
-    assert made.returncode == 0, made.stderr
+    makers = ([("deploy", "passwords", str(path))] if mode.startswith("password") else []) + \
+        ([("certs", str(path), "--out", str(root / "certs"))] if mode != "password" else [])
+    for args in makers:
+        made = swarm_cli(*args)
+        assert made.returncode == 0, made.stderr
     if mode == "mtls":  # a second, unrelated CA with certificates of the same names
         other = swarm_cli("certs", str(path), "--out", str(root / "other-ca"))
         assert other.returncode == 0, other.stderr
@@ -105,7 +110,7 @@ def lab(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
                 return None
 
         operator = wait_until(connect, 20.0, "an operator session")
-        yield Lab(mode, f"{'tls' if mode == 'mtls' else 'tcp'}/127.0.0.1:{port}", root, config, up, operator)
+        yield Lab(mode, f"{'tcp' if mode == 'password' else 'tls'}/127.0.0.1:{port}", root, config, up, operator)
     finally:
         if operator is not None:
             operator.close()
@@ -144,13 +149,17 @@ def test_sessions_without_valid_credentials_are_refused(lab: Lab) -> None:
     bare = json.loads(json.dumps(lab.conf("robot-r1")))
     bare.pop("transport")
     assert refused(bare), "a session with no credentials connected"
-    if lab.mode == "password":
+    if lab.mode.startswith("password"):
         wrong = lab.conf("robot-r1")
         wrong["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
         assert refused(wrong), "a wrong password connected"
         unknown = lab.conf("robot-r1")
         unknown["transport"]["auth"]["usrpwd"]["user"] = "robot-r9"
         assert refused(unknown), "an unknown user connected"
+        if lab.mode == "password-tls":  # the client checks the router's certificate against the lab's CA
+            other = lab.conf("robot-r1")
+            other["transport"]["link"]["tls"]["root_ca_certificate"] = str(lab.root / "certs" / "robot-r1.pem")
+            assert refused(other), "a client trusted a router its CA did not sign"
     else:
         no_cert = lab.conf("robot-r1")
         tls = no_cert["transport"]["link"]["tls"]
@@ -264,4 +273,33 @@ def test_state_changing_queries_are_the_operators_alone(lab: Lab) -> None:
         assert b"C3" in wait_until(lambda: b"C3" in lit_now() and lit_now(), 5.0, "the sim lit as C3")
         assert b"C5" not in lit_now()  # the robot's C5 never took
     finally:
+        robot.close()
+
+
+def test_a_robots_credentials_read_only_what_a_robot_reads(lab: Lab) -> None:
+    """r1's credentials subscribe to its own camera frames, but another robot's frames, commands and
+    the sim's truth never reach them; the operator's subscriptions to the same keys get them."""
+    wait_until(lambda: both_localized(lab), 40.0, "r1 and r2 localized")
+    robot = open_conf(lab.conf("robot-r1"))
+    got: dict[str, list[int]] = {"own camera": [], "r2 camera": [], "r2 cmd": [], "r2 truth": []}
+    watched = {"own camera": KEYS.sim_camera("r1"), "r2 camera": KEYS.sim_camera("r2"),
+               "r2 cmd": KEYS.robot_cmd("r2"), "r2 truth": KEYS.sim_truth("r2")}
+    subs = [robot.declare_subscriber(key, lambda s, what=what: got[what].append(len(s.payload.to_bytes())))
+            for what, key in watched.items()]
+    operator_saw: list[int] = []
+    control = lab.operator.declare_subscriber(KEYS.sim_camera("r2"), lambda s: operator_saw.append(1))
+    pub = lab.operator.declare_publisher(KEYS.robot_cmd("r2"))
+    try:
+        def both_saw_frames() -> bool:
+            pub.put(encode(Command(t=time.time_ns(), kind="resume")))  # harmless: r2 is idle
+            return len(got["own camera"]) >= 3 and len(operator_saw) >= 3
+
+        wait_until(both_saw_frames, 10.0, "camera frames at r1's own and the operator's subscribers")
+        assert got["r2 camera"] == [] and got["r2 cmd"] == [] and got["r2 truth"] == [], \
+            {k: len(v) for k, v in got.items()}
+    finally:
+        pub.undeclare()
+        control.undeclare()
+        for sub in subs:
+            sub.undeclare()
         robot.close()

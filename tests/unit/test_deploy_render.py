@@ -8,9 +8,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 import zenoh
 
+from swarm.core.errors import DeploymentError
 from swarm.core.testing import ROOT
 from swarm.deploy.acl import ALL, READ, access_control, grants, router_zid
 from swarm.deploy.model import Deployment
@@ -21,11 +23,17 @@ LAB = ROOT / "deploy" / "examples" / "lab.yaml"
 
 
 def lab(mode: str = "mtls") -> Deployment:
+    """The example lab in ``mode``: off, mtls (as written), password (tcp/, rooms unlinked: linked
+    routers need mtls) or password-tls (the same over tls/, with the routers' certificates)."""
     doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
     if mode != "mtls":
-        doc["security"] = {"mode": mode, "passwords": "pw.yaml"} if mode == "password" else {"mode": "off"}
+        doc["security"] = {"mode": "off"} if mode == "off" else {"mode": "password", "passwords": "pw.yaml"}
+        if mode == "password-tls":
+            doc["security"]["certs"] = "lab-certs"
         for r in doc["routers"]:
-            r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]]
+            r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]] if mode != "password-tls" else r["listen"]
+            if mode.startswith("password"):
+                r.pop("links", None)
     return parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
 
 
@@ -75,7 +83,7 @@ def test_routers_link_and_clients_dial_their_room(tmp_path: Path) -> None:
 
 
 def test_every_rendered_config_is_accepted_by_zenoh(tmp_path: Path) -> None:
-    for mode in ("off", "password", "mtls"):
+    for mode in ("off", "password", "password-tls", "mtls"):
         dep = lab(mode)
         for host in ("room1", "room2"):
             for name, conf in configs(render_host(dep, host, out=tmp_path, passwords=passwords(dep))).items():
@@ -86,17 +94,16 @@ def test_password_mode_files(tmp_path: Path) -> None:
     dep = lab("password")
     plan = render_host(dep, "room1", out=tmp_path, passwords=passwords(dep))
     users = next(f for f in plan.files if f.name == "users-room1.txt")
-    # the router's dictionary: who connects to it (its devices, the router linking in), no one else
+    # the router's dictionary: who connects to it (its devices), no one else
     who = sorted(line.split(":")[0] for line in users.text.splitlines())
-    assert users.secret and who == ["host-room1", "observer-o1", "operator-op", "robot-r1", "robot-r2",
-                                    "router-room2", "sim-sim"]
+    assert users.secret and who == ["host-room1", "observer-o1", "operator-op", "robot-r1", "robot-r2", "sim-sim"]
     c = configs(plan)
     assert c["router-room1.json5"]["transport"]["auth"]["usrpwd"]["dictionary_file"] == str(tmp_path.resolve() /
                                                                                              "users-room1.txt")
     # the host holds no password of another host's principals
     texts = "".join(f.text for f in plan.files)
     assert "pw-of-robot-r3" not in texts and "pw-of-navigator-n1" not in texts and "pw-of-host-room2" not in texts
-    assert "pw-of-router-room2" in texts  # room2's router links in: room1's router checks its password
+    assert "pw-of-router-room2" not in texts
     assert c["robot-r1.json5"]["transport"]["auth"]["usrpwd"] == {"user": "robot-r1", "password": "pw-of-robot-r1"}
     assert all(f.secret for f in plan.files if f.name.endswith(".json5"))
 
@@ -117,7 +124,7 @@ def test_access_rules_default_deny_and_own_keys_only() -> None:
     # the liveliness message types are named explicitly, never left to a default
     liveliness = {"liveliness_token", "declare_liveliness_subscriber", "liveliness_query"}
     assert liveliness <= set(rules["deliver"]["messages"])
-    assert set(READ) <= set(ALL) and "put" not in rules["read"]["messages"]
+    assert set(READ) <= set(ALL) and "put" not in rules["read:robot-r3"]["messages"]
     assert rules["put:robot-r3"]["key_exprs"] == [f"swarm/{k}" for k in grants(dep, "robot", "r3").put]
     assert not any("cmd" in k for k in rules["put:robot-r3"]["key_exprs"])
     assert rules["put:operator-op"]["key_exprs"] == ["swarm/robot/*/cmd"]
@@ -126,17 +133,17 @@ def test_access_rules_default_deny_and_own_keys_only() -> None:
     assert "swarm/state" in rules["serve:navigator-n1"]["key_exprs"]
     assert rules["token:robot-r3"]["key_exprs"] == ["swarm/alive/robot/r3"]
     assert "swarm/robot/*/cmd" in rules["put:observer-o1"]["key_exprs"]  # the lab's observer has command: true
-    writers_of_global = [rid for rid, r in rules.items() if "swarm/robot/*/pose/global" in r["key_exprs"]]
+    writers_of_global = [rid for rid, r in rules.items()
+                         if "swarm/robot/*/pose/global" in r["key_exprs"] and "put" in r["messages"]]
     assert writers_of_global == ["put:navigator-n1"]
     subjects = {s["id"]: s for s in acl["subjects"]}
     assert subjects["robot-r3"] == {"id": "robot-r3", "usernames": ["robot-r3"]}
-    # room2 opened the link to room1: with usrpwd it learns no username of room1, only its zenoh id
-    assert subjects["router-room1"] == {"id": "router-room1", "zids": [router_zid("room1")]}
-    # room1 accepted it: it knows room2 by username and zenoh id
-    assert {s["id"]: s for s in access_control(dep, "room1")["subjects"]}["router-room2"] == {
-        "id": "router-room2", "usernames": ["router-room2"], "zids": [router_zid("room2")]}
+    assert "router-room1" not in subjects  # no links in password mode
+    # in mtls both sides of a link show certificates: the rule needs the common name and the zenoh id
     mtls = {s["id"]: s for s in access_control(lab("mtls"), "room2")["subjects"]}
     assert mtls["robot-r3"] == {"id": "robot-r3", "cert_common_names": ["robot-r3"]}
+    assert mtls["router-room1"] == {"id": "router-room1", "cert_common_names": ["router-room1"],
+                                    "zids": [router_zid("room1")]}
 
 
 def test_router_zids_are_fixed_and_distinct() -> None:
@@ -186,3 +193,46 @@ def test_only_a_mobile_navigator_may_drive_and_light_its_own_body() -> None:
     dep = dataclasses.replace(dep, navigators=(mobile, *dep.navigators[1:]))
     assert {k for k in grants(dep, "navigator", "n1").put if k.startswith("sim/")} == {"sim/wheels/n1",
                                                                                         "sim/projector/n1"}
+
+
+def test_each_role_reads_only_what_it_needs() -> None:
+    """A robot's credentials subscribe to its own commands and hardware, the beacons and the
+    neighbours' poses; never another robot's commands, camera frames or the sim's truth."""
+    dep = lab("password")
+    rules = {r["id"]: r for r in access_control(dep, "room2")["rules"]}
+    r3 = set(rules["read:robot-r3"]["key_exprs"])
+    assert r3 == {"swarm/robot/r3/cmd", "swarm/beacon/*", "swarm/robot/*/pose/beacon", "swarm/sim/camera/r3",
+                  "swarm/sim/encoders/r3"}
+    assert rules["read:robot-r3"]["messages"] == READ and "watch:robot-r3" not in rules
+    assert "swarm/alive/robot/*" in rules["watch:navigator-n1"]["key_exprs"]
+    assert rules["read:operator-op"]["key_exprs"] == ["swarm/**"]  # the operator reads everything
+    assert not any(k == "swarm/**" for rid, r in rules.items() if rid.startswith("read:") and rid != "read:operator-op"
+                   for k in r["key_exprs"])
+    policies = {p["subjects"][0]: p["rules"] for p in access_control(dep, "room2")["policies"]}
+    assert "read:robot-r3" in policies["robot-r3"] and "read:robot-r4" not in policies["robot-r3"]
+
+
+def test_linked_routers_in_password_mode_are_refused_with_a_way_out() -> None:
+    doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
+    doc["security"] = {"mode": "password", "passwords": "pw.yaml"}
+    for r in doc["routers"]:
+        r["listen"] = [e.replace("tls/", "tcp/") for e in r["listen"]]
+    with pytest.raises(DeploymentError, match=r"routers\[1\]\.links: linked routers need security mode mtls"):
+        parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+
+
+def test_password_mode_over_tls_shows_the_routers_certificate_and_checks_it(tmp_path: Path) -> None:
+    dep = lab("password-tls")
+    c = configs(render_host(dep, "room1", out=tmp_path, passwords=passwords(dep)))
+    router = c["router-room1.json5"]["transport"]
+    assert router["auth"]["usrpwd"]["user"] == "router-room1"
+    assert router["link"]["tls"]["listen_certificate"] == "/etc/swarm/lab-certs/router-room1.pem"
+    assert "enable_mtls" not in router["link"]["tls"]  # clients prove who they are by password
+    robot = c["robot-r1.json5"]["transport"]
+    assert robot["auth"]["usrpwd"] == {"user": "robot-r1", "password": "pw-of-robot-r1"}
+    assert robot["link"]["tls"] == {"root_ca_certificate": "/etc/swarm/lab-certs/ca.pem"}
+    doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
+    doc["security"] = {"mode": "password", "passwords": "pw.yaml"}
+    doc["routers"] = [{**r, "links": []} for r in doc["routers"]]
+    with pytest.raises(DeploymentError, match=r"routers\[0\]\.listen\[0\]: a tls/ endpoint .* needs security.certs"):
+        parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
