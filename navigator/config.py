@@ -20,6 +20,9 @@ class MotionConfig:
     # the stops; the first is where the navigator starts (default: beacon_pose, for good)
     plan: tuple[Stop, ...] = ()
     loop: bool = False  # after the last stop, start the plan again
+    # leave a stop as soon as every robot served there reports its task done (robot/{id}/task);
+    # each stop's dwell is then its time-out
+    wait_tasks: bool = False
     notice: Annotated[float, within(0.0, 60.0, "s between a relocation's announcement and the dark")] = 1.0
     settle: Annotated[float, within(0.0, 60.0, "s standing at a stop before projecting again")] = 1.0
     move_timeout: Annotated[float, positive("s of driving before it settles where it is")] = 120.0

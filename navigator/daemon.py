@@ -66,7 +66,7 @@ class Reshape:
 
 @dataclass(frozen=True)
 class Event:
-    kind: str  # "pose", "global" (another navigator's) or "alive"
+    kind: str  # "pose", "global" (another navigator's), "task" or "alive"
     key: str
     payload: bytes = b""
     present: bool = True  # for "alive": PUT (True) or DELETE (False)
@@ -89,7 +89,8 @@ class NavigatorDaemon(Daemon):
                          monotonic=monotonic)
         self.config = checked(config, "NavigatorConfig")
         self.body, self.fixes = body, fixes
-        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop), monotonic())
+        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop, m.wait_tasks),
+                                     monotonic())
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
         self.pending_plan: NavigatorPlan | None = None  # taken once it serves (not mid-move)
         self.plans = 0
@@ -97,6 +98,7 @@ class NavigatorDaemon(Daemon):
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
         self.arrived = False
         self.relocations = 0
+        self.moved_on_tasks = 0  # stops left because the robots' tasks were done (before the dwell)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)
         self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
@@ -118,6 +120,7 @@ class NavigatorDaemon(Daemon):
         # the other navigators' robots (not its own publications)
         self.declare_subscriber(k.pattern("robot_pose_global"), self._on_global, remote_only=True)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
+        self.declare_subscriber(k.pattern("robot_task"), self._on_task)
         self.on_close(self._pub_global.clear)
         self.on_close(self.beacon.projector.close)
         if self.fixes is not None:
@@ -157,6 +160,10 @@ class NavigatorDaemon(Daemon):
     def _on_global(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         self._events.put(key, Event("global", key, sample.payload.to_bytes()))
+
+    def _on_task(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        self._events.put(key, Event("task", key, sample.payload.to_bytes()))
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
@@ -222,6 +229,8 @@ class NavigatorDaemon(Daemon):
                 self.apply_pose(ev.key, ev.payload)
             elif ev.kind == "global":
                 self.intake.foreign(ev.key, ev.payload)
+            elif ev.kind == "task":
+                self.intake.task(ev.key, ev.payload)
             else:
                 self.intake.alive(ev.key, ev.present)
         if self.monotonic() >= self.next_announce:
@@ -245,8 +254,14 @@ class NavigatorDaemon(Daemon):
             self.take_plan(self.pending_plan)
             self.pending_plan = None
         # a change of size under way finishes first (its next epoch is announced already)
-        change = self.relocation.step(self.monotonic(), self.arrived) if not self.beacon.changing else None
+        r = self.relocation
+        done = (r.params.wait_tasks and r.phase is Phase.SERVING
+                and self.intake.tasks_done(self.beacon.latest.since or 0))
+        change = r.step(self.monotonic(), self.arrived, tasks_done=done) if not self.beacon.changing else None
         if change is not None:
+            if change.tasks_done:
+                self.moved_on_tasks += 1
+                self.log.info("stop %d: every robot served here reported its task done: moving on", r.index)
             self.apply_change(change.kind, timed_out=change.timed_out)
         goal = self.relocation.goal
         if goal is not None:
@@ -260,7 +275,8 @@ class NavigatorDaemon(Daemon):
         m = self.config.motion
         here = Stop(self.beacon.beacon_in_global, 0.0)
         stops = [here, *(Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in plan.stops)]
-        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, plan.loop),
+        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, plan.loop,
+                                                             plan.wait_tasks),
                                      self.monotonic(), wrap_to=1)
         self.plans += 1
         self.log.info("plan %d: %d stop(s)%s", self.plans, len(plan.stops), ", looping" if plan.loop else "")
@@ -369,7 +385,7 @@ class NavigatorDaemon(Daemon):
                     "mailbox_dropped": self._events.dropped,
                     "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": i.ignored_epoch,
                     "relocations": self.relocations, "reshaped": self.beacon.reshaped,
-                    "handed_over": self.table.handed_over, "plans": self.plans}
+                    "handed_over": self.table.handed_over, "plans": self.plans, "moved_on_tasks": self.moved_on_tasks}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         b, e = self.beacon, self.beacon.latest

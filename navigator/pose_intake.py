@@ -1,5 +1,5 @@
 """What a navigator takes in: its robots' beacon-frame poses (converted to G with their own epoch's
-beacon pose), the other navigators' global poses, and the robots' liveliness, each decoded,
+beacon pose), the other navigators' global poses, the robots' liveliness and their task reports, each decoded,
 checked and applied to the swarm's table; a bad one is counted and dropped without touching it.
 
 Pure but for the table's lock: the daemon publishes the global poses it returns.
@@ -18,7 +18,7 @@ from swarm.core.daemon import WallClock
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseBeacon, PoseGlobal
+from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode
 
@@ -34,6 +34,7 @@ class PoseIntake:
         self.converted = 0
         self.ignored = 0  # another beacon's, or not newer than the robot's entry
         self.ignored_epoch = 0  # of an epoch forgotten or never announced
+        self.tasks: dict[str, TaskReport] = {}  # each robot's newest task report (at most max_robots)
 
     def _too_new(self, what: str, key: str, t: int, now: int) -> bool:
         """``t`` stamped more than ``max_future`` ahead of the navigator's clock: refused and counted
@@ -96,6 +97,34 @@ class PoseIntake:
         with self.lock:
             self.table.update_foreign(robot_id, Pose2(msg.x, msg.y, msg.theta), msg.t, msg.seq, msg.beacon,
                                       msg.navigator, msg.age, received_ns=now)
+
+    def task(self, key: str, payload: bytes) -> None:
+        """A robot's task report: the newest per robot is kept (for as many robots as the table holds)."""
+        try:
+            robot_id = self.keys.parse(key).ids["robot"]
+            msg = decode(TaskReport, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record("task report", exc)
+            return
+        if self._too_new("task report", key, msg.t, self.clock()):
+            return
+        known = self.tasks.get(robot_id)
+        if known is None and len(self.tasks) >= self.config.max_robots:
+            self.bad.record("task report", ValueError(f"{robot_id}: more than {self.config.max_robots} robots"))
+            return
+        if known is None or msg.t >= known.t:
+            self.tasks[robot_id] = msg
+
+    def tasks_done(self, since_ns: int) -> bool:
+        """Every robot this navigator serves now (alive, under its beacon, not lost) reported its task
+        done at ``since_ns`` or later, and it serves at least one."""
+        with self.lock:
+            snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
+                                       dropped={})
+        served = [rid for rid, r in snap.robots.items()
+                  if r.alive and not r.lost and r.navigator in (None, "", self.config.id)]
+        return bool(served) and all((m := self.tasks.get(rid)) is not None and m.state == "done" and m.t >= since_ns
+                                    for rid in served)
 
     def alive(self, key: str, present: bool) -> None:
         """A robot's liveliness token appeared (``present``) or went."""

@@ -1,6 +1,7 @@
 """A mobile navigator's relocations: serve, announce, go dark and drive, settle, project again. Pure.
 
-The navigator serves its beacon at a plan's stop for the stop's dwell; then it announces the end of
+The navigator serves its beacon at a plan's stop for the stop's dwell (with ``wait_tasks``: until
+every robot it serves there has reported its task done, the dwell then a time-out); then it announces the end of
 the epoch ``notice`` seconds ahead (``Beacon.until``: the robots hold their pose on odometry from
 then), turns the projector off at that time and drives to the next stop; there it stands still for
 ``settle`` seconds (its pose source averages its external fixes meanwhile), projects again and
@@ -38,6 +39,7 @@ class RelocationParams:
     settle: float = 1.0  # s standing still at a stop before projecting again
     move_timeout: float = 120.0  # s of driving after which it settles where it is (and says so)
     loop: bool = False  # after the last stop's dwell, on to the first again
+    wait_tasks: bool = False  # leave a stop once the robots served there report their tasks done
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,7 @@ class Change:
     kind: str  # "announce", "dark", "settle", "project"
     goal: Stop | None = None
     timed_out: bool = False
+    tasks_done: bool = False  # an announcement because the robots' tasks are done, before the dwell
 
 
 class Relocation:
@@ -77,12 +80,15 @@ class Relocation:
     def _enter(self, phase: Phase, now: float) -> None:
         self.phase, self.since = phase, now
 
-    def step(self, now: float, arrived: bool = False) -> Change | None:
+    def step(self, now: float, arrived: bool = False, tasks_done: bool = False) -> Change | None:
+        """``arrived``: at the stop driven to; ``tasks_done``: every robot served here reported its
+        task done (counts only with ``wait_tasks``)."""
         p = self.params
-        if self.phase is Phase.SERVING and now - self.since >= self.stops[self.index].dwell:
+        if self.phase is Phase.SERVING and (now - self.since >= self.stops[self.index].dwell
+                                            or (p.wait_tasks and tasks_done)):
             self._enter(Phase.ANNOUNCED, now)
             self.until = now + p.notice
-            return Change("announce")
+            return Change("announce", tasks_done=p.wait_tasks and tasks_done)
         if self.phase is Phase.ANNOUNCED and now >= self.until:
             self.index = self.index + 1 if self.index + 1 < len(self.stops) else self.wrap_to
             self._enter(Phase.MOVING, now)

@@ -98,6 +98,7 @@ class Tour:
         self.goto = goto
         self.index = 0
         self.hold_until: float | None = None
+        self.rounds = 0  # times every stop was visited (its dwell held at the last)
 
     def step(self, robot_in_beacon: Pose2 | None, now: float) -> Drive:
         p = self.params
@@ -107,6 +108,8 @@ class Tour:
             if now < self.hold_until:
                 return Drive(0.0, 0.0, f"at stop {self.index + 1}")
             self.hold_until = None
+            if self.index + 1 == len(p.stops):
+                self.rounds += 1
             self.index = (self.index + 1) % len(p.stops)
         x, y, theta = p.stops[self.index]
         drive = go_to(robot_in_beacon, (x, y), self.goto)

@@ -45,7 +45,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon
+from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon, TaskReport
 from swarm.core.runtime import BadInput, flag, reply
 from swarm.core.schema import decode, encode
 
@@ -113,6 +113,7 @@ class RobotDaemon(Daemon):
         self.pub_odom = self.declare_publisher(k.robot_odom(rid))
         self.pub_log = self.declare_publisher(k.robot_log(rid))
         self.pub_ack = self.declare_publisher(k.robot_ack(rid))
+        self.pub_task = self.declare_publisher(k.robot_task(rid))
         self.declare_subscriber(k.robot_cmd(rid), self._on_cmd)
         self.declare_subscriber(k.pattern("beacon"), self._on_beacon)
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour)
@@ -333,10 +334,13 @@ class RobotDaemon(Daemon):
         return self._linked[0]
 
     def control(self) -> Drive:
-        """One control tick: the mode's drive to the wheels, the odometry published."""
+        """One control tick: the mode's drive to the wheels, the odometry and each task begun or ended published."""
         loc = self.localizer
         drive = self.modes.control(loc.estimate(), loc.fix_age(), loc.beacon_in_global, connected=self.linked(),
                                    odom=loc.odometry.pose)
+        for task, state, reason in self.modes.task_reports:
+            self.pub_task.put(encode(TaskReport(t=self.clock(), task=task, state=state, reason=reason)))  # type: ignore[arg-type]
+        self.modes.task_reports.clear()
         self.motors.set_wheel_speeds(*wheel_speeds(drive.v, drive.w, self.limits.wheel_base))
         odometry = loc.odometry
         sample, o = odometry.latest, odometry.pose

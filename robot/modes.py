@@ -9,6 +9,10 @@ Safety: a velocity command holds for ``drive.cmd_timeout`` only, then the robot 
 trajectories stop when the last fix is older than ``localization.max_fix_age``; in ``auto`` the
 robot holds still while it has no fix for ``localization.lost_after``. Every mode change is told
 to ``say(level, text)`` (the daemon logs and publishes it).
+
+Tasks: a waypoint, a trajectory and a goto-site are tasks, and so is each round of a tour. Each
+begins ``working`` and ends ``done`` (reached, finished) or ``failed`` (stopped for another reason,
+replaced by a new one); ``task_reports`` queues them for the daemon to publish (``robot/{id}/task``).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from swarm.core.kinematics import DriveLimits
 
 Say = Callable[[str, str], None]  # (level, text)
 STILL = Drive(0.0, 0.0, "stopped")
+TASKS = {"waypoint": "waypoint", "trajectory": "trajectory", "site": "goto-site"}  # mode -> its task
+TaskReport = tuple[str, str, str]  # (task, "working" | "done" | "failed", reason)
 
 
 def _quiet(level: str, text: str) -> None:
@@ -58,13 +64,28 @@ class ModeController:
         self.last_drive = Drive(0.0, 0.0, "")
         self.started = monotonic()
         self.cut_since: float | None = None  # when the robot lost its router (None: it has one)
+        self.task_reports: list[TaskReport] = []  # tasks begun and ended since the daemon last took them
+        self.tour_rounds = 0  # tour rounds completed (each a task done)
 
     # --- commands ---------------------------------------------------------------------------------
 
-    def set_mode(self, mode: str, why: str) -> None:
+    def set_mode(self, mode: str, why: str, *, done: bool = False) -> None:
+        """Change mode; leaving a task's mode ends that task, ``done`` when it ended as asked."""
         if mode != self.mode:
             self.say("info", f"mode {self.mode} -> {mode} ({why})")
+            if self.mode in TASKS:
+                self.task_reports.append((TASKS[self.mode], "done" if done else "failed", "" if done else why))
+            if mode in TASKS:
+                self.task_reports.append((TASKS[mode], "working", ""))
             self.mode = mode
+
+    def _new_task(self, mode: str, why: str) -> None:
+        """Begin a task in ``mode``; one under way in the same mode is replaced (it failed)."""
+        if mode == self.mode:
+            self.task_reports.append((TASKS[mode], "failed", f"replaced: {why}"))
+            self.task_reports.append((TASKS[mode], "working", ""))
+            self.say("info", f"mode {mode}: {why}")
+        self.set_mode(mode, why)
 
     def stop(self, why: str = "stop command") -> None:
         self.set_mode("stopped", why)
@@ -80,11 +101,11 @@ class ModeController:
 
     def go_to(self, goal_in_beacon: tuple[float, float]) -> None:
         self.goal_in_beacon = goal_in_beacon
-        self.set_mode("waypoint", f"waypoint ({goal_in_beacon[0]:.3f}, {goal_in_beacon[1]:.3f}) in the beacon frame")
+        self._new_task("waypoint", f"waypoint ({goal_in_beacon[0]:.3f}, {goal_in_beacon[1]:.3f}) in the beacon frame")
 
     def go_to_site(self, route: SiteRoute) -> None:
         self.route = route
-        self.set_mode("site", f"going to site {route.goal} over {len(route.route)} edge(s)")
+        self._new_task("site", f"going to site {route.goal} over {len(route.route)} edge(s)")
 
     def change_frame(self, new_from_old: Pose2 | None) -> None:
         """The filter's frame B changed (a relocation, a handover): carry the waypoint into the new B
@@ -113,7 +134,7 @@ class ModeController:
             raise CommandRefused(f"trajectory refused: {exc}") from None
         self.trajectory = TrajectoryRunner(path, limits=self.limits)
         self.trajectory_start = start
-        self.set_mode("trajectory", f"{shape} of {size} m in the {frame} frame")
+        self._new_task("trajectory", f"{shape} of {size} m in the {frame} frame")
 
     def manual_expired(self) -> bool:
         """Velocity commands stopped coming: the daemon controls at once rather than at the next tick."""
@@ -159,7 +180,7 @@ class ModeController:
                 pose = beacon_in_global.compose(here)
             drive = self.trajectory.step(pose, now)
             if self.trajectory.done:
-                self.set_mode("stopped", "trajectory done")
+                self.set_mode("stopped", "trajectory done", done=True)
                 drive = STILL
         elif self.mode == "site" and self.route is not None and odom is not None:
             drive = Drive(*self.route.drive(odom, now), "site")
@@ -167,12 +188,12 @@ class ModeController:
                 self.say("info", line)
             self.route.log.clear()
             if self.route.over:
-                self.set_mode("stopped", f"goto-site {self.route.goal}: {self.route.why}")
+                self.set_mode("stopped", f"goto-site {self.route.goal}: {self.route.why}", done=self.route.arrived)
                 drive = STILL
         elif self.mode == "waypoint" and self.goal_in_beacon is not None and here is not None:
             drive = go_to(here, self.goal_in_beacon, self.config.goto)
             if drive.state == "arrived":
-                self.set_mode("stopped", "waypoint reached")
+                self.set_mode("stopped", "waypoint reached", done=True)
         else:
             drive = STILL
         if drive.state != self.behaviour_state and self.mode == "auto":
@@ -186,7 +207,11 @@ class ModeController:
         if self.config.behaviour == "wander":
             return self.wander.step(here, now)
         if self.config.behaviour == "tour":
-            return self.tour.step(here, now)
+            drive = self.tour.step(here, now)
+            if self.tour.rounds > self.tour_rounds:  # every stop visited once more: a round's task done
+                self.tour_rounds = self.tour.rounds
+                self.task_reports.append(("tour", "done", ""))
+            return drive
         return Drive(0.0, 0.0, "idle")
 
     def shown(self) -> str:

@@ -249,3 +249,8 @@ class SiteRoute:
     @property
     def over(self) -> bool:
         return self.phase in ("done", "failed")
+
+    @property
+    def arrived(self) -> bool:
+        """Over, at the goal (homed there)."""
+        return self.phase == "done"

@@ -2,7 +2,8 @@
 
     swarm plan n1 plan.yaml          # plan: [[X, Y, PHI, DWELL], ...] (B in G, seconds there); loop: false
 
-The plan file holds the keys of ``swarm up --navigator-plan``'s (``plan``, ``loop``; docs/navigator.md).
+The plan file holds the keys of ``swarm up --navigator-plan``'s (``plan``, ``loop``, ``wait_tasks``:
+leave each stop once the robots served there report their tasks done; docs/navigator.md).
 The navigator takes the plan once it serves (at once, or after the move under way) and answers with
 its status, printed as one JSON line; an error reply (not a mobile navigator, a bad plan, busy) is
 one line on stderr and exit 1.
@@ -26,7 +27,8 @@ from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("id", metavar="ID", help="navigator id (a mobile one: motion.kind=sim)")
-    p.add_argument("plan", type=Path, metavar="PLAN.yaml", help="'plan: [[X, Y, PHI, DWELL], ...]' and 'loop'")
+    p.add_argument("plan", type=Path, metavar="PLAN.yaml",
+                   help="'plan: [[X, Y, PHI, DWELL], ...]', 'loop' and 'wait_tasks' (true or false)")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the navigator's answer")
     add_zenoh_arguments(p)
 
@@ -34,17 +36,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def read_plan(path: Path) -> NavigatorPlan:
     """The plan file as a message; ConfigError saying what is wrong with it."""
     doc = load_config_file(path)
-    unknown = set(doc) - {"plan", "loop"}
+    unknown = set(doc) - {"plan", "loop", "wait_tasks"}
     if unknown:
-        raise ConfigError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} (a plan has 'plan' and 'loop')")
+        raise ConfigError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} "
+                          "(a plan has 'plan', 'loop' and 'wait_tasks')")
     stops = doc.get("plan")
     if not isinstance(stops, list) or not stops or not all(
             isinstance(s, list) and len(s) == 4 and all(isinstance(v, int | float) for v in s) for s in stops):
         raise ConfigError(f"{path}: 'plan' must be a list of [X, Y, PHI, DWELL] numbers, got {stops!r}")
-    loop = doc.get("loop", False)
-    if not isinstance(loop, bool):
-        raise ConfigError(f"{path}: 'loop' must be true or false, got {loop!r}")
-    return NavigatorPlan(t=time.time_ns(), stops=[[float(v) for v in s] for s in stops], loop=loop)
+    flags = {name: doc.get(name, False) for name in ("loop", "wait_tasks")}
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: '{name}' must be true or false, got {value!r}")
+    return NavigatorPlan(t=time.time_ns(), stops=[[float(v) for v in s] for s in stops], **flags)
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:

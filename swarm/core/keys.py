@@ -63,6 +63,8 @@ KEY_PATTERNS: dict[str, str] = {
     "navigator_viz": "navigator/{navigator}/viz/{layer}",
     # addition: a mobile navigator's plan, put by an operator
     "navigator_plan": "navigator/{navigator}/plan",
+    # addition: a robot's task began or ended (what a navigator waiting for its robots' tasks reads)
+    "robot_task": "robot/{robot}/task",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -172,6 +174,9 @@ class Keys:
 
     def robot_ack(self, robot: str) -> str:
         return self.build("robot_ack", robot=robot)
+
+    def robot_task(self, robot: str) -> str:
+        return self.build("robot_task", robot=robot)
 
     def robot_status(self, robot: str) -> str:
         return self.build("robot_status", robot=robot)

@@ -17,6 +17,7 @@ from swarm.core.messages import (
     Status,
     SwarmState,
     Symbol,
+    TaskReport,
     Track,
     Viz,
 )
@@ -55,4 +56,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "navigator_beacon": Beacon,
     "navigator_viz": Viz,
     "navigator_plan": NavigatorPlan,
+    "robot_task": TaskReport,
 }

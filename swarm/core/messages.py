@@ -187,6 +187,23 @@ class CommandAck(Schema):
     reason: Annotated[str, length(256)] = ""
 
 
+TaskKind = Literal["waypoint", "trajectory", "goto-site", "tour"]
+
+
+@dataclass(frozen=True)
+class TaskReport(Schema):
+    """``robot/{id}/task`` (an addition): the robot's task began (``working``), ended as asked
+    (``done``: a waypoint reached, a trajectory or a goto-site finished, a tour round completed) or
+    ended otherwise (``failed``, with the ``reason``: a stop command, a lost fix, a cut-off link).
+    ``t`` is when that happened. A navigator that waits for its robots' tasks moves on once every
+    robot it serves reports done (docs/navigator.md)."""
+
+    t: Annotated[Time, TIME]
+    task: TaskKind = "waypoint"
+    state: Literal["working", "done", "failed"] = "working"
+    reason: Annotated[str, length(256)] = ""
+
+
 @dataclass(frozen=True)
 class Beacon(Schema):
     """``beacon/{bid}``: the beacon a navigator projects: geometry, ceiling height, pose of B in G."""
@@ -251,6 +268,7 @@ class NavigatorPlan(Schema):
     t: Annotated[Time, TIME]
     stops: Annotated[list[Annotated[list[Float], length(4)]], length(64)] = field(default_factory=list)
     loop: bool = False
+    wait_tasks: bool = False  # leave each stop once the robots served there report their tasks done
 
     def check(self, key: str) -> None:
         if not self.stops:

@@ -61,7 +61,7 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
     """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
     if role == "robot":  # it serves its place recognition, and site learning (which only operators ask)
         return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/pose/site", f"robot/{id_}/odom",
-                           f"robot/{id_}/log", f"robot/{id_}/ack",
+                           f"robot/{id_}/log", f"robot/{id_}/ack", f"robot/{id_}/task",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
                       token=(f"alive/robot/{id_}",),
@@ -80,7 +80,8 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
                       token=(f"alive/navigator/{id_}",),
                       # the robots' poses (its own to convert, the other navigators' to list), its
                       # body's encoders and external fix in the sim; which robots are alive
-                      read=("robot/*/pose/beacon", "robot/*/pose/global", f"sim/encoders/{id_}", f"sim/truth/{id_}"),
+                      read=("robot/*/pose/beacon", "robot/*/pose/global", "robot/*/task", f"sim/encoders/{id_}",
+                            f"sim/truth/{id_}"),
                       watch=("alive/robot/*",))
     if role == "observer":
         obs = next(o for o in dep.observers if o.id == id_)

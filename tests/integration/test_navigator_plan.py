@@ -1,6 +1,7 @@
 """Integration test: a mobile navigator in the simulator takes a plan given on navigator/{id}/plan by
 `swarm plan` (a real router, sim and navigator process): it relocates its beacon to the plan's stop;
-a bad plan gets an error reply and is counted, not taken; a file that is no plan is one clear line."""
+a bad plan gets an error reply and is counted, not taken; a file that is no plan is one clear line;
+a navigator waiting for its robots' tasks moves on as soon as they report done."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from pathlib import Path
 import msgpack
 
 from swarm.core.keys import Keys
+from swarm.core.messages import PoseBeacon, TaskReport
+from swarm.core.schema import encode
 from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
 
 KEYS = Keys()
@@ -58,3 +61,41 @@ def test_a_file_that_is_no_plan_is_one_clear_line(tmp_path: Path) -> None:
         bad.write_text(text)
         out = swarm_cli("plan", "n1", str(bad), "--connect", f"tcp/127.0.0.1:{free_port()}")
         assert out.returncode != 0 and why in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_a_navigator_waiting_for_tasks_moves_on_once_its_robot_reports_done(
+        spawn: Callable[..., SwarmProcess]) -> None:
+    """A stop's dwell of 60 s is only its time-out: the robot it serves (here the test's own session,
+    publishing its pose and liveliness as a robot does) reports its task done, and the navigator
+    announces its relocation at once."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    spawn("sim", "--robots", "1", "--connect", endpoint, "overhead.enabled=false", "navigators=[n1]",
+          "beacon.pose=[1.5,1.5,0.5236]")
+    spawn("navigator", "--id", "n1", "--connect", endpoint, "motion.kind=sim", "projector.output=sim",
+          "motion.notice=0.2", "motion.settle=0.5", "motion.wait_tasks=true",
+          "motion.plan=[[1.5,1.5,0.5236,60],[1.8,1.4,0.5236,60]]")
+    token = session.liveliness().declare_token(KEYS.alive("robot", "r1"))
+    pose_pub = session.declare_publisher(KEYS.robot_pose_beacon("r1"))
+    seq = [0]
+
+    def status() -> dict:
+        seq[0] += 1  # the stand-in robot's pose, as the real one publishes it at its camera's rate
+        pose_pub.put(encode(PoseBeacon(t=time.time_ns(), beacon="b1", x=0.1, y=0.0, theta=0.0, q=0.9, seq=seq[0])))
+        replies = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")
+        return replies[0] if replies else {}
+
+    try:
+        wait_until(lambda: status().get("mode") == "serving", 20.0, "the mobile navigator serving")
+        wait_until(lambda: "r1" in get_json(session, f"{KEYS.state()}?format=json")[0]["robots"] and status(), 10.0,
+                   "r1 served")
+        assert status()["counters"]["moved_on_tasks"] == 0  # working, not done: it stays
+        session.put(KEYS.robot_task("r1"), encode(TaskReport(t=time.time_ns(), task="waypoint", state="done")))
+        moved = wait_until(lambda: (s := status()) and s["counters"]["moved_on_tasks"] == 1 and s, 10.0,
+                           "the navigator moving on once r1's task is done (not after its 60 s dwell)")
+        assert moved["mode"] in ("announced", "moving", "settling", "serving")
+    finally:
+        pose_pub.undeclare()
+        token.undeclare()
+        session.close()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.behaviour import Drive
+from robot.behaviour import Drive, TourParams
 from robot.config import RobotConfig
 from robot.modes import ModeController
 from robot.site_route import RouteParams, SiteRoute
@@ -155,3 +155,36 @@ def test_a_goto_site_that_fails_stops_the_robot_and_says_why() -> None:
     drive = modes.control(None, None, odom=Pose2(0.0, 0.0, 0.0))
     assert (drive.v, drive.w) == (0.0, 0.0) and modes.mode == "stopped"
     assert said[-1][1].startswith("mode site -> stopped (goto-site b: no view in time")
+
+
+def test_a_waypoint_is_a_task_done_when_reached_failed_when_replaced_or_stopped() -> None:
+    modes, _, _ = controller()
+    modes.go_to((1.0, 0.0))
+    assert modes.task_reports == [("waypoint", "working", "")]
+    modes.go_to((0.5, 0.0))  # a new waypoint replaces the one under way
+    assert modes.task_reports[1:] == [("waypoint", "failed", "replaced: waypoint (0.500, 0.000) in the beacon frame"),
+                                      ("waypoint", "working", "")]
+    modes.task_reports.clear()
+    modes.control(Pose2(0.5, 0.0, 0.0), 0.0)  # there
+    assert modes.mode == "stopped" and modes.task_reports == [("waypoint", "done", "")]
+    modes.task_reports.clear()
+    modes.go_to((1.0, 0.0))
+    modes.stop()
+    assert modes.task_reports == [("waypoint", "working", ""), ("waypoint", "failed", "stop command")]
+
+
+def test_a_velocity_command_is_no_task_and_a_tour_round_is_one() -> None:
+    modes, clock, _ = controller()
+    modes.velocity(0.05, 0.0)
+    modes.control(HERE, 0.0)
+    assert modes.task_reports == []
+    config = RobotConfig(id="r1", behaviour="tour", tour=TourParams(stops=((0.0, 0.0, 0.0), (0.2, 0.0, 0.0)),
+                                                                     dwell=1.0))
+    d = config.drive
+    tour = ModeController(config=config, limits=DriveLimits(wheel_base=d.wheel_base, v_max=d.v_max, w_max=d.w_max),
+                          monotonic=clock)
+    for here in (Pose2(0.0, 0.0, 0.0), Pose2(0.2, 0.0, 0.0)):  # at each stop, aligned: it holds its dwell there
+        tour.control(here, 0.0)
+        clock.advance(1.1)
+        tour.control(here, 0.0)
+    assert tour.task_reports == [("tour", "done", "")]

@@ -17,7 +17,7 @@ from navigator.swarm_state import SwarmStateTable
 from swarm.core.errors import ConfigError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseBeacon, PoseGlobal
+from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
 from swarm.core.runtime import BadInput
 from swarm.core.schema import encode
 
@@ -121,3 +121,26 @@ def test_a_pose_under_another_beacon_hands_the_robot_over() -> None:
     assert i.pose(KEY, pose()) is not None
     assert i.pose(KEY, pose(beacon="b2", seq=2, t=NOW)) is None
     assert i.table.handed_over == 1
+
+
+def task(state: str, t: int) -> bytes:
+    return encode(TaskReport(t=t, task="waypoint", state=state))  # type: ignore[arg-type]
+
+
+def test_tasks_are_done_when_every_served_robot_reported_done_since_the_stop_began() -> None:
+    i, bad = intake()
+    assert not i.tasks_done(NOW - 10**9)  # no robot served: nothing to wait for is not "done"
+    for rid in ("r1", "r2"):
+        i.alive(f"swarm/alive/robot/{rid}", True)
+        assert i.pose(f"swarm/robot/{rid}/pose/beacon", pose()) is not None
+    i.task("swarm/robot/r1/task", task("done", NOW - 10**8))
+    assert not i.tasks_done(NOW - 10**9)  # r2 has not reported
+    i.task("swarm/robot/r2/task", task("working", NOW - 10**8))
+    assert not i.tasks_done(NOW - 10**9)
+    i.task("swarm/robot/r2/task", task("done", NOW - 5 * 10**7))
+    assert i.tasks_done(NOW - 10**9)
+    assert not i.tasks_done(NOW - 6 * 10**7)  # r1's report came before this stop began
+    i.task("swarm/robot/r2/task", task("working", NOW - 10**9))  # older than the newest: kept out
+    assert i.tasks["r2"].state == "done"
+    i.task("swarm/robot/r2/task", b"\x01")
+    assert bad.total == 1

@@ -56,3 +56,15 @@ def test_a_plan_taken_where_it_stands_loops_over_its_own_stops_only() -> None:
     here = Stop(Pose2(0.0, 0.0, 0.0), 0.0)
     r = Relocation([here, B, C], RelocationParams(notice=0.0, settle=0.0, loop=True), now=0.0, wrap_to=1)
     assert stops_driven_to(r)[:4] == [1, 2, 1, 2]
+
+
+def test_waiting_for_tasks_leaves_a_stop_once_they_are_done_and_the_dwell_is_the_time_out() -> None:
+    r = Relocation([A, B], RelocationParams(notice=1.0, settle=0.5, wait_tasks=True), now=0.0)
+    assert r.step(1.0, tasks_done=False) is None
+    change = r.step(2.0, tasks_done=True)  # before A's 5 s dwell
+    assert change is not None and change.kind == "announce" and change.tasks_done and r.until == 3.0
+    timed_out = Relocation([A, B], RelocationParams(wait_tasks=True), now=0.0)
+    change = timed_out.step(5.0, tasks_done=False)  # the dwell, tasks or not
+    assert change is not None and change.kind == "announce" and not change.tasks_done
+    deaf = Relocation([A, B], RelocationParams(wait_tasks=False), now=0.0)
+    assert deaf.step(2.0, tasks_done=True) is None  # without wait_tasks, reports change nothing
