@@ -66,6 +66,9 @@ class SitesConfig:
     # per site: a confident recognition under other lighting adds one (robot.sites.adapt) up to this
     # many; 1: never (the robot keeps the references it was taught)
     max_references: Annotated[int, at_least(1)] = 4
+    # a touring robot records the map's edges: the leg between the sites of consecutive tour stops
+    # (robot.sites.tour_record), written to the map's folder
+    record: bool = False
 
 
 @dataclass(frozen=True)

@@ -83,7 +83,7 @@ class RobotDaemon(Daemon):
         self.counters: Counter[str] = Counter()
         self.localizer = Localizer(config=config, upward=self.upward, clock=clock, counters=self.counters)
         self.frame_hold = FrameHold(wait=config.localization.odometry_wait)
-        self.modes = ModeController(config=config, limits=self.limits, monotonic=monotonic, say=self._say)
+        self.modes = ModeController(config=config, limits=self.limits, monotonic=monotonic, say=self.publish_log)
         self.next_control = monotonic()
         self._commands: Mailbox[Command] = Mailbox(32)
         self._beacons: Mailbox[tuple[str, Beacon]] = Mailbox(32)  # (beacon id, announcement)
@@ -223,7 +223,7 @@ class RobotDaemon(Daemon):
             self.control()
             # keep the period; after a stall, restart from now instead of bursting
             self.next_control = max(self.next_control + self.config.drive.control_period, now)
-        self.step_route()
+        self.step_sites()
         if self.sites is not None and now >= self.next_site and self.beacon_lost():
             self.publish_site()
             self.next_site = now + self.config.sites.period
@@ -312,11 +312,17 @@ class RobotDaemon(Daemon):
         except SitesError as exc:
             raise CommandRefused(f"goto-site {goal}: {exc}") from None
 
-    def step_route(self) -> None:
-        """A goto-site under way gets its view when it wants one (SiteService.feed_route); a homing is
-        published on ``robot/{id}/pose/site``."""
-        route = self.modes.route
-        if self.modes.mode != "site" or route is None or self.sites is None:
+    def step_sites(self) -> None:
+        """A goto-site under way gets its view when it wants one (SiteService.feed_route), a homing
+        published on ``robot/{id}/pose/site``; a tour recording the map, each stop's site (record_tour)."""
+        route, arrivals, self.modes.tour_arrivals = self.modes.route, self.modes.tour_arrivals, []
+        if self.sites is None:
+            return
+        leg = self.sites.record_tour(arrivals, self.monotonic(), self.clock(), self.localizer.odometry.pose)
+        if leg is not None:
+            self.counters["tour_legs"] += 1
+            self.publish_log("info", f"map: edge {leg.src} -> {leg.dst}, go-towards {leg.params}")
+        if self.modes.mode != "site" or route is None:
             return
         homing = self.sites.feed_route(route, self.monotonic(), self.clock(), self.upward, self.localizer.ceiling,
                                        self.localizer.odometry.pose)
@@ -374,9 +380,6 @@ class RobotDaemon(Daemon):
         self.viz.symbol("mode", text=modes.shown())
         rate = loc.fix_rate(self.clock())
         self.viz.symbol("fix-rate", gauge=min(rate, 10.0), lo=0.0, hi=10.0)
-
-    def _say(self, level: str, text: str) -> None:
-        self.publish_log(level, text)
 
     def publish_log(self, level: str, text: str) -> None:
         self.log.log(logging.getLevelName(level.upper()), text)

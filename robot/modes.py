@@ -66,6 +66,7 @@ class ModeController:
         self.cut_since: float | None = None  # when the robot lost its router (None: it has one)
         self.task_reports: list[TaskReport] = []  # tasks begun and ended since the daemon last took them
         self.tour_rounds = 0  # tour rounds completed (each a task done)
+        self.tour_arrivals: list[float] = []  # when (monotonic s) the tour stood at a stop, for the daemon
 
     # --- commands ---------------------------------------------------------------------------------
 
@@ -208,6 +209,8 @@ class ModeController:
             return self.wander.step(here, now)
         if self.config.behaviour == "tour":
             drive = self.tour.step(here, now)
+            if drive.state.startswith("at stop") and drive.state != self.behaviour_state:
+                self.tour_arrivals.append(now)
             if self.tour.rounds > self.tour_rounds:  # every stop visited once more: a round's task done
                 self.tour_rounds = self.tour.rounds
                 self.task_reports.append(("tour", "done", ""))

@@ -25,6 +25,8 @@ from robot.sites.homing import Offset, site_offset
 from robot.sites.learning import learn
 from robot.sites.model import DEFAULT_AGREE, DEFAULT_SHIFT, DEFAULT_SIZE, SitesMap, check_name, scaled_default
 from robot.sites.recognition import Params, Recognition, Recognizer
+from robot.sites.topology import record_leg
+from robot.sites.tour_record import Leg, TourRecorder
 from swarm.core.camera import UpwardCamera
 from swarm.core.camera_feed import Frame
 from swarm.core.errors import SitesError
@@ -45,6 +47,8 @@ class SiteService:
         self._frame: tuple[int, U8Image] | None = None  # (t_ns, grey at the map's size)
         self._recognizer = self._recognizer_for(self.map)
         self._adapting: threading.Thread | None = None  # learning a reference on the way, one at a time
+        self.tour = TourRecorder() if config.record else None
+        self._tour_after: int | None = None  # a tour stop's site wanted from a view at or after this (ns)
 
     def _shift(self, width: int) -> int:
         return self.config.shift or scaled_default(DEFAULT_SHIFT, width)
@@ -129,6 +133,28 @@ class SiteService:
             return None
         p, o = h.in_global, h.offset
         return PoseSite(t=after_ns, site=h.site, x=p.x, y=p.y, theta=p.theta, offset=[o.x, o.y, o.theta])
+
+    def record_tour(self, arrivals: list[float], now: float, now_ns: int, odometry: Pose2) -> Leg | None:
+        """With ``sites.record``: each tour stop the robot arrived at (``arrivals``, monotonic s) gets
+        the strict rule's site of the first view taken there; a leg from the last stop's site is
+        added to the map (robot.sites.topology.record_leg) and written to its folder, and returned."""
+        if self.tour is None:
+            return None
+        if arrivals:
+            self._tour_after = now_ns - int((now - arrivals[-1]) * 1e9)
+        with self._lock:
+            if self._tour_after is None or self._recognizer is None or self._frame is None \
+                    or self._frame[0] < self._tour_after:
+                return None
+            image, recognizer = self._frame[1], self._recognizer
+        self._tour_after = None
+        leg = self.tour.at_stop(recognizer.recognize(image).site, odometry)
+        if leg is None:
+            return None
+        with self._lock:
+            self.map = record_leg(self.map, leg.src, leg.dst, "go-towards", leg.params, leg.distance_m)
+            store.save(self.folder, self.map)
+        return leg
 
     def route_view(self, site: str, after_ns: int, camera: UpwardCamera, ceiling_height: float
                    ) -> tuple[Recognition, Offset | None] | None:

@@ -162,7 +162,7 @@ def explorer_overrides() -> list[str]:
         stops.append(f"[{p.x:.4f},{p.y:.4f},{p.theta:.4f}]")
     stops.append("[0,0,0]")  # and back at the beacon, localized again
     return ["behaviour=tour", f"tour.stops=[{','.join(stops)}]", f"tour.dwell={EXPLORER_DWELL}", "goto.speed=0.12",
-            "localization.lost_after=300"]
+            "localization.lost_after=300", "sites.record=true"]  # its tour records the map's edges
 
 
 # the beacons of swarm up's navigators n1, n2, n3 (a, b, r): told apart by their shape (the base

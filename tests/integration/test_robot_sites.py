@@ -21,6 +21,7 @@ import zenoh
 
 from robot.config import RobotConfig, SitesConfig
 from robot.daemon import RobotDaemon
+from robot.site_service import SiteService
 from robot.sites import store
 from robot.sites.learning import learn
 from robot.sites.model import SitesMap
@@ -135,3 +136,27 @@ def test_learn_request_stores_the_current_view(rig: Rig, views: SiteViews) -> No
     ok, _ = query(probe, KEYS.robot_site_learn("rt") + "?name=corner-9;add=true")
     assert decode(SiteLearned, ok[0], "q").references == 2
     assert msgpack.unpackb(ok[0])["site"] == "corner-9"
+
+
+def test_a_tour_recording_the_map_writes_the_leg_between_two_recognised_stops(views: SiteViews,
+                                                                               tmp_path: Path) -> None:
+    """SiteService.record_tour as the daemon drives it: a stop at s1, a stop at s5 (views of each,
+    taken after the robot stood there), the odometry between them: the map's folder gets the edge
+    s1 -> s5, a go-towards of that distance; a view before the arrival is not taken for the stop."""
+    folder = tmp_path / "sites"
+    m = SitesMap()
+    for name in ("s1", "s5", "s7"):
+        m = learn(m, name, views.render(SPOTS[name], "C1"), n=3, k=64, shift=32).map
+    store.save(folder, m)
+    sites = SiteService(SitesConfig(map=str(folder), record=True), camera_name="rt")
+    t0 = time.time_ns()
+    sites.keep(Frame(views.render(SPOTS["s7"], "C1", size=None), t0, 1))  # seen on the way, before the stop
+    assert sites.record_tour([10.0], 10.0, t0 + 1000, Pose2(0.0, 0.0, 0.0)) is None  # waits for a view there
+    sites.keep(Frame(views.render(SPOTS["s1"], "C2", size=None), t0 + 2000, 2))
+    assert sites.record_tour([], 10.1, t0 + 3000, Pose2(0.0, 0.0, 0.0)) is None  # s1: the first stop
+    sites.keep(Frame(views.render(SPOTS["s5"], "C2", size=None), t0 + 10**9, 3))
+    leg = sites.record_tour([11.0], 11.0, t0 + 10**9, Pose2(1.2, 0.5, 0.3))
+    assert leg is not None and (leg.src, leg.dst) == ("s1", "s5")
+    edge = next(e for e in store.load(folder).edges if (e.src, e.dst) == ("s1", "s5"))
+    assert edge.behaviour == "go-towards" and edge.length_m == pytest.approx(1.3, abs=1e-3)
+    assert dict(edge.params)["heading_deg"] == pytest.approx(22.6, abs=0.1)
