@@ -8,6 +8,7 @@ from typing import Annotated, Literal
 
 from swarm.core.fields import at_least, positive, within
 
+Unit = Annotated[float, within(0.0, 1.0)]
 Stop = tuple[float, float, float, float]  # X_b, Y_b, Phi_b (B in G: where to project) and dwell, s
 
 
@@ -43,6 +44,9 @@ class ProjectorConfig:
 
     output: str = "none"
     brightness: Annotated[float, within(0.0, 1.0, "of the projector's full output")] = 1.0
+    # the disks' colour (red, green, blue, each 0..1, at brightness): the file's image is in colour; a
+    # grey camera (the robots', the sim's) sees its luma, 0.299 R + 0.587 G + 0.114 B of the light
+    colour: tuple[Unit, Unit, Unit] = (1.0, 1.0, 1.0)
     width: Annotated[int, at_least(64, "px")] = 1920
     height: Annotated[int, at_least(64, "px")] = 1080
     pixels_per_metre: Annotated[float, positive("the projector's px per metre on the ceiling")] = 1000.0

@@ -17,12 +17,9 @@ projection of the next epoch from where it believes it stands.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
-import threading
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import zenoh
@@ -31,9 +28,10 @@ from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
+from navigator.inbox import Event, Reshape
 from navigator.pose_intake import PoseIntake
 from navigator.projected_beacon import ProjectedBeacon
-from navigator.projector import NoProjector, Projector
+from navigator.projector import Colour, NoProjector, Projector
 from navigator.relocation import Phase, Relocation, RelocationParams, Stop
 from navigator.state_query import StateQuery
 from navigator.swarm_state import SwarmStateTable
@@ -51,25 +49,6 @@ from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
 POSES_PER_ROBOT = 64  # queued per robot between steps: a robot flooding its key drops its own oldest
-
-
-@dataclass
-class Reshape:
-    """A change asked by a query (of the projected beacon on ``navigator/{id}/beacon``, or a ``plan``
-    on ``navigator/{id}/plan``), taken and answered by the daemon's thread."""
-
-    values: dict[str, float]
-    plan: NavigatorPlan | None = None
-    error: str = ""
-    done: threading.Event = dataclasses.field(default_factory=threading.Event)
-
-
-@dataclass(frozen=True)
-class Event:
-    kind: str  # "pose", "global" (another navigator's), "task" or "alive"
-    key: str
-    payload: bytes = b""
-    present: bool = True  # for "alive": PUT (True) or DELETE (False)
 
 
 class NavigatorDaemon(Daemon):
@@ -183,16 +162,20 @@ class NavigatorDaemon(Daemon):
         reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())
 
     def _on_reshape_query(self, query: zenoh.Query) -> None:
-        """``navigator/{id}/beacon?scale=S`` or ``?a=A;b=B;r=R`` and/or ``brightness=X``: change the projected
-        beacon (a new epoch, docs/navigator.md); no parameter: the beacon now. Answers the new epoch's
-        announcement once the daemon's thread has scheduled it (an error reply says why not)."""
+        """``navigator/{id}/beacon?scale=S`` or ``?a=A;b=B;r=R`` and/or ``brightness=X``, ``colour=R,G,B``:
+        change the projected beacon (a new epoch, docs/navigator.md); no parameter: the beacon now.
+        Answers the new epoch's announcement once the daemon's thread has scheduled it (an error reply
+        says why not)."""
         params = query.parameters
-        wanted = {k: params.get(k) for k in ("scale", "a", "b", "r", "brightness") if params.get(k)}
+        wanted = {k: params.get(k) for k in ("scale", "a", "b", "r", "brightness", "colour") if params.get(k)}
         if not wanted:
             reply(query, self.keys.navigator_beacon(self.config.id), self.beacon_message())
             return
         try:
-            values = {k: float(v) for k, v in wanted.items() if v is not None}
+            rgb = (wanted.pop("colour") or "").split(",") if "colour" in wanted else []
+            if rgb and len(rgb) != 3:
+                raise ValueError("colour=R,G,B")
+            values = {k: float(v) for k, v in [*wanted.items(), *zip(("red", "green", "blue"), rgb)] if v is not None}
             if not all(math.isfinite(v) for v in values.values()):
                 raise ValueError("not finite")
         except ValueError:
@@ -315,16 +298,16 @@ class NavigatorDaemon(Daemon):
         if self.beacon.changing or not self.relocation.projecting or self.relocation.phase is Phase.ANNOUNCED:
             return f"the beacon is changing already ({self.relocation.phase.value}): ask again once it serves"
         try:
-            g, brightness, scale = self.beacon.requested(values)
+            g, brightness, scale, colour = self.beacon.requested(values)
         except ConfigError as exc:
             return str(exc)
-        if (g, brightness) != (self.beacon.geometry, self.beacon.brightness):
-            self.reshape(g, brightness, scale)
+        if (g, brightness, colour) != (self.beacon.geometry, self.beacon.brightness, self.beacon.colour):
+            self.reshape(g, brightness, scale, colour)
         return ""
 
-    def reshape(self, geometry: BeaconGeometry, brightness: float, scale: float) -> None:
+    def reshape(self, geometry: BeaconGeometry, brightness: float, scale: float, colour: Colour | None = None) -> None:
         """A change of the beacon (ProjectedBeacon.reshape), both epochs announced now."""
-        ending, following = self.beacon.reshape(geometry, brightness, scale, self.clock(), self.monotonic())
+        ending, following = self.beacon.reshape(geometry, brightness, scale, self.clock(), self.monotonic(), colour)
         self.announce(ending)
         self.announce()
         p = self.config.projector

@@ -14,7 +14,7 @@ from navigator.beacon_area import area_in_global, area_outline_in_beacon, polygo
 from navigator.beacon_shape import scaled, schedule
 from navigator.config import NavigatorConfig
 from navigator.keystone import beacon_as_projected
-from navigator.projector import Projector, Shown
+from navigator.projector import Colour, Projector, Shown
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.beacon_epochs import Epoch, EpochHistory
 from swarm.core.camera import UpwardCamera
@@ -35,6 +35,7 @@ class ProjectedBeacon:
         self.base = BeaconGeometry(config.a, config.b, config.r)
         self.geometry = self.base  # projected now (a change switches it at its epoch's end)
         self.brightness = config.projector.brightness
+        self.colour: Colour = config.projector.colour
         self.scale = 1.0  # of the configured geometry
         self.epochs = EpochHistory()
         self.epochs.record(Epoch(0, first, since=since, geometry=self.base, ceiling=config.ceiling))
@@ -59,19 +60,20 @@ class ProjectedBeacon:
         return self._switch is not None
 
     def show(self, on: bool) -> None:
-        self.projector.show(Shown(on, self.geometry, self.brightness))
+        self.projector.show(Shown(on, self.geometry, self.brightness, self.colour))
 
     def switch_if_due(self, now: float) -> None:
         """Show the change under way once its time (monotonic s) has come."""
         if self._switch is not None and now >= self._switch[0]:
             shown = self._switch[1]
             self.projector.show(shown)
-            self.geometry, self.brightness = shown.geometry, shown.brightness
+            self.geometry, self.brightness, self.colour = shown.geometry, shown.brightness, shown.colour
             self._switch = None
 
-    def requested(self, values: dict[str, float]) -> tuple[BeaconGeometry, float, float]:
+    def requested(self, values: dict[str, float]) -> tuple[BeaconGeometry, float, float, Colour]:
         """What a change asks for (``scale`` of the configured beacon, or ``a``, ``b``, ``r``;
-        ``brightness``): (geometry, brightness, scale); ConfigError says why it cannot be."""
+        ``brightness``; ``red``, ``green``, ``blue``): (geometry, brightness, scale, colour);
+        ConfigError says why it cannot be."""
         g, scale = self.geometry, self.scale
         if "scale" in values:
             scale = values["scale"]
@@ -80,12 +82,15 @@ class ProjectedBeacon:
             g = BeaconGeometry(values.get("a", g.a), values.get("b", g.b), values.get("r", g.r))
             scale = g.a / self.base.a
         brightness = values.get("brightness", self.brightness)
-        if not 0.0 <= brightness <= 1.0:
-            raise ConfigError(f"brightness must be within [0, 1], got {brightness:g}")
-        return g, brightness, scale
+        colour = (values.get("red", self.colour[0]), values.get("green", self.colour[1]),
+                  values.get("blue", self.colour[2]))
+        for name, v in (("brightness", brightness), *zip(("colour red", "colour green", "colour blue"), colour)):
+            if not 0.0 <= v <= 1.0:
+                raise ConfigError(f"{name} must be within [0, 1], got {v:g}")
+        return g, brightness, scale, colour
 
     def reshape(self, geometry: BeaconGeometry, brightness: float, scale: float, now_ns: int,
-                now: float) -> tuple[Epoch, Epoch]:
+                now: float, colour: Colour | None = None) -> tuple[Epoch, Epoch]:
         """The current epoch ends ``projector.notice`` s from now, the projector switches then, and the
         next epoch (same place, ``geometry``) begins ``projector.latency`` s later: (the ending epoch,
         the next), both to announce now."""
@@ -97,7 +102,7 @@ class ProjectedBeacon:
         following = Epoch(current.number + 1, current.beacon_in_global, since=when.since, geometry=geometry,
                           ceiling=self.config.ceiling)
         self.epochs.record(following)
-        self._switch = (now + p.notice, Shown(True, geometry, brightness))
+        self._switch = (now + p.notice, Shown(True, geometry, brightness, colour or self.colour))
         self.scale = scale
         self.reshaped += 1
         return ending, following

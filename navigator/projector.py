@@ -7,7 +7,7 @@
   starts (or restarts) later learns it.
 - ``ImageFileProjector``: the full-screen image a real projector displays, written atomically
   (a temporary file, then a rename) to a PNG that a viewer on the projector's screen shows (or a
-  framebuffer writer copies): black, with the three disks in white at ``brightness``, the image's
+  framebuffer writer copies): black, with the three disks in ``colour`` at ``brightness``, the image's
   centre the beacon origin M, B's x axis to the right and y up, ``pixels_per_metre`` the
   projector's scale on the ceiling (its throw at the ceiling's height: measure it once).
 """
@@ -32,12 +32,22 @@ from swarm.core.messages import Projection
 from swarm.core.runtime import msgpack_publisher
 from swarm.core.schema import encode
 
+Colour = tuple[float, float, float]  # red, green, blue, each 0..1
+WHITE: Colour = (1.0, 1.0, 1.0)
+
+
+def luma(colour: Colour) -> float:
+    """What a grey camera sees of a colour's light, 0..1 (Rec. 601: 0.299 R + 0.587 G + 0.114 B)."""
+    r, g, b = colour
+    return 0.299 * r + 0.587 * g + 0.114 * b
+
 
 @dataclass(frozen=True)
 class Shown:
     on: bool
     geometry: BeaconGeometry
     brightness: float
+    colour: Colour = WHITE
 
 
 class Projector(Protocol):
@@ -84,16 +94,17 @@ class SimProjector:
         if s is None:
             return
         g = s.geometry
-        self._pub.put(encode(Projection(t=time.time_ns(), on=s.on, a=g.a, b=g.b, r=g.r, brightness=s.brightness)))
+        self._pub.put(encode(Projection(t=time.time_ns(), on=s.on, a=g.a, b=g.b, r=g.r, brightness=s.brightness,
+                                        colour=list(s.colour))))
 
     def close(self) -> None:
         self._pub.undeclare()
 
 
 def beacon_image(shown: Shown, width: int, height: int, pixels_per_metre: float) -> npt.NDArray[np.uint8]:
-    """The projector's frame: black, the disks white at ``brightness``, M at the centre. Each pixel
-    is lit by the share of it the disk covers (anti-aliased by the exact distance to the disk's
-    centre), so a disk's light is its true area whatever its sub-pixel position."""
+    """The projector's frame (BGR): black, the disks in ``colour`` at ``brightness``, M at the centre.
+    Each pixel is lit by the share of it the disk covers (anti-aliased by the exact distance to the
+    disk's centre), so a disk's light is its true area whatever its sub-pixel position."""
     image = np.zeros((height, width), np.float32)
     if shown.on:
         r = shown.geometry.r * pixels_per_metre
@@ -106,7 +117,8 @@ def beacon_image(shown: Shown, width: int, height: int, pixels_per_metre: float)
             vv, uu = np.mgrid[v0:v1, u0:u1]
             cover = np.clip(0.5 + r - np.hypot(uu - cu, vv - cv), 0.0, 1.0)
             image[v0:v1, u0:u1] = np.maximum(image[v0:v1, u0:u1], cover)
-    out: npt.NDArray[np.uint8] = np.round(image * 255 * shown.brightness).astype(np.uint8)
+    bgr = np.array(shown.colour[::-1], np.float32) * (255 * shown.brightness)
+    out: npt.NDArray[np.uint8] = np.round(image[:, :, None] * bgr).astype(np.uint8)
     return out
 
 

@@ -238,7 +238,7 @@ class Beacon(Schema):
 class Projection(Schema):
     """``sim/projector/{navigator}`` (addition): what a navigator's projector shows, for the simulator
     to light the ceiling with: the beacon's disks (``a``, ``b``, ``r`` in metres on the ceiling) at
-    ``brightness`` (0..1 of the projector's full output), or nothing when ``on`` is false."""
+    ``brightness`` (0..1 of the projector's full output) in ``colour``, or nothing when ``on`` is false."""
 
     t: Annotated[Time, TIME]
     on: bool = True
@@ -246,6 +246,9 @@ class Projection(Schema):
     b: Annotated[float, within(1e-3, 10.0)] = 0.30
     r: Annotated[float, within(1e-4, 1.0)] = 0.04
     brightness: Annotated[float, within(0.0, 1.0)] = 1.0
+    # the disks' colour (red, green, blue, each 0..1): a grey camera sees its luma (an addition)
+    colour: Annotated[list[Annotated[float, within(0.0, 1.0)]], length(3)] = field(
+        default_factory=lambda: [1.0, 1.0, 1.0])
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from navigator.projector import WHITE, luma
 from robot.motor_controller_sim import MotorControllerServer
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.camera import CameraInfo, UpwardCamera
@@ -261,8 +262,10 @@ class SimDaemon(Daemon):
                 self.bad.record("projection", exc)
                 del self.projections[nid]
                 continue
-            self.renderer.set_beacon(geometry, navigator_poses[nid], shown=p.on, brightness=p.brightness,
-                                     name="" if i == 0 else nid)
+            # the robots' grey cameras see the light's luma
+            colour = (p.colour[0], p.colour[1], p.colour[2]) if len(p.colour) == 3 else WHITE
+            self.renderer.set_beacon(geometry, navigator_poses[nid], shown=p.on,
+                                     brightness=p.brightness * luma(colour), name="" if i == 0 else nid)
 
     def _on_wheels(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)

@@ -30,6 +30,16 @@ def ask(session: zenoh.Session, selector: str) -> Beacon | str:
     return "no reply"
 
 
+def ask_within_rate(session: zenoh.Session, selector: str) -> Beacon | str:
+    """``ask``, again while the queryable's rate limit (2 queries/s) says busy."""
+    def answered() -> Beacon | str | None:
+        answer = ask(session, selector)
+        return None if isinstance(answer, str) and answer.startswith("busy") else answer
+
+    got: Beacon | str = wait_until(answered, 10.0, f"an answer to {selector} within the rate limit", interval=0.2)
+    return got
+
+
 def disk_spread(path: Path) -> float:
     """The largest distance between two of the image's disks (pixels)."""
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
@@ -86,10 +96,20 @@ def test_a_change_of_size_is_a_new_epoch_with_a_dark_gap(spawn: Callable[..., Sw
         for selector, why in [(f"{KEYS.navigator_beacon('n1')}?scale=abc", "must be numbers"),
                               (f"{KEYS.navigator_beacon('n1')}?scale=0", "must be a positive"),
                               (f"{KEYS.navigator_beacon('n1')}?brightness=2", "brightness must be within"),
+                              (f"{KEYS.navigator_beacon('n1')}?colour=1,0", "must be numbers"),
+                              (f"{KEYS.navigator_beacon('n1')}?colour=1,0,3", "colour blue must be within"),
                               (f"{KEYS.navigator_beacon('n2')}?scale=0.5", "not this navigator's")]:
-            answer = ask(session, selector)
+            answer = ask_within_rate(session, selector)
             assert isinstance(answer, str) and why in answer, (selector, answer)
-        now_answer = ask(session, KEYS.navigator_beacon("n1"))  # no parameter: the beacon now
+        now_answer = ask_within_rate(session, KEYS.navigator_beacon("n1"))  # no parameter: the beacon now
         assert isinstance(now_answer, Beacon) and now_answer.epoch == 1
+        orange = ask_within_rate(session, f"{KEYS.navigator_beacon('n1')}?colour=1,0.5,0")  # a colour: a new epoch too
+        assert isinstance(orange, Beacon) and orange.epoch == 2, orange
+
+        def image_colour() -> tuple[int, ...]:
+            bgr = cv2.imread(str(image), cv2.IMREAD_COLOR)
+            return () if bgr is None else tuple(int(bgr[:, :, c].max()) for c in range(3))
+
+        wait_until(lambda: image_colour() == (0, 128, 255), 5.0, "the image in orange (BGR 0, 128, 255)")
     finally:
         session.close()

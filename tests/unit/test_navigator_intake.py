@@ -50,7 +50,8 @@ def beacon(**projector: float) -> tuple[ProjectedBeacon, Recorder]:
 
 def test_a_change_ends_the_epoch_after_the_notice_and_begins_the_next_after_the_latency() -> None:
     b, rec = beacon(notice=0.5, latency=0.1)
-    g, brightness, scale = b.requested({"scale": 0.5})
+    g, brightness, scale, colour = b.requested({"scale": 0.5})
+    assert colour == (1.0, 1.0, 1.0)  # white unless asked
     ending, following = b.reshape(g, brightness, scale, NOW, now=10.0)
     assert (ending.number, ending.until) == (0, NOW + 500_000_000)
     assert (following.number, following.since) == (1, NOW + 600_000_000)
@@ -63,7 +64,16 @@ def test_a_change_ends_the_epoch_after_the_notice_and_begins_the_next_after_the_
     assert b.message(NOW, ending).until == ending.until and b.message(NOW).epoch == 1
 
 
-@pytest.mark.parametrize("values", [{"brightness": 1.5}, {"scale": -1.0}, {"r": 0.0}])
+def test_a_change_of_colour_is_shown_at_the_switch() -> None:
+    b, rec = beacon(notice=0.5)
+    g, brightness, scale, colour = b.requested({"green": 0.5, "blue": 0.0})
+    assert colour == (1.0, 0.5, 0.0) and g == b.geometry
+    b.reshape(g, brightness, scale, NOW, now=0.0, colour=colour)
+    b.switch_if_due(0.5)
+    assert rec.shown == [Shown(True, g, brightness, (1.0, 0.5, 0.0))] and b.colour == (1.0, 0.5, 0.0)
+
+
+@pytest.mark.parametrize("values", [{"brightness": 1.5}, {"scale": -1.0}, {"r": 0.0}, {"red": 1.2}])
 def test_an_impossible_change_says_why(values: dict[str, float]) -> None:
     b, _ = beacon()
     with pytest.raises(ConfigError):

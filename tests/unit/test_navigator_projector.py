@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from navigator.body import BodyParams, NavigatorBody
-from navigator.projector import ImageFileProjector, Shown
+from navigator.projector import WHITE, ImageFileProjector, Shown, luma
 from robot.hardware import EncoderReading
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.errors import ConfigError
@@ -38,6 +38,17 @@ def test_the_image_file_shows_the_disks_where_the_geometry_puts_them(tmp_path: P
     dark = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
     assert dark is not None and dark.max() == 0 and projector.writes == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["beacon.png"]  # no temporary left behind
+
+
+def test_the_image_is_in_the_beacons_colour_and_a_grey_camera_sees_its_luma(tmp_path: Path) -> None:
+    out = tmp_path / "beacon.png"
+    ImageFileProjector(out, width=800, height=600, pixels_per_metre=500.0).show(
+        Shown(True, BeaconGeometry(0.45, 0.30, 0.04), 1.0, (1.0, 0.5, 0.0)))
+    image = cv2.imread(str(out), cv2.IMREAD_COLOR)
+    assert image is not None
+    b, g, r = (int(image[:, :, c].max()) for c in range(3))
+    assert (b, g, r) == (0, 128, 255)  # BGR on disk
+    assert luma((1.0, 0.5, 0.0)) == pytest.approx(0.299 + 0.5 * 0.587) and luma(WHITE) == pytest.approx(1.0)
 
 
 def test_an_image_file_that_cannot_hold_the_beacon_is_refused(tmp_path: Path) -> None:
