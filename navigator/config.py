@@ -80,6 +80,9 @@ class NavigatorConfig:
     ceiling: Annotated[float, positive("H, m above the floor")] = 2.70
     beacon_pose: tuple[float, float, float] = (1.5, 1.5, 0.5236)  # B in G: X_b, Y_b, Phi_b
     announce_period: Annotated[float, positive("s between beacon announcements")] = 1.0
+    # at each announcement, the robots it serves outside its beacon's effective area are sent back
+    # (navigator/{id}/recall; a robot running its own wander behaviour drives back towards B)
+    recall: bool = True
     stale_after: Annotated[float, positive("s without poses before a robot with no token counts as lost")] = 3.0
     expire_after: Annotated[float, positive("s a lost robot stays in swarm/state before it is forgotten")] = 300.0
     # s a pose's stamp may be ahead of the navigator's clock (clocks differ a little)

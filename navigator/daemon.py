@@ -44,7 +44,7 @@ from swarm.core.errors import ConfigError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
-from swarm.core.messages import Beacon, NavigatorPlan, PoseGlobal, SwarmState
+from swarm.core.messages import Beacon, NavigatorPlan, PoseGlobal, Recall, SwarmState
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -78,6 +78,7 @@ class NavigatorDaemon(Daemon):
         self.arrived = False
         self.relocations = 0
         self.moved_on_tasks = 0  # stops left because the robots' tasks were done (before the dwell)
+        self.recalled = 0  # robots named in recalls (each announcement names those still outside)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)
         self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
@@ -92,6 +93,7 @@ class NavigatorDaemon(Daemon):
         k, c = self.keys, self.config
         self.pub_beacon = self.declare_publisher(k.beacon(c.beacon_id))
         self.pub_area = self.declare_publisher(k.navigator_viz(c.id, "beacon_area"))
+        self.pub_recall = self.declare_publisher(k.navigator_recall(c.id))
         self.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query)
         self.declare_queryable(k.state(), self._on_state_query)
         self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
@@ -320,23 +322,35 @@ class NavigatorDaemon(Daemon):
         if a.far <= 0 or self.beacon.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
             return
         to_beacon = self.beacon.beacon_in_global.inverse()
-        with self.intake.lock:
-            snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
-                                      dropped={})
         distances = []
-        for r in snap.robots.values():
-            if not r.lost and r.x is not None and r.y is not None:
-                bx, by = to_beacon.apply((r.x, r.y))
-                distances.append(math.hypot(float(bx), float(by)))
+        for x, y in self.served(fresh=True).values():
+            bx, by = to_beacon.apply((x, y))
+            distances.append(math.hypot(float(bx), float(by)))
         scale = adaptive_scale(distances, self.beacon.scale, AdaptiveParams(a.far, a.near, a.scale))
         if scale is not None:
             self.reshape(scaled(self.beacon.base, scale), self.beacon.brightness, scale)
+
+    def served(self, *, fresh: bool) -> dict[str, tuple[float, float]]:
+        """The robots this navigator serves (alive; ``fresh``: not lost) and their latest (x, y) in G."""
+        with self.intake.lock:
+            snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
+                                       dropped={})
+        return {rid: (r.x, r.y) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
+                and r.alive and not (fresh and r.lost) and r.navigator in (None, "", self.config.id)}
 
     def announce(self, epoch: Epoch | None = None) -> None:
         self.pub_beacon.put(encode(self.beacon_message(epoch)))
         if epoch is None:
             self.next_announce = self.monotonic() + self.config.announce_period
             self.pub_area.put(encode(self.beacon.area_viz(self.clock(), self.upward)))
+            if self.config.recall and self.beacon.latest.projected_at(self.clock()):
+                served = self.served(fresh=False)
+                out = [rid for rid, inside in zip(served, self.beacon.inside(list(served.values()), self.upward))
+                       if not inside]
+                if out:  # sent back towards the area (robot.modes.recall: those running their own behaviour)
+                    self.pub_recall.put(encode(Recall(t=self.clock(), beacon=self.config.beacon_id,
+                                                      epoch=self.beacon.latest.number, robots=sorted(out))))
+                    self.recalled += len(out)
 
     def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
         """A robot's beacon-frame pose (PoseIntake.pose), its pose in G published when it is new."""
@@ -368,7 +382,8 @@ class NavigatorDaemon(Daemon):
                     "mailbox_dropped": self._events.dropped,
                     "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": i.ignored_epoch,
                     "relocations": self.relocations, "reshaped": self.beacon.reshaped,
-                    "handed_over": self.table.handed_over, "plans": self.plans, "moved_on_tasks": self.moved_on_tasks}
+                    "handed_over": self.table.handed_over, "plans": self.plans, "moved_on_tasks": self.moved_on_tasks,
+                    "recalled": self.recalled}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         b, e = self.beacon, self.beacon.latest

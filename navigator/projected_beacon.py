@@ -10,6 +10,9 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+import cv2
+import numpy as np
+
 from navigator.beacon_area import area_in_global, area_outline_in_beacon, polygon_wkt
 from navigator.beacon_shape import scaled, schedule
 from navigator.config import NavigatorConfig
@@ -134,6 +137,27 @@ class ProjectedBeacon:
         return Beacon(t=t, ceiling=c.ceiling, a=g.a, b=g.b, r=g.r, pose=list(self.projected(e).as_tuple()),
                       epoch=e.number, since=e.since, until=e.until, navigator=c.id)
 
+    def _outline(self, geometry: BeaconGeometry, upward: UpwardCamera) -> Any:
+        """The effective area's outline in B for ``upward`` (the robots' camera), one per geometry."""
+        key = (geometry, self.config.ceiling)
+        outline = self._outlines.get(key)
+        if outline is None:
+            if len(self._outlines) >= OUTLINES_KEPT:
+                self._outlines.clear()
+            outline = self._outlines[key] = area_outline_in_beacon(upward, geometry, self.config.ceiling)
+        return outline
+
+    def inside(self, points_in_global: list[tuple[float, float]], upward: UpwardCamera) -> list[bool]:
+        """Whether each point of G is in the current epoch's effective area (all are, when the area is
+        unknown: nothing covered)."""
+        e = self.latest
+        outline = self._outline(e.geometry or self.base, upward)
+        if len(outline) < 3 or not points_in_global:
+            return [True] * len(points_in_global)
+        contour = np.asarray(outline, np.float32).reshape(-1, 1, 2)
+        in_beacon = self.projected(e).inverse().apply(np.asarray(points_in_global, float))
+        return [cv2.pointPolygonTest(contour, (float(x), float(y)), False) >= 0 for x, y in in_beacon]
+
     def area_viz(self, t: int, upward: UpwardCamera) -> Viz:
         """The beacon's effective area for ``upward`` (the robots' camera) and its disks' triangle in G at
         ``t`` (ns; nothing while the beacon is dark), for the observer's page; one outline per geometry."""
@@ -141,12 +165,7 @@ class ProjectedBeacon:
         if not e.projected_at(t):
             return Viz(t=t, frame="world", items=[])
         geometry = e.geometry or self.base
-        key = (geometry, self.config.ceiling)
-        outline = self._outlines.get(key)
-        if outline is None:
-            if len(self._outlines) >= OUTLINES_KEPT:
-                self._outlines.clear()
-            outline = self._outlines[key] = area_outline_in_beacon(upward, geometry, self.config.ceiling)
+        outline = self._outline(geometry, upward)
         where = self.projected(e)
         disks = where.apply(geometry.points_in_beacon())
         return Viz(t=t, frame="world", items=[

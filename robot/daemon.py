@@ -18,7 +18,6 @@ on ``robot/{id}/site`` every ``sites.period``; ``robot/{id}/site`` answers a que
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -32,7 +31,8 @@ from robot.frame_hold import FrameHold
 from robot.hardware import Camera, MotorController
 from robot.localizer import Localizer
 from robot.modes import ModeController
-from robot.self_report import neighbours_layer, path_layer, uncertainty_layer
+from robot.router_link import RouterLink
+from robot.self_report import show_state
 from robot.site_route import RouteParams, SiteRoute
 from robot.site_service import SiteService
 from robot.viz import RobotViz
@@ -45,7 +45,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import DriveLimits, wheel_speeds
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon, TaskReport
+from swarm.core.messages import Beacon, Command, CommandAck, Log, Odom, PoseBeacon, Recall, TaskReport
 from swarm.core.runtime import BadInput, flag, reply
 from swarm.core.schema import decode, encode
 
@@ -73,8 +73,7 @@ class RobotDaemon(Daemon):
         self.config = checked(config, "RobotConfig")
         self.camera = camera
         self.motors = motors
-        self.router_link = router_link  # does the session reach a router now (None: not a client, always)
-        self._linked = (True, -math.inf)  # its latest answer and when it was asked
+        self.linked = RouterLink(router_link, monotonic)  # does the session reach its router (asked twice a second)
         self.on_close(motors.close)  # last: after the undeclaring, camera and motors are released
         self.on_close(camera.close)
         d = config.drive
@@ -88,6 +87,7 @@ class RobotDaemon(Daemon):
         self._commands: Mailbox[Command] = Mailbox(32)
         self._beacons: Mailbox[tuple[str, Beacon]] = Mailbox(32)  # (beacon id, announcement)
         self._neighbours: Mailbox[tuple[str, PoseBeacon]] = Mailbox(256)
+        self._recalls: Mailbox[Recall] = Mailbox(16)
         self.neighbours: dict[str, tuple[int, Pose2]] = {}
         self.next_report = monotonic()
         self.sites = SiteService(config.sites, camera_name=config.id) if config.sites.map else None
@@ -117,6 +117,7 @@ class RobotDaemon(Daemon):
         self.declare_subscriber(k.robot_cmd(rid), self._on_cmd)
         self.declare_subscriber(k.pattern("beacon"), self._on_beacon)
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_neighbour)
+        self.declare_subscriber(k.pattern("navigator_recall"), self._on_recall)
         self.viz = RobotViz(session=self.session, keys=k, robot_id=rid, clock=self.clock)
         self.on_close(self.viz.close)
         self.pub_site = self.declare_publisher(k.robot_site(rid))
@@ -162,6 +163,15 @@ class RobotDaemon(Daemon):
                 self._neighbours.put((robot_id, decode(PoseBeacon, sample.payload.to_bytes(), key)))
         except (SchemaError, KeyExprError) as exc:
             self.bad.record("neighbour pose", exc)
+
+    def _on_recall(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = decode(Recall, sample.payload.to_bytes(), str(sample.key_expr))
+        except SchemaError as exc:
+            self.bad.record("recall", exc)
+            return
+        if self.config.id in msg.robots:
+            self._recalls.put(msg)
 
     def _on_site_query(self, query: zenoh.Query) -> None:
         if self.sites is None:
@@ -212,6 +222,11 @@ class RobotDaemon(Daemon):
             self.apply_beacon(beacon, beacon_id)
         for cmd in self._commands.drain():
             self.apply_command(cmd)
+        here = (self.localizer.beacon_id, self.localizer.epoch)
+        for recall in self._recalls.drain():  # from its beacon's navigator, of the epoch it is in
+            if (recall.beacon, recall.epoch) == here:  # counted whether its behaviour takes it or not
+                self.counters["recalls"] += 1
+                self.modes.recall()
         for robot_id, msg in self._neighbours.drain():
             # in the same frame B as this robot's filter: the same beacon, and the same epoch of it
             if msg.beacon == self.localizer.beacon_id and msg.epoch == self.localizer.epoch:
@@ -330,15 +345,6 @@ class RobotDaemon(Daemon):
             self.pub_pose_site.put(encode(homing))
             self.counters["site_homings"] += 1
 
-    def linked(self) -> bool:
-        """Whether the robot reaches its router (asked at most twice a second)."""
-        if self.router_link is None:
-            return True
-        now = self.monotonic()
-        if now - self._linked[1] >= 0.5:
-            self._linked = (bool(self.router_link()), now)
-        return self._linked[0]
-
     def control(self) -> Drive:
         """One control tick: the mode's drive to the wheels, the odometry and each task begun or ended published."""
         loc = self.localizer
@@ -360,26 +366,9 @@ class RobotDaemon(Daemon):
     def report_state(self) -> None:
         """Publish the robot's internal state for the observer's overlay (robot.self_report)."""
         try:
-            self._report_state()
+            show_state(self.viz, self.localizer, self.modes, self.neighbours, self.limits.wheel_base, self.clock())
         except (SwarmError, ValueError) as exc:  # e.g. a neighbour's or a goal's absurd coordinates
             self.bad.record("state report", exc)
-
-    def _report_state(self) -> None:
-        loc, modes = self.localizer, self.modes
-        here = loc.filter.pose
-        fresh_ns = self.clock() - int(2e9)
-        others = {rid: pose for rid, (t, pose) in self.neighbours.items() if t >= fresh_ns}
-        goal_in_robot = None
-        if modes.mode == "waypoint" and modes.goal_in_beacon is not None and here is not None:
-            gx, gy = here.inverse().apply(modes.goal_in_beacon)
-            goal_in_robot = (float(gx), float(gy))
-        self.viz.show("path", path_layer(modes.last_drive, goal_in_robot, self.limits.wheel_base))
-        if here is not None:
-            self.viz.show("uncertainty", uncertainty_layer(here, loc.filter.P))
-            self.viz.show("neighbours", neighbours_layer(here, others))
-        self.viz.symbol("mode", text=modes.shown())
-        rate = loc.fix_rate(self.clock())
-        self.viz.symbol("fix-rate", gauge=min(rate, 10.0), lo=0.0, hi=10.0)
 
     def publish_log(self, level: str, text: str) -> None:
         self.log.log(logging.getLevelName(level.upper()), text)

@@ -13,10 +13,17 @@ to ``say(level, text)`` (the daemon logs and publishes it).
 Tasks: a waypoint, a trajectory and a goto-site are tasks, and so is each round of a tour. Each
 begins ``working`` and ends ``done`` (reached, finished) or ``failed`` (stopped for another reason,
 replaced by a new one); ``task_reports`` queues them for the daemon to publish (``robot/{id}/task``).
+
+Recalls: a navigator names the robots it serves outside its beacon's effective area
+(``navigator/{id}/recall``, about once a second); a robot running its own wander behaviour
+then drives towards B's origin (on its belief, odometry while the fix is away) until it is named no
+more for ``RECALL_HOLD_S`` or reaches the origin's neighbourhood. An idle robot, a tour, a command
+or a task under way is never moved so: a tour goes where its stops are on purpose.
 """
 
 from __future__ import annotations
 
+import math
 import time
 import zlib
 from collections.abc import Callable
@@ -35,6 +42,8 @@ Say = Callable[[str, str], None]  # (level, text)
 STILL = Drive(0.0, 0.0, "stopped")
 TASKS = {"waypoint": "waypoint", "trajectory": "trajectory", "site": "goto-site"}  # mode -> its task
 TaskReport = tuple[str, str, str]  # (task, "working" | "done" | "failed", reason)
+RECALL_HOLD_S = 3.0  # a recall holds this long after the last one named the robot
+RECALL_NEAR_M = 0.3  # within this of B's origin a recall is over
 
 
 def _quiet(level: str, text: str) -> None:
@@ -67,6 +76,7 @@ class ModeController:
         self.task_reports: list[TaskReport] = []  # tasks begun and ended since the daemon last took them
         self.tour_rounds = 0  # tour rounds completed (each a task done)
         self.tour_arrivals: list[float] = []  # when (monotonic s) the tour stood at a stop, for the daemon
+        self.recalled_until = -1.0  # a navigator's recall holds until then (monotonic s)
 
     # --- commands ---------------------------------------------------------------------------------
 
@@ -107,6 +117,16 @@ class ModeController:
     def go_to_site(self, route: SiteRoute) -> None:
         self.route = route
         self._new_task("site", f"going to site {route.goal} over {len(route.route)} edge(s)")
+
+    def recall(self) -> bool:
+        """A navigator sends the robot back towards B's origin: taken (True) when it wanders on its own
+        (an idle robot stands where it was put; a tour goes where its stops are)."""
+        if self.mode != "auto" or self.config.behaviour != "wander":
+            return False
+        if self.monotonic() >= self.recalled_until:
+            self.say("info", "recalled by the navigator: outside its beacon's area, driving back")
+        self.recalled_until = self.monotonic() + RECALL_HOLD_S
+        return True
 
     def change_frame(self, new_from_old: Pose2 | None) -> None:
         """The filter's frame B changed (a relocation, a handover): carry the waypoint into the new B
@@ -205,6 +225,11 @@ class ModeController:
         return self.last_drive
 
     def _behaviour(self, here: Pose2 | None, now: float) -> Drive:
+        if now < self.recalled_until and here is not None:
+            if math.hypot(here.x, here.y) > RECALL_NEAR_M:
+                drive = go_to(here, (0.0, 0.0), self.config.goto)
+                return Drive(drive.v, drive.w, "recalled")
+            self.recalled_until = -1.0  # back near B's origin: its behaviour again
         if self.config.behaviour == "wander":
             return self.wander.step(here, now)
         if self.config.behaviour == "tour":

@@ -1,4 +1,5 @@
-"""What the demo robots show about their internal state (pure: state in, viz items out).
+"""What the demo robots show about their internal state (the layers are pure: state in, viz items
+out; ``show_state`` hands them to the robot's ``RobotViz``).
 
 - ``uncertainty``: the 95 % ellipse of the pose filter's position covariance, in R;
 - ``path``: where the robot is heading: the arc its current (v, w) traces over the next seconds,
@@ -13,7 +14,9 @@ import math
 import numpy as np
 
 from robot.behaviour import Drive
-from robot.viz import Style, ellipse_polygon, item
+from robot.localizer import Localizer
+from robot.modes import ModeController
+from robot.viz import RobotViz, Style, ellipse_polygon, item
 from swarm.core.geometry import FloatArray, Pose2
 from swarm.core.kinematics import integrate_arc
 from swarm.core.messages import VizItem
@@ -58,3 +61,21 @@ def neighbours_layer(robot_in_beacon: Pose2, neighbours_in_beacon: dict[str, Pos
         rel = to_robot.compose(pose)
         out.append(item(f"POINT ({rel.x:.4f} {rel.y:.4f})", style=Style(width=4.0), label=rid))
     return out
+
+
+def show_state(viz: RobotViz, loc: Localizer, modes: ModeController, neighbours: dict[str, tuple[int, Pose2]],
+               wheel_base: float, now_ns: int) -> None:
+    """The robot's layers (path, uncertainty, neighbours seen in the last 2 s) and symbols (mode, fix
+    rate) at ``now_ns``, shown on ``viz``."""
+    here = loc.filter.pose
+    others = {rid: pose for rid, (t, pose) in neighbours.items() if t >= now_ns - int(2e9)}
+    goal_in_robot = None
+    if modes.mode == "waypoint" and modes.goal_in_beacon is not None and here is not None:
+        gx, gy = here.inverse().apply(modes.goal_in_beacon)
+        goal_in_robot = (float(gx), float(gy))
+    viz.show("path", path_layer(modes.last_drive, goal_in_robot, wheel_base))
+    if here is not None:
+        viz.show("uncertainty", uncertainty_layer(here, loc.filter.P))
+        viz.show("neighbours", neighbours_layer(here, others))
+    viz.symbol("mode", text=modes.shown())
+    viz.symbol("fix-rate", gauge=min(loc.fix_rate(now_ns), 10.0), lo=0.0, hi=10.0)

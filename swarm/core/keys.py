@@ -65,6 +65,8 @@ KEY_PATTERNS: dict[str, str] = {
     "navigator_plan": "navigator/{navigator}/plan",
     # addition: a robot's task began or ended (what a navigator waiting for its robots' tasks reads)
     "robot_task": "robot/{robot}/task",
+    # addition: the robots a navigator sends back towards its beacon's effective area
+    "navigator_recall": "navigator/{navigator}/recall",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -177,6 +179,9 @@ class Keys:
 
     def robot_task(self, robot: str) -> str:
         return self.build("robot_task", robot=robot)
+
+    def navigator_recall(self, navigator: str) -> str:
+        return self.build("navigator_recall", navigator=navigator)
 
     def robot_status(self, robot: str) -> str:
         return self.build("robot_status", robot=robot)

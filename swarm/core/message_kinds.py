@@ -14,6 +14,7 @@ from swarm.core.messages import (
     PoseBeacon,
     PoseGlobal,
     Projection,
+    Recall,
     Status,
     SwarmState,
     Symbol,
@@ -57,4 +58,5 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "navigator_viz": Viz,
     "navigator_plan": NavigatorPlan,
     "robot_task": TaskReport,
+    "navigator_recall": Recall,
 }

@@ -252,6 +252,18 @@ class Projection(Schema):
 
 
 @dataclass(frozen=True)
+class Recall(Schema):
+    """``navigator/{id}/recall`` (an addition): the robots this navigator serves whose pose is outside
+    its beacon's effective area (epoch ``epoch`` of beacon ``beacon``); a robot named here that runs
+    its own behaviour drives back towards B's origin until it is inside again (docs/navigator.md)."""
+
+    t: Annotated[Time, TIME]
+    beacon: Annotated[str, length(32)]
+    epoch: Annotated[int, COUNT] = 0
+    robots: Annotated[list[Annotated[str, length(32)]], length(10000)] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
 class Track(Schema):
     """``observer/{oid}/track/{id}``: an identified robot seen by the observer."""
 

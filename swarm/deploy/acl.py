@@ -66,14 +66,15 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
                       serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
                       token=(f"alive/robot/{id_}",),
                       # its commands, the beacons, its neighbours' poses, its own simulated hardware
-                      read=(f"robot/{id_}/cmd", "beacon/*", "robot/*/pose/beacon", f"sim/camera/{id_}",
-                            f"sim/encoders/{id_}"))
+                      read=(f"robot/{id_}/cmd", "beacon/*", "robot/*/pose/beacon", "navigator/*/recall",
+                            f"sim/camera/{id_}", f"sim/encoders/{id_}"))
     if role == "navigator":  # it announces and serves its own beacon only; a mobile one drives its own body
         nav = next(n for n in dep.navigators if n.id == id_)
         overrides = dict(nav.config)
         mobile = (f"sim/wheels/{id_}",) if overrides.get("motion.kind") == "sim" else ()
         projector = (f"sim/projector/{id_}",) if overrides.get("projector.output") == "sim" else ()
-        return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", f"navigator/{id_}/viz/*", *mobile,
+        return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", f"navigator/{id_}/viz/*",
+                           f"navigator/{id_}/recall", *mobile,
                            *projector),
                       serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status", f"navigator/{id_}/beacon",
                              f"navigator/{id_}/plan"),

@@ -1,5 +1,6 @@
 """Integration test: a real navigator answers ``state?robots=...`` and ``state?within=...`` with that
-part of the swarm, and a bad ask with an error reply that says why (counted as bad input)."""
+part of the swarm, and a bad ask with an error reply that says why (counted as bad input); it
+recalls the robots it serves outside its beacon's effective area."""
 
 from __future__ import annotations
 
@@ -10,9 +11,9 @@ import zenoh
 
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
-from swarm.core.messages import MSGPACK, PoseBeacon
+from swarm.core.messages import MSGPACK, PoseBeacon, Recall
 from swarm.core.schema import encode
-from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, wait_until
+from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, wait_until
 
 KEYS = Keys()
 BEACON_IN_GLOBAL = Pose2(1.5, 1.5, 0.5236)  # NavigatorConfig's default
@@ -47,3 +48,30 @@ def test_a_part_of_the_state_by_ids_or_region(spawn: Callable[..., SwarmProcess]
         assert status[0]["counters"]["bad_input"] == 1
     finally:
         session.close()
+
+
+def test_robots_outside_the_beacons_area_are_recalled_and_those_inside_are_not(
+        spawn: Callable[..., SwarmProcess]) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    spawn("navigator", "--id", "n1", "--connect", endpoint, "announce_period=0.2")
+    tokens = [session.liveliness().declare_token(KEYS.alive("robot", rid)) for rid in ("rin", "rout")]
+    with SampleRecorder(session, KEYS.navigator_recall("n1"), Recall) as recalls:
+        try:
+            wait_until(lambda: get_json(session, f"{KEYS.navigator_status('n1')}?format=json"), 20.0,
+                       "navigator up")
+            places = {"rin": Pose2(0.2, 0.1, 0.0), "rout": Pose2(2.5, 0.0, 0.0)}  # in B: the area is ~1 m across
+
+            def named() -> list[str] | None:
+                for rid, p in places.items():
+                    session.put(KEYS.robot_pose_beacon(rid), encode(PoseBeacon(
+                        t=time.time_ns(), beacon="b1", x=p.x, y=p.y, theta=0.0, q=0.9, seq=time.monotonic_ns())))
+                return next((r.value.robots for r in recalls.snapshot()), None)
+
+            assert wait_until(named, 10.0, "a recall from n1") == ["rout"]
+            assert all(r.value.beacon == "b1" and r.value.epoch == 0 for r in recalls.snapshot())
+        finally:
+            for token in tokens:
+                token.undeclare()
+            session.close()

@@ -26,7 +26,7 @@ from swarm.core.camera_feed import Frame
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.kinematics import wheel_speeds
-from swarm.core.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Symbol, Viz
+from swarm.core.messages import MSGPACK, Beacon, Command, Log, PoseBeacon, Recall, Symbol, Viz
 from swarm.core.runtime import BadInput
 from swarm.core.schema import decode, encode
 from swarm.core.testing import SampleRecorder, SwarmProcess, free_port, get_json, open_client, swarm_cli, wait_until
@@ -295,3 +295,19 @@ def test_a_robot_cut_off_from_its_router_holds_still_until_it_is_back(spawn: Cal
     finally:
         daemon.close()
         session.close()
+
+
+def test_a_recall_of_its_beacon_and_epoch_is_heard_and_one_of_another_is_not(rig: Rig) -> None:
+    daemon, _, _, probe = rig
+    put = probe.declare_publisher(KEYS.navigator_recall("n1"), encoding=zenoh.Encoding(MSGPACK))
+    try:
+        put.put(encode(Recall(t=time.time_ns(), beacon="b2", epoch=0, robots=["rt"])))  # another beacon's
+        put.put(encode(Recall(t=time.time_ns(), beacon="b1", epoch=0, robots=["r9"])))  # another robot
+        put.put(b"\x01")  # malformed: counted
+        step_until(daemon, lambda: daemon.bad.total == 1, 5.0, "the bad recall counted")
+        assert daemon.counters["recalls"] == 0
+        put.put(encode(Recall(t=time.time_ns(), beacon="b1", epoch=0, robots=["r2", "rt"])))
+        step_until(daemon, lambda: daemon.counters["recalls"] == 1, 5.0, "the recall of its own beacon heard")
+        assert daemon.modes.recalled_until < daemon.monotonic()  # an idle robot stands where it was put
+    finally:
+        put.undeclare()

@@ -129,7 +129,7 @@ def test_access_rules_default_deny_and_own_keys_only() -> None:
     assert not any("cmd" in k for k in rules["put:robot-r3"]["key_exprs"])
     assert rules["put:operator-op"]["key_exprs"] == ["swarm/robot/*/cmd"]
     assert rules["put:navigator-n1"]["key_exprs"] == ["swarm/robot/*/pose/global", "swarm/beacon/b1",
-                                                      "swarm/navigator/n1/viz/*"]
+                                                      "swarm/navigator/n1/viz/*", "swarm/navigator/n1/recall"]
     assert "swarm/state" in rules["serve:navigator-n1"]["key_exprs"]
     assert rules["token:robot-r3"]["key_exprs"] == ["swarm/alive/robot/r3"]
     assert "swarm/robot/*/cmd" in rules["put:observer-o1"]["key_exprs"]  # the lab's observer has command: true
@@ -201,8 +201,8 @@ def test_each_role_reads_only_what_it_needs() -> None:
     dep = lab("password")
     rules = {r["id"]: r for r in access_control(dep, "room2")["rules"]}
     r3 = set(rules["read:robot-r3"]["key_exprs"])
-    assert r3 == {"swarm/robot/r3/cmd", "swarm/beacon/*", "swarm/robot/*/pose/beacon", "swarm/sim/camera/r3",
-                  "swarm/sim/encoders/r3"}
+    assert r3 == {"swarm/robot/r3/cmd", "swarm/beacon/*", "swarm/robot/*/pose/beacon", "swarm/navigator/*/recall",
+                  "swarm/sim/camera/r3", "swarm/sim/encoders/r3"}
     assert rules["read:robot-r3"]["messages"] == READ and "watch:robot-r3" not in rules
     assert "swarm/alive/robot/*" in rules["watch:navigator-n1"]["key_exprs"]
     assert rules["read:operator-op"]["key_exprs"] == ["swarm/**"]  # the operator reads everything

@@ -188,3 +188,22 @@ def test_a_velocity_command_is_no_task_and_a_tour_round_is_one() -> None:
         clock.advance(1.1)
         tour.control(here, 0.0)
     assert tour.task_reports == [("tour", "done", "")]
+
+
+def test_a_recall_drives_a_wanderer_back_towards_the_beacon_until_it_is_near_or_no_longer_named() -> None:
+    modes, clock, said = controller("wander")
+    far = Pose2(1.5, 0.0, 0.0)
+    assert modes.recall()
+    drive = modes.control(far, 0.0)
+    assert drive.state == "recalled" and drive.w != 0.0  # turning to face B's origin, behind it
+    assert any("recalled by the navigator" in text for _, text in said)
+    clock.advance(3.1)  # no recall for longer than its hold: its own behaviour again
+    assert modes.control(far, 0.0).state != "recalled"
+    modes.recall()
+    assert modes.control(Pose2(0.1, 0.0, 0.0), 0.0).state != "recalled"  # near B's origin: over
+    tour, _, _ = controller("tour")
+    assert not tour.recall()  # a tour goes where its stops are
+    idle, _, _ = controller("idle")
+    assert not idle.recall()  # an idle robot stands where it was put
+    modes.go_to((2.0, 0.0))
+    assert not modes.recall()  # a task under way is never overridden

@@ -14,6 +14,7 @@ from navigator.pose_intake import PoseIntake
 from navigator.projected_beacon import ProjectedBeacon
 from navigator.projector import Shown
 from navigator.swarm_state import SwarmStateTable
+from swarm.core.camera import CameraInfo, UpwardCamera
 from swarm.core.errors import ConfigError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
@@ -154,3 +155,10 @@ def test_tasks_are_done_when_every_served_robot_reported_done_since_the_stop_beg
     assert i.tasks["r2"].state == "done"
     i.task("swarm/robot/r2/task", b"\x01")
     assert bad.total == 1
+
+
+def test_the_effective_area_holds_the_beacons_surroundings_not_a_point_two_metres_out() -> None:
+    b, _ = beacon()  # B at (1, 2), turned a quarter
+    upward = UpwardCamera(CameraInfo.reference())
+    assert b.inside([(1.0, 2.0), (1.0, 2.3), (3.5, 2.0), (1.0, -0.5)], upward) == [True, True, False, False]
+    assert b.inside([], upward) == []
