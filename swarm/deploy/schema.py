@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from observer.web.guard import is_loopback
 from swarm.core.errors import DeploymentError
 from swarm.core.fields import MISSING, FieldError, Problem, convert
 from swarm.deploy.model import (
@@ -83,6 +84,11 @@ def _check_security(r: _Reader, dep: Deployment) -> None:
     if dep.security.mode == "mtls" and dep.security.certs is None:
         raise r.fail("security.certs", "required with mode mtls (the folder `swarm certs FILE --out DIR` writes)")
     for i, o in enumerate(dep.observers):
+        if dep.security.mode == "password" and dep.security.certs is None and o.http \
+                and not is_loopback(o.http.rsplit(":", 1)[0]):
+            raise r.fail(f"observers[{i}].http", "a page beyond loopback is served over HTTPS with the "
+                                                 "deployment's certificates: give security.certs (swarm certs FILE "
+                                                 "--out DIR) or listen on 127.0.0.1")
         if o.camera != "sim" and (o.keys is None or o.homography is None):
             raise r.fail(f"observers[{i}].keys" if o.keys is None else f"observers[{i}].homography",
                          f"required with camera {o.camera!r} (only a sim camera's are generated)")

@@ -236,3 +236,17 @@ def test_password_mode_over_tls_shows_the_routers_certificate_and_checks_it(tmp_
     doc["routers"] = [{**r, "links": []} for r in doc["routers"]]
     with pytest.raises(DeploymentError, match=r"routers\[0\]\.listen\[0\]: a tls/ endpoint .* needs security.certs"):
         parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+
+
+def test_a_page_beyond_loopback_in_password_mode_needs_the_deployments_certificates(tmp_path: Path) -> None:
+    doc: dict[str, Any] = copy.deepcopy(yaml.safe_load(LAB.read_text()))
+    doc["security"] = {"mode": "password", "passwords": "pw.yaml"}
+    doc["routers"] = [{**r, "links": [], "listen": [e.replace("tls/", "tcp/") for e in r["listen"]]}
+                      for r in doc["routers"]]
+    doc["observers"][0]["http"] = "0.0.0.0:8081"
+    with pytest.raises(DeploymentError, match=r"observers\[0\]\.http: a page beyond loopback is served over HTTPS"):
+        parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+    doc["security"]["certs"] = "lab-certs"
+    dep = parse_deployment(doc, "lab.yaml", Path("/etc/swarm"))
+    o1 = next(p for p in render_host(dep, "room1", out=tmp_path, passwords=passwords(dep)).processes if p.id == "o1")
+    assert o1.args[o1.args.index("--http-cert") + 1] == "/etc/swarm/lab-certs/observer-o1.pem"
