@@ -11,6 +11,13 @@ effective area, ``swarm coverage``: 3.30 m² at a=0.45, b=0.30 against 3.86 m² 
 that) at the cost of a shorter baseline (less accurate fixes). When a robot is farther than ``far``
 metres from B's origin the navigator projects the beacon at ``scale``; once every robot is within
 ``near`` metres it projects the full beacon again.
+
+Against room light (``adaptive.fix_rate``): a camera that adapts its exposure to a brighter ceiling
+leaves the disks fewer grey levels above it, and a dim beacon stops giving fixes (measured:
+``bench/brightness.py``). When fewer than half the robots the navigator serves fix at ``fix_rate``
+per second or more (a robot that lost its fix counts as not fixing), it raises the brightness by
+``brightness_step``, up to the projector's full output; it never lowers it by itself (a lower
+brightness that loses the robots would not show it why).
 """
 
 from __future__ import annotations
@@ -45,6 +52,16 @@ class AdaptiveParams:
     far: float = 0.0  # m from B's origin beyond which a robot asks for the small beacon (0: never)
     near: float = 0.6  # m within which every robot must be to return to the full beacon
     scale: float = 0.67  # the small beacon's size, of the full one's
+
+
+def adaptive_brightness(rates: Iterable[float | None], current: float, fix_rate: float, step: float) -> float | None:
+    """The brightness the policy wants, when it differs from ``current``; None to keep it. ``rates``:
+    each served robot's fixes per second (None: not fixing, its pose lost)."""
+    r = list(rates)
+    if fix_rate <= 0 or not r or current >= 1.0:
+        return None
+    fixing = sum(1 for x in r if x is not None and x >= fix_rate)
+    return min(1.0, current + step) if fixing < len(r) / 2 else None
 
 
 def adaptive_scale(distances: Iterable[float], current: float, p: AdaptiveParams) -> float | None:

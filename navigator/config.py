@@ -62,12 +62,15 @@ class ProjectorConfig:
 
 @dataclass(frozen=True)
 class AdaptiveConfig:
-    """The beacon's size by policy (navigator.beacon_shape): the small beacon (``scale``) while a robot
-    is farther than ``far`` m from B's origin, the full one once all are within ``near`` m."""
+    """The beacon by policy (navigator.beacon_shape): the small beacon (``scale``) while a robot is
+    farther than ``far`` m from B's origin, the full one once all are within ``near`` m; the
+    brightness raised by ``brightness_step`` while fewer than half its robots fix at ``fix_rate``."""
 
     far: Annotated[float, at_least(0.0, "m (0: off)")] = 0.0
     near: Annotated[float, at_least(0.0, "m")] = 0.6
     scale: Annotated[float, within(0.2, 3.0, "of the configured beacon's size")] = 0.67
+    fix_rate: Annotated[float, at_least(0.0, "fixes/s a robot should keep (0: off)")] = 0.0
+    brightness_step: Annotated[float, within(0.01, 1.0, "of the projector's full output")] = 0.25
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from typing import Any
 
 import zenoh
 
-from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled
+from navigator.beacon_shape import AdaptiveParams, adaptive_brightness, adaptive_scale, scaled
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
@@ -224,6 +224,7 @@ class NavigatorDaemon(Daemon):
             with self.intake.lock:
                 gone = self.table.expire(self.clock())
             for rid in gone:
+                self.intake.forget(rid)
                 self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
 
     def move(self) -> None:
@@ -317,26 +318,28 @@ class NavigatorDaemon(Daemon):
                       following.number, p.notice + p.latency, geometry.a, geometry.b, geometry.r, brightness)
 
     def adapt(self) -> None:
-        """The adaptive policy (``adaptive.*``), at each announcement: the robots' distances from B's origin."""
-        a = self.config.adaptive
-        if a.far <= 0 or self.beacon.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
+        """The adaptive policy (``adaptive.*``), at each announcement: the robots' fix rates (brightness)
+        and distances from B's origin (size)."""
+        a, b = self.config.adaptive, self.beacon
+        if b.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
+            return
+        fresh = self.intake.served(fresh=True)
+        brightness = adaptive_brightness([self.intake.rates.get(rid) if rid in fresh else None
+                                          for rid in self.intake.served(fresh=False)], b.brightness, a.fix_rate,
+                                         a.brightness_step)
+        if brightness is not None:  # against room light: fewer than half its robots fix often enough
+            self.reshape(b.geometry, brightness, b.scale)
+            return
+        if a.far <= 0:
             return
         to_beacon = self.beacon.beacon_in_global.inverse()
         distances = []
-        for x, y in self.served(fresh=True).values():
+        for x, y in fresh.values():
             bx, by = to_beacon.apply((x, y))
             distances.append(math.hypot(float(bx), float(by)))
         scale = adaptive_scale(distances, self.beacon.scale, AdaptiveParams(a.far, a.near, a.scale))
         if scale is not None:
             self.reshape(scaled(self.beacon.base, scale), self.beacon.brightness, scale)
-
-    def served(self, *, fresh: bool) -> dict[str, tuple[float, float]]:
-        """The robots this navigator serves (alive; ``fresh``: not lost) and their latest (x, y) in G."""
-        with self.intake.lock:
-            snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
-                                       dropped={})
-        return {rid: (r.x, r.y) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
-                and r.alive and not (fresh and r.lost) and r.navigator in (None, "", self.config.id)}
 
     def announce(self, epoch: Epoch | None = None) -> None:
         self.pub_beacon.put(encode(self.beacon_message(epoch)))
@@ -344,7 +347,7 @@ class NavigatorDaemon(Daemon):
             self.next_announce = self.monotonic() + self.config.announce_period
             self.pub_area.put(encode(self.beacon.area_viz(self.clock(), self.upward)))
             if self.config.recall and self.beacon.latest.projected_at(self.clock()):
-                served = self.served(fresh=False)
+                served = self.intake.served(fresh=False)
                 out = [rid for rid, inside in zip(served, self.beacon.inside(list(served.values()), self.upward))
                        if not inside]
                 if out:  # sent back towards the area (robot.modes.recall: those running their own behaviour)

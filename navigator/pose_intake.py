@@ -35,6 +35,7 @@ class PoseIntake:
         self.ignored = 0  # another beacon's, or not newer than the robot's entry
         self.ignored_epoch = 0  # of an epoch forgotten or never announced
         self.tasks: dict[str, TaskReport] = {}  # each robot's newest task report (at most max_robots)
+        self.rates: dict[str, float | None] = {}  # each robot's fixes per second, as its newest pose says
 
     def _too_new(self, what: str, key: str, t: int, now: int) -> bool:
         """``t`` stamped more than ``max_future`` ahead of the navigator's clock: refused and counted
@@ -78,6 +79,7 @@ class PoseIntake:
         if not fresh:
             self.ignored += 1
             return None
+        self.rates[robot_id] = msg.rate  # as many robots as the table holds
         self.converted += 1
         return robot_id, out
 
@@ -118,13 +120,22 @@ class PoseIntake:
     def tasks_done(self, since_ns: int) -> bool:
         """Every robot this navigator serves now (alive, under its beacon, not lost) reported its task
         done at ``since_ns`` or later, and it serves at least one."""
+        served = self.served(fresh=True)
+        return bool(served) and all((m := self.tasks.get(rid)) is not None and m.state == "done" and m.t >= since_ns
+                                    for rid in served)
+
+    def served(self, *, fresh: bool) -> dict[str, tuple[float, float]]:
+        """The robots this navigator serves (alive; ``fresh``: not lost) and their latest (x, y) in G."""
         with self.lock:
             snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
                                        dropped={})
-        served = [rid for rid, r in snap.robots.items()
-                  if r.alive and not r.lost and r.navigator in (None, "", self.config.id)]
-        return bool(served) and all((m := self.tasks.get(rid)) is not None and m.state == "done" and m.t >= since_ns
-                                    for rid in served)
+        return {rid: (r.x, r.y) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
+                and r.alive and not (fresh and r.lost) and r.navigator in (None, "", self.config.id)}
+
+    def forget(self, robot_id: str) -> None:
+        """A robot the table forgot (lost for ``expire_after``): its task and fix rate go too."""
+        self.tasks.pop(robot_id, None)
+        self.rates.pop(robot_id, None)
 
     def alive(self, key: str, present: bool) -> None:
         """A robot's liveliness token appeared (``present``) or went."""

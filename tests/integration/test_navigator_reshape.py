@@ -113,3 +113,37 @@ def test_a_change_of_size_is_a_new_epoch_with_a_dark_gap(spawn: Callable[..., Sw
         wait_until(lambda: image_colour() == (0, 128, 255), 5.0, "the image in orange (BGR 0, 128, 255)")
     finally:
         session.close()
+
+
+def test_the_brightness_rises_while_its_robots_do_not_fix_often_enough(spawn: Callable[..., SwarmProcess],
+                                                                       tmp_path: Path) -> None:
+    """adaptive.fix_rate: a robot that fixes once a second against 5 asked for makes the navigator
+    raise its dim beacon step by step (each a new epoch), up to full output."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    spawn("router", "--listen", endpoint)
+    session = open_client(endpoint)
+    image = tmp_path / "beacon.png"
+    spawn("navigator", "--id", "n1", "--connect", endpoint, f"projector.output=file:{image}",
+          "projector.pixels_per_metre=600", "projector.brightness=0.25", "projector.notice=0.1",
+          "announce_period=0.2", "adaptive.fix_rate=5", "adaptive.brightness_step=0.25")
+    token = session.liveliness().declare_token(KEYS.alive("robot", "ra"))
+    pose = session.declare_publisher(KEYS.robot_pose_beacon("ra"), encoding=zenoh.Encoding(MSGPACK))
+
+    def brightness() -> float:
+        epoch = get_json(session, f"{KEYS.beacon('b1')}?format=json")
+        pose.put(encode(PoseBeacon(t=time.time_ns(), beacon="b1", x=0.1, y=0.0, theta=0.0, q=0.9,
+                                   seq=time.monotonic_ns(), rate=1.0, epoch=epoch[0]["epoch"] if epoch else 0)))
+        status = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")
+        return float(status[0]["beacon"]["brightness"]) if status else 0.0
+
+    try:
+        wait_until(lambda: brightness() == 0.25, 20.0, "navigator up at brightness 0.25")
+        wait_until(lambda: brightness() == 1.0, 20.0, "the brightness raised to full output, step by step")
+        shown = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+        assert shown is not None and int(shown.max()) == 255
+        status = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")[0]
+        assert status["counters"]["reshaped"] == 3 and status["beacon"]["epoch"] == 3  # 0.5, 0.75, 1.0
+    finally:
+        pose.undeclare()
+        token.undeclare()
+        session.close()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from navigator.beacon_shape import AdaptiveParams, adaptive_scale, scaled, schedule
+from navigator.beacon_shape import AdaptiveParams, adaptive_brightness, adaptive_scale, scaled, schedule
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.errors import ConfigError
 
@@ -29,3 +29,12 @@ def test_the_policy_shrinks_for_a_far_robot_and_grows_back_once_all_are_near() -
     assert adaptive_scale([0.3, 0.5], 1.0, p) is None
     assert adaptive_scale([], 1.0, p) is None
     assert adaptive_scale([5.0], 1.0, AdaptiveParams()) is None  # off by default
+
+
+def test_the_brightness_is_raised_while_fewer_than_half_the_robots_fix_often_enough() -> None:
+    assert adaptive_brightness([0.0, None, 9.0], 0.25, 5.0, 0.25) == 0.5  # one of three fixes at 5/s
+    assert adaptive_brightness([6.0, None, 9.0], 0.25, 5.0, 0.25) is None  # two of three do
+    assert adaptive_brightness([None, None], 0.9, 5.0, 0.25) == 1.0  # never above full output
+    assert adaptive_brightness([None], 1.0, 5.0, 0.25) is None  # full already
+    assert adaptive_brightness([], 0.25, 5.0, 0.25) is None  # no robot: nothing to judge by
+    assert adaptive_brightness([None], 0.25, 0.0, 0.25) is None  # off
