@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from typing import TypeVar
 
 from navigator.config import NavigatorConfig
 from navigator.pose_conversion import global_pose
@@ -20,7 +21,9 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
 from swarm.core.runtime import BadInput
-from swarm.core.schema import decode
+from swarm.core.schema import Schema, decode
+
+M = TypeVar("M", bound=Schema)
 
 
 class PoseIntake:
@@ -46,15 +49,21 @@ class PoseIntake:
                                                        f"clock (at most {self.config.max_future:g} s)"))
         return True
 
+    def _decoded(self, what: str, cls: type[M], key: str, payload: bytes) -> tuple[str, M] | None:
+        """(the robot of ``key``, the message), or None when either is bad (counted as ``what``)."""
+        try:
+            return self.keys.parse(key).ids["robot"], decode(cls, payload, key)
+        except (SchemaError, KeyExprError) as exc:
+            self.bad.record(what, exc)
+            return None
+
     def pose(self, key: str, payload: bytes) -> tuple[str, PoseGlobal] | None:
         """A robot's pose in B on ``key``: (the robot, its pose in G to publish), or None when it is
         bad (counted), of another beacon (the robot handed over), of an unknown epoch, or not new."""
-        try:
-            robot_id = self.keys.parse(key).ids["robot"]
-            msg = decode(PoseBeacon, payload, key)
-        except (SchemaError, KeyExprError) as exc:
-            self.bad.record("beacon-frame pose", exc)
+        got = self._decoded("beacon-frame pose", PoseBeacon, key, payload)
+        if got is None:
             return None
+        robot_id, msg = got
         if msg.beacon != self.config.beacon_id:
             self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
             with self.lock:
@@ -85,12 +94,10 @@ class PoseIntake:
 
     def foreign(self, key: str, payload: bytes) -> None:
         """Another navigator's global pose: its robot, listed in this navigator's answers too."""
-        try:
-            robot_id = self.keys.parse(key).ids["robot"]
-            msg = decode(PoseGlobal, payload, key)
-        except (SchemaError, KeyExprError) as exc:
-            self.bad.record("global pose", exc)
+        got = self._decoded("global pose", PoseGlobal, key, payload)
+        if got is None:
             return
+        robot_id, msg = got
         if msg.navigator == self.config.id:
             return  # its own
         now = self.clock()
@@ -102,12 +109,10 @@ class PoseIntake:
 
     def task(self, key: str, payload: bytes) -> None:
         """A robot's task report: the newest per robot is kept (for as many robots as the table holds)."""
-        try:
-            robot_id = self.keys.parse(key).ids["robot"]
-            msg = decode(TaskReport, payload, key)
-        except (SchemaError, KeyExprError) as exc:
-            self.bad.record("task report", exc)
+        got = self._decoded("task report", TaskReport, key, payload)
+        if got is None:
             return
+        robot_id, msg = got
         if self._too_new("task report", key, msg.t, self.clock()):
             return
         known = self.tasks.get(robot_id)

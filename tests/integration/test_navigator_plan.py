@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import msgpack
+import zenoh
 
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseBeacon, TaskReport
@@ -21,14 +22,21 @@ from swarm.core.testing import SwarmProcess, free_port, get_json, open_client, s
 KEYS = Keys()
 
 
-def test_a_plan_given_live_moves_the_beacon(spawn: Callable[..., SwarmProcess], tmp_path: Path) -> None:
+def mobile_navigator(spawn: Callable[..., SwarmProcess], *overrides: str) -> tuple[str, zenoh.Session]:
+    """A router, a sim with one robot and navigator n1's body, and n1 itself, mobile, with ``overrides``:
+    the router's endpoint and a client session to it."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     spawn("router", "--listen", endpoint)
     session = open_client(endpoint)
     spawn("sim", "--robots", "1", "--connect", endpoint, "overhead.enabled=false", "navigators=[n1]",
           "beacon.pose=[1.5,1.5,0.5236]")
     spawn("navigator", "--id", "n1", "--connect", endpoint, "motion.kind=sim", "projector.output=sim",
-          "motion.notice=0.2", "motion.settle=0.5")
+          "motion.notice=0.2", "motion.settle=0.5", *overrides)
+    return endpoint, session
+
+
+def test_a_plan_given_live_moves_the_beacon(spawn: Callable[..., SwarmProcess], tmp_path: Path) -> None:
+    endpoint, session = mobile_navigator(spawn)
 
     def status() -> dict:
         replies = get_json(session, f"{KEYS.navigator_status('n1')}?format=json")
@@ -68,14 +76,8 @@ def test_a_navigator_waiting_for_tasks_moves_on_once_its_robot_reports_done(
     """A stop's dwell of 60 s is only its time-out: the robot it serves (here the test's own session,
     publishing its pose and liveliness as a robot does) reports its task done, and the navigator
     announces its relocation at once."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    spawn("router", "--listen", endpoint)
-    session = open_client(endpoint)
-    spawn("sim", "--robots", "1", "--connect", endpoint, "overhead.enabled=false", "navigators=[n1]",
-          "beacon.pose=[1.5,1.5,0.5236]")
-    spawn("navigator", "--id", "n1", "--connect", endpoint, "motion.kind=sim", "projector.output=sim",
-          "motion.notice=0.2", "motion.settle=0.5", "motion.wait_tasks=true",
-          "motion.plan=[[1.5,1.5,0.5236,60],[1.8,1.4,0.5236,60]]")
+    _, session = mobile_navigator(spawn, "motion.wait_tasks=true",
+                                  "motion.plan=[[1.5,1.5,0.5236,60],[1.8,1.4,0.5236,60]]")
     token = session.liveliness().declare_token(KEYS.alive("robot", "r1"))
     pose_pub = session.declare_publisher(KEYS.robot_pose_beacon("r1"))
     seq = [0]
