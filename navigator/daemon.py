@@ -321,12 +321,13 @@ class NavigatorDaemon(Daemon):
         """The adaptive policy (``adaptive.*``), at each announcement: the robots' fix rates (brightness)
         and distances from B's origin (size)."""
         a, b = self.config.adaptive, self.beacon
-        if b.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE):
-            return
-        fresh = self.intake.served(fresh=True)
-        brightness = adaptive_brightness([self.intake.rates.get(rid) if rid in fresh else None
-                                          for rid in self.intake.served(fresh=False)], b.brightness, a.fix_rate,
-                                         a.brightness_step)
+        if b.changing or self.relocation.phase not in (Phase.SERVING, Phase.DONE) or isinstance(b.projector,
+                                                                                                NoProjector):
+            return  # a painted beacon is not its to change
+        served = self.intake.served()
+        fresh = {rid: (x, y) for rid, (x, y, lost) in served.items() if not lost}
+        brightness = adaptive_brightness([self.intake.rates.get(rid) if rid in fresh else None for rid in served],
+                                         b.brightness, a.fix_rate, a.brightness_step)
         if brightness is not None:  # against room light: fewer than half its robots fix often enough
             self.reshape(b.geometry, brightness, b.scale)
             return
@@ -347,9 +348,9 @@ class NavigatorDaemon(Daemon):
             self.next_announce = self.monotonic() + self.config.announce_period
             self.pub_area.put(encode(self.beacon.area_viz(self.clock(), self.upward)))
             if self.config.recall and self.beacon.latest.projected_at(self.clock()):
-                served = self.intake.served(fresh=False)
-                out = [rid for rid, inside in zip(served, self.beacon.inside(list(served.values()), self.upward))
-                       if not inside]
+                served = self.intake.served()
+                where = [(x, y) for x, y, _ in served.values()]
+                out = [rid for rid, inside in zip(served, self.beacon.inside(where, self.upward)) if not inside]
                 if out:  # sent back towards the area (robot.modes.recall: those running their own behaviour)
                     self.pub_recall.put(encode(Recall(t=self.clock(), beacon=self.config.beacon_id,
                                                       epoch=self.beacon.latest.number, robots=sorted(out))))

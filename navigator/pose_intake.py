@@ -125,17 +125,18 @@ class PoseIntake:
     def tasks_done(self, since_ns: int) -> bool:
         """Every robot this navigator serves now (alive, under its beacon, not lost) reported its task
         done at ``since_ns`` or later, and it serves at least one."""
-        served = self.served(fresh=True)
+        served = [rid for rid, (_, _, lost) in self.served().items() if not lost]
         return bool(served) and all((m := self.tasks.get(rid)) is not None and m.state == "done" and m.t >= since_ns
                                     for rid in served)
 
-    def served(self, *, fresh: bool) -> dict[str, tuple[float, float]]:
-        """The robots this navigator serves (alive; ``fresh``: not lost) and their latest (x, y) in G."""
+    def served(self) -> dict[str, tuple[float, float, bool]]:
+        """The robots this navigator serves (alive, under its beacon): their latest (x, y) in G and
+        whether they are lost (no fresh pose)."""
         with self.lock:
             snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
                                        dropped={})
-        return {rid: (r.x, r.y) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
-                and r.alive and not (fresh and r.lost) and r.navigator in (None, "", self.config.id)}
+        return {rid: (r.x, r.y, r.lost) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
+                and r.alive and r.navigator in (None, "", self.config.id)}
 
     def forget(self, robot_id: str) -> None:
         """A robot the table forgot (lost for ``expire_after``): its task and fix rate go too."""
