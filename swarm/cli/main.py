@@ -37,6 +37,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "locate": ("swarm.cli.locate", "offline: beacon-frame pose from upward-camera images, one JSON line each"),
     "sites": ("swarm.cli.sites", "offline: place recognition from ceiling images (learn, recognize)"),
     "observe": ("swarm.cli.observe", "offline: LED tracking and identification over a video file"),
+    "record": ("swarm.cli.record", "record samples on key expressions into an MCAP file (Foxglove opens it)"),
+    "replay": ("swarm.cli.replay", "put a recorded MCAP run back on zenoh, with its original timing"),
     "calibrate": ("swarm.cli.calibrate", "chessboard camera calibration to a camera_info YAML"),
 }
 

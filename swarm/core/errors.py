@@ -29,7 +29,8 @@
     │   ├── UnansweredError     a command the robot did not acknowledge within 1 s (504)
     │   └── ConflictError       well-formed, but the robot is not tracked or has no heading yet (409)
     ├── WaitTimeout             swarm.core.testing: a condition not met before its deadline (tests, benches)
-    └── BenchError              a benchmark (bench/) that cannot set up what it measures
+    ├── BenchError              a benchmark (bench/) that cannot set up what it measures
+    └── RunFileError            a recorded run that cannot be read (missing, empty, not MCAP) or evaluated
 
 Entry points catch ``SwarmError`` and print ``TypeName: message`` on one line, exit 1
 (``swarm.core.runtime.run_main``). Messages say the cause and, where there is one, the fix.
@@ -201,3 +202,8 @@ class ConflictError(PageError):
     """A valid request the observer's state cannot serve now (the robot is not tracked, has no heading)."""
 
     status = HTTPStatus.CONFLICT
+
+
+class RunFileError(SwarmError):
+    """A recorded run (``swarm replay``, ``swarm eval``) that cannot be read: missing, empty, not MCAP,
+    or with nothing to evaluate."""

@@ -1,0 +1,64 @@
+"""``swarm record -o run.mcap [KEYEXPR ...]``: every sample on the keys, into an MCAP file.
+
+    swarm record -o run.mcap                                  # everything under the prefix (swarm/**)
+    swarm record -o poses.mcap 'swarm/robot/*/pose/**' 'swarm/sim/truth/*' --duration 60
+
+Each sample is kept with its key, capture time (its message's t), receive time and zenoh
+encoding. msgpack messages are written as JSON with their JSON schema, camera frames as
+lossless PNG images (foxglove.CompressedImage), so Foxglove and Lichtblick open the file and plot
+the poses; `swarm replay` puts the very same bytes back on zenoh. A progress line on stderr
+(samples, bytes, drops); Ctrl-C or SIGTERM closes the file cleanly, and a file whose recorder was
+killed is readable up to its last second. docs/recording.md has the file's layout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+from pathlib import Path
+
+from swarm.core.errors import ConfigError
+from swarm.core.keys import Keys
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
+from swarm.recording.recorder import RecordStats, record
+from swarm.recording.run_writer import RunWriter
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("keyexprs", nargs="*", metavar="KEYEXPR",
+                   help="key expressions to record (default: everything under the prefix, e.g. swarm/**)")
+    p.add_argument("-o", "--output", required=True, metavar="RUN.mcap", help="the MCAP file to write (overwritten)")
+    p.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S seconds (default: Ctrl-C)")
+    p.add_argument("--count", type=int, default=0, metavar="N", help="stop after N samples (default: no limit)")
+    p.add_argument("--quiet", action="store_true", help="no progress line, only the summary")
+    add_zenoh_arguments(p)
+
+
+def main(args: argparse.Namespace, stop: threading.Event) -> None:
+    if args.duration < 0 or args.count < 0:
+        raise ConfigError("--duration and --count must not be negative")
+    zopts = zenoh_options_from_args(args)
+    keyexprs = list(args.keyexprs) or [f"{Keys(zopts.prefix).prefix}/**"]
+    out = Path(args.output)
+    if out.is_dir():
+        raise ConfigError(f"--output {out} is a folder: give a file name, e.g. {out / 'run.mcap'}")
+    tty = sys.stderr.isatty()
+
+    def show(s: RecordStats) -> None:
+        if tty and not args.quiet:
+            sys.stderr.write(f"\r{s.line()} ")
+            sys.stderr.flush()
+
+    with open_session(zopts, "tool", retry_for=2.0) as session:
+        try:
+            stream = out.open("wb")
+        except OSError as exc:
+            raise ConfigError(f"cannot write {out}: {exc.strerror}") from None
+        with stream:
+            writer = RunWriter(stream, Keys(zopts.prefix), recorded=" ".join(keyexprs))
+            stats = record(session, keyexprs, writer, stop, duration_s=args.duration, max_samples=args.count,
+                           progress=show)
+    if tty and not args.quiet:
+        sys.stderr.write("\n")
+    print(f"{out}: {stats.line()}", file=sys.stderr)

@@ -1,0 +1,1 @@
+"""Runs recorded to MCAP and played back: ``swarm record``, ``swarm replay`` (docs/recording.md)."""

@@ -1,0 +1,121 @@
+"""Zenoh samples into an MCAP file: one channel per key, JSON where it is exact, the payload itself
+where it is not (docs/recording.md).
+
+Per sample: the key (the channel's topic), the capture time (the message's ``t``, as the MCAP
+message's ``publish_time``; the receive time when it has none), the receive time (``log_time``),
+the zenoh encoding (channel metadata) and the payload. A msgpack payload with an exact JSON form
+(``swarm.recording.wire_json``) is stored as that JSON on a ``json`` channel with its message's JSON
+schema (``swarm.recording.channels``); any other payload (not msgpack, NaN, bytes deep inside) on a
+channel whose message encoding is the zenoh encoding, byte for byte. A deletion is a sample with
+an empty payload on a channel marked ``sample: delete``.
+
+Chunks are zstd-compressed. ``flush`` ends the chunk in progress and flushes the file, so what a
+killed recorder leaves is readable up to its last flush (``swarm.recording.run_reader``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import IO
+
+from mcap.writer import CompressionType, Writer
+
+from swarm import __version__
+from swarm.core.keys import Keys
+from swarm.core.messages import MSGPACK
+from swarm.recording.channels import ChannelSpec, channel_spec
+from swarm.recording.wire_json import Restore, to_json
+
+PROFILE = "swarm"
+CHUNK_BYTES = 1 << 20
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """One zenoh sample as received: key, payload, zenoh encoding, receive time (ns since the
+    Unix epoch) and whether it is a deletion."""
+
+    key: str
+    payload: bytes
+    encoding: str
+    received_ns: int
+    delete: bool = False
+
+
+class RunWriter:
+    """Writes samples to ``stream`` (opened for binary writing); ``close`` writes the summary."""
+
+    def __init__(self, stream: IO[bytes], keys: Keys, *, recorded: str = "", chunk_bytes: int = CHUNK_BYTES) -> None:
+        self._keys = keys
+        self._writer = Writer(stream, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
+        self._writer.start(profile=PROFILE, library=f"swarm {__version__}")
+        self._writer.add_metadata("swarm.recording", {"prefix": keys.prefix, "keyexprs": recorded,
+                                                      "started_ns": str(time.time_ns()), "version": __version__})
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[tuple[str, str, Restore | None, bool], int] = {}
+        self._specs: dict[str, ChannelSpec] = {}  # bounded by the keys seen
+        self.samples = 0
+        self.bytes = 0  # payload bytes received
+        self.written = 0  # message bytes written (before compression)
+        self.verbatim = 0  # samples kept as their payload, not as JSON
+        self._closed = False
+
+    def _schema_id(self, name: str, schema: str) -> int:
+        if not name:
+            return 0
+        sid = self._schemas.get(name)
+        if sid is None:
+            sid = self._writer.register_schema(name=name, encoding="jsonschema", data=schema.encode())
+            self._schemas[name] = sid
+        return sid
+
+    def _channel(self, key: str, encoding: str, restore: Restore | None, delete: bool, schema: tuple[str, str]
+                 ) -> int:
+        ident = (key, encoding, restore, delete)
+        cid = self._channels.get(ident)
+        if cid is None:
+            meta = {"zenoh_encoding": encoding, "sample": "delete" if delete else "put"}
+            if restore is not None:
+                meta.update(restore.as_metadata())
+            message_encoding = "json" if restore is not None else (encoding.split(";")[0] or "application/octet-stream")
+            cid = self._writer.register_channel(topic=key, message_encoding=message_encoding, metadata=meta,
+                                                schema_id=self._schema_id(*schema) if restore is not None else 0)
+            self._channels[ident] = cid
+        return cid
+
+    def add(self, s: Sample) -> None:
+        """Write one sample."""
+        spec = self._specs.get(s.key)
+        if spec is None:
+            spec = self._specs[s.key] = channel_spec(s.key, self._keys)
+        publish = s.received_ns
+        converted = None
+        if not s.delete and s.encoding.split(";")[0] == MSGPACK:
+            converted = to_json(s.payload, spec.image_field, spec.added)
+        if converted is not None:
+            data, restore, value = converted
+            t = value.get("t") if isinstance(value, dict) else None
+            if isinstance(t, int) and 0 <= t < 2**63:
+                publish = t
+            cid = self._channel(s.key, s.encoding, restore, False, (spec.schema_name, spec.schema))
+        else:
+            data = b"" if s.delete else s.payload
+            cid = self._channel(s.key, s.encoding, None, s.delete, ("", ""))
+            self.verbatim += 1
+        self._writer.add_message(channel_id=cid, log_time=s.received_ns, publish_time=publish, data=data,
+                                 sequence=self.samples & 0xFFFFFFFF)
+        self.samples += 1
+        self.bytes += len(s.payload)
+        self.written += len(data)
+
+    def flush(self) -> None:
+        """End the chunk in progress and flush the file: all written so far survives a kill."""
+        if not self._closed:
+            self._writer.flush()
+
+    def close(self) -> None:
+        """Write the summary and footer (the file is then complete); idempotent."""
+        if not self._closed:
+            self._closed = True
+            self._writer.finish()
