@@ -10,7 +10,7 @@ raises RunFileError naming it.
 from __future__ import annotations
 
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
@@ -39,8 +39,8 @@ class RecordedSample:
 
 
 class RunReader:
-    """Iterate a recording's samples (``samples()``); ``metadata`` once read, ``truncated`` and
-    ``error`` after the iteration ended."""
+    """Iterate a recording's samples (``samples()``); ``metadata`` and ``bytes_read`` as it goes,
+    ``truncated`` and ``error`` after the iteration ended."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -55,29 +55,34 @@ class RunReader:
         self.metadata: dict[str, dict[str, str]] = {}
         self.truncated = False
         self.error = ""
+        self.bytes_read = 0  # how far into the file the reading is (for a progress bar)
 
-    def samples(self, keys: frozenset[str] | None = None) -> Iterator[RecordedSample]:
-        """Every sample in recorded order (only those on ``keys`` when given)."""
+    def samples(self, want: Callable[[str], bool] | None = None) -> Iterator[RecordedSample]:
+        """Every sample in recorded order (only those on the keys ``want`` accepts, when given:
+        the others are not even decompressed into payloads)."""
         restores: dict[int, Restore | None] = {}
         with self.path.open("rb") as f:
-            yield from self._read(f, restores, keys)
+            yield from self._read(f, restores, want)
 
-    def _read(self, f: IO[bytes], restores: dict[int, Restore | None], keys: frozenset[str] | None
+    def _read(self, f: IO[bytes], restores: dict[int, Restore | None], want: Callable[[str], bool] | None
               ) -> Iterator[RecordedSample]:
         channels: dict[int, Channel] = {}
+        wanted: dict[int, bool] = {}
         try:
             for record in StreamReader(f, record_size_limit=1 << 31).records:  # in file order
                 if isinstance(record, Channel):
                     channels[record.id] = record
+                    wanted[record.id] = want is None or want(record.topic)
                     restores[record.id] = (Restore.from_metadata(record.metadata)
                                            if record.message_encoding == "json" else None)
                 elif isinstance(record, Metadata):
                     self.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Message):
+                    self.bytes_read = f.tell()
                     channel = channels.get(record.channel_id)
                     if channel is None:
                         raise McapError(f"message on unknown channel {record.channel_id}")
-                    if keys is not None and channel.topic not in keys:
+                    if not wanted[channel.id]:
                         continue
                     restore = restores[channel.id]
                     payload = from_json(record.data, restore) if restore is not None else record.data

@@ -118,13 +118,24 @@ def to_json(payload: bytes, image_field: str = "", added: Added | None = None) -
     restore = Restore(base64=tuple(names), png=png, added=tuple(extra))
     try:  # bytes anywhere become base64 (only the top-level fields listed come back: else the check fails)
         text = msgspec.json.encode(doc)
+        if not (names or png):
+            back = from_json_value(msgspec.json.decode(text), restore)
+            return (text, restore, value) if msgpack.packb(back, use_bin_type=True) == payload else None
+        # Large bytes fields (frames): base64 and PNG give their bytes back by construction, so the
+        # check is that the payload is msgpack's own encoding of the value (one C call) and that
+        # the rest of the map survives JSON (checked on the map with those fields emptied)
+        if msgpack.packb(value, use_bin_type=True) != payload:
+            return None
+        blobs = set(names) | ({png} if png else set())
+        small = {k: (b"" if k in blobs else v) for k, v in doc.items()}
+        back = from_json_value(msgspec.json.decode(msgspec.json.encode(small)),
+                               Restore(restore.base64, "", restore.added))
+        if png:
+            back[png] = b""
     except (TypeError, OverflowError, msgspec.EncodeError):
         return None
-    back = from_json_value(msgspec.json.decode(text), Restore(restore.base64, "", restore.added))
-    if png:  # the pixels are checked by PNG being lossless; the rest of the map by re-encoding
-        back[png] = value[png]
-    same = msgpack.packb(back, use_bin_type=True)
-    return (text, restore, value) if same == payload else None
+    expected = msgpack.packb({k: (b"" if k in blobs else v) for k, v in value.items()}, use_bin_type=True)
+    return (text, restore, value) if msgpack.packb(back, use_bin_type=True) == expected else None
 
 
 def from_json_value(doc: Any, restore: Restore) -> Any:

@@ -94,11 +94,12 @@ def test_the_file_opens_in_the_mcap_reader_schema_by_schema(recorded: tuple[Path
         assert summary is not None and summary.statistics is not None
         assert summary.statistics.message_count == len(items)
         schemas = {s.name: s for s in summary.schemas.values()}
-        assert {"swarm.PoseGlobal", "foxglove.CompressedImage"} <= set(schemas)
+        assert {"swarm.PoseGlobal", "foxglove.RawImage"} <= set(schemas)
         pose_schema = json.loads(schemas["swarm.PoseGlobal"].data)
         assert pose_schema["type"] == "object" and {"t", "x", "y", "theta", "_v"} <= set(pose_schema["properties"])
-        image_schema = json.loads(schemas["foxglove.CompressedImage"].data)
-        assert {"timestamp", "frame_id", "format", "data"} <= set(image_schema["properties"])
+        image_schema = json.loads(schemas["foxglove.RawImage"].data)
+        assert {"timestamp", "frame_id", "width", "height", "encoding", "step", "data"} <= set(
+            image_schema["properties"])
         poses = images = verbatim = deletes = 0
         for schema, channel, message in reader.iter_messages(log_time_order=False):
             assert message.log_time >= message.publish_time or channel.message_encoding != "json"
@@ -107,9 +108,10 @@ def test_the_file_opens_in_the_mcap_reader_schema_by_schema(recorded: tuple[Path
                 assert set(doc) <= set(pose_schema["properties"])
                 assert message.publish_time == doc["t"]  # the capture time
                 poses += 1
-            elif schema is not None and schema.name == "foxglove.CompressedImage":
+            elif schema is not None and schema.name == "foxglove.RawImage":
                 doc = json.loads(message.data)
-                assert doc["format"] == "png" and doc["frame_id"] == channel.topic
+                assert doc["step"] == doc["width"] * (3 if doc["encoding"] == "bgr8" else 1)
+                assert doc["frame_id"] == channel.topic
                 assert doc["timestamp"] == {"sec": T0 // 10**9, "nsec": T0 % 10**9}
                 images += 1
             elif channel.metadata["sample"] == "delete":

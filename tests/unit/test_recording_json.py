@@ -17,7 +17,7 @@ from swarm.core.message_kinds import SCHEMA_BY_KIND
 from swarm.core.messages import Odom, PoseBeacon
 from swarm.core.schema import encode, pack
 from swarm.core.sim_messages import CameraFrame
-from swarm.recording.channels import COMPRESSED_IMAGE, channel_spec, message_schema
+from swarm.recording.channels import COMPRESSED_IMAGE, RAW_IMAGE, channel_spec, message_schema
 from swarm.recording.wire_json import Restore, from_json, to_json
 
 scalars = (st.none() | st.booleans() | st.integers(-2**63, 2**64 - 1)
@@ -53,7 +53,7 @@ def test_no_json_for_what_is_not_msgpack_or_packed_otherwise() -> None:
 def test_camera_frames_go_through_a_lossless_png(encoding: str, shape: tuple[int, ...]) -> None:
     pixels = np.random.default_rng(1).integers(0, 256, shape, dtype=np.uint8)
     payload = encode(CameraFrame(t=5, seq=1, width=32, height=24, encoding=encoding, data=pixels.tobytes()))
-    spec = channel_spec("swarm/sim/camera/r1", Keys())
+    spec = channel_spec("swarm/sim/camera/r1", Keys(), images="png")
     assert spec.schema_name == COMPRESSED_IMAGE
     converted = to_json(payload, spec.image_field, spec.added)
     assert converted is not None
@@ -62,6 +62,20 @@ def test_camera_frames_go_through_a_lossless_png(encoding: str, shape: tuple[int
     assert doc["format"] == "png" and doc["frame_id"] == "swarm/sim/camera/r1" and restore.png == "data"
     assert from_json(text, restore) == payload
     assert Restore.from_metadata(restore.as_metadata()) == restore
+
+
+def test_raw_images_keep_their_pixels_as_a_foxglove_raw_image() -> None:
+    pixels = np.arange(24 * 32 * 3, dtype=np.uint32).astype(np.uint8)
+    payload = encode(CameraFrame(t=3_000_000_007, seq=1, width=32, height=24, encoding="bgr8", data=pixels.tobytes()))
+    spec = channel_spec("swarm/sim/overhead/o1", Keys())
+    assert spec.schema_name == RAW_IMAGE
+    converted = to_json(payload, spec.image_field, spec.added)
+    assert converted is not None
+    doc = json.loads(converted[0])
+    assert doc["step"] == 96 and doc["timestamp"] == {"sec": 3, "nsec": 7} and doc["encoding"] == "bgr8"
+    assert {"timestamp", "frame_id", "step", "width", "height", "encoding", "data"} <= set(
+        json.loads(message_schema("sim_overhead", image="raw"))["properties"])
+    assert from_json(converted[0], converted[1]) == payload
 
 
 def test_a_frame_whose_size_does_not_match_stays_base64() -> None:
