@@ -24,7 +24,7 @@ def write_run(path: Path, *, truth: bool = True, poses: bool = True) -> None:
         w = RunWriter(f, Keys(), chunk_bytes=8192)
         w.add(Sample("swarm/beacon/b1", encode(Beacon(t=T0, ceiling=2.7, a=0.45, b=0.3, r=0.04, pose=[0.0, 0.0, 0.0])),
                      MSGPACK, T0))
-        for n, (start, end) in enumerate([(0, 2000), (3000, 5000)]):
+        for start, end in [(0, 2000), (3000, 5000)]:
             w.add(Sample("swarm/robot/r1/task", encode(TaskReport(t=T0 + start * MS, task="trajectory")), MSGPACK,
                          T0 + start * MS))
             for ms in range(start, end, 50):
