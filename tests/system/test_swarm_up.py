@@ -1,8 +1,8 @@
 """System tests: the real `swarm up` (router, sim, navigator, 4 robots, each its own process).
 
-One `swarm up` serves the module's tests, in any order: each test starts once every robot is
-localized, and gives back the robots it commanded; the SIGTERM test stops it, and a test that comes
-after that gets a new one.
+One `swarm up` serves these tests (and test_swarm_record's: tests/system/conftest.py), in any
+order: each test starts once every robot is localized, and gives back the robots it commanded; the
+SIGTERM test stops it, and a test that comes after that gets a new one.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
@@ -26,7 +25,6 @@ import zenoh
 
 from swarm.cli.inspect_ls import alive
 from swarm.core.geometry import Pose2, angle_diff
-from swarm.core.keys import Keys
 from swarm.core.messages import PoseGlobal, Track
 from swarm.core.sim_messages import Truth
 from swarm.core.site_messages import SiteRecognition
@@ -36,71 +34,16 @@ from swarm.core.testing import (
     SwarmProcess,
     children_of,
     cmdline,
-    free_port,
     get_json,
-    open_client,
     page_get,
     pid_alive,
     swarm_cli,
     truth_at,
     wait_until,
 )
+from tests.system.swarm_up_rig import KEYS, ROBOTS, state
 
 pytestmark = pytest.mark.system
-ROBOTS = ["r1", "r2", "r3", "r4"]
-KEYS = Keys()
-
-
-class Up:
-    """A `swarm up` (router, sim, navigator, observer, 4 robots) and a client session to it."""
-
-    def __init__(self, tmp: Path) -> None:
-        self.tmp = tmp
-        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
-        http = f"127.0.0.1:{free_port()}"
-        self.proc = SwarmProcess(["up", "--listen", self.endpoint, "--log-dir", str(tmp / "logs"), "--http", http],
-                                 tmp / "up.log")
-        self.proc.http = http  # type: ignore[attr-defined]
-        self.proc.token_file = tmp / "logs" / "page.token"  # type: ignore[attr-defined]
-        self.session = open_client(self.endpoint)
-
-    def close(self) -> None:
-        self.session.close()
-        self.proc.stop()
-        print(f"===== swarm up\n{self.proc.output()[-6000:]}")
-        for log in sorted((self.tmp / "logs").glob("*.log")):
-            print(f"===== {log.name}\n{log.read_text()[-2000:]}")
-
-
-@pytest.fixture(scope="module")
-def ups(tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[Up]]:
-    """The module's `swarm up`s: one, unless a test stopped it."""
-    made: list[Up] = []
-    try:
-        yield made
-    finally:
-        for up in made:
-            up.close()
-
-
-@pytest.fixture
-def swarm(ups: list[Up], tmp_path_factory: pytest.TempPathFactory) -> tuple[SwarmProcess, str, zenoh.Session]:
-    """The running `swarm up` (a new one if the last was stopped), once r1..r4 are localized."""
-    if not ups or ups[-1].proc.proc.poll() is not None:
-        ups.append(Up(tmp_path_factory.mktemp("up")))
-    up = ups[-1]
-    wait_until(lambda: all_localized(up.session), 60.0, "swarm/state to list r1..r4 localized")
-    return up.proc, up.endpoint, up.session
-
-
-def state(session: zenoh.Session) -> dict:
-    replies = get_json(session, f"{KEYS.state()}?format=json")
-    return replies[0] if replies else {}
-
-
-def all_localized(session: zenoh.Session) -> bool:
-    robots = state(session).get("robots", {})
-    return all(r in robots and robots[r]["x"] is not None and not robots[r]["lost"] for r in ROBOTS)
 
 
 def test_state_lists_every_robot(swarm: tuple[SwarmProcess, str, zenoh.Session]) -> None:
