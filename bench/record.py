@@ -1,7 +1,7 @@
 """Benchmark of ``swarm record``: does it keep every sample at 10,000 samples per second?
 
-A real router, a real ``swarm record`` process, and a publisher process putting beacon-frame poses
-of 100 robots (``swarm/robot/b{i}/pose/beacon``) at a paced rate for a while; beside the recorder,
+A real router, a real ``swarm record`` process, and two publisher processes putting beacon-frame
+poses of 100 robots (50 each) (``swarm/robot/b{i}/pose/beacon``) at a paced rate for a while; beside the recorder,
 in the same run, a plain subscriber (this process: receive and count, nothing else) is the
 baseline. Then the same with the publisher as fast as it goes (how far the recorder goes before it
 drops). For each: samples published, received by the plain subscriber, kept in the file (read
@@ -33,18 +33,19 @@ import zenoh
 
 from swarm.core.errors import WaitTimeout
 from swarm.core.messages import PoseBeacon
-from swarm.core.schema import decode, encode
+from swarm.core.schema import decode, pack
 from swarm.core.testing import SwarmProcess, free_port, listening, open_client, wait_until
 from swarm.recording.run_reader import RunReader
 
 ROBOTS = 100
 
 
-def publish(endpoint: str, rate: float, seconds: float, done: Any) -> None:
-    """Put poses of ROBOTS robots round robin, ``rate`` per second (0: as fast as possible)."""
+def publish(endpoint: str, robots: range, rate: float, seconds: float, done: Any) -> None:
+    """Put poses of ``robots`` round robin, ``rate`` per second (0: as fast as possible); the
+    messages are plain maps of PoseBeacon's fields (``pack``: the dataclass costs more than the put)."""
     with open_client(endpoint) as session:
         pubs = [session.declare_publisher(f"swarm/robot/b{i}/pose/beacon",
-                                          congestion_control=zenoh.CongestionControl.BLOCK) for i in range(ROBOTS)]
+                                          congestion_control=zenoh.CongestionControl.BLOCK) for i in robots]
         wait_until(lambda: all(p.matching_status.matching for p in pubs), 10.0, "subscribers")
         start = time.monotonic()
         n = 0
@@ -54,8 +55,8 @@ def publish(endpoint: str, rate: float, seconds: float, done: Any) -> None:
                 wait = due - time.monotonic()
                 if wait > 0.001:
                     time.sleep(wait)  # pacing, not synchronisation
-            msg = PoseBeacon(t=time.time_ns(), beacon="b1", x=0.5, y=0.25, theta=0.1, q=1.0, seq=n // ROBOTS)
-            pubs[n % ROBOTS].put(encode(msg))
+            pubs[n % len(pubs)].put(pack({"t": time.time_ns(), "beacon": "b1", "x": 0.5, "y": 0.25, "theta": 0.1,
+                                          "q": 1.0, "seq": n // len(pubs), "_v": 1}))
             n += 1
         done.value = n
 
@@ -80,15 +81,19 @@ def case(endpoint: str, folder: Path, rate: float, seconds: float) -> dict[str, 
         probe = session.declare_publisher("swarm/robot/probe/pose/beacon")
         wait_until(lambda: probe.matching_status.matching, 20.0, "the recorder subscribed")
         probe.undeclare()
-        sub = session.declare_subscriber("swarm/robot/b*/pose/beacon", on_sample)
+        sub = session.declare_subscriber("swarm/robot/*/pose/beacon", on_sample)
         cpu0 = cpu_seconds(rec.pid)
-        done = multiprocessing.get_context("spawn").Value("q", 0)
-        pub = multiprocessing.get_context("spawn").Process(target=publish, args=(endpoint, rate, seconds, done))
+        ctx = multiprocessing.get_context("spawn")
+        halves = [range(0, ROBOTS // 2), range(ROBOTS // 2, ROBOTS)]  # two publisher processes, 50 robots each
+        dones = [ctx.Value("q", 0) for _ in halves]
+        pubs = [ctx.Process(target=publish, args=(endpoint, h, rate / 2, seconds, d)) for h, d in zip(halves, dones)]
         t0 = time.monotonic()
-        pub.start()
-        pub.join(seconds + 60)
+        for p in pubs:
+            p.start()
+        for p in pubs:
+            p.join(seconds + 60)
         elapsed = time.monotonic() - t0
-        sent = int(done.value)
+        sent = sum(int(d.value) for d in dones)
         with contextlib.suppress(WaitTimeout):  # a loss is a figure, not an error
             wait_until(lambda: counted[0] >= sent, 30.0, "the plain subscriber's samples")
         sub.undeclare()
