@@ -70,6 +70,13 @@ def case(endpoint: str, folder: Path, rate: float, seconds: float) -> dict[str, 
     out = folder / f"run-{int(rate)}.mcap"
     rec = SwarmProcess(["record", "-o", str(out), "--connect", endpoint, "--quiet", "swarm/robot/**"],
                        folder / f"record-{int(rate)}.log")
+    try:
+        return measure(rec, endpoint, out, rate, seconds)
+    finally:
+        rec.stop(signal.SIGINT, timeout=120)
+
+
+def measure(rec: SwarmProcess, endpoint: str, out: Path, rate: float, seconds: float) -> dict[str, Any]:
     counted = [0]
     lock = threading.Lock()
 

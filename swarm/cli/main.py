@@ -39,6 +39,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "observe": ("swarm.cli.observe", "offline: LED tracking and identification over a video file"),
     "record": ("swarm.cli.record", "record samples on key expressions into an MCAP file (Foxglove opens it)"),
     "replay": ("swarm.cli.replay", "put a recorded MCAP run back on zenoh, with its original timing"),
+    "foxglove": ("swarm.cli.foxglove", "the running swarm live in the Foxglove app, over its WebSocket"),
     "eval": ("swarm.cli.eval", "a recorded run's localization errors, in the paper's tables and figures"),
     "calibrate": ("swarm.cli.calibrate", "chessboard camera calibration to a camera_info YAML"),
 }

@@ -1,1 +1,2 @@
-"""Runs recorded to MCAP and played back: ``swarm record``, ``swarm replay`` (docs/recording.md)."""
+"""Runs recorded to MCAP, played back, evaluated and shown live in Foxglove: ``swarm record``,
+``swarm replay``, ``swarm eval``, ``swarm foxglove`` (docs/recording.md)."""
