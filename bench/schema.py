@@ -12,7 +12,7 @@ message, each timed in the same run:
   engine costs beyond msgspec: the version field, the size cap, the cross-field checks).
 
 Per message it prints microseconds and the ratio to the baseline; then the navigator's
-``apply_pose`` (decode, compose into G, update the swarm table, encode and put the global pose on a
+``apply_poses`` of one pose (decode, compose into G, update the swarm table, encode and put the global pose on a
 real zenoh session with no peers) as poses per second, with the engine's decode, with msgspec's, and
 with unvalidated decoding (``unpackb`` and the dataclass built from the map) as its baseline.
 The wire bytes are the same whichever decodes them: encoding is not measured.
@@ -72,7 +72,7 @@ def unvalidated(cls: type[Schema], payload: bytes, key: str) -> Any:
 
 
 def poses_per_second(session: zenoh.Session, decoder: Callable[[type[Schema], bytes, str], Any], n: int) -> float:
-    """The navigator's apply_pose over ``n`` fresh poses of 4 robots, with ``decoder`` as its decode."""
+    """The navigator's apply_poses over ``n`` fresh poses of 4 robots, with ``decoder`` as its decode."""
     payloads = [(f"swarm/robot/r{i % 4}/pose/beacon", encode(sample_pose(i))) for i in range(n)]
     log = logging.getLogger("bench")
     daemon = NavigatorDaemon(session=session, config=NavigatorConfig(), keys=Keys(), bad_input=BadInput(log), log=log)
@@ -81,10 +81,10 @@ def poses_per_second(session: zenoh.Session, decoder: Callable[[type[Schema], by
     try:
         with daemon:
             for key, payload in payloads[:200]:  # publishers declared, caches warm
-                daemon.apply_pose(key, payload)
+                daemon.apply_poses([(key, payload)])
             start = time.perf_counter()
             for key, payload in payloads[200:]:
-                daemon.apply_pose(key, payload)
+                daemon.apply_poses([(key, payload)])
             elapsed = time.perf_counter() - start
     finally:
         pose_intake.decode = saved
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"decode + validate of a PoseBeacon ({len(payload)} bytes), best of 3 x {args.n}")
     for name, value in us.items():
         print(f"  {name:9s} {value:8.2f} us   x{value / us['baseline']:.2f} of msgpack.unpackb")
-    print(f"navigator apply_pose, best of 3 x {args.n // 4 - 200} poses of 4 robots")
+    print(f"navigator apply_poses (one pose each), best of 3 x {args.n // 4 - 200} poses of 4 robots")
     for name, value in rate.items():
         print(f"  {name:9s} {value:8.0f} poses/s   x{value / rate['baseline']:.2f} of unvalidated decoding")
     return 0

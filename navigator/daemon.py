@@ -44,7 +44,7 @@ from swarm.core.errors import ConfigError, SchemaError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.mailbox import FairMailbox, Mailbox
-from swarm.core.messages import Beacon, NavigatorPlan, PoseGlobal, Recall, SwarmState
+from swarm.core.messages import Beacon, NavigatorPlan, Recall, SwarmState
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
@@ -75,8 +75,7 @@ class NavigatorDaemon(Daemon):
         self.plans = 0
         self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
-        self.arrived = False
-        self.relocations = 0
+        self.arrived, self.relocations = False, 0
         self.moved_on_tasks = 0  # stops left because the robots' tasks were done (before the dwell)
         self.recalled = 0  # robots named in recalls (each announcement names those still outside)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
@@ -150,10 +149,10 @@ class NavigatorDaemon(Daemon):
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
 
     def _on_state_query(self, query: zenoh.Query) -> None:
-        """``state``, or ``state?robots=r1,r2`` / ``?within=x0,y0,x1,y1`` for a part (navigator.state_query)."""
+        """``state``, or ``state?robots=r1,r2`` / ``?within=x0,y0,x1,y1`` / ``?page=N`` (navigator.state_query)."""
         params = query.parameters
         try:
-            asked = StateQuery.parse(params.get("robots"), params.get("within"))
+            asked = StateQuery.parse(params.get("robots"), params.get("within"), params.get("page"))
         except ValueError as exc:
             self.bad.record("state query", exc)
             query.reply_err(f"{self.keys.state()}: {exc}")
@@ -209,15 +208,20 @@ class NavigatorDaemon(Daemon):
         if self.body is not None:
             self.move()
         events = self._liveliness.drain() + self._events.drain()
+        poses: list[tuple[str, bytes]] = []  # a run of poses is converted as one batch, in order
         for ev in events:
             if ev.kind == "pose":
-                self.apply_pose(ev.key, ev.payload)
-            elif ev.kind == "global":
+                poses.append((ev.key, ev.payload))
+                continue
+            if poses:
+                poses = self.apply_poses(poses)
+            if ev.kind == "global":
                 self.intake.foreign(ev.key, ev.payload)
             elif ev.kind == "task":
                 self.intake.task(ev.key, ev.payload)
             else:
                 self.intake.alive(ev.key, ev.present)
+        self.apply_poses(poses)
         if self.monotonic() >= self.next_announce:
             self.announce()
             self.adapt()
@@ -356,17 +360,14 @@ class NavigatorDaemon(Daemon):
                                                       epoch=self.beacon.latest.number, robots=sorted(out))))
                     self.recalled += len(out)
 
-    def apply_pose(self, key: str, payload: bytes) -> PoseGlobal | None:
-        """A robot's beacon-frame pose (PoseIntake.pose), its pose in G published when it is new."""
-        converted = self.intake.pose(key, payload)
-        if converted is None:
-            return None
-        robot_id, out = converted
-        pub = self._pub_global.get(robot_id)
-        if pub is None:
-            pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
-        pub.put(encode(out))
-        return out
+    def apply_poses(self, batch: list[tuple[str, bytes]]) -> list[tuple[str, bytes]]:
+        """Robots' beacon-frame poses (PoseIntake.poses), each new one's pose in G published; none left."""
+        for robot_id, wire in self.intake.poses(batch):
+            pub = self._pub_global.get(robot_id)
+            if pub is None:
+                pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
+            pub.put(wire)
+        return []
 
     # --- answers ----------------------------------------------------------------------------------
 

@@ -8,16 +8,18 @@ Pure but for the table's lock: the daemon publishes the global poses it returns.
 from __future__ import annotations
 
 import logging
+import math
 import threading
+from collections.abc import Sequence
 from typing import TypeVar
 
 from navigator.config import NavigatorConfig
-from navigator.pose_conversion import global_pose
+from navigator.pose_conversion import pose_global_wire, rotate_covariance
 from navigator.projected_beacon import ProjectedBeacon
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.daemon import WallClock
 from swarm.core.errors import KeyExprError, SchemaError
-from swarm.core.geometry import Pose2
+from swarm.core.geometry import Pose2, wrap_angle
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
 from swarm.core.runtime import BadInput
@@ -57,40 +59,65 @@ class PoseIntake:
             self.bad.record(what, exc)
             return None
 
-    def pose(self, key: str, payload: bytes) -> tuple[str, PoseGlobal] | None:
-        """A robot's pose in B on ``key``: (the robot, its pose in G to publish), or None when it is
-        bad (counted), of another beacon (the robot handed over), of an unknown epoch, or not new."""
-        got = self._decoded("beacon-frame pose", PoseBeacon, key, payload)
-        if got is None:
-            return None
-        robot_id, msg = got
-        if msg.beacon != self.config.beacon_id:
-            self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
-            with self.lock:
-                if self.table.hand_over(robot_id):
-                    self.log.info("robot %s handed over to beacon %s", robot_id, msg.beacon)
-            return None
+    def pose(self, key: str, payload: bytes) -> tuple[str, bytes] | None:
+        """One robot's pose in B (``poses`` of one)."""
+        out = self.poses([(key, payload)])
+        return out[0] if out else None
+
+    def poses(self, batch: Sequence[tuple[str, bytes]]) -> list[tuple[str, bytes]]:
+        """Robots' poses in B as (key, payload), in arrival order: (the robot, its pose in G encoded,
+        to publish) for each that is new. A pose is left out when it is bad (counted), of another
+        beacon (the robot handed over), of an unknown epoch, or not newer than the robot's entry.
+
+        The batch is converted at once: each epoch's B in G (with its cosine and sine) once per
+        batch, the table under one hold of its lock, and each pose in G encoded straight from its
+        values (the very bytes of ``encode(PoseGlobal(...))``, a test holds it): the per-pose cost is
+        the decode, a few float operations and the pack, what a navigator takes 10,000s of a second."""
         now = self.clock()
-        if self._too_new("beacon-frame pose", key, msg.t, now):
-            return None
-        epoch = self.beacon.epochs.get(msg.epoch)
-        if epoch is None:
-            self.ignored_epoch += 1  # no beacon pose to convert with
-            return None
-        try:
-            out = global_pose(msg, self.beacon.projected(epoch), self.config.id)
-        except ValueError as exc:  # within the schema's bounds, but not a pose that composes
-            self.bad.record("beacon-frame pose", exc)
-            return None
+        accepted: list[tuple[str, PoseBeacon, tuple[float, float, float, float, float]]] = []
+        frames: dict[int, tuple[float, float, float, float, float] | None] = {}
+        for key, payload in batch:
+            got = self._decoded("beacon-frame pose", PoseBeacon, key, payload)
+            if got is None:
+                continue
+            robot_id, msg = got
+            if msg.beacon != self.config.beacon_id:
+                self.ignored += 1  # relative to another navigator's beacon: that navigator converts it
+                with self.lock:
+                    if self.table.hand_over(robot_id):
+                        self.log.info("robot %s handed over to beacon %s", robot_id, msg.beacon)
+                continue
+            if self._too_new("beacon-frame pose", key, msg.t, now):
+                continue
+            if msg.epoch in frames:
+                frame = frames[msg.epoch]
+            else:
+                epoch = self.beacon.epochs.get(msg.epoch)
+                b = self.beacon.projected(epoch) if epoch is not None else None
+                frame = frames[msg.epoch] = None if b is None else (b.x, b.y, b.theta, math.cos(b.theta),
+                                                                    math.sin(b.theta))
+            if frame is None:
+                self.ignored_epoch += 1  # no beacon pose to convert with
+                continue
+            accepted.append((robot_id, msg, frame))
+        out: list[tuple[str, bytes]] = []
+        navigator = self.config.id
         with self.lock:
-            fresh = self.table.update_pose(robot_id, Pose2(out.x, out.y, out.theta), msg.t, msg.seq, msg.beacon,
-                                           msg.age, received_ns=now)
-        if not fresh:
-            self.ignored += 1
-            return None
-        self.rates[robot_id] = msg.rate  # as many robots as the table holds
-        self.converted += 1
-        return robot_id, out
+            for robot_id, msg, (bx, by, bth, c, s) in accepted:
+                x, y = bx + c * msg.x - s * msg.y, by + s * msg.x + c * msg.y
+                if not (math.isfinite(x) and math.isfinite(y)):  # within the schema's bounds, but not composable
+                    self.bad.record("beacon-frame pose", ValueError(f"{robot_id}: pose in G not finite"))
+                    continue
+                theta = wrap_angle(bth + msg.theta)
+                if not self.table.update_pose(robot_id, Pose2(x, y, theta), msg.t, msg.seq, msg.beacon, msg.age,
+                                              received_ns=now):
+                    self.ignored += 1
+                    continue
+                self.rates[robot_id] = msg.rate  # as many robots as the table holds
+                cov = None if msg.cov is None else rotate_covariance(msg.cov, bth, c, s)
+                out.append((robot_id, pose_global_wire(msg, x, y, theta, navigator, cov)))
+        self.converted += len(out)
+        return out
 
     def foreign(self, key: str, payload: bytes) -> None:
         """Another navigator's global pose: its robot, listed in this navigator's answers too."""

@@ -29,7 +29,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.messages import RobotState, SwarmState
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Entry:
     pose: Pose2 | None = None  # robot in G
     t_ns: int | None = None
@@ -79,8 +79,10 @@ class SwarmStateTable:
                      and (received_ns - old.received_ns) * 1e-9 > self.reset_after)
             if not reset:
                 return False
-        self.entries[robot_id] = replace(old, pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, fix_age=fix_age,
-                                         received_ns=received_ns, changed_ns=received_ns)
+        # a new Entry field by field: dataclasses.replace costs several times more (this runs per pose)
+        self.entries[robot_id] = Entry(pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, alive=old.alive,
+                                       token_seen=old.token_seen, fix_age=fix_age, received_ns=received_ns,
+                                       changed_ns=received_ns, navigator=old.navigator)
         return True
 
     def hand_over(self, robot_id: str) -> bool:
@@ -138,7 +140,7 @@ class SwarmStateTable:
 
     def snapshot(self, now_ns: int, *, navigator: str, beacon: str, dropped: dict[str, int]) -> SwarmState:
         robots = {}
-        held = {rid: replace(e, navigator=navigator) for rid, e in self.entries.items()}
+        held = self.entries
         theirs = {rid: e for rid, e in self.foreign.items() if rid not in held}
         for rid, e in sorted({**held, **theirs}.items()):
             robots[rid] = RobotState(
@@ -152,6 +154,6 @@ class SwarmStateTable:
                 beacon=e.beacon,
                 seq=e.seq,
                 fix_age=None if e.t_ns is None else e.fix_age + max(0.0, (now_ns - e.t_ns) * 1e-9),
-                navigator=e.navigator,
+                navigator=navigator if rid in held else e.navigator,
             )
         return SwarmState(t=now_ns, navigator=navigator, beacon=beacon, robots=robots, dropped=dropped)

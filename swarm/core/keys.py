@@ -13,6 +13,7 @@ one zenoh network. Each key is described once, in ``KEY_PATTERNS``, as a templat
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass, field
 
@@ -70,6 +71,7 @@ KEY_PATTERNS: dict[str, str] = {
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
+PARSED_CACHE = 16384  # keys whose parse is kept (per process: a few per robot)
 
 
 def check_id(value: str, what: str = "id") -> str:
@@ -128,7 +130,12 @@ class Keys:
         return f"{self.prefix}/{filled}"
 
     def parse(self, key: str) -> ParsedKey:
-        """Parse a concrete key into its kind and slots; raise KeyExprError if it matches none."""
+        """Parse a concrete key into its kind and slots; raise KeyExprError if it matches none.
+        Keys parsed before come from a bounded cache (a navigator parses every pose's key; the
+        returned ParsedKey is shared: read it, do not change it)."""
+        return _parse_cached(self, key)
+
+    def _parse(self, key: str) -> ParsedKey:
         head = self.prefix + "/"
         if not key.startswith(head):
             raise KeyExprError(f"key {key!r} is not under prefix {self.prefix!r}")
@@ -256,3 +263,8 @@ class Keys:
 
     def sim_projector(self, navigator: str) -> str:
         return self.build("sim_projector", navigator=navigator)
+
+
+@functools.lru_cache(maxsize=PARSED_CACHE)
+def _parse_cached(keys: Keys, key: str) -> ParsedKey:
+    return keys._parse(key)  # a key that does not parse raises, and is not cached

@@ -327,6 +327,10 @@ class SwarmState(Schema):
     beacon: str = ""
     robots: Annotated[dict[str, RobotState], length(10000)] = field(default_factory=dict)
     dropped: Annotated[dict[str, int], length(64)] = field(default_factory=dict)
+    # additions: an answer holds at most a page of robots (by id; navigator.state_query.PAGE_ROBOTS),
+    # so it stays under every receiver's message size; ask ``?page=N`` for the others
+    page: Annotated[int, within(1, 10000)] = 1
+    pages: Annotated[int, within(1, 10000)] = 1
 
 
 @dataclass(frozen=True)

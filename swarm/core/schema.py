@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from typing import Annotated, Any, ClassVar, TypeVar
 
 import msgpack
@@ -80,19 +81,52 @@ def _decoder(cls: type[S]) -> MsgpackDecoder[S]:
     return dec
 
 
+def _holds_dataclass(tp: Any) -> bool:
+    """Whether a value of annotation ``tp`` may hold a dataclass (which msgpack cannot pack): a
+    dataclass itself, ``Any``/``object``, or a container of one. Lists, tuples and dicts of plain
+    values pack as they are (msgpack packs a tuple as it packs a list)."""
+    if tp is Any or tp is object or (isinstance(tp, type) and dataclasses.is_dataclass(tp)):
+        return True
+    if typing.get_origin(tp) is typing.Literal:
+        return False
+    if isinstance(tp, (str, typing.ForwardRef)):
+        return True  # unresolved: the slow, safe way
+    return any(_holds_dataclass(a) for a in typing.get_args(tp) if not isinstance(a, Meta))
+
+
+_PLANS: dict[type, tuple[tuple[tuple[str, bool], ...], int | None]] = {}
+
+
+def _plan(cls: type) -> tuple[tuple[tuple[str, bool], ...], int | None]:
+    """Per message class: each field's name and whether it needs ``_plain``, and its version (None
+    for a dataclass that is not a Schema)."""
+    plan = _PLANS.get(cls)
+    if plan is None:
+        try:
+            hints = typing.get_type_hints(cls, include_extras=True)
+        except (NameError, TypeError):
+            hints = {}
+        fields = tuple((f.name, _holds_dataclass(hints.get(f.name, Any))) for f in dataclasses.fields(cls))
+        plan = _PLANS[cls] = (fields, cls.VERSION if issubclass(cls, Schema) else None)
+    return plan
+
+
 def to_map(msg: Any) -> dict[str, Any]:
-    """The plain map of a message (nested dataclasses become maps), with its version ``_v``."""
-    out: dict[str, Any] = {}
-    for f in dataclasses.fields(msg):
-        out[f.name] = _plain(getattr(msg, f.name))
-    if isinstance(msg, Schema):
-        out[VERSION_FIELD] = msg.VERSION
+    """The plain map of a message (nested dataclasses become maps), with its version ``_v``.
+
+    Only the fields whose declaration may hold a dataclass are walked (``_plan``, once per class):
+    encoding a pose is then a dict of its fields, several times cheaper than walking every value."""
+    fields, version = _plan(type(msg))
+    out = {name: (_plain(getattr(msg, name)) if walk else getattr(msg, name)) for name, walk in fields}
+    if version is not None:
+        out[VERSION_FIELD] = version
     return out
 
 
 def _plain(value: Any) -> Any:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        fields, _ = _plan(type(value))
+        return {name: (_plain(getattr(value, name)) if walk else getattr(value, name)) for name, walk in fields}
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     if isinstance(value, dict):

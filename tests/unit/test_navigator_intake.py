@@ -10,6 +10,7 @@ import math
 import pytest
 
 from navigator.config import NavigatorConfig
+from navigator.pose_conversion import rotate_covariance
 from navigator.pose_intake import PoseIntake
 from navigator.projected_beacon import ProjectedBeacon
 from navigator.projector import Shown
@@ -20,7 +21,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
 from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
 from swarm.core.runtime import BadInput
-from swarm.core.schema import encode
+from swarm.core.schema import decode, encode
 
 NOW = 1_700_000_000_000_000_000
 LOG = logging.getLogger("test")
@@ -111,8 +112,9 @@ def test_a_pose_in_b_is_served_in_g_once_and_not_again() -> None:
     i, bad = intake()
     out = i.pose(KEY, pose())
     assert out is not None
-    rid, g = out
-    assert rid == "r1" and isinstance(g, PoseGlobal)
+    rid, wire = out
+    g = decode(PoseGlobal, wire, "swarm/robot/r1/pose/global")
+    assert rid == "r1" and g.navigator == i.config.id and g.beacon == NavigatorConfig().beacon_id
     assert (g.x, g.y, g.theta) == pytest.approx((1.0, 2.5, math.pi / 2))  # B at (1, 2) turned a quarter
     assert i.pose(KEY, pose()) is None and i.ignored == 1  # not newer than the entry
     assert i.converted == 1 and bad.total == 0
@@ -162,3 +164,29 @@ def test_the_effective_area_holds_the_beacons_surroundings_not_a_point_two_metre
     upward = UpwardCamera(CameraInfo.reference())
     assert b.inside([(1.0, 2.0), (1.0, 2.3), (3.5, 2.0), (1.0, -0.5)], upward) == [True, True, False, False]
     assert b.inside([], upward) == []
+
+
+def test_a_batch_is_each_pose_in_turn_and_its_wire_is_the_messages() -> None:
+    """PoseIntake.poses converts a batch at once; each pose in G must be what one PoseGlobal
+    encodes to (field for field, same order), and the batch what the poses one by one give."""
+    i, bad = intake()
+    cov = [1e-4, 2e-5, 0.0, 2e-5, 3e-4, 1e-6, 0.0, 1e-6, 5e-4]
+    batch = [(f"swarm/robot/r{n % 3}/pose/beacon", pose(seq=n + 1, t=NOW - 10**7 + n, x=0.1 * n, y=-0.2, theta=0.3,
+                                                       cov=cov if n % 2 else None, age=0.05, fix=bool(n % 3)))
+             for n in range(9)]
+    batch.insert(4, (KEY, b"not msgpack"))
+    batch.insert(6, ("swarm/robot/r1/pose/beacon", pose(seq=0, t=NOW - 10**8)))  # older than r1's entry: ignored
+    out = i.poses(batch)
+    assert [rid for rid, _ in out] == [f"r{n % 3}" for n in range(9)] and bad.total == 1 and i.ignored == 1
+    b = i.beacon.projected(i.beacon.latest)
+    for (rid, wire), n in zip(out, range(9)):
+        m = decode(PoseBeacon, pose(seq=n + 1, t=NOW - 10**7 + n, x=0.1 * n, y=-0.2, theta=0.3,
+                                    cov=cov if n % 2 else None, age=0.05, fix=bool(n % 3)), KEY)
+        g = decode(PoseGlobal, wire, f"swarm/robot/{rid}/pose/global")
+        expected = b.compose(Pose2(m.x, m.y, m.theta))
+        assert (g.x, g.y, g.theta) == pytest.approx((expected.x, expected.y, expected.theta), abs=1e-12)
+        assert wire == encode(PoseGlobal(t=g.t, x=g.x, y=g.y, theta=g.theta, beacon=g.beacon, navigator=g.navigator,
+                                         seq=g.seq, cov=g.cov, fix=g.fix, age=g.age, epoch=g.epoch))
+        assert (g.t, g.seq, g.fix, g.age) == (m.t, m.seq, m.fix, m.age)
+        if m.cov is not None:
+            assert g.cov == pytest.approx(rotate_covariance(m.cov, b.theta), abs=1e-15)

@@ -26,3 +26,22 @@ def test_everything_unless_asked_for_a_part() -> None:
 def test_a_bad_ask_says_what_is_wrong(robots: str | None, within: str | None, why: str) -> None:
     with pytest.raises(ValueError, match=why):
         StateQuery.parse(robots, within)
+
+
+def test_a_large_swarm_comes_in_pages_by_id() -> None:
+    from navigator.state_query import PAGE_ROBOTS
+    n = 2 * PAGE_ROBOTS + 5
+    big = SwarmState(t=1, robots={f"r{i:05d}": RobotState(x=float(i % 7), y=0.5) for i in range(n)})
+    first = StateQuery.parse(None, None).select(big)
+    assert (first.page, first.pages, len(first.robots)) == (1, 3, PAGE_ROBOTS)
+    assert min(first.robots) == "r00000"
+    third = StateQuery.parse(None, None, "3").select(big)
+    assert (third.page, len(third.robots), max(third.robots)) == (3, 5, f"r{n - 1:05d}")
+    seen = set().union(*(StateQuery.parse(None, None, str(p)).select(big).robots for p in (1, 2, 3)))
+    assert len(seen) == n  # every robot on exactly one page
+    assert StateQuery.parse(None, None, "4").select(big).robots == {}  # past the last: empty
+    within = StateQuery.parse(None, "0,0,0.5,1", "1").select(big)  # x in {0}: a page of the selection
+    assert within.pages == 1 and len(within.robots) == len([i for i in range(n) if i % 7 == 0])
+    for bad in ("0", "x", "10001"):
+        with pytest.raises(ValueError, match="page="):
+            StateQuery.parse(None, None, bad)

@@ -1,0 +1,271 @@
+"""Benchmark of the navigator at scale: light robots at 10 Hz through one router, the navigator
+beside a plain Python relay measured in the same run.
+
+A real ``swarm router`` and, in turn (never both at once: the machine has 2 cores), a real
+``swarm navigator`` and a plain relay process (subscribe to the beacon-frame poses, ``unpackb``,
+``packb``, publish: no logic). Light robots are publisher processes (``--per-process`` robots
+each), every robot with its liveliness token and its ``robot/{id}/pose/beacon`` publisher at
+10 Hz, its pose stamped ``t`` at the put. This process receives what comes out (the navigator's
+``pose/global``, the relay's copies) and measures, for each case: poses/s in (published) and
+out (received), the share delivered, the latency from ``t`` to received (p50, p99), the
+navigator's added latency (its p50/p99 less the relay's), its CPU per 1,000 robots, and the
+navigator's throughput against the relay's (a ratio). Then ``swarm/state`` with every robot: the
+answer's time (median, p99 of 20 gets) and size. Last, the navigator's own capacity on one core
+(its intake, conversion, table and publish in one process, fed as fast as it takes poses) beside
+the relay's same work, in one process each.
+
+    .venv/bin/python bench/scale.py [--robots 100,1000,5000] [--seconds 8] [--per-process 1000] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import multiprocessing
+import os
+import signal
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import msgpack
+import numpy as np
+import zenoh
+
+from navigator.config import NavigatorConfig
+from navigator.daemon import NavigatorDaemon
+from swarm.core.keys import Keys
+from swarm.core.messages import PoseBeacon
+from swarm.core.runtime import BadInput
+from swarm.core.schema import encode
+from swarm.core.testing import (
+    SwarmProcess,
+    free_port,
+    listening,
+    loopback_config,
+    open_client,
+    open_config,
+    wait_until,
+)
+
+KEYS = Keys()
+HZ = 10.0
+
+
+def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: Any) -> None:
+    """``count`` light robots (ids s{first}..): a liveliness token and 10 Hz of poses each."""
+    with open_client(endpoint) as session:
+        tokens = [session.liveliness().declare_token(KEYS.alive("robot", f"s{i}")) for i in range(first, first + count)]
+        pubs = [session.declare_publisher(KEYS.robot_pose_beacon(f"s{i}")) for i in range(first, first + count)]
+        start = time.monotonic()
+        n = 0
+        period = 1.0 / (HZ * count)
+        while time.monotonic() - start < seconds:
+            due = start + n * period
+            wait = due - time.monotonic()
+            if wait > 0.002:
+                time.sleep(wait)  # pacing the publishers, not synchronisation
+            i = n % count
+            pubs[i].put(msgpack.packb({"t": time.time_ns(), "beacon": "b1", "x": 0.5, "y": 0.25, "theta": 0.1,
+                                       "q": 1.0, "seq": n // count + 1, "_v": 1}))
+            n += 1
+        sent.value = n
+        for t in tokens:
+            t.undeclare()
+
+
+def relay_process(endpoint: str, stop_file: str) -> None:
+    """The baseline: every beacon-frame pose unpacked, packed and published again, on relay/{id}."""
+    with open_client(endpoint) as session:
+        pubs: dict[str, zenoh.Publisher] = {}
+
+        def on_sample(s: zenoh.Sample) -> None:
+            key = str(s.key_expr)
+            pub = pubs.get(key)
+            if pub is None:
+                pub = pubs[key] = session.declare_publisher("relay/" + key.split("/")[2])
+            pub.put(msgpack.packb(msgpack.unpackb(s.payload.to_bytes())))
+
+        session.declare_subscriber(KEYS.pattern("robot_pose_beacon"), on_sample)
+        while not Path(stop_file).exists():
+            time.sleep(0.05)  # the parent's stop signal (a file), polled
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class Sink:
+    """Receives the outputs and keeps (arrival - t) in ms and the count, per output."""
+
+    def __init__(self, session: zenoh.Session, key_expr: str) -> None:
+        self.lock = threading.Lock()
+        self.latency_ms: list[float] = []
+        self.counting = False
+        self.sub = session.declare_subscriber(key_expr, self._on)
+
+    def _on(self, s: zenoh.Sample) -> None:
+        now = time.time_ns()
+        if not self.counting:
+            return
+        t = msgpack.unpackb(s.payload.to_bytes())["t"]
+        with self.lock:
+            self.latency_ms.append((now - t) / 1e6)
+
+
+def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds: float, which: str
+             ) -> dict[str, Any]:
+    ctx = multiprocessing.get_context("spawn")
+    stop_file = folder / f"stop-{which}-{robots}"
+    if which == "navigator":
+        proc = SwarmProcess(["navigator", "--id", "n1", "--connect", endpoint, f"max_robots={robots + 100}",
+                             "expire_after=600"], folder / f"navigator-{robots}.log")
+        pid = proc.pid
+        out_key = KEYS.pattern("robot_pose_global")
+    else:
+        relay = ctx.Process(target=relay_process, args=(endpoint, str(stop_file)))
+        relay.start()
+        pid = relay.pid  # type: ignore[assignment]
+        out_key = "relay/*"
+    try:
+        return measure(endpoint, robots, per_process, seconds, which, pid, out_key)
+    finally:
+        if which == "navigator":
+            proc.stop(signal.SIGINT)
+        else:
+            stop_file.write_text("stop")
+            relay.join(10)
+            if relay.is_alive():
+                relay.kill()
+
+
+def measure(endpoint: str, robots: int, per_process: int, seconds: float, which: str, pid: int, out_key: str
+            ) -> dict[str, Any]:
+    ctx = multiprocessing.get_context("spawn")
+    with open_client(endpoint) as session:
+        sink = Sink(session, out_key)
+        probe = session.declare_publisher(KEYS.robot_pose_beacon("probe"))
+        wait_until(lambda: probe.matching_status.matching, 20.0, f"the {which} subscribed")
+        probe.undeclare()
+        warm = 2.0
+        sents = []
+        procs = []
+        for first in range(0, robots, per_process):
+            v = ctx.Value("q", 0)
+            p = ctx.Process(target=robots_process, args=(endpoint, first, min(per_process, robots - first),
+                                                         warm + seconds, v))
+            p.start()
+            sents.append(v)
+            procs.append(p)
+        time.sleep(warm)  # the publishers' start-up, not counted (a window, not synchronisation)
+        cpu0, t0 = cpu_seconds(pid), time.monotonic()
+        sink.counting = True
+        time.sleep(seconds)  # the measured window
+        sink.counting = False
+        elapsed = time.monotonic() - t0
+        cpu = cpu_seconds(pid) - cpu0
+        state_ms: list[float] = []
+        state_bytes = 0
+        state_robots = 0
+        if which == "navigator":
+            for _ in range(20):
+                start = time.perf_counter()
+                replies = [r for r in session.get(KEYS.state(), timeout=5.0) if r.ok is not None]
+                state_ms.append((time.perf_counter() - start) * 1e3)
+                if replies:
+                    state_bytes = len(replies[0].ok.payload.to_bytes())  # type: ignore[union-attr]
+                    state_robots = len(msgpack.unpackb(replies[0].ok.payload.to_bytes())["robots"])  # type: ignore[union-attr]
+                time.sleep(0.05)  # spacing the queries (the queryable is rate-limited), not synchronisation
+        for p in procs:
+            p.join(60)
+        sink.sub.undeclare()
+    lat = np.array(sink.latency_ms) if sink.latency_ms else np.array([np.nan])
+    published = sum(int(v.value) for v in sents) * seconds / (warm + seconds)  # the window's share
+    return {"robots": robots, "which": which, "in_per_s": published / seconds,
+            "out_per_s": len(sink.latency_ms) / elapsed,
+            "delivered": len(sink.latency_ms) / elapsed / (robots * HZ), "p50_ms": float(np.percentile(lat, 50)),
+            "p99_ms": float(np.percentile(lat, 99)), "cpu_per_1000": cpu / elapsed / (robots / 1000),
+            "state_ms_p50": float(np.median(state_ms)) if state_ms else None,
+            "state_ms_p99": float(np.percentile(state_ms, 99)) if state_ms else None,
+            "state_bytes": state_bytes, "state_robots": state_robots}
+
+
+def capacity(n: int = 40000, robots: int = 1000, batch: int = 100) -> tuple[float, float]:
+    """Poses per second on one core: the navigator's apply_poses (fed ``batch`` poses at a time, as its
+    loop takes what is queued), and a plain relay's unpack, pack, put of each."""
+    t0 = time.time_ns()
+    payloads = [(KEYS.robot_pose_beacon(f"s{i % robots}"), encode(PoseBeacon(
+        t=t0 + i * 1000, beacon="b1", x=0.5, y=0.25, theta=0.1, q=1.0, seq=i // robots + 1))) for i in range(n)]
+    log = logging.getLogger("bench.scale")
+    with open_config(loopback_config(mode="peer")) as session:
+        daemon = NavigatorDaemon(session=session, config=NavigatorConfig(max_robots=robots + 10), keys=KEYS,
+                                 bad_input=BadInput(log), log=log)
+        with daemon:
+            daemon.apply_poses(payloads[:robots])
+            start = time.perf_counter()
+            for k in range(robots, n, batch):
+                daemon.apply_poses(payloads[k:k + batch])
+            nav = (n - robots) / (time.perf_counter() - start)
+        pubs = {key: session.declare_publisher("relay/" + key.split("/")[2]) for key, _ in payloads[:robots]}
+        start = time.perf_counter()
+        for key, payload in payloads[robots:]:
+            pubs[key].put(msgpack.packb(msgpack.unpackb(payload)))
+        relay = (n - robots) / (time.perf_counter() - start)
+    return nav, relay
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robots", default="100,1000,5000", help="robot counts, comma-separated (default 100,1000,5000)")
+    ap.add_argument("--seconds", type=float, default=8.0, help="measured seconds per case (default 8)")
+    ap.add_argument("--per-process", type=int, default=1000, help="light robots per publisher process (default 1000)")
+    ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
+    args = ap.parse_args()
+    counts = [int(c) for c in args.robots.split(",") if c.strip()]
+    nav_cap, relay_cap = capacity()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp:
+        folder = Path(tmp)
+        port = free_port()
+        endpoint = f"tcp/127.0.0.1:{port}"
+        router = SwarmProcess(["router", "--listen", endpoint], folder / "router.log")
+        try:
+            wait_until(lambda: listening(port), 20.0, "the router listening")
+            for robots in counts:
+                for which in ("relay", "navigator"):
+                    rows.append(run_case(endpoint, folder, robots, args.per_process, args.seconds, which))
+        finally:
+            router.stop()
+    print(f"scale benchmark: light robots at {HZ:.0f} Hz, {args.per_process} per publisher process, one router; "
+          f"the navigator and a plain relay in turn, {args.seconds:.0f} s each")
+    print(f"  {'robots':>7} {'through':<10}{'in/s':>9}{'out/s':>9}{'delivered':>10}{'p50 ms':>9}{'p99 ms':>9}"
+          f"{'CPU/1000':>9}{'out/relay':>10}")
+    by = {(r["robots"], r["which"]): r for r in rows}
+    for r in rows:
+        base = by[(r["robots"], "relay")]
+        print(f"  {r['robots']:>7} {r['which']:<10}{r['in_per_s']:>9.0f}{r['out_per_s']:>9.0f}"
+              f"{100 * r['delivered']:>9.1f}%{r['p50_ms']:>9.2f}{r['p99_ms']:>9.2f}{r['cpu_per_1000']:>9.2f}"
+              f"{r['out_per_s'] / max(base['out_per_s'], 1e-9):>10.2f}")
+    print("  added by the navigator (its latency less the relay's):")
+    for robots in counts:
+        n, b = by[(robots, "navigator")], by[(robots, "relay")]
+        print(f"    {robots:>6} robots: p50 {n['p50_ms'] - b['p50_ms']:+.2f} ms, "
+              f"p99 {n['p99_ms'] - b['p99_ms']:+.2f} ms;"
+              f" swarm/state ({n['state_robots']} robots, {n['state_bytes'] / 1e3:.0f} kB) answered in median "
+              f"{n['state_ms_p50']:.1f} ms, p99 {n['state_ms_p99']:.1f} ms")
+    print(f"  one core, in one process: navigator {nav_cap:.0f} poses/s, plain relay {relay_cap:.0f} poses/s "
+          f"(x{nav_cap / relay_cap:.2f}; targets: >= 50000 poses/s, >= x0.80)")
+    if args.json:
+        print(json.dumps({"cases": rows, "capacity": {"navigator": nav_cap, "relay": relay_cap}}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
