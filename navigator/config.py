@@ -91,6 +91,8 @@ class NavigatorConfig:
     # s a pose's stamp may be ahead of the navigator's clock (clocks differ a little)
     max_future: Annotated[float, positive("s a pose's stamp may be ahead of the navigator's clock")] = 2.0
     max_robots: Annotated[int, at_least(1, "robots kept: a new id beyond is refused and counted")] = 1024
+    # a robot's poses per second taken on average (a camera's rate is 30-60): beyond, refused and counted
+    max_pose_rate: Annotated[float, positive("poses/s per robot taken on average; the excess is refused")] = 120.0
     # the robots' camera file (camera_info YAML) for the effective area drawn on the observer's page
     # (default: the packaged reference camera)
     coverage_camera: str = ""

@@ -1,13 +1,14 @@
 """The navigator daemon: ``beacon/{bid}`` announcements, beacon-frame -> global poses, ``state``.
 
-Callbacks only post raw events to a mailbox with one bounded queue per robot key
-(``FairMailbox``: a robot that floods its own key drops only its own poses); ``step()`` decodes,
-validates and applies them on the daemon's own thread, so a malformed payload is counted and
-dropped without touching the state. A pose stamped more than ``max_future`` seconds ahead of the
-navigator's clock is refused and counted (one stamped 2^63-1 froze its robot's entry); robots
-lost for ``expire_after`` seconds are forgotten. Conversion (conventions.md): T_GR = T_GB * T_BR,
-with T_GB the pose's own epoch's (``swarm.core.beacon_epochs``): a pose of an epoch it no longer
-knows is ignored and counted, never converted with another epoch's beacon pose.
+Beacon-frame poses are converted on their subscriber's thread as they come, a robot key at most
+``max_pose_rate`` per second (``navigator.pose_gate``: a flooder loses only its own excess; a
+hand-off of each pose to the loop's thread cost more than the conversion). Every other callback
+only posts to a mailbox with one bounded queue per key (``FairMailbox``); ``step()`` decodes,
+validates and applies those on its own thread. A malformed payload is counted and dropped. A
+pose stamped over ``max_future`` s ahead of the navigator's clock is refused and counted (one
+stamped 2^63-1 froze its robot's entry); robots lost for ``expire_after`` s are forgotten.
+Conversion (conventions.md): T_GR = T_GB * T_BR, with T_GB the pose's own epoch's
+(``swarm.core.beacon_epochs``): a pose of an epoch it no longer knows is ignored and counted.
 
 A mobile navigator (``motion.kind: sim``) also has a body (``navigator.body``), a projector
 (``navigator.projector``) and an external fix, and relocates along its plan
@@ -29,6 +30,7 @@ from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
 from navigator.inbox import Event, Reshape
+from navigator.pose_gate import PoseGate
 from navigator.pose_intake import PoseIntake
 from navigator.projected_beacon import ProjectedBeacon
 from navigator.projector import Colour, NoProjector, Projector
@@ -48,7 +50,8 @@ from swarm.core.messages import Beacon, NavigatorPlan, Recall, SwarmState
 from swarm.core.runtime import BadInput, reply
 from swarm.core.schema import decode, encode
 
-POSES_PER_ROBOT = 64  # queued per robot between steps: a robot flooding its key drops its own oldest
+EVENTS_PER_KEY = 64  # queued per key between steps: a key flooded drops its own oldest
+POSE_BURST = 64  # poses a robot key may send at once beyond its rate (what a queue of 64 took before)
 
 
 class NavigatorDaemon(Daemon):
@@ -72,15 +75,15 @@ class NavigatorDaemon(Daemon):
                                      monotonic())
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
         self.pending_plan: NavigatorPlan | None = None  # taken once it serves (not mid-move)
-        self.plans = 0
         self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
-        self.arrived, self.relocations = False, 0
+        self.arrived, self.relocations, self.plans = False, 0, 0
         self.moved_on_tasks = 0  # stops left because the robots' tasks were done (before the dwell)
         self.recalled = 0  # robots named in recalls (each announcement names those still outside)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)
-        self._events: FairMailbox[Event] = FairMailbox(per_source=POSES_PER_ROBOT, max_sources=config.max_robots)
+        self._events: FairMailbox[Event] = FairMailbox(per_source=EVENTS_PER_KEY, max_sources=config.max_robots)
+        self.gate = PoseGate(rate=config.max_pose_rate, burst=POSE_BURST, max_keys=config.max_robots, clock=monotonic)
         # its own, never full in practice: a dropped DELETE would be a robot never marked lost
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self.intake = PoseIntake(config=self.config, keys=keys, beacon=self.beacon, table=self.table, bad=self.bad,
@@ -113,8 +116,10 @@ class NavigatorDaemon(Daemon):
     # --- callbacks: post only ---------------------------------------------------------------------
 
     def _on_pose(self, sample: zenoh.Sample) -> None:
+        """Converted and published here, as it comes (the module's docstring says why)."""
         key = str(sample.key_expr)
-        self._events.put(key, Event("pose", key, sample.payload.to_bytes()))
+        if self.gate.admit(key):
+            self.apply_poses([(key, sample.payload.to_bytes())])
 
     def _on_plan(self, query: zenoh.Query) -> None:
         """``navigator/{id}/plan`` with a ``NavigatorPlan`` as the query's payload (``swarm plan``): the
@@ -207,21 +212,13 @@ class NavigatorDaemon(Daemon):
         self.beacon.switch_if_due(self.monotonic())
         if self.body is not None:
             self.move()
-        events = self._liveliness.drain() + self._events.drain()
-        poses: list[tuple[str, bytes]] = []  # a run of poses is converted as one batch, in order
-        for ev in events:
-            if ev.kind == "pose":
-                poses.append((ev.key, ev.payload))
-                continue
-            if poses:
-                poses = self.apply_poses(poses)
+        for ev in self._liveliness.drain() + self._events.drain():
             if ev.kind == "global":
                 self.intake.foreign(ev.key, ev.payload)
             elif ev.kind == "task":
                 self.intake.task(ev.key, ev.payload)
             else:
                 self.intake.alive(ev.key, ev.present)
-        self.apply_poses(poses)
         if self.monotonic() >= self.next_announce:
             self.announce()
             self.adapt()
@@ -229,6 +226,7 @@ class NavigatorDaemon(Daemon):
                 gone = self.table.expire(self.clock())
             for rid in gone:
                 self.intake.forget(rid)
+                self.gate.forget(self.keys.robot_pose_beacon(rid))
                 self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
 
     def move(self) -> None:
@@ -360,14 +358,15 @@ class NavigatorDaemon(Daemon):
                                                       epoch=self.beacon.latest.number, robots=sorted(out))))
                     self.recalled += len(out)
 
-    def apply_poses(self, batch: list[tuple[str, bytes]]) -> list[tuple[str, bytes]]:
-        """Robots' beacon-frame poses (PoseIntake.poses), each new one's pose in G published; none left."""
-        for robot_id, wire in self.intake.poses(batch):
+    def apply_poses(self, batch: list[tuple[str, bytes]]) -> int:
+        """Robots' beacon-frame poses (PoseIntake.poses), each new one's pose in G published; how many."""
+        out = self.intake.poses(batch)
+        for robot_id, wire in out:
             pub = self._pub_global.get(robot_id)
             if pub is None:
                 pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
             pub.put(wire)
-        return []
+        return len(out)
 
     # --- answers ----------------------------------------------------------------------------------
 
@@ -384,8 +383,9 @@ class NavigatorDaemon(Daemon):
     def status_fields(self) -> dict[str, Any]:
         i = self.intake
         counters = {"converted": i.converted, "ignored": i.ignored, "bad_input": self.bad.total,
-                    "mailbox_dropped": self._events.dropped,
-                    "robots_refused": self._events.refused + self.table.refused, "ignored_epoch": i.ignored_epoch,
+                    "mailbox_dropped": self._events.dropped + self.gate.flooded,
+                    "robots_refused": self._events.refused + self.gate.refused_keys + self.table.refused,
+                    "ignored_epoch": i.ignored_epoch,
                     "relocations": self.relocations, "reshaped": self.beacon.reshaped,
                     "handed_over": self.table.handed_over, "plans": self.plans, "moved_on_tasks": self.moved_on_tasks,
                     "recalled": self.recalled}

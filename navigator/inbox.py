@@ -23,7 +23,7 @@ class Reshape:
 
 @dataclass(frozen=True)
 class Event:
-    kind: str  # "pose", "global" (another navigator's), "task" or "alive"
+    kind: str  # "global" (another navigator's pose), "task" or "alive"
     key: str
     payload: bytes = b""
     present: bool = True  # for "alive": PUT (True) or DELETE (False)

@@ -25,7 +25,7 @@ from swarm.core.errors import ConfigError
 from swarm.core.keys import Keys
 from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 from swarm.recording.channels import IMAGE_MODES
-from swarm.recording.foxglove_bridge import FoxgloveBridge
+from swarm.recording.foxglove_bridge import MAX_CHANNELS, FoxgloveBridge
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -89,5 +89,5 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         bridge.close()
         server.stop()
     c = bridge.counts
-    print(f"bridged {c.logged} samples on {len(c.channels)} keys ({c.skipped} with no JSON form, {c.dropped} dropped)",
-          file=sys.stderr)
+    print(f"bridged {c.logged} of {c.samples} samples on {len(c.channels)} keys ({c.skipped} with no JSON form, "
+          f"{c.dropped} dropped, {c.refused_keys} on keys beyond {MAX_CHANNELS})", file=sys.stderr)

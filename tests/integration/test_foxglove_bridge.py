@@ -50,9 +50,14 @@ def test_a_websocket_client_reads_a_pose(spawn: Callable[..., SwarmProcess]) -> 
             assert channel is not None, "the pose's key was never advertised"
             assert channel["encoding"] == "json" and channel["schemaName"] == "swarm.PoseGlobal"
             assert "theta" in json.loads(channel["schema"])["properties"]
-            ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}))
             pose = None
+            asked = 0.0
             while pose is None and time.monotonic() < deadline:
+                if time.monotonic() - asked > 1.0:
+                    # (again after a second: on a loaded machine the server has been seen to answer a
+                    # subscribe sent right after the advertisement with "unknown channel")
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}))
+                    asked = time.monotonic()
                 seq += 1
                 pub.put(encode(PoseGlobal(t=time.time_ns(), x=1.25, y=-0.5, theta=0.5, seq=seq)))
                 try:
