@@ -33,6 +33,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", help="also write eval.md, eval.csv and the figures (PNG) here")
     p.add_argument("--fixes-only", action="store_true",
                    help="score only poses computed from a beacon fix (not those carried on odometry)")
+    p.add_argument("--tasks", metavar="KIND,...",
+                   help="only trials of these task kinds (e.g. trajectory: the paper's runs, not the drives back)")
     p.add_argument("--prefix", default="swarm", help="the run's key prefix (default: swarm)")
 
 
@@ -51,7 +53,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise RunFileError(f"{args.recording}: no robot/*/pose/global samples to evaluate")
     if truth is None and not run.truth:
         raise RunFileError(f"{args.recording}: no sim/truth samples: give the truth with --truth MOCAP.csv")
-    ev = evaluate(run, truth)
+    kinds = frozenset(k for k in args.tasks.split(",") if k) if args.tasks else None
+    ev = evaluate(run, truth, tasks=kinds)
     if not ev.trials:
         raise RunFileError(f"{args.recording}: no pose has a true pose at its time (is the truth of the same run?)")
     rows = table_rows(ev)

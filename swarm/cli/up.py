@@ -33,6 +33,7 @@ from navigator.config import MotionConfig, NavigatorConfig, ProjectorConfig
 from observer.blink_codes import dump_blink_codes, generate_blink_codes
 from observer.homography import save_homography
 from observer.web.auth import ensure_token_file
+from swarm.cli import up_experiment
 from swarm.cli.supervision import report_on_zenoh, shut_down, supervise
 from swarm.cli.up_deployment import run_deployment
 from swarm.core.camera import dump_camera_info
@@ -42,6 +43,7 @@ from swarm.core.geometry import Pose2
 from swarm.core.runtime import host_name
 from swarm.core.session import DEFAULT_ENDPOINT, ZenohOptions
 from swarm.core.supervisor import ChildSpec, Supervisor
+from swarm.recording.experiments import EXPERIMENTS
 from swarm.sim.ceilings import SPOTS
 from swarm.sim.config import SimConfig
 from swarm.sim.demo_sites import learn_demo_sites
@@ -86,6 +88,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "docs/navigator.md")
     p.add_argument("--navigator-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="config override passed to every navigator, repeatable (e.g. adaptive.far=0.9)")
+    p.add_argument("--experiment", choices=tuple(EXPERIMENTS), metavar="NAME",
+                   help="run one of the source paper's experiments (" + ", ".join(EXPERIMENTS) + "), record it "
+                        "(--record) and stop; then `swarm eval` it")
+    p.add_argument("--record", metavar="RUN.mcap",
+                   help="with --experiment: where the run goes (default: NAME.mcap in the log folder)")
     p.add_argument("--no-observer", action="store_true",
                    help="do not start the observer (and do not render the sim's overhead camera)")
 
@@ -266,6 +273,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError("--host goes with a deployment file: swarm up FILE --host NAME")
     if not 1 <= args.robots <= 64:
         raise ConfigError(f"--robots must be between 1 and 64, got {args.robots}")
+    if args.experiment:
+        up_experiment.set_up(args)
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -306,6 +315,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
   zenoh:  zenoh --mode client --connect {args.listen} --cfg 'scouting/multicast/enabled:false' \\
                 get --decoder json -s '{p}/state?format=json'
   stop:   Ctrl-C""", flush=True)
+        if args.experiment:
+            up_experiment.start(args, log_dir, stop)
         supervise(sup, reporter, stop)
     finally:
         if learning.is_alive():

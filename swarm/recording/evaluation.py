@@ -106,8 +106,10 @@ def _beacon_distance(run: RunTracks, poses: Track, xy: FloatArray) -> FloatArray
     return out
 
 
-def evaluate(run: RunTracks, truth: dict[str, Track] | None = None, *, max_gap_s: float = MAX_GAP_S) -> Evaluation:
-    """The errors of every robot's served poses against ``truth`` (default: the run's own)."""
+def evaluate(run: RunTracks, truth: dict[str, Track] | None = None, *, max_gap_s: float = MAX_GAP_S,
+             tasks: frozenset[str] | None = None) -> Evaluation:
+    """The errors of every robot's served poses against ``truth`` (default: the run's own);
+    ``tasks``: only the trials of tasks of these kinds (e.g. ``trajectory``: not the drives back)."""
     truth = run.truth if truth is None else truth
     trials: list[TrialErrors] = []
     unscored: dict[str, int] = {}
@@ -124,8 +126,10 @@ def evaluate(run: RunTracks, truth: dict[str, Track] | None = None, *, max_gap_s
         true_xy = np.column_stack([tx, ty])
         dist = _beacon_distance(run, poses, true_xy)
         intervals = run.tasks.get(robot) or []
-        spans: list[tuple[int | None, int | None, str]] = [(a, b, f"{task} {state}") for a, b, task, state in intervals]
-        spans = spans or [(None, None, "run")]
+        spans: list[tuple[int | None, int | None, str]] = [(a, b, f"{task} {state}") for a, b, task, state in intervals
+                                                            if tasks is None or task in tasks]
+        if not intervals:
+            spans = [(None, None, "run")]
         for n, (a, b, label) in enumerate(spans, start=1):
             sel = ok.copy()
             if a is not None and b is not None:
