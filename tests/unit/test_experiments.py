@@ -25,9 +25,10 @@ def test_every_experiment_starts_its_robots_near_the_beacon_and_commands_only_th
         starts = exp.starts_in_global()
         assert len(starts) == exp.robots
         gx, gy, _ = starts[0]
-        bx, by, bth = exp.starts_in_beacon[0]
-        assert math.isclose(gx, BEACON_IN_GLOBAL.x + math.cos(BEACON_IN_GLOBAL.theta) * bx
-                            - math.sin(BEACON_IN_GLOBAL.theta) * by, abs_tol=1e-4)
+        bx, by, _ = exp.starts_in_beacon[0]
+        c, s = math.cos(BEACON_IN_GLOBAL.theta), math.sin(BEACON_IN_GLOBAL.theta)
+        assert math.isclose(gx, BEACON_IN_GLOBAL.x + c * bx - s * by, abs_tol=1e-4)
+        assert math.isclose(gy, BEACON_IN_GLOBAL.y + s * bx + c * by, abs_tol=1e-4)
     trials = [c for s in EXPERIMENTS["duan-straight"].steps for _, c in s.commands if c.kind == "trajectory"]
     assert len(trials) == 5 and {c.shape for c in trials} == {"straight"}
     assert len(EXPERIMENTS["duan-square"].steps) == 5
