@@ -82,5 +82,5 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         (out / "eval.md").write_text(f"# `swarm eval {Path(args.recording).name}`\n\n{table}\n"
                                      + "".join(f"- {n}\n" for n in notes))
         (out / "eval.csv").write_text(csv_text(rows))
-        for path in write_plots(ev, out):
+        for path in write_plots(ev, out, truth if truth is not None else run.truth):
             print(f"wrote {path}")

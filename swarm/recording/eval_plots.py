@@ -17,12 +17,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from swarm.recording.evaluation import Evaluation
+from swarm.recording.run_tracks import Track
 
 NAMES = ("trajectories.png", "histograms.png", "error_vs_distance.png", "errors_over_time.png")
 
 
-def write_plots(ev: Evaluation, folder: Path) -> list[Path]:
-    """Draw the four figures into ``folder``; the files written."""
+def write_plots(ev: Evaluation, folder: Path, truth: dict[str, Track] | None = None) -> list[Path]:
+    """Draw the four figures into ``folder``; the files written. ``truth``: the true tracks, drawn
+    whole over each robot's trials (else the truth at the scored poses only)."""
     folder.mkdir(parents=True, exist_ok=True)
     robots = ev.robots()
     colours = {r: plt.get_cmap("tab10")(i % 10) for i, r in enumerate(robots)}
@@ -32,7 +34,12 @@ def write_plots(ev: Evaluation, folder: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 6.5), dpi=110)
     for tr in ev.trials:
         c = colours[tr.robot]
-        ax.plot(tr.true_xy[:, 0], tr.true_xy[:, 1], "-", color=c, lw=1.2, alpha=0.6)
+        track = (truth or {}).get(tr.robot)
+        if track is not None and len(track):
+            span = (track.t >= tr.t[0]) & (track.t <= tr.t[-1])
+            ax.plot(track.x[span], track.y[span], "-", color=c, lw=1.2, alpha=0.6)
+        else:
+            ax.plot(tr.true_xy[:, 0], tr.true_xy[:, 1], "-", color=c, lw=1.2, alpha=0.6)
         ax.plot(tr.est_xy[:, 0], tr.est_xy[:, 1], ".", color=c, ms=2.5,
                 label=f"{tr.robot} (served)" if tr.trial == 1 else None)
     ax.plot([], [], "-", color="grey", label="truth")
