@@ -273,11 +273,11 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError("--host goes with a deployment file: swarm up FILE --host NAME")
     if not 1 <= args.robots <= 64:
         raise ConfigError(f"--robots must be between 1 and 64, got {args.robots}")
-    if args.experiment:
-        up_experiment.set_up(args)
     host, port = tcp_address(args.listen)
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix=time.strftime("swarm-up-%Y%m%d-%H%M%S-")))
     log_dir.mkdir(parents=True, exist_ok=True)
+    if args.experiment:
+        up_experiment.set_up(args, log_dir)
     if args.http != "off" and not args.no_observer:
         ensure_token_file(page_token_file(log_dir))  # before the observer starts: one token, made once
     host_id = host_name()

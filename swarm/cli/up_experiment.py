@@ -9,14 +9,16 @@ import sys
 import threading
 from pathlib import Path
 
+from swarm.core.camera import CameraInfo, dump_camera_info
 from swarm.core.errors import ConfigError, SwarmError
 from swarm.core.keys import Keys
 from swarm.core.session import ZenohOptions, open_session
-from swarm.recording.experiments import EXPERIMENTS, run_experiment
+from swarm.recording.experiments import EXPERIMENTS, as_built_camera, run_experiment
 
 
-def set_up(args: argparse.Namespace) -> None:
-    """``args`` for the experiment: its robots, idle at its start poses, no explorer, no observer."""
+def set_up(args: argparse.Namespace, log_dir: Path) -> None:
+    """``args`` for the experiment: its robots, idle at its start poses, their cameras as built
+    (the file written into ``log_dir``; the robots keep the nominal one), no explorer, no observer."""
     exp = EXPERIMENTS.get(args.experiment)
     if exp is None:
         raise ConfigError(f"--experiment must be one of {', '.join(EXPERIMENTS)}, got {args.experiment!r}")
@@ -24,7 +26,9 @@ def set_up(args: argparse.Namespace) -> None:
     args.explorer = "none"
     args.no_observer = True  # the experiments score the robots' own localization: no overhead camera needed
     args.robot_arg = [*args.robot_arg, "behaviour=idle"]
-    args.sim_arg = [*args.sim_arg, f"robot_starts={json.dumps(exp.starts_in_global())}"]
+    camera = log_dir / "as_built_camera.yaml"
+    camera.write_text(dump_camera_info(as_built_camera(CameraInfo.reference())))
+    args.sim_arg = [*args.sim_arg, f"robot_starts={json.dumps(exp.starts_in_global())}", f"camera_file={camera}"]
 
 
 def start(args: argparse.Namespace, log_dir: Path, stop: threading.Event) -> threading.Thread:

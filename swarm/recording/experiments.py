@@ -8,6 +8,13 @@
 | ``duan-square`` | 1 | a 0.8 m square, five times | Table 2, Fig. 10 |
 | ``duan-swarm`` | 5 | a semicircle of 0.5 m each, all at once | Table 3, Fig. 11 |
 
+The robots' cameras are as built, not as designed (``as_built_camera``): mounted half a degree off
+vertical about each axis, the principal point 4 px off the centre (a hand-assembled robot's
+tolerances, chosen before any run, not fitted to the paper's figures), rendered so by the
+simulator, while each robot's locator assumes the nominal camera file, as the paper's robots do
+(it names the camera's mounting bias as a cause of its errors). Without it the simulated errors
+are tenths of a millimetre: the simulator and the locator would share one camera model.
+
 The robots stand idle (their own behaviour off) at the experiment's start poses; the runner
 waits until every robot is localized, records the run (``swarm.recording.recorder``: poses,
 odometry, tasks, truth, beacons), sends each step's commands (``robot/{id}/cmd``) and waits for
@@ -29,6 +36,7 @@ from pathlib import Path
 import msgpack
 import zenoh
 
+from swarm.core.camera import CameraInfo
 from swarm.core.errors import SupervisionError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
@@ -39,6 +47,8 @@ from swarm.recording.recorder import RecordStats, record
 from swarm.recording.run_writer import RunWriter
 
 BEACON_IN_GLOBAL = Pose2(1.5, 1.5, 0.5236)  # the simulator's default beacon pose (swarm.sim.config)
+AS_BUILT_TILT_RAD = math.radians(0.5)  # the camera's mount off vertical, about each axis
+AS_BUILT_CENTRE_PX = 4.0  # its principal point off the image centre, in u and in v
 RECORDED = ("robot/*/pose/**", "robot/*/odom", "robot/*/task", "sim/truth/*", "beacon/*")
 
 
@@ -98,6 +108,16 @@ def _swarm() -> Experiment:
     run = Step(tuple((f"r{k + 1}", _cmd(kind="trajectory", shape="semicircle", size=0.5, frame="beacon"))
                      for k in range(5)))
     return Experiment("duan-swarm", starts, (run,))
+
+
+def as_built_camera(nominal: CameraInfo) -> CameraInfo:
+    """``nominal`` as a robot's camera is really built: tilted and off-centre (the module's docstring)."""
+    k = list(nominal.camera_matrix)
+    k[2] += AS_BUILT_CENTRE_PX
+    k[5] -= AS_BUILT_CENTRE_PX
+    mount = dataclasses.replace(nominal.mount, pitch=nominal.mount.pitch + AS_BUILT_TILT_RAD,
+                                roll=nominal.mount.roll - AS_BUILT_TILT_RAD)
+    return dataclasses.replace(nominal, camera_matrix=tuple(k), mount=mount, name=f"{nominal.name}_as_built")
 
 
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (_static(), _straight(), _square(), _swarm())}
