@@ -22,7 +22,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,20 @@ class TrackReport:
     expected: str | None
     corr: float
     bgr: tuple[float, float, float]
+
+
+# a frozen dataclass's __init__ sets each field through object.__setattr__ (about 7 us for these 15, a
+# frame's worth of reports with 40 robots costs a third of a millisecond); its slots' own setters, in
+# field order, do the same in a quarter of the time (no defaults nor __post_init__ to run)
+_REPORT_SLOTS = tuple(getattr(TrackReport, f.name).__set__ for f in fields(TrackReport))
+
+
+def _report(*values: object) -> TrackReport:
+    """A ``TrackReport`` of the values of its fields, in order (what ``TrackReport(*values)`` makes)."""
+    r = object.__new__(TrackReport)
+    for put, value in zip(_REPORT_SLOTS, values):
+        put(r, value)
+    return r
 
 
 class Observer:
@@ -207,12 +221,9 @@ class Observer:
                 if est is None:
                     est = self._headings[robot_id] = HeadingEstimator(self.params.heading)
                 theta = est.update(t, vx, vy)
-            out.append(TrackReport(
-                id=robot_id, u=u, v=v, x=x, y=y, theta=theta, identified=robot_id is not None, track=uid, t=t,
-                vx=vx, vy=vy, colour="blue" if lab >= 0.5 else "green",
-                expected=None if exp == 0 else ("blue" if exp > 0 else "green"), corr=corr,
-                bgr=(bgr[0], bgr[1], bgr[2]),
-            ))
+            out.append(_report(  # TrackReport's fields in order
+                robot_id, u, v, x, y, theta, robot_id is not None, uid, t, vx, vy, "blue" if lab >= 0.5 else "green",
+                None if exp == 0 else ("blue" if exp > 0 else "green"), corr, (bgr[0], bgr[1], bgr[2])))
         return out
 
     def feed_odometry(self, robot_id: str, t: float, theta: float, w: float, v: float | None = None) -> None:
