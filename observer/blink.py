@@ -97,10 +97,11 @@ class ShareScale:
         """Logits of frames known to be pure blue and pure green (identified LEDs mid-run)."""
         b = np.asarray(logit_blue, dtype=np.float64)
         g = np.asarray(logit_green, dtype=np.float64)
+        # (the sum over the count: what np.mean computes, without its overhead on a few values)
         if len(b):
-            self.blue += self.rate * (float(np.mean(b)) - self.blue)
+            self.blue += self.rate * (float(b.sum()) / len(b) - self.blue)
         if len(g):
-            self.green += self.rate * (float(np.mean(g)) - self.green)
+            self.green += self.rate * (float(g.sum()) / len(g) - self.green)
         if self.blue - self.green < 0.5:  # never collapse: keep the levels apart
             mid = (self.blue + self.green) / 2
             self.blue, self.green = mid + 0.25, mid - 0.25

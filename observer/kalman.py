@@ -36,17 +36,15 @@ def update(x: FloatArray, P: FloatArray, rows: npt.NDArray[np.int64], z: FloatAr
     """Correct the filters ``rows`` with measured positions ``z`` (M, 2), in place."""
     if len(rows) == 0:
         return
-    a, b, c = P[rows, 0], P[rows, 1], P[rows, 2]
+    # the rows gathered once and written back once (each fancy-indexed += is a gather and a scatter)
+    xs, Ps = x[rows], P[rows]
+    a, b, c = Ps[:, 0], Ps[:, 1], Ps[:, 2]
     s = a + r
     k1, k2 = a / s, b / s
-    innov = z - x[rows, :2]
-    x[rows, 0] += k1 * innov[:, 0]
-    x[rows, 1] += k1 * innov[:, 1]
-    x[rows, 2] += k2 * innov[:, 0]
-    x[rows, 3] += k2 * innov[:, 1]
-    P[rows, 0] = a - k1 * a
-    P[rows, 1] = b - k1 * b
-    P[rows, 2] = c - k2 * b
+    innov = z - xs[:, :2]
+    gain = np.column_stack([k1, k1, k2, k2])
+    x[rows] = xs + gain * np.concatenate([innov, innov], axis=1)
+    P[rows] = np.column_stack([a - k1 * a, b - k1 * b, c - k2 * b])
 
 
 def initial_state(z: FloatArray, r: float, speed_sigma: float) -> tuple[FloatArray, FloatArray]:

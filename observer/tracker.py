@@ -113,7 +113,7 @@ class IdentityTracker:
         merged, shared = merged_tracks(T, rows, cols, z, near, p.crowd_px)
         # a light two robots share (their spots merged as they pass) is at neither: both go on by their
         # own motion until the lights part, so each takes its own light again
-        one_of_two = np.isin(cols, shared)
+        one_of_two = np.isin(cols, shared) if len(shared) else np.zeros(len(cols), dtype=bool)  # (isin: ~30 us)
         kalman.update(T.x, T.P, rows[~one_of_two], z[cols[~one_of_two]], self.r)
         T.missed[:] += 1
         T.missed[rows] = 0
