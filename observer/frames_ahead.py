@@ -12,17 +12,13 @@ it runs: the container's time stamp (``CAP_PROP_POS_MSEC``) is read with each fr
 consumer must not touch ``cap`` until the context is left. An error while decoding is raised in
 the consumer, at the frame it happened; leaving the context early (an exception, a stop) stops
 the reader within one frame's decode (or 0.1 s when it waits on a full queue).
-
-``prepare``: work on each frame done on the reader thread too (what OpenCV does there runs beside
-the consumer, as decoding does); the frames come as ``prepare(frame)``, an error in it raised at
-the consumer like a decoding error.
 """
 
 from __future__ import annotations
 
 import queue
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from types import TracebackType
 from typing import Any, cast
 
@@ -33,11 +29,10 @@ _END = object()
 class FramesAhead:
     """Iterates ``(frame, pos_msec)`` of an opened capture, decoded ahead (see the module docstring)."""
 
-    def __init__(self, cap: Any, depth: int = 4, prepare: Callable[[Any], Any] | None = None) -> None:
+    def __init__(self, cap: Any, depth: int = 4) -> None:
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
         self._cap = cap
-        self._prepare = prepare
         self._queue: queue.Queue[object] = queue.Queue(maxsize=depth)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._read, name="frames-ahead", daemon=True)
@@ -67,14 +62,13 @@ class FramesAhead:
         return False
 
     def _read(self) -> None:
-        read, get, prepare = self._cap.read, self._cap.get, self._prepare
+        read, get = self._cap.read, self._cap.get
         try:
             while not self._stop.is_set():
                 ok, frame = read()
                 if not ok:
                     break
-                pos_msec = float(get(POS_MSEC))
-                if not self._put((frame if prepare is None else prepare(frame), pos_msec)):
+                if not self._put((frame, float(get(POS_MSEC)))):
                     return
         except BaseException as exc:  # handed to the consumer, raised there
             self._put(exc)

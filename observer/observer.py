@@ -37,7 +37,7 @@ from observer.homography import (
     pixels_per_metre,
 )
 from observer.image_plane import ImagePlane
-from observer.spots import Candidates, SpotParams, candidates, measure_spots
+from observer.spots import SpotParams, find_spots
 from observer.tracker import IdentityTracker, TrackerParams, gap_from_times
 from swarm.core.camera import CameraInfo
 from swarm.core.errors import ConfigError
@@ -121,7 +121,6 @@ class Observer:
         self.params = params
         self._tracker: IdentityTracker | None = None
         self._spot_params: SpotParams | None = None
-        self._spot_cache: tuple[int, SpotParams] | None = None  # candidates()' own: it may run on another thread
         self._size: tuple[int, int] | None = None
         self._headings: dict[str, HeadingEstimator] = {}
         self._last_t: float | None = None
@@ -137,14 +136,10 @@ class Observer:
             raise RuntimeError("no frame processed yet")
         return self._tracker
 
-    def _spots_for(self, width: int) -> SpotParams:
-        p = self.params
-        radius = p.led_radius_px if p.led_radius_px is not None else 4.0 * width / 640.0
-        return SpotParams(led_radius_px=radius, min_contrast=p.min_contrast)
-
     def _setup(self, width: int, height: int) -> None:
         p = self.params
-        self._spot_params = self._spots_for(width)
+        radius = p.led_radius_px if p.led_radius_px is not None else 4.0 * width / 640.0
+        self._spot_params = SpotParams(led_radius_px=radius, min_contrast=p.min_contrast)
         scale = pixels_per_metre(self.H, (width / 2.0, height / 2.0))
         tp = p.tracker
         if width != 640:  # pixel sizes in TrackerParams are for 640-px-wide frames
@@ -185,21 +180,8 @@ class Observer:
         self._dts.append(dt)
         return gap_from_times(dt, period)
 
-    def candidates(self, frame_bgr: U8Image) -> Candidates:
-        """The first, whole-frame pass of spot detection over a frame (``spots.candidates``), for
-        ``process``. Pure, and safe to call on another thread than ``process``: mostly OpenCV, which
-        runs without the GIL, so a reader thread may do it while ``process`` tracks the frame before."""
-        if frame_bgr.ndim != 3 or frame_bgr.shape[2] != 3:
-            raise ValueError(f"frame must be (H, W, 3) BGR, got shape {frame_bgr.shape}")
-        width = frame_bgr.shape[1]
-        cached = self._spot_cache
-        if cached is None or cached[0] != width:
-            cached = self._spot_cache = (width, self._spots_for(width))
-        return candidates(frame_bgr, cached[1])
-
-    def process(self, frame_bgr: U8Image, t: float, found: Candidates | None = None) -> list[TrackReport]:
-        """Track and identify the lights of one frame (H, W, 3) uint8 BGR captured at ``t`` (s);
-        ``found``: its ``candidates``, when already made (by another thread)."""
+    def process(self, frame_bgr: U8Image, t: float) -> list[TrackReport]:
+        """Track and identify the lights of one frame (H, W, 3) uint8 BGR captured at ``t`` (s)."""
         start = time.perf_counter()
         if frame_bgr.ndim != 3 or frame_bgr.shape[2] != 3:
             raise ValueError(f"frame must be (H, W, 3) BGR, got shape {frame_bgr.shape}")
@@ -209,8 +191,7 @@ class Observer:
         elif self._size != (width, height):
             raise ValueError(f"frame size changed from {self._size[0]}x{self._size[1]} to {width}x{height}")
         assert self._spot_params is not None and self._tracker is not None
-        params = self._spot_params
-        spots = measure_spots(frame_bgr, found if found is not None else candidates(frame_bgr, params), params)
+        spots = find_spots(frame_bgr, self._spot_params)
         logits = self.colours.score(spots.bgr)
         tracker = self._tracker
         with self._lock:

@@ -83,30 +83,10 @@ class Spots:
         return cls(uv=np.zeros((0, 2)), bgr=np.zeros((0, 3)), peak=z, area=z.copy(), threshold=threshold)
 
 
-@dataclass(frozen=True, eq=False)
-class Candidates:
-    """Where one frame's spots may be, from its coarse pass (``candidates``): coarse ``boxes`` (N, 4)
-    (x, y, w, h in coarse pixels, a split box once per core), ``centre`` (N, 2) full-resolution
-    pixels, the ``threshold`` used, and the frame's size (height, width)."""
-
-    centre: FloatArray
-    boxes: FloatArray
-    threshold: float
-    size: tuple[int, int]
-
-
 def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     """The bright spots of ``frame_bgr`` (H, W, 3) uint8, largest first."""
-    return measure_spots(frame_bgr, candidates(frame_bgr, params), params)
-
-
-def candidates(frame_bgr: U8Image, params: SpotParams) -> Candidates:
-    """The coarse pass over a whole frame: grey, decimated, thresholded, its components' boxes, the
-    large ones split into their cores. Most of it is OpenCV, which runs without the GIL: it may
-    run on another thread than ``measure_spots`` (``swarm observe`` runs it where it decodes)."""
     if frame_bgr.ndim != 3 or frame_bgr.shape[2] != 3 or frame_bgr.dtype != np.uint8:
         raise ValueError(f"frame must be (H, W, 3) uint8 BGR, got {frame_bgr.shape} {frame_bgr.dtype}")
-    size = (frame_bgr.shape[0], frame_bgr.shape[1])
     s = params.stride
     full_grey = np.asarray(cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     grey = _decimate(full_grey, s)
@@ -117,11 +97,11 @@ def candidates(frame_bgr: U8Image, params: SpotParams) -> Candidates:
     noise = 1.4826 / math.sqrt(2.0) * _median_of_small_ints(np.abs(np.diff(sample[::2], axis=1)).ravel())
     threshold = min(background + max(params.min_contrast, params.noise_factor * noise), 250.0)
     if float(grey.max()) <= threshold:
-        return Candidates(np.zeros((0, 2)), np.zeros((0, 4)), threshold, size)
+        return Spots.empty(threshold)
     _, binary = cv2.threshold(grey, threshold, 255, cv2.THRESH_BINARY)
     contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     if not contours:
-        return Candidates(np.zeros((0, 2)), np.zeros((0, 4)), threshold, size)
+        return Spots.empty(threshold)
     boxes = np.array([cv2.boundingRect(c) for c in contours], dtype=np.float64).reshape(-1, 4)
     if len(boxes) > params.max_spots:
         boxes = boxes[np.argsort(-boxes[:, 2] * boxes[:, 3], kind="stable")[: params.max_spots]]
@@ -135,20 +115,6 @@ def candidates(frame_bgr: U8Image, params: SpotParams) -> Candidates:
         keep[big] = False
         centre = np.vstack([centre[keep], *extra])
         boxes = np.vstack([boxes[keep], *[np.repeat(boxes[i:i + 1], len(e), axis=0) for i, e in zip(big, extra)]])
-    return Candidates(centre, boxes, threshold, size)
-
-
-def measure_spots(frame_bgr: U8Image, found: Candidates, params: SpotParams) -> Spots:
-    """The spots at a frame's candidates (``candidates`` of the same frame, with the same ``params``),
-    measured at full resolution in a window around each, all at once."""
-    if (frame_bgr.shape[0], frame_bgr.shape[1]) != found.size:
-        raise ValueError(f"candidates of a {found.size[1]}x{found.size[0]} frame, not of this "
-                         f"{frame_bgr.shape[1]}x{frame_bgr.shape[0]} one")
-    threshold, centre, boxes = found.threshold, found.centre, found.boxes
-    if len(centre) == 0:
-        return Spots.empty(threshold)
-    s = params.stride
-    r = params.led_radius_px
     half = max(2, math.ceil(1.5 * r) + s // 2)  # covers the spot wherever in its coarse box the centre is
     patch, cols, rows = _gather(frame_bgr, centre, half)
     grey_patch = patch @ GREY_WEIGHTS  # (N, K, K)

@@ -11,7 +11,7 @@ import os
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import IO, Any
 
@@ -23,7 +23,6 @@ import numpy.typing as npt
 from observer.frames_ahead import POS_MSEC, FramesAhead
 from observer.observer import Observer, TrackReport
 from observer.overlay import OverlaySettings, draw_overlay
-from observer.spots import Candidates
 from swarm.core.camera import CameraInfo
 from swarm.core.errors import ConfigError
 from swarm.core.progress import Progress
@@ -108,16 +107,14 @@ class VideoClock:
 
 
 @contextlib.contextmanager
-def _frames_in_turn(cap: object, prepare: Callable[[Any], Any]) -> Iterator[Iterator[tuple[Any, float]]]:
-    """``(prepare(frame), pos_msec)`` of an opened capture, each decoded when asked for (as FramesAhead
-    yields them)."""
+def _frames_in_turn(cap: object) -> Iterator[Iterator[tuple[Any, float]]]:
+    """``(frame, pos_msec)`` of an opened capture, each decoded when asked for (as FramesAhead yields them)."""
     def frames() -> Iterator[tuple[Any, float]]:
         while True:
             ok, frame = cap.read()  # type: ignore[attr-defined]
             if not ok:
                 return
-            pos_msec = float(cap.get(POS_MSEC))  # type: ignore[attr-defined]
-            yield prepare(frame), pos_msec
+            yield frame, float(cap.get(POS_MSEC))  # type: ignore[attr-defined]
 
     yield frames()
 
@@ -127,9 +124,8 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
                   annotate: Annotator | None = None, ahead: bool = True) -> ObserveSummary:
     """Run ``observer`` over every frame of an opened cv2.VideoCapture; write the contract's lines to ``out``.
 
-    Frames are decoded ahead on another thread (``FramesAhead``), with the first, whole-frame pass of
-    spot detection (``Observer.candidates``: OpenCV, without the GIL), so both overlap tracking;
-    ``ahead=False`` does each frame in turn on this one (what one core gives).
+    Frames are decoded ahead on another thread (``FramesAhead``), so decoding overlaps tracking;
+    ``ahead=False`` decodes each frame in turn on this one (what one core gives).
     ``annotated``: an opened cv2.VideoWriter that gets every frame as drawn by ``annotate``.
     The summary's ``seconds`` include decoding, tracking and writing.
     """
@@ -138,14 +134,11 @@ def observe_video(cap: object, observer: Observer, out: IO[str], *, fps: float, 
     write = out.write
     start = time.perf_counter()
     frame_no = 0
-    def prepare(frame: Any) -> tuple[Any, Candidates]:
-        return frame, observer.candidates(frame)
-
-    with FramesAhead(cap, prepare=prepare) if ahead else _frames_in_turn(cap, prepare) as frames:
-        for (frame, found), pos_msec in frames:
+    with FramesAhead(cap) if ahead else _frames_in_turn(cap) as frames:
+        for frame, pos_msec in frames:
             if stop is not None and stop.is_set():
                 break
-            reports = observer.process(frame, clock.time(frame_no, pos_msec), found)
+            reports = observer.process(frame, clock.time(frame_no, pos_msec))
             for r in reports:
                 if r.identified:
                     write(track_line(frame_no, r))

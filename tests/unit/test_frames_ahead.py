@@ -68,20 +68,3 @@ def test_iterating_outside_the_context_is_an_error() -> None:
         next(iter(FramesAhead(Capture(3))))
     with pytest.raises(ValueError, match="depth"):
         FramesAhead(Capture(3), depth=0)
-
-
-def test_prepare_runs_on_the_reader_thread_and_its_errors_reach_the_consumer() -> None:
-    threads: set[str] = set()
-
-    def prepare(frame: np.ndarray) -> tuple[int, int]:
-        threads.add(threading.current_thread().name)
-        if int(frame[0, 0, 0]) == 7:
-            raise ValueError("bad frame")
-        return int(frame[0, 0, 0]), 2 * int(frame[0, 0, 0])
-
-    got: list[tuple[tuple[int, int], float]] = []
-    with pytest.raises(ValueError, match="bad frame"), FramesAhead(Capture(10), prepare=prepare) as frames:
-        for item in frames:
-            got.append(item)
-    assert got == [((i, 2 * i), 40.0 * i) for i in range(7)]
-    assert threads == {"frames-ahead"}

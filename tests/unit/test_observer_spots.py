@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from observer.colours import ColourClassifier
-from observer.spots import SpotParams, _decimate, candidates, find_spots, measure_spots
+from observer.spots import SpotParams, _decimate, find_spots
 from swarm.sim.overhead import Distractor, Led, OverheadRenderer, default_overhead_camera
 
 LEDS = [Led(0.5, 0.5, "blue"), Led(1.5, 1.2, "green"), Led(2.6, 2.7, "blue"), Led(1.0, 2.2, "green"),
@@ -98,16 +98,3 @@ def test_decimation_picks_the_pixels_resize_does(width: int, height: int, stride
     size = (width // stride, height // stride)
     expected = cv2.cvtColor(cv2.resize(frame, size, interpolation=cv2.INTER_NEAREST), cv2.COLOR_BGR2GRAY)
     assert np.array_equal(_decimate(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), stride), expected)
-
-
-def test_the_coarse_pass_and_the_measure_are_find_spots_in_two() -> None:
-    cam = default_overhead_camera()
-    renderer = OverheadRenderer(cam, seed=2)
-    frame = renderer.render(LEDS, distractors=[Distractor("lamp", -0.2, 1.0)])
-    params = SpotParams(led_radius_px=renderer.led_radius_px)
-    whole, parts = find_spots(frame, params), measure_spots(frame, candidates(frame, params), params)
-    for name in ("uv", "bgr", "peak", "area"):
-        assert np.array_equal(getattr(whole, name), getattr(parts, name))
-    assert whole.threshold == parts.threshold
-    with pytest.raises(ValueError, match="candidates of a 640x480 frame"):
-        measure_spots(frame[:240], candidates(frame, params), params)
