@@ -98,13 +98,14 @@ def expected_share(T: TrackTable, rows: IntArray, code_blue: IntArray, code_peri
     as a dropped frame may have gone unnoticed), plus a hundredth of the frames since.
     """
     out = np.full(len(rows), np.nan)
-    ident = (T.code[rows] >= 0) & np.isfinite(T.run_start[rows]) & ~T.doubt[rows]
+    code, run_start = T.code[rows], T.run_start[rows]  # each gathered once
+    ident = (code >= 0) & np.isfinite(run_start) & ~T.doubt[rows]
     if not ident.any():
         return out
     r = rows[ident]
-    k = T.code[r]
+    k = code[ident]
     blue, period = code_blue[k], code_period[k]
-    elapsed = slot - T.run_start[r]
+    elapsed = slot - run_start[ident]
     position = np.where(T.side[r] > 0, 0.0, blue) + elapsed * T.rate[r]  # LED frames
     m = np.mod(position, period)
     is_blue = m < blue

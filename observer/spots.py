@@ -136,7 +136,8 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     safe = np.where(ok2, total, 1.0)
     cu = np.where(ok2, (weight.sum(axis=1) * cols).sum(axis=1) / safe, cu)
     cv = np.where(ok2, (weight.sum(axis=2) * rows).sum(axis=1) / safe, cv)
-    gap = cdist(np.column_stack([cu, cv]), np.column_stack([cu, cv])) if len(cu) > 1 else None
+    uv = np.column_stack([cu, cv])
+    gap = cdist(uv, uv) if len(cu) > 1 else None
     if gap is not None:
         # one light found twice (its own component, and a core in the window of a large one next to
         # it, a glare's): centres that converged within half an LED radius are one spot, the first kept
@@ -144,7 +145,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
         if int(np.count_nonzero(twins)) > len(cu):  # beyond the diagonal (cheap: most frames have none)
             keep = ~np.triu(twins, k=1).any(axis=0)
             patch, cols, rows, boxes = patch[keep], cols[keep], rows[keep], boxes[keep]
-            peak, cu, cv, gap = peak[keep], cu[keep], cv[keep], gap[keep][:, keep]
+            peak, cu, cv, gap, uv = peak[keep], cu[keep], cv[keep], gap[keep][:, keep], uv[keep]
     d2 = (cols - cu[:, None])[:, None, :] ** 2 + (rows - cv[:, None])[:, :, None] ** 2
     # the colour from the pixels no channel of which is clipped: light adds, so their mean is linear in
     # the mix of colours an exposure saw (a saturated core is white whatever the mix)
@@ -166,7 +167,7 @@ def find_spots(frame_bgr: U8Image, params: SpotParams) -> Spots:
     n, k = disk.shape[:2]
     bgr = np.matmul(disk.reshape(n, 1, k * k).astype(np.float32), patch.reshape(n, k * k, 3))[:, 0] / n_disk[:, None]
     area = boxes[:, 2] * boxes[:, 3] * (s * s) * (math.pi / 4)
-    return Spots(uv=np.column_stack([cu, cv]), bgr=bgr.astype(np.float64), peak=peak.astype(np.float64),
+    return Spots(uv=uv, bgr=bgr.astype(np.float64), peak=peak.astype(np.float64),
                  area=area, threshold=threshold)
 
 
