@@ -19,7 +19,7 @@ from swarm.core.errors import ConfigError
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys, check_id
 from swarm.core.runtime import BadInput, configure_logging
-from swarm.core.session import add_zenoh_arguments, zenoh_options_from_args
+from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 
 if TYPE_CHECKING:
     import zenoh
@@ -60,7 +60,8 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
                                     sigma_xy=m.fix_sigma_xy, sigma_theta=m.fix_sigma_theta, period=m.fix_period,
                                     seed=m.seed)
         return NavigatorDaemon(session=session, config=config, keys=keys, bad_input=bad, log=log, body=body,
-                               projector=make_projector(config, session, keys), fixes=fixes)
+                               projector=make_projector(config, session, keys), fixes=fixes,
+                               out_session=open_session(zopts, "navigator"))
 
     run_daemon(stop, role="navigator", zopts=zopts, log=log, make=make,
                running=f"navigator {config.id} running: beacon {config.beacon_id} at {config.beacon_pose} in G, "

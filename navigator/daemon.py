@@ -29,6 +29,7 @@ from navigator.beacon_shape import AdaptiveParams, adaptive_brightness, adaptive
 from navigator.body import NavigatorBody
 from navigator.config import NavigatorConfig
 from navigator.external_fix import ExternalFix
+from navigator.global_out import GlobalPoses
 from navigator.inbox import Event, Reshape
 from navigator.pose_gate import PoseGate
 from navigator.pose_intake import PoseIntake
@@ -61,6 +62,7 @@ class NavigatorDaemon(Daemon):
         self, *, session: zenoh.Session, config: NavigatorConfig, keys: Keys, bad_input: BadInput,
         log: logging.Logger, clock: WallClock = time.time_ns, monotonic: Monotonic = time.monotonic,
         body: NavigatorBody | None = None, projector: Projector | None = None, fixes: ExternalFix | None = None,
+        out_session: zenoh.Session | None = None,
     ) -> None:
         m = config.motion
         stops = [Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in m.plan]
@@ -88,11 +90,12 @@ class NavigatorDaemon(Daemon):
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self.intake = PoseIntake(config=self.config, keys=keys, beacon=self.beacon, table=self.table, bad=self.bad,
                                  log=log, clock=clock)
-        self._pub_global: dict[str, zenoh.Publisher] = {}
+        self.global_out = GlobalPoses(out_session or session, keys, owned=out_session is not None)
         self.next_announce = monotonic()
 
     def declare(self) -> None:
         k, c = self.keys, self.config
+        self.on_close(self.global_out.close)
         self.pub_beacon = self.declare_publisher(k.beacon(c.beacon_id))
         self.pub_area = self.declare_publisher(k.navigator_viz(c.id, "beacon_area"))
         self.pub_recall = self.declare_publisher(k.navigator_recall(c.id))
@@ -100,11 +103,9 @@ class NavigatorDaemon(Daemon):
         self.declare_queryable(k.state(), self._on_state_query)
         self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
         self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
-        # the other navigators' robots (not its own publications)
-        self.declare_subscriber(k.pattern("robot_pose_global"), self._on_global, remote_only=True)
+        self.global_out.subscribe_foreign(self._on_global)  # the other navigators' robots
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.declare_subscriber(k.pattern("robot_task"), self._on_task)
-        self.on_close(self._pub_global.clear)
         self.on_close(self.beacon.projector.close)
         if self.fixes is not None:
             self.on_close(self.fixes.close)
@@ -362,10 +363,7 @@ class NavigatorDaemon(Daemon):
         """Robots' beacon-frame poses (PoseIntake.poses), each new one's pose in G published; how many."""
         out = self.intake.poses(batch)
         for robot_id, wire in out:
-            pub = self._pub_global.get(robot_id)
-            if pub is None:
-                pub = self._pub_global[robot_id] = self.declare_publisher(self.keys.robot_pose_global(robot_id))
-            pub.put(wire)
+            self.global_out.put(robot_id, wire)
         return len(out)
 
     # --- answers ----------------------------------------------------------------------------------

@@ -4,7 +4,7 @@
 | name | robots | what they do | the paper's |
 | --- | --- | --- | --- |
 | ``duan-static`` | 8 | stand still 30 s, two at each of 0.3, 0.6, 0.9, 1.2 m from B's origin | Fig. 8 (32 places) |
-| ``duan-straight`` | 1 | a 0.9 m straight line, five times (driven back to the start between) | Table 1, Fig. 9 |
+| ``duan-straight`` | 1 | a 0.75 m straight line, five times (there and back, turned between) | Table 1, Fig. 9 |
 | ``duan-square`` | 1 | a 0.8 m square, five times | Table 2, Fig. 10 |
 | ``duan-swarm`` | 5 | a semicircle of 0.5 m each, all at once | Table 3, Fig. 11 |
 
@@ -92,10 +92,13 @@ def _static() -> Experiment:
 
 
 def _straight() -> Experiment:
-    back = Step((("r1", _cmd(kind="waypoint", x=-0.5, y=0.0, frame="beacon")),))
-    face = Step((("r1", _cmd(kind="waypoint", x=-0.45, y=0.0, frame="beacon")),))  # turned to +x again
-    run = Step((("r1", _cmd(kind="trajectory", shape="straight", size=0.9, frame="beacon")),))
-    return Experiment("duan-straight", ((-0.5, 0.0, 0.0),), (run, back, face) * 4 + (run,))
+    """Straight lines of 0.75 m, one way then back on a line 0.3 m beside it (each turn two
+    waypoints: a straight line goes along the heading the robot stands at)."""
+    def go(x: float, y: float) -> Step:
+        return Step((("r1", _cmd(kind="waypoint", x=x, y=y, frame="beacon")),))
+    run = Step((("r1", _cmd(kind="trajectory", shape="straight", size=0.75, frame="beacon")),))
+    there, back = (go(0.3, 0.3), go(0.15, 0.3)), (go(-0.6, 0.0), go(-0.45, 0.0))  # facing -x, then +x again
+    return Experiment("duan-straight", ((-0.45, 0.0, 0.0),), (run, *there, run, *back) * 2 + (run,))
 
 
 def _square() -> Experiment:
@@ -143,6 +146,8 @@ def run_experiment(session: zenoh.Session, keys: Keys, exp: Experiment, out: Pat
     robots = [f"r{i}" for i in range(1, exp.robots + 1)]
     wait_localized(session, keys, robots, stop)
     ended: dict[str, TaskReport] = {}
+    began: dict[str, int] = {}  # each robot's task begun since its command was sent (its t)
+    sent_ns = [0]
     cond = threading.Condition()
 
     def on_task(s: zenoh.Sample) -> None:
@@ -151,8 +156,10 @@ def run_experiment(session: zenoh.Session, keys: Keys, exp: Experiment, out: Pat
             msg = decode(TaskReport, s.payload.to_bytes(), str(s.key_expr))
         except Exception:  # a bad report is not this runner's to count: the robot's own status does
             return
-        if msg.state != "working":
-            with cond:
+        with cond:  # the reports of this step's tasks: begun after the command, then ended
+            if msg.state == "working" and msg.t >= sent_ns[0]:
+                began[rid] = msg.t
+            elif msg.state != "working" and rid in began and msg.t >= began[rid]:
                 ended[rid] = msg
                 cond.notify_all()
 
@@ -176,6 +183,8 @@ def run_experiment(session: zenoh.Session, keys: Keys, exp: Experiment, out: Pat
                     continue
                 with cond:
                     ended.clear()
+                    began.clear()
+                    sent_ns[0] = time.time_ns()
                 for rid, cmd in step.commands:
                     pubs[rid].put(encode(dataclasses.replace(cmd, t=time.time_ns())))
                 waiting = {rid for rid, _ in step.commands}
