@@ -34,7 +34,7 @@ import zenoh
 from swarm.core.errors import WaitTimeout
 from swarm.core.messages import PoseBeacon
 from swarm.core.schema import decode, pack
-from swarm.core.testing import SwarmProcess, free_port, listening, open_client, wait_until
+from swarm.core.testing import SwarmProcess, open_client, running_router, wait_until
 from swarm.recording.run_reader import RunReader
 
 ROBOTS = 100
@@ -124,16 +124,8 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=10.0, help="seconds of publishing per case (default 10)")
     ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory(prefix="bench-record-") as tmp:
-        folder = Path(tmp)
-        port = free_port()
-        endpoint = f"tcp/127.0.0.1:{port}"
-        router = SwarmProcess(["router", "--listen", endpoint], folder / "router.log")
-        try:
-            wait_until(lambda: listening(port), 20.0, "the router listening")
-            rows = [case(endpoint, folder, args.rate, args.seconds), case(endpoint, folder, 0.0, args.seconds / 2)]
-        finally:
-            router.stop()
+    with tempfile.TemporaryDirectory(prefix="bench-record-") as tmp, running_router(Path(tmp)) as endpoint:
+        rows = [case(endpoint, Path(tmp), args.rate, args.seconds), case(endpoint, Path(tmp), 0.0, args.seconds / 2)]
     print(f"record benchmark: {ROBOTS} robots' beacon poses through one router into `swarm record` and a plain "
           "subscriber (the baseline) in the same run")
     print(f"  {'case':<16}{'published':>10}{'pub/s':>9}{'baseline':>10}{'kept':>9}{'dropped':>9}{'lost':>7}"

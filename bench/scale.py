@@ -46,11 +46,10 @@ from swarm.core.runtime import BadInput
 from swarm.core.schema import encode
 from swarm.core.testing import (
     SwarmProcess,
-    free_port,
-    listening,
     loopback_config,
     open_client,
     open_config,
+    running_router,
     wait_until,
 )
 
@@ -231,18 +230,10 @@ def main() -> int:
     counts = [int(c) for c in args.robots.split(",") if c.strip()]
     nav_cap, relay_cap = capacity()
     rows = []
-    with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp:
-        folder = Path(tmp)
-        port = free_port()
-        endpoint = f"tcp/127.0.0.1:{port}"
-        router = SwarmProcess(["router", "--listen", endpoint], folder / "router.log")
-        try:
-            wait_until(lambda: listening(port), 20.0, "the router listening")
-            for robots in counts:
-                for which in ("relay", "navigator"):
-                    rows.append(run_case(endpoint, folder, robots, args.per_process, args.seconds, which))
-        finally:
-            router.stop()
+    with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp, running_router(Path(tmp)) as endpoint:
+        for robots in counts:
+            for which in ("relay", "navigator"):
+                rows.append(run_case(endpoint, Path(tmp), robots, args.per_process, args.seconds, which))
     print(f"scale benchmark: light robots at {HZ:.0f} Hz, {args.per_process} per publisher process, one router; "
           f"the navigator and a plain relay in turn, {args.seconds:.0f} s each")
     print(f"  {'robots':>7} {'through':<10}{'in/s':>9}{'out/s':>9}{'delivered':>10}{'p50 ms':>9}{'p99 ms':>9}"

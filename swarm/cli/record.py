@@ -20,9 +20,10 @@ from pathlib import Path
 
 from swarm.core.errors import ConfigError
 from swarm.core.keys import Keys
+from swarm.core.progress import StatusLine
 from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
 from swarm.recording.channels import IMAGE_MODES
-from swarm.recording.recorder import RecordStats, record
+from swarm.recording.recorder import record
 from swarm.recording.run_writer import COMPRESSIONS, RunWriter
 
 
@@ -49,12 +50,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
     out = Path(args.output)
     if out.is_dir():
         raise ConfigError(f"--output {out} is a folder: give a file name, e.g. {out / 'run.mcap'}")
-    tty = sys.stderr.isatty()
-
-    def show(s: RecordStats) -> None:
-        if tty and not args.quiet:
-            sys.stderr.write(f"\r{s.line()} ")
-            sys.stderr.flush()
+    status = StatusLine(args.quiet)
 
     with open_session(zopts, "tool", retry_for=2.0) as session:
         try:
@@ -65,7 +61,6 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             writer = RunWriter(stream, Keys(zopts.prefix), recorded=" ".join(keyexprs), images=args.images,
                                compression=args.compression)
             stats = record(session, keyexprs, writer, stop, duration_s=args.duration, max_samples=args.count,
-                           progress=show)
-    if tty and not args.quiet:
-        sys.stderr.write("\n")
+                           progress=lambda s: status.show(s.line()))
+    status.close()
     print(f"{out}: {stats.line()}", file=sys.stderr)

@@ -17,8 +17,9 @@ import sys
 import threading
 
 from swarm.core.errors import ConfigError
+from swarm.core.progress import StatusLine
 from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_from_args
-from swarm.recording.replayer import ReplayStats, replay
+from swarm.recording.replayer import replay
 from swarm.recording.run_reader import RunReader
 
 
@@ -38,15 +39,10 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
         raise ConfigError(f"--rate must be a number >= 0, got {args.rate}")
     reader = RunReader(args.recording)
     zopts = zenoh_options_from_args(args)
-    tty = sys.stderr.isatty()
-
-    def show(s: ReplayStats) -> None:
-        if tty and not args.quiet:
-            sys.stderr.write(f"\r{s.line()} ")
-            sys.stderr.flush()
+    status = StatusLine(args.quiet)
 
     with open_session(zopts, "tool", retry_for=2.0) as session:
-        stats = replay(session, reader, stop, rate=args.rate, keyexprs=args.keys, loop=args.loop, progress=show)
-    if tty and not args.quiet:
-        sys.stderr.write("\n")
+        stats = replay(session, reader, stop, rate=args.rate, keyexprs=args.keys, loop=args.loop,
+                       progress=lambda s: status.show(s.line()))
+    status.close()
     print(f"{args.recording}: {stats.line()}", file=sys.stderr)

@@ -36,3 +36,21 @@ class Progress:
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class StatusLine:
+    """One line on stderr rewritten in place (``show``), when stderr is a terminal and not ``quiet``."""
+
+    def __init__(self, quiet: bool = False, stream: IO[str] | None = None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() and not quiet
+
+    def show(self, text: str) -> None:
+        if self.enabled:
+            self.stream.write(f"\r{text} ")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()

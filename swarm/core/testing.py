@@ -19,8 +19,8 @@ import sys
 import threading
 import time
 import urllib.request
-from collections.abc import Callable, Sequence
-from contextlib import suppress
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -213,6 +213,19 @@ class SwarmProcess:
                 self.proc.wait()
         self._log.close()
         return self.proc.returncode
+
+
+@contextmanager
+def running_router(log_dir: Path) -> Iterator[str]:
+    """A real ``swarm router`` on a free loopback port, its log in ``log_dir``, stopped on exit;
+    yields its endpoint once it listens (for the benches: tests use their ``spawn`` fixture)."""
+    port = free_port()
+    router = SwarmProcess(["router", "--listen", f"tcp/127.0.0.1:{port}"], log_dir / "router.log")
+    try:
+        wait_until(lambda: listening(port), 20.0, "the router listening")
+        yield f"tcp/127.0.0.1:{port}"
+    finally:
+        router.stop()
 
 
 # ------------------------------------------------------------------ recording samples
