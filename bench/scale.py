@@ -10,8 +10,10 @@ each), every robot with its liveliness token and its ``robot/{id}/pose/beacon`` 
 out (received), the share delivered, the latency from ``t`` to received (p50, p99), the
 navigator's added latency (its p50/p99 less the relay's), its CPU per 1,000 robots, and the
 navigator's throughput against the relay's (a ratio). Then ``swarm/state`` with every robot: the
-answer's time (median, p99 of 20 gets) and size. Last, the navigator's own capacity on one core
-(its intake, conversion, table and publish in one process, fed as fast as it takes poses) beside
+answer's time (median, p99 of 20 gets) and size; then ``--spread`` robots over 4 navigators,
+each with its own beacon, and each navigator's CPU (does the load spread?). Last, the navigator's
+own capacity on one core (its intake, conversion, table and publish in one process, fed as fast
+as it takes poses) beside
 the relay's same work, in one process each.
 
     .venv/bin/python bench/scale.py [--robots 100,1000,5000] [--seconds 8] [--per-process 1000] [--json]
@@ -46,6 +48,7 @@ from swarm.core.runtime import BadInput
 from swarm.core.schema import encode
 from swarm.core.testing import (
     SwarmProcess,
+    get_json,
     loopback_config,
     open_client,
     open_config,
@@ -57,8 +60,9 @@ KEYS = Keys()
 HZ = 10.0
 
 
-def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: Any) -> None:
-    """``count`` light robots (ids s{first}..): a liveliness token and 10 Hz of poses each."""
+def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: Any, beacons: int = 1) -> None:
+    """``count`` light robots (ids s{first}..): a liveliness token and 10 Hz of poses each, robot i's
+    in beacon b{i % beacons + 1}'s frame."""
     with open_client(endpoint) as session:
         tokens = [session.liveliness().declare_token(KEYS.alive("robot", f"s{i}")) for i in range(first, first + count)]
         pubs = [session.declare_publisher(KEYS.robot_pose_beacon(f"s{i}")) for i in range(first, first + count)]
@@ -71,8 +75,8 @@ def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: 
             if wait > 0.002:
                 time.sleep(wait)  # pacing the publishers, not synchronisation
             i = n % count
-            pubs[i].put(msgpack.packb({"t": time.time_ns(), "beacon": "b1", "x": 0.5, "y": 0.25, "theta": 0.1,
-                                       "q": 1.0, "seq": n // count + 1, "_v": 1}))
+            pubs[i].put(msgpack.packb({"t": time.time_ns(), "beacon": f"b{(first + i) % beacons + 1}", "x": 0.5,
+                                       "y": 0.25, "theta": 0.1, "q": 1.0, "seq": n // count + 1, "_v": 1}))
             n += 1
         sent.value = n
         for t in tokens:
@@ -119,37 +123,47 @@ class Sink:
             self.latency_ms.append((now - t) / 1e6)
 
 
-def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds: float, which: str
-             ) -> dict[str, Any]:
+def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds: float, which: str,
+             navigators: int = 1) -> dict[str, Any]:
+    """One case: through the relay, or through ``navigators`` navigators (n1.., beacons b1.., each
+    at its own place in G; robot i's poses in beacon b{i % navigators + 1})."""
     ctx = multiprocessing.get_context("spawn")
     stop_file = folder / f"stop-{which}-{robots}"
+    procs: list[SwarmProcess] = []
     if which == "navigator":
-        proc = SwarmProcess(["navigator", "--id", "n1", "--connect", endpoint, f"max_robots={robots + 100}",
-                             "expire_after=600"], folder / f"navigator-{robots}.log")
-        pid = proc.pid
+        for k in range(1, navigators + 1):
+            procs.append(SwarmProcess(["navigator", "--id", f"n{k}", "--beacon-id", f"b{k}", "--connect", endpoint,
+                                       f"max_robots={robots + 100}", "expire_after=600",
+                                       f"beacon_pose=[{1.5 + 3.0 * (k - 1)},1.5,0.0]"],
+                                      folder / f"navigator-{robots}-{k}.log"))
+        pids = [p.pid for p in procs]
         out_key = KEYS.pattern("robot_pose_global")
     else:
         relay = ctx.Process(target=relay_process, args=(endpoint, str(stop_file)))
         relay.start()
-        pid = relay.pid  # type: ignore[assignment]
+        pids = [relay.pid]  # type: ignore[list-item]
         out_key = "relay/*"
     try:
-        return measure(endpoint, robots, per_process, seconds, which, pid, out_key)
+        return measure(endpoint, robots, per_process, seconds, which, pids, out_key)
     finally:
-        if which == "navigator":
-            proc.stop(signal.SIGINT)
-        else:
+        for p in procs:
+            p.stop(signal.SIGINT)
+        if which != "navigator":
             stop_file.write_text("stop")
             relay.join(10)
             if relay.is_alive():
                 relay.kill()
 
 
-def measure(endpoint: str, robots: int, per_process: int, seconds: float, which: str, pid: int, out_key: str
-            ) -> dict[str, Any]:
+def measure(endpoint: str, robots: int, per_process: int, seconds: float, which: str, pids: list[int],
+            out_key: str) -> dict[str, Any]:
     ctx = multiprocessing.get_context("spawn")
     with open_client(endpoint) as session:
         sink = Sink(session, out_key)
+        if which == "navigator":  # every navigator up (its status answers)
+            for k in range(1, len(pids) + 1):
+                wait_until(lambda k=k: get_json(session, f"{KEYS.navigator_status(f'n{k}')}?format=json"), 20.0,
+                           f"navigator n{k}")
         probe = session.declare_publisher(KEYS.robot_pose_beacon("probe"))
         wait_until(lambda: probe.matching_status.matching, 20.0, f"the {which} subscribed")
         probe.undeclare()
@@ -159,17 +173,18 @@ def measure(endpoint: str, robots: int, per_process: int, seconds: float, which:
         for first in range(0, robots, per_process):
             v = ctx.Value("q", 0)
             p = ctx.Process(target=robots_process, args=(endpoint, first, min(per_process, robots - first),
-                                                         warm + seconds, v))
+                                                         warm + seconds, v, len(pids) if which == "navigator" else 1))
             p.start()
             sents.append(v)
             procs.append(p)
         time.sleep(warm)  # the publishers' start-up, not counted (a window, not synchronisation)
-        cpu0, t0 = cpu_seconds(pid), time.monotonic()
+        cpu0, t0 = [cpu_seconds(pid) for pid in pids], time.monotonic()
         sink.counting = True
         time.sleep(seconds)  # the measured window
         sink.counting = False
         elapsed = time.monotonic() - t0
-        cpu = cpu_seconds(pid) - cpu0
+        cpus = [cpu_seconds(pid) - c for pid, c in zip(pids, cpu0)]
+        cpu = sum(cpus)
         state_ms: list[float] = []
         state_bytes = 0
         state_robots = 0
@@ -193,7 +208,8 @@ def measure(endpoint: str, robots: int, per_process: int, seconds: float, which:
             "p99_ms": float(np.percentile(lat, 99)), "cpu_per_1000": cpu / elapsed / (robots / 1000),
             "state_ms_p50": float(np.median(state_ms)) if state_ms else None,
             "state_ms_p99": float(np.percentile(state_ms, 99)) if state_ms else None,
-            "state_bytes": state_bytes, "state_robots": state_robots}
+            "state_bytes": state_bytes, "state_robots": state_robots, "navigators": len(pids) if which == "navigator"
+            else 0, "cores_each": [c / elapsed for c in cpus]}
 
 
 def capacity(n: int = 40000, robots: int = 1000, batch: int = 100) -> tuple[float, float]:
@@ -225,6 +241,8 @@ def main() -> int:
     ap.add_argument("--robots", default="100,1000,5000", help="robot counts, comma-separated (default 100,1000,5000)")
     ap.add_argument("--seconds", type=float, default=8.0, help="measured seconds per case (default 8)")
     ap.add_argument("--per-process", type=int, default=1000, help="light robots per publisher process (default 1000)")
+    ap.add_argument("--spread", type=int, default=1000, metavar="N",
+                    help="then N robots over 4 navigators, each its own beacon (default 1000; 0: skip)")
     ap.add_argument("--json", action="store_true", help="also print one JSON line of the figures")
     args = ap.parse_args()
     counts = [int(c) for c in args.robots.split(",") if c.strip()]
@@ -234,6 +252,9 @@ def main() -> int:
         for robots in counts:
             for which in ("relay", "navigator"):
                 rows.append(run_case(endpoint, Path(tmp), robots, args.per_process, args.seconds, which))
+        if args.spread:
+            spread = run_case(endpoint, Path(tmp), args.spread, args.per_process, args.seconds, "navigator",
+                              navigators=4)
     print(f"scale benchmark: light robots at {HZ:.0f} Hz, {args.per_process} per publisher process, one router; "
           f"the navigator and a plain relay in turn, {args.seconds:.0f} s each")
     print(f"  {'robots':>7} {'through':<10}{'in/s':>9}{'out/s':>9}{'delivered':>10}{'p50 ms':>9}{'p99 ms':>9}"
@@ -251,10 +272,16 @@ def main() -> int:
               f"p99 {n['p99_ms'] - b['p99_ms']:+.2f} ms;"
               f" swarm/state ({n['state_robots']} robots, {n['state_bytes'] / 1e3:.0f} kB) answered in median "
               f"{n['state_ms_p50']:.1f} ms, p99 {n['state_ms_p99']:.1f} ms")
+    if args.spread:
+        each = ", ".join(f"{c:.2f}" for c in spread["cores_each"])
+        print(f"  {args.spread} robots over 4 navigators (each its own beacon): in {spread['in_per_s']:.0f}/s, out "
+              f"{spread['out_per_s']:.0f}/s ({100 * spread['delivered']:.1f} %), p50 {spread['p50_ms']:.2f} ms, p99 "
+              f"{spread['p99_ms']:.2f} ms; cores each navigator: {each}")
     print(f"  one core, in one process: navigator {nav_cap:.0f} poses/s, plain relay {relay_cap:.0f} poses/s "
           f"(x{nav_cap / relay_cap:.2f}; targets: >= 50000 poses/s, >= x0.80)")
     if args.json:
-        print(json.dumps({"cases": rows, "capacity": {"navigator": nav_cap, "relay": relay_cap}}))
+        print(json.dumps({"cases": rows, "spread": spread if args.spread else None,
+                          "capacity": {"navigator": nav_cap, "relay": relay_cap}}))
     return 0
 
 

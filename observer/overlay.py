@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from observer.declutter import Label, place_labels
 from observer.homography import apply_homography, check_homography
 from observer.image_plane import ImagePlane
 from observer.overlay_canvas import (
@@ -42,6 +43,8 @@ from observer.overlay_canvas import (
     fixed_point,
     geometry_anchor,
     parse_item_wkt,
+    symbol_size,
+    text_width,
 )
 from observer.overlay_style import (
     AXES,
@@ -127,6 +130,7 @@ def _robot_px(plane: ImagePlane, pose: tuple[float, float, float], points: Float
 class DrawStats:
     items: int = 0
     skipped: int = 0  # unparseable WKT, robot-frame geometry of a robot with no heading, off-plane points
+    labels_hidden: int = 0  # robots crowded so that their label had no free place (observer.declutter)
 
 
 @dataclass
@@ -232,8 +236,9 @@ def _draw_layers(p: _Pass, viz: Mapping[tuple[str, str], Viz]) -> None:
             _draw_item(p, item, st, rid, to_image)
 
 
-def _draw_id(p: _Pass, rid: str, r: Tracked, row: float) -> float:
-    """The robot's ring, heading tick and id; returns the next row's baseline."""
+def _draw_id(p: _Pass, rid: str, r: Tracked, row: float, left: float | None) -> float:
+    """The robot's ring, heading tick and (``left``: where its label goes; None: hidden) id;
+    returns the next row's baseline."""
     st = p.style(IDS)
     img = p.layer(st)
     if img is None:
@@ -246,7 +251,8 @@ def _draw_id(p: _Pass, rid: str, r: Tracked, row: float) -> float:
         tip = p.plane.to_image(robot_to_world(np.array([[0.12, 0.0]]), (r.x, r.y, r.theta)))
         if finite(tip):
             cv2.line(img, centre, fixed_point(tip[0]), c, 2, cv2.LINE_AA, SHIFT)
-    draw_text(img, rid, (u + 15, row), c, 0.5)
+    if left is not None:
+        draw_text(img, rid, (left, row), c, 0.5)
     return row + 16
 
 
@@ -272,13 +278,25 @@ def _draw_billboards(p: _Pass, symbols: Mapping[tuple[str, str], Symbol], logs: 
     by_robot: dict[str, list[tuple[str, Symbol]]] = {}
     for (rid, name), sym in sorted(symbols.items()):
         by_robot.setdefault(rid, []).append((name, sym))
-    for rid, r in sorted(p.tracked.items()):
-        u, v = float(r.u), float(r.v)
-        if not (math.isfinite(u) and math.isfinite(v)):
-            continue
-        row = _draw_id(p, rid, r, v - 10.0)
-        row = _draw_symbols(p, rid, u + 15, row, by_robot.get(rid, []))
-        _draw_last_log(p, u + 15, row, logs.get(rid))
+    shown = {rid: r for rid, r in p.tracked.items() if math.isfinite(float(r.u)) and math.isfinite(float(r.v))}
+    labels = []
+    for rid, r in shown.items():
+        sizes = [(text_width(rid, 0.5), 16.0), *(symbol_size(n, s) for n, s in by_robot.get(rid, []))]
+        if logs.get(rid):
+            sizes.append((text_width(logs[rid][-1].text[:48], 0.38), 12.0))
+        labels.append(Label(rid, float(r.u), float(r.v), max(w for w, _ in sizes), sum(h for _, h in sizes),
+                            priority=len(sizes)))
+    height, width = p.canvas.orig.shape[:2]
+    places = place_labels(labels, width, height)
+    for rid, r in sorted(shown.items()):
+        box = places.get(rid)
+        left = None if box is None else box[0]
+        p.stats.labels_hidden += box is None
+        top = float(r.v) - 10.0 if box is None else box[1] + 12.0  # the id's baseline
+        row = _draw_id(p, rid, r, top, left)
+        if left is not None:
+            row = _draw_symbols(p, rid, left, row, by_robot.get(rid, []))
+            _draw_last_log(p, left, row, logs.get(rid))
 
 
 def draw_overlay(frame: U8Image, *, H_image_to_world: npt.ArrayLike, robots: Sequence[Tracked],

@@ -147,6 +147,21 @@ def geometry_anchor(geom: BaseGeometry, to_image: ToImage) -> FloatArray | None:
     return px[0] if finite(px) else None
 
 
+def text_width(text: str, scale: float) -> float:
+    """The width (px) ``draw_text`` takes for ``text`` at ``scale``."""
+    return float(cv2.getTextSize(text, FONT, scale, 1)[0][0])
+
+
+def symbol_size(name: str, sym: Symbol) -> tuple[float, float]:
+    """The (width, height) px ``draw_symbol`` takes for this symbol (its row included)."""
+    if sym.kind == "text":
+        return text_width(f"{name}: {(sym.text or '')[:40]}", 0.4), 15.0
+    x0 = 6 + text_width(name, 0.36)
+    if sym.kind == "gauge":
+        return x0 + 50, 15.0
+    return x0 + 7 * min(len(sym.values or []), 32), 23.0
+
+
 def draw_symbol(img: U8Image, name: str, sym: Symbol, org: tuple[float, float], colour: BGR) -> float:
     """Draw one symbol at ``org`` (left, baseline); returns the next row's baseline."""
     x, y = org
