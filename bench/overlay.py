@@ -1,10 +1,12 @@
 """Benchmark of the observer's overlay: its cost per frame beside tracking alone (a ratio).
 
-Simulated 640x480 overhead clips with 8 and with 40 robots; each robot publishes 3 classes in its
+Simulated 640x480 overhead clips with 8, 40 and 100 robots (the LARS anchor: 100 robots at 35 fps;
+issue 16's target: tracking at >= 60 fps with 100); each robot publishes 3 classes in its
 own frame (a path LINESTRING, an uncertainty POLYGON, neighbours as a MULTIPOINT), 2 symbols
 (a state name, a gauge) and log lines. For each frame: ``Observer.process`` (tracking alone, the
 baseline measured in the same run), then ``draw_overlay`` on its reports; both timed with
-time.perf_counter over the same frames once identification is done.
+time.perf_counter over the same frames once identification is done; frames per second of each,
+and the labels the overlay hid because robots crowded (observer.declutter).
 
     .venv/bin/python bench/overlay.py [--frames 150]
 """
@@ -22,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from observer.observer import Observer  # noqa: E402
-from observer.overlay import OverlaySettings, draw_overlay  # noqa: E402
+from observer.overlay import DrawStats, OverlaySettings, draw_overlay  # noqa: E402
 from swarm.core.messages import Log, Symbol, Viz, VizItem  # noqa: E402
 from swarm.sim.overhead import make_clip  # noqa: E402
 
@@ -48,26 +50,28 @@ def robot_layers(ids: list[str]) -> tuple[dict[tuple[str, str], Viz], dict[tuple
     return viz, symbols, logs
 
 
-def measure(n: int, frames: int) -> tuple[float, float, int]:
+def measure(n: int, frames: int) -> tuple[float, float, int, float]:
     clip = make_clip(n, frames + 90, seed=n, distractors=True, occluder=False)
     images = [clip.frame(i) for i in range(len(clip))]
     obs = Observer(codes=clip.codes, H_image_to_world=clip.camera.H_image_to_world)
     viz, symbols, logs = robot_layers([k.id for k in clip.codes])
     settings = OverlaySettings()
-    track_s, draw_s, drawn = 0.0, 0.0, 0
+    track_s, draw_s, drawn, hidden = 0.0, 0.0, 0, 0
     for i, image in enumerate(images):
         t0 = time.perf_counter()
         reports = obs.process(image, i / clip.fps)
         t1 = time.perf_counter()
         if i < 90:
             continue  # identification first: then every robot has layers to draw
+        stats = DrawStats()
         draw_overlay(image, H_image_to_world=clip.camera.H_image_to_world, robots=reports, viz=viz,
-                     symbols=symbols, logs=logs, settings=settings)
+                     symbols=symbols, logs=logs, settings=settings, stats=stats)
         t2 = time.perf_counter()
         track_s += t1 - t0
         draw_s += t2 - t1
         drawn += sum(1 for r in reports if r.id is not None)
-    return 1e3 * track_s / frames, 1e3 * draw_s / frames, drawn // frames
+        hidden += stats.labels_hidden
+    return 1e3 * track_s / frames, 1e3 * draw_s / frames, drawn // frames, hidden / frames
 
 
 def main() -> int:
@@ -75,10 +79,12 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=150)
     args = ap.parse_args()
     print(f"overlay benchmark: 640x480, {args.frames} frames after identification, 3 classes + 2 symbols + logs each")
-    print(f"  {'robots':>6}  {'drawn':>5}  {'tracking ms':>11}  {'overlay ms':>10}  {'overlay / tracking':>18}")
-    for n in (8, 40):
-        track, draw, drawn = measure(n, args.frames)
-        print(f"  {n:>6}  {drawn:>5}  {track:>11.2f}  {draw:>10.2f}  {draw / track:>17.1f}x")
+    print(f"  {'robots':>6}  {'drawn':>5}  {'tracking ms':>11}  {'fps':>5}  {'overlay ms':>10}  {'fps':>5}"
+          f"  {'overlay / tracking':>18}  {'labels hidden':>13}")
+    for n in (8, 40, 100):
+        track, draw, drawn, hidden = measure(n, args.frames)
+        print(f"  {n:>6}  {drawn:>5}  {track:>11.2f}  {1e3 / track:>5.0f}  {draw:>10.2f}  {1e3 / draw:>5.0f}"
+              f"  {draw / track:>17.1f}x  {hidden:>13.1f}")
     return 0
 
 
