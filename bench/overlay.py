@@ -51,7 +51,9 @@ def robot_layers(ids: list[str]) -> tuple[dict[tuple[str, str], Viz], dict[tuple
 
 
 def measure(n: int, frames: int) -> tuple[float, float, int, float]:
-    clip = make_clip(n, frames + 90, seed=n, distractors=True, occluder=False)
+    # 100 robots do not fit apart in the 3 x 3 m arena: a 4.5 m one, seen by the same 640x480 camera
+    arena = (0.0, 0.0, 3.0, 3.0) if n <= 40 else (0.0, 0.0, 4.5, 4.5)
+    clip = make_clip(n, frames + 90, seed=n, distractors=True, occluder=False, arena=arena)
     images = [clip.frame(i) for i in range(len(clip))]
     obs = Observer(codes=clip.codes, H_image_to_world=clip.camera.H_image_to_world)
     viz, symbols, logs = robot_layers([k.id for k in clip.codes])
