@@ -1,8 +1,8 @@
 """The navigator daemon: ``beacon/{bid}`` announcements, beacon-frame -> global poses, ``state``.
 
-Beacon-frame poses are converted on their subscriber's thread as they come, a robot key at most
-``max_pose_rate`` per second (``navigator.pose_gate``: a flooder loses only its own excess; a
-hand-off of each pose to the loop's thread cost more than the conversion). Every other callback
+Beacon-frame poses (and other navigators' global poses) are taken on their subscriber's thread as
+they come, a key at most ``max_pose_rate`` per second (``navigator.pose_gate``: a flooder loses
+only its own excess; a hand-off of each pose to the loop's thread cost more than the work). Every other callback
 only posts to a mailbox with one bounded queue per key (``FairMailbox``); ``step()`` decodes,
 validates and applies those on its own thread. A malformed payload is counted and dropped. A
 pose stamped over ``max_future`` s ahead of the navigator's clock is refused and counted (one
@@ -86,6 +86,8 @@ class NavigatorDaemon(Daemon):
                                      max_robots=config.max_robots)
         self._events: FairMailbox[Event] = FairMailbox(per_source=EVENTS_PER_KEY, max_sources=config.max_robots)
         self.gate = PoseGate(rate=config.max_pose_rate, burst=POSE_BURST, max_keys=config.max_robots, clock=monotonic)
+        self.foreign_gate = PoseGate(rate=config.max_pose_rate, burst=POSE_BURST, max_keys=4 * config.max_robots,
+                                     clock=monotonic)
         # its own, never full in practice: a dropped DELETE would be a robot never marked lost
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self.intake = PoseIntake(config=self.config, keys=keys, beacon=self.beacon, table=self.table, bad=self.bad,
@@ -144,8 +146,10 @@ class NavigatorDaemon(Daemon):
             reply(query, key, self.status())
 
     def _on_global(self, sample: zenoh.Sample) -> None:
+        """Another navigator's pose in G: taken here as it comes, as the beacon-frame poses are."""
         key = str(sample.key_expr)
-        self._events.put(key, Event("global", key, sample.payload.to_bytes()))
+        if self.foreign_gate.admit(key):
+            self.intake.foreign(key, sample.payload.to_bytes())
 
     def _on_task(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -214,9 +218,7 @@ class NavigatorDaemon(Daemon):
         if self.body is not None:
             self.move()
         for ev in self._liveliness.drain() + self._events.drain():
-            if ev.kind == "global":
-                self.intake.foreign(ev.key, ev.payload)
-            elif ev.kind == "task":
+            if ev.kind == "task":
                 self.intake.task(ev.key, ev.payload)
             else:
                 self.intake.alive(ev.key, ev.present)
@@ -381,7 +383,7 @@ class NavigatorDaemon(Daemon):
     def status_fields(self) -> dict[str, Any]:
         i = self.intake
         counters = {"converted": i.converted, "ignored": i.ignored, "bad_input": self.bad.total,
-                    "mailbox_dropped": self._events.dropped + self.gate.flooded,
+                    "mailbox_dropped": self._events.dropped + self.gate.flooded + self.foreign_gate.flooded,
                     "robots_refused": self._events.refused + self.gate.refused_keys + self.table.refused,
                     "ignored_epoch": i.ignored_epoch,
                     "relocations": self.relocations, "reshaped": self.beacon.reshaped,

@@ -1,5 +1,5 @@
-"""What the navigator's zenoh callbacks post to its thread: events (poses, other navigators' poses,
-task reports, liveliness) and requests the thread takes and answers (a beacon change, a plan)."""
+"""What the navigator's zenoh callbacks post to its thread: events (task reports, liveliness) and
+requests the thread takes and answers (a beacon change, a plan)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ class Reshape:
 
 @dataclass(frozen=True)
 class Event:
-    kind: str  # "global" (another navigator's pose), "task" or "alive"
+    kind: str  # "task" or "alive"
     key: str
     payload: bytes = b""
     present: bool = True  # for "alive": PUT (True) or DELETE (False)
