@@ -4,8 +4,8 @@ poses), then its frames replayed by `swarm replay` into a fresh router and a fre
 millimetre (a regression test on a recorded run: a change in the locator or the filter beyond that
 fails it). On a quiet machine the two replays agree to the bit (50 of 50 poses, measured); on a
 busy one a robot that takes a frame's odometry a little later fuses a slightly different history,
-so bit equality is not asserted (a replay against the recorded run, quiet: 75 um at most). The replayed robot's filter starts at
-the first replayed frame, the recorded one had run for seconds before."""
+so bit equality is not asserted (a replay against the recorded run, quiet: 75 um at most). The
+replayed robot's filter starts at the first replayed frame, the recorded one had run before."""
 
 from __future__ import annotations
 
