@@ -6,6 +6,10 @@ the Foxglove app shows and plots the swarm as it runs, exactly as it opens a rec
 callbacks only post to a bounded mailbox (the oldest dropped and counted when the bridge cannot
 keep up); the bridge's loop converts and logs, and converts nothing on a channel no client
 subscribes to. A payload with no JSON form is skipped and counted.
+
+Beside them, for the 3D panel (``swarm.recording.foxglove_scene``): each viz key's WKT as
+``foxglove.SceneUpdate`` on ``{key}/scene``, and the robots' global poses as the
+``foxglove.FrameTransform`` from ``G`` to each robot on ``/tf``.
 """
 
 from __future__ import annotations
@@ -15,16 +19,22 @@ import time
 from dataclasses import dataclass, field
 
 import foxglove
+import foxglove.channels
 import zenoh
 
+from swarm.core.errors import SchemaError
 from swarm.core.keys import Keys
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import MSGPACK
+from swarm.core.messages import MSGPACK, PoseGlobal, Viz
+from swarm.core.schema import decode
 from swarm.recording.channels import ChannelSpec, channel_spec
+from swarm.recording.foxglove_scene import frame_transform, scene_update, viz_entities
 from swarm.recording.run_writer import Sample
 from swarm.recording.wire_json import to_json
 
 QUEUE = 20_000
+VIZ_KINDS = frozenset({"robot_viz", "navigator_viz"})
+TF_TOPIC = "/tf"
 MAX_CHANNELS = 4096  # keys beyond are not bridged (counted): a flood of keys must not grow it
 
 
@@ -35,6 +45,7 @@ class BridgeCounts:
     skipped: int = 0  # no JSON form (not msgpack, NaN, ...), or a deletion
     refused_keys: int = 0
     dropped: int = 0
+    scene_items_skipped: int = 0  # viz items whose WKT does not parse
     channels: dict[str, int] = field(default_factory=dict)
 
 
@@ -49,6 +60,8 @@ class FoxgloveBridge:
         self.counts = BridgeCounts()
         self._channels: dict[str, foxglove.Channel] = {}
         self._specs: dict[str, ChannelSpec] = {}
+        self._scenes: dict[str, foxglove.channels.SceneUpdateChannel] = {}
+        self._tf: foxglove.channels.FrameTransformChannel | None = None
 
     def on_sample(self, s: zenoh.Sample) -> None:
         """zenoh's callback: post only."""
@@ -75,9 +88,13 @@ class FoxgloveBridge:
             self.counts.skipped += 1
             return
         channel = self._channel(s.key)
-        if channel is None or not channel.has_sinks():
+        if channel is None:
             return
         spec = self._specs[s.key]
+        if spec.kind in VIZ_KINDS or spec.kind == "robot_pose_global":
+            self._derived(s, spec)
+        if not channel.has_sinks():
+            return
         converted = to_json(s.payload, spec.image_field, spec.added)
         if converted is None:
             self.counts.skipped += 1
@@ -87,6 +104,29 @@ class FoxgloveBridge:
         channel.log(text, log_time=t if isinstance(t, int) and 0 <= t < 2**63 else s.received_ns)
         self.counts.logged += 1
         self.counts.channels[s.key] = self.counts.channels.get(s.key, 0) + 1
+
+    def _derived(self, s: Sample, spec: ChannelSpec) -> None:
+        """A viz key's scene update, or a global pose's frame transform (channels made on first use)."""
+        ids = self.keys.parse(s.key).ids
+        try:
+            if spec.kind in VIZ_KINDS:
+                scene = self._scenes.get(s.key)
+                if scene is None:
+                    scene = self._scenes[s.key] = foxglove.channels.SceneUpdateChannel(f"{s.key}/scene",
+                                                                                       context=self.context)
+                if scene.has_sinks():
+                    msg = decode(Viz, s.payload, s.key)
+                    entities, bad = viz_entities(msg, ids.get("robot") or ids.get("navigator", ""), ids["layer"])
+                    self.counts.scene_items_skipped += bad
+                    scene.log(scene_update(entities, msg.t), log_time=msg.t)
+            else:
+                if self._tf is None:
+                    self._tf = foxglove.channels.FrameTransformChannel(TF_TOPIC, context=self.context)
+                if self._tf.has_sinks():
+                    pose = decode(PoseGlobal, s.payload, s.key)
+                    self._tf.log(frame_transform(ids["robot"], pose), log_time=pose.t)
+        except SchemaError:
+            self.counts.skipped += 1
 
     def run(self, stop: threading.Event) -> None:
         while not stop.is_set():
@@ -99,4 +139,9 @@ class FoxgloveBridge:
     def close(self) -> None:
         for channel in self._channels.values():
             channel.close()
+        for scene in self._scenes.values():
+            scene.close()
+        if self._tf is not None:
+            self._tf.close()
         self._channels.clear()
+        self._scenes.clear()

@@ -1,6 +1,7 @@
 """`swarm foxglove` as a real process between a real router and a real WebSocket client speaking
 Foxglove's protocol: the client sees a pose's key advertised with its schema, subscribes, and
-reads the pose; beyond loopback without TLS the bridge refuses to start."""
+reads the pose, then a robot's WKT as a scene update; beyond loopback without TLS the bridge
+refuses to start."""
 
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ import pytest
 import zenoh
 from websockets.sync.client import connect
 
-from swarm.core.messages import MSGPACK, PoseGlobal
+from swarm.core.messages import MSGPACK, PoseGlobal, Viz, VizItem
 from swarm.core.schema import encode
 from swarm.core.testing import SwarmProcess, free_port, listening, open_client, swarm_cli, wait_until
 
 KEY = "swarm/robot/r1/pose/global"
+VIZ_KEY = "swarm/robot/r1/viz/plan"
 MESSAGE_DATA = 0x01  # the server's binary opcode for a message
 
 
@@ -70,6 +72,27 @@ def test_a_websocket_client_reads_a_pose(spawn: Callable[..., SwarmProcess]) -> 
                     pose = json.loads(message[13:])
             assert pose is not None, "no pose came over the WebSocket"
             assert (pose["x"], pose["y"], pose["theta"]) == (1.25, -0.5, 0.5)
+            # a robot's WKT comes as a scene update for the 3D panel, beside its JSON
+            viz = session.declare_publisher(VIZ_KEY, encoding=zenoh.Encoding(MSGPACK))
+            scene, got_scene, asked = None, False, 0.0
+            deadline = time.monotonic() + 15.0
+            while not got_scene and time.monotonic() < deadline:
+                viz.put(encode(Viz(t=time.time_ns(), frame="robot", items=[
+                    VizItem(wkt="LINESTRING (0 0, 0.3 0.1)"), VizItem(wkt="POINT (0.2 0.2)")])))
+                if scene is not None and time.monotonic() - asked > 1.0:
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 8, "channelId": scene["id"]}]}))
+                    asked = time.monotonic()
+                try:
+                    message = ws.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+                if isinstance(message, str) and json.loads(message).get("op") == "advertise":
+                    scene = next((c for c in json.loads(message)["channels"] if c["topic"] == VIZ_KEY + "/scene"),
+                                 scene)
+                elif isinstance(message, bytes) and message[0] == MESSAGE_DATA:
+                    got_scene = struct.unpack_from("<I", message, 1)[0] == 8
+            assert scene is not None and scene["schemaName"] == "foxglove.SceneUpdate"
+            assert got_scene, "no scene update came over the WebSocket"
     assert bridge.proc.poll() is None  # still serving
 
 
