@@ -69,10 +69,10 @@ class PoseIntake:
         to publish) for each that is new. A pose is left out when it is bad (counted), of another
         beacon (the robot handed over), of an unknown epoch, or not newer than the robot's entry.
 
-        The batch is converted at once: each epoch's B in G (with its cosine and sine) once per
-        batch, the table under one hold of its lock, and each pose in G encoded straight from its
-        values (the very bytes of ``encode(PoseGlobal(...))``, a test holds it): the per-pose cost is
-        the decode, a few float operations and the pack, what a navigator takes 10,000s of a second."""
+        The daemon calls it with each pose as it arrives (a batch of one); bench/scale.py feeds it
+        batches. Each epoch's B in G (with its cosine and sine) is taken once per batch, the table
+        under one hold of its lock, and each pose in G encoded straight from its values (the very
+        bytes of ``encode(PoseGlobal(...))``, a test holds it)."""
         now = self.clock()
         accepted: list[tuple[str, PoseBeacon, tuple[float, float, float, float, float]]] = []
         frames: dict[int, tuple[float, float, float, float, float] | None] = {}

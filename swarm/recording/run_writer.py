@@ -65,7 +65,6 @@ class RunWriter:
         self._specs: dict[str, ChannelSpec] = {}  # bounded by the keys seen
         self.samples = 0
         self.bytes = 0  # payload bytes received
-        self.written = 0  # message bytes written (before compression)
         self.verbatim = 0  # samples kept as their payload, not as JSON
         self._closed = False
 
@@ -115,7 +114,6 @@ class RunWriter:
                                  sequence=self.samples & 0xFFFFFFFF)
         self.samples += 1
         self.bytes += len(s.payload)
-        self.written += len(data)
 
     def flush(self) -> None:
         """End the chunk in progress and flush the file: all written so far survives a kill."""
