@@ -45,6 +45,10 @@ class LocalizationConfig:
     # s a frame waits for an encoder reading at or after its capture (robot.frame_hold); 0: never waits
     odometry_wait: Annotated[float, within(0.0, 1.0, "s")] = 0.1
     fix_sigma_px: Annotated[float, positive("centre noise of a good fix, pixels (sets the fix covariance)")] = 0.3
+    # m: in view of two beacons, a robot hands over to the other once it is this much nearer that one's
+    # origin (a fix's error grows with the distance from B's origin); below it, it keeps its beacon
+    # while that one verifies (robot.localizer)
+    handover_margin: Annotated[float, within(0.0, 100.0, "m")] = 0.3
     trans_noise: float = 0.03  # odometry: sigma of distance, per metre driven
     rot_noise: float = 0.03  # odometry: sigma of angle, per radian turned
 

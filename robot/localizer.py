@@ -17,6 +17,7 @@ in the new B through both epochs' announced poses in G, so the robot's pose hold
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter, deque
 from typing import Any
@@ -176,8 +177,11 @@ class Localizer:
             self.counters["beacon_dark"] += 1
         else:
             result = self.locator.locate(frame.image)
-        if not isinstance(result, BeaconFix):
-            # the beacon the filter is in is not in view: another one may be (a handover)
+        if isinstance(result, BeaconFix) and epoch is not None:
+            # in view of another beacon too, and nearer its origin by the margin: that one is better
+            others = self.nearer(result.robot_in_beacon, epoch, others)
+        if not isinstance(result, BeaconFix) or others:
+            # the beacon the filter is in is not in view (or a nearer one is): another one may be (a handover)
             for bid, other in others:
                 geometry, ceiling, locator = self.locator_for(other)
                 found = locator.locate(frame.image)
@@ -225,6 +229,16 @@ class Localizer:
             seq=self.seq, cov=[float(v) for v in self.filter.P.ravel()], fix=fixed, age=age,
             rate=self.fix_rate(frame.t_ns), epoch=self.epoch,
         )
+
+    def nearer(self, robot_in_beacon: Pose2, epoch: Epoch, others: list[tuple[str, Epoch]]) -> list[tuple[str, Epoch]]:
+        """The other beacons projected now whose origins are nearer the robot than its own beacon's
+        by ``localization.handover_margin``, nearest first (in G, through the announced poses)."""
+        here = epoch.beacon_in_global.compose(robot_in_beacon)
+        own = math.hypot(robot_in_beacon.x, robot_in_beacon.y)
+        distances = [(math.hypot(here.x - e.beacon_in_global.x, here.y - e.beacon_in_global.y), bid, e)
+                     for bid, e in others]
+        return [(bid, e) for d, bid, e in sorted(distances, key=lambda t: t[0])
+                if d + self.loc.handover_margin < own]
 
     # --- answers ----------------------------------------------------------------------------------
 

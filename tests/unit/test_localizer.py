@@ -207,3 +207,37 @@ def test_no_handover_during_its_own_beacons_short_switch_of_size() -> None:
     assert gap is None and loc.beacon_id == "b1" and loc.counters["handovers"] == 0
     later = loc.locate(Frame(renderer.render(there), t + 3 * 10**8, 2))  # b1's epoch 1 begun, not in view: b2
     assert later is not None and later.beacon == "b2" and loc.counters["handovers"] == 1
+
+
+def test_in_view_of_two_beacons_a_robot_hands_over_once_nearer_the_other_by_the_margin() -> None:
+    """Both beacons in view: near the middle of the overlap it keeps its own (it still verifies); past
+    the middle by more than ``handover_margin`` it takes the other, whose fixes are the better ones."""
+    b1, b2 = Pose2(1.5, 1.5, 0.0), Pose2(2.7, 1.5, 0.3)
+    renderer = ceiling(BeaconGeometry(), b1, seed=8, extent=(0, 0, 4, 3))
+    renderer.set_beacon(NARROW, b2, name="b2")
+    loc, clock = localizer()
+    t = clock.ns()
+    loc.apply_beacon(announce(t, b1, 0, None), "b1")
+    loc.apply_beacon(Beacon(t=t, ceiling=2.7, a=NARROW.a, b=NARROW.b, r=NARROW.r, pose=[b2.x, b2.y, b2.theta],
+                            navigator="n2"), "b2")
+    seq = 0
+
+    def at(x: float) -> tuple[str, float]:
+        nonlocal seq
+        seq += 1
+        here = Pose2(x, 1.5, 0.2)
+        frame_b = b1 if loc.beacon_id == "b1" else b2  # the filter put at the truth (no odometry here)
+        loc.filter.reset(frame_b.inverse().compose(here), np.diag([1e-4, 1e-4, 1e-3]))
+        clock.advance(0.1)
+        out = loc.locate(Frame(renderer.render(here), clock.ns(), seq))
+        assert out is not None and out.fix
+        frame = b1 if out.beacon == "b1" else b2
+        g = frame.compose(Pose2(out.x, out.y, out.theta))
+        return out.beacon, math.hypot(g.x - here.x, g.y - here.y)
+
+    assert at(1.6)[0] == "b1"
+    assert at(2.2)[0] == "b1"  # 0.7 from b1, 0.5 from b2: nearer b2, but not by the 0.3 m margin
+    beacon, error = at(2.45)  # 0.95 from b1, 0.25 from b2: b2
+    assert beacon == "b2" and loc.counters["handovers"] == 1 and error < 0.005
+    assert at(1.95)[0] == "b2"  # back past the middle, within the margin: it keeps b2
+    assert at(1.7)[0] == "b1" and loc.counters["handovers"] == 2
