@@ -24,6 +24,9 @@ class MotionConfig:
     # leave a stop as soon as every robot served there reports its task done (robot/{id}/task);
     # each stop's dwell is then its time-out
     wait_tasks: bool = False
+    # leave a stop once the robots it served there have all gone (to other beacons) for this long, s
+    # (0: never); the dwell is then its time-out. Navigators leapfrog ahead of a crossing swarm so
+    leave_empty: Annotated[float, within(0.0, 3600.0, "s")] = 0.0
     notice: Annotated[float, within(0.0, 60.0, "s between a relocation's announcement and the dark")] = 1.0
     settle: Annotated[float, within(0.0, 60.0, "s standing at a stop before projecting again")] = 1.0
     move_timeout: Annotated[float, positive("s of driving before it settles where it is")] = 120.0

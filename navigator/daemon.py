@@ -73,14 +73,14 @@ class NavigatorDaemon(Daemon):
                          monotonic=monotonic)
         self.config = checked(config, "NavigatorConfig")
         self.body, self.fixes = body, fixes
-        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop, m.wait_tasks),
-                                     monotonic())
+        self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, m.loop, m.wait_tasks,
+                                                             m.leave_empty), monotonic())
         self._reshapes: Mailbox[Reshape] = Mailbox(8)
         self.pending_plan: NavigatorPlan | None = None  # taken once it serves (not mid-move)
         self.upward = UpwardCamera(load_camera_info(config.coverage_camera) if config.coverage_camera
                                    else CameraInfo.reference())  # the robots' camera, for the area drawn
         self.arrived, self.relocations, self.plans = False, 0, 0
-        self.moved_on_tasks = 0  # stops left because the robots' tasks were done (before the dwell)
+        self.moved_on = {"tasks": 0, "empty": 0}  # stops left before the dwell: the robots' tasks done, gone
         self.recalled = 0  # robots named in recalls (each announcement names those still outside)
         self.table = SwarmStateTable(stale_after=config.stale_after, expire_after=config.expire_after,
                                      max_robots=config.max_robots)
@@ -246,13 +246,14 @@ class NavigatorDaemon(Daemon):
             self.pending_plan = None
         # a change of size under way finishes first (its next epoch is announced already)
         r = self.relocation
-        done = (r.params.wait_tasks and r.phase is Phase.SERVING
-                and self.intake.tasks_done(self.beacon.latest.since or 0))
-        change = r.step(self.monotonic(), self.arrived, tasks_done=done) if not self.beacon.changing else None
+        serving = r.phase is Phase.SERVING and not self.beacon.changing
+        done = r.params.wait_tasks and serving and self.intake.tasks_done(self.beacon.latest.since or 0)
+        served = len(self.intake.served()) if serving and r.params.leave_empty > 0 else None
+        change = None if self.beacon.changing else r.step(self.monotonic(), self.arrived, done, served)
         if change is not None:
-            if change.tasks_done:
-                self.moved_on_tasks += 1
-                self.log.info("stop %d: every robot served here reported its task done: moving on", r.index)
+            if change.early:
+                self.moved_on[change.early] += 1
+                self.log.info("stop %d: %s: moving on", r.index, change.why)
             self.apply_change(change.kind, timed_out=change.timed_out)
         goal = self.relocation.goal
         if goal is not None:
@@ -267,7 +268,7 @@ class NavigatorDaemon(Daemon):
         here = Stop(self.beacon.beacon_in_global, 0.0)
         stops = [here, *(Stop(Pose2(x, y, phi), dwell) for x, y, phi, dwell in plan.stops)]
         self.relocation = Relocation(stops, RelocationParams(m.notice, m.settle, m.move_timeout, plan.loop,
-                                                             plan.wait_tasks),
+                                                             plan.wait_tasks, plan.leave_empty),
                                      self.monotonic(), wrap_to=1)
         self.plans += 1
         self.log.info("plan %d: %d stop(s)%s", self.plans, len(plan.stops), ", looping" if plan.loop else "")
@@ -385,10 +386,9 @@ class NavigatorDaemon(Daemon):
         counters = {"converted": i.converted, "ignored": i.ignored, "bad_input": self.bad.total,
                     "mailbox_dropped": self._events.dropped + self.gate.flooded + self.foreign_gate.flooded,
                     "robots_refused": self._events.refused + self.gate.refused_keys + self.table.refused,
-                    "ignored_epoch": i.ignored_epoch,
-                    "relocations": self.relocations, "reshaped": self.beacon.reshaped,
-                    "handed_over": self.table.handed_over, "plans": self.plans, "moved_on_tasks": self.moved_on_tasks,
-                    "recalled": self.recalled}
+                    "ignored_epoch": i.ignored_epoch, "relocations": self.relocations, "reshaped": self.beacon.reshaped,
+                    "handed_over": self.table.handed_over, "plans": self.plans, "recalled": self.recalled,
+                    **{f"moved_on_{why}": n for why, n in self.moved_on.items()}}
         if self.body is not None:
             counters["external_fixes"] = self.body.fixes
         b, e = self.beacon, self.beacon.latest

@@ -1,7 +1,9 @@
 """A mobile navigator's relocations: serve, announce, go dark and drive, settle, project again. Pure.
 
 The navigator serves its beacon at a plan's stop for the stop's dwell (with ``wait_tasks``: until
-every robot it serves there has reported its task done, the dwell then a time-out); then it announces the end of
+every robot it serves there has reported its task done; with ``leave_empty``: until the robots it
+served there have all gone, to other beacons, for that many seconds; the dwell then a
+time-out); then it announces the end of
 the epoch ``notice`` seconds ahead (``Beacon.until``: the robots hold their pose on odometry from
 then), turns the projector off at that time and drives to the next stop; there it stands still for
 ``settle`` seconds (its pose source averages its external fixes meanwhile), projects again and
@@ -40,6 +42,8 @@ class RelocationParams:
     move_timeout: float = 120.0  # s of driving after which it settles where it is (and says so)
     loop: bool = False  # after the last stop's dwell, on to the first again
     wait_tasks: bool = False  # leave a stop once the robots served there report their tasks done
+    # s: leave a stop once it served robots there and then served none for this long (0: never)
+    leave_empty: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -51,7 +55,19 @@ class Change:
     kind: str  # "announce", "dark", "settle", "project"
     goal: Stop | None = None
     timed_out: bool = False
-    tasks_done: bool = False  # an announcement because the robots' tasks are done, before the dwell
+    # an announcement before the dwell: "tasks" (the robots served there reported their tasks done),
+    # "empty" (the robots served there have gone), "" (the dwell is over)
+    early: str = ""
+
+    @property
+    def tasks_done(self) -> bool:
+        return self.early == "tasks"
+
+    @property
+    def why(self) -> str:
+        """Why the stop ends early, for the log."""
+        return {"tasks": "every robot served here reported its task done",
+                "empty": "the robots served here have gone"}.get(self.early, "its dwell is over")
 
 
 class Relocation:
@@ -67,6 +83,8 @@ class Relocation:
         self.phase = Phase.DONE if len(stops) < 2 else Phase.SERVING
         self.since = now  # when the current phase began
         self.until = 0.0  # while ANNOUNCED: when the beacon goes dark
+        self.served_here = False  # while SERVING: it served a robot since the stop began
+        self.empty_since: float | None = None  # while SERVING: since when it serves none (after serving some)
 
     @property
     def goal(self) -> Stop | None:
@@ -79,16 +97,31 @@ class Relocation:
 
     def _enter(self, phase: Phase, now: float) -> None:
         self.phase, self.since = phase, now
+        self.served_here, self.empty_since = False, None
 
-    def step(self, now: float, arrived: bool = False, tasks_done: bool = False) -> Change | None:
+    def _emptied(self, now: float, served: int | None) -> bool:
+        """With ``leave_empty``: the robots served at this stop have all been gone that long."""
+        if self.params.leave_empty <= 0 or served is None:
+            return False
+        if served > 0:
+            self.served_here, self.empty_since = True, None
+        elif self.served_here and self.empty_since is None:
+            self.empty_since = now
+        return self.empty_since is not None and now - self.empty_since >= self.params.leave_empty
+
+    def step(self, now: float, arrived: bool = False, tasks_done: bool = False,
+             served: int | None = None) -> Change | None:
         """``arrived``: at the stop driven to; ``tasks_done``: every robot served here reported its
-        task done (counts only with ``wait_tasks``)."""
+        task done (counts only with ``wait_tasks``); ``served``: how many robots it serves now
+        (counts only with ``leave_empty``; None: not known)."""
         p = self.params
-        if self.phase is Phase.SERVING and (now - self.since >= self.stops[self.index].dwell
-                                            or (p.wait_tasks and tasks_done)):
-            self._enter(Phase.ANNOUNCED, now)
-            self.until = now + p.notice
-            return Change("announce", tasks_done=p.wait_tasks and tasks_done)
+        if self.phase is Phase.SERVING:
+            done = p.wait_tasks and tasks_done
+            emptied = self._emptied(now, served) and not done
+            if now - self.since >= self.stops[self.index].dwell or done or emptied:
+                self._enter(Phase.ANNOUNCED, now)
+                self.until = now + p.notice
+                return Change("announce", early="tasks" if done else "empty" if emptied else "")
         if self.phase is Phase.ANNOUNCED and now >= self.until:
             self.index = self.index + 1 if self.index + 1 < len(self.stops) else self.wrap_to
             self._enter(Phase.MOVING, now)

@@ -3,7 +3,8 @@
     swarm plan n1 plan.yaml          # plan: [[X, Y, PHI, DWELL], ...] (B in G, seconds there); loop: false
 
 The plan file holds the keys of ``swarm up --navigator-plan``'s (``plan``, ``loop``, ``wait_tasks``:
-leave each stop once the robots served there report their tasks done; docs/navigator.md).
+leave each stop once the robots served there report their tasks done; ``leave_empty``: seconds after
+the robots served there have all gone to other beacons, 0 never; docs/navigator.md).
 The navigator takes the plan once it serves (at once, or after the move under way) and answers with
 its status, printed as one JSON line; an error reply (not a mobile navigator, a bad plan, busy) is
 one line on stderr and exit 1.
@@ -28,7 +29,8 @@ from swarm.core.session import add_zenoh_arguments, open_session, zenoh_options_
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("id", metavar="ID", help="navigator id (a mobile one: motion.kind=sim)")
     p.add_argument("plan", type=Path, metavar="PLAN.yaml",
-                   help="'plan: [[X, Y, PHI, DWELL], ...]', 'loop' and 'wait_tasks' (true or false)")
+                   help="'plan: [[X, Y, PHI, DWELL], ...]', 'loop' and 'wait_tasks' (true or false), "
+                        "'leave_empty' (s)")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the navigator's answer")
     add_zenoh_arguments(p)
 
@@ -36,10 +38,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def read_plan(path: Path) -> NavigatorPlan:
     """The plan file as a message; ConfigError saying what is wrong with it."""
     doc = load_config_file(path)
-    unknown = set(doc) - {"plan", "loop", "wait_tasks"}
+    unknown = set(doc) - {"plan", "loop", "wait_tasks", "leave_empty"}
     if unknown:
         raise ConfigError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} "
-                          "(a plan has 'plan', 'loop' and 'wait_tasks')")
+                          "(a plan has 'plan', 'loop', 'wait_tasks' and 'leave_empty')")
     stops = doc.get("plan")
     if not isinstance(stops, list) or not stops or not all(
             isinstance(s, list) and len(s) == 4 and all(isinstance(v, int | float) for v in s) for s in stops):
@@ -48,7 +50,11 @@ def read_plan(path: Path) -> NavigatorPlan:
     for name, value in flags.items():
         if not isinstance(value, bool):
             raise ConfigError(f"{path}: '{name}' must be true or false, got {value!r}")
-    return NavigatorPlan(t=time.time_ns(), stops=[[float(v) for v in s] for s in stops], **flags)
+    leave = doc.get("leave_empty", 0.0)
+    if isinstance(leave, bool) or not isinstance(leave, int | float) or not 0.0 <= leave <= 3600.0:
+        raise ConfigError(f"{path}: 'leave_empty' must be seconds within [0, 3600], got {leave!r}")
+    return NavigatorPlan(t=time.time_ns(), stops=[[float(v) for v in s] for s in stops], **flags,
+                         leave_empty=float(leave))
 
 
 def main(args: argparse.Namespace, stop: threading.Event) -> None:

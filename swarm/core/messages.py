@@ -284,6 +284,7 @@ class NavigatorPlan(Schema):
     stops: Annotated[list[Annotated[list[Float], length(4)]], length(64)] = field(default_factory=list)
     loop: bool = False
     wait_tasks: bool = False  # leave each stop once the robots served there report their tasks done
+    leave_empty: Float = 0.0  # leave each stop once the robots served there have all gone for this long, s
 
     def check(self, key: str) -> None:
         if not self.stops:
@@ -295,6 +296,8 @@ class NavigatorPlan(Schema):
                 raise SchemaError(key, f"stops[{i}]", stop, "its dwell must be within [0, 86400] s")
             if max(abs(stop[0]), abs(stop[1])) > 1e4:
                 raise SchemaError(key, f"stops[{i}]", stop, "must be within 10 km of G's origin")
+        if not 0.0 <= self.leave_empty <= 3600.0:
+            raise SchemaError(key, "leave_empty", self.leave_empty, "must be within [0, 3600] s")
 
 
 # --- queryable answers -------------------------------------------------------------------------

@@ -68,3 +68,37 @@ def test_waiting_for_tasks_leaves_a_stop_once_they_are_done_and_the_dwell_is_the
     assert change is not None and change.kind == "announce" and not change.tasks_done
     deaf = Relocation([A, B], RelocationParams(wait_tasks=False), now=0.0)
     assert deaf.step(2.0, tasks_done=True) is None  # without wait_tasks, reports change nothing
+
+
+def test_leaving_when_empty_waits_for_robots_to_come_then_go_for_the_hold_time() -> None:
+    long = Stop(Pose2(1.0, 1.0, 0.0), 100.0)
+    r = Relocation([long, B], RelocationParams(notice=1.0, leave_empty=2.0), now=0.0)
+    assert r.step(1.0, served=0) is None and r.step(10.0, served=0) is None  # nobody came yet: it stays
+    assert r.step(11.0, served=2) is None
+    assert r.step(12.0, served=0) is None  # gone for 0 s
+    assert r.step(13.0, served=1) is None  # one back (a robot in the overlap): the hold starts again
+    assert r.step(14.0, served=0) is None and r.step(15.9, served=0) is None
+    change = r.step(16.0, served=0)
+    assert change is not None and change.kind == "announce" and change.early == "empty" and not change.tasks_done
+    assert "gone" in change.why
+
+
+def test_leaving_when_empty_is_off_by_default_and_unknown_counts_change_nothing() -> None:
+    long = Stop(Pose2(1.0, 1.0, 0.0), 100.0)
+    off = Relocation([long, B], RelocationParams(), now=0.0)
+    assert off.step(1.0, served=3) is None and off.step(50.0, served=0) is None
+    on = Relocation([long, B], RelocationParams(leave_empty=1.0), now=0.0)
+    assert on.step(1.0, served=3) is None and on.step(2.0, served=None) is None and on.step(5.0) is None
+    change = on.step(100.0, served=None)  # the dwell is the time-out
+    assert change is not None and change.early == "" and change.why == "its dwell is over"
+
+
+def test_the_served_record_starts_again_at_each_stop() -> None:
+    p = RelocationParams(notice=0.0, settle=0.0, leave_empty=1.0)
+    r = Relocation([Stop(Pose2(0.0, 0.0, 0.0), 100.0), Stop(Pose2(5.0, 0.0, 0.0), 100.0), C], p, now=0.0)
+    r.step(1.0, served=1)
+    assert r.step(2.0, served=0) is None
+    assert r.step(3.0, served=0) is not None  # left the first stop, empty
+    assert r.step(3.0) is not None and r.step(4.0, arrived=True) is not None  # dark, settle
+    assert r.step(4.0) is not None and r.phase is Phase.SERVING  # projecting at the second stop
+    assert r.step(10.0, served=0) is None and r.step(20.0, served=0) is None  # nobody served here yet
