@@ -11,7 +11,9 @@ out (received), the share delivered, the latency from ``t`` to received (p50, p9
 navigator's added latency (its p50/p99 less the relay's), its CPU per 1,000 robots, and the
 navigator's throughput against the relay's (a ratio). Then ``swarm/state`` with every robot: the
 answer's time (median, p99 of 20 gets) and size; then ``--spread`` robots over 4 navigators,
-each with its own beacon, and each navigator's CPU (does the load spread?). Last, the navigator's
+each with its own beacon, and each navigator's CPU, with the navigators subscribed to every
+robot's poses (``pose_key: contract``) and to their own beacon's only (``beacon``): does the load
+spread? Last, the navigator's
 own capacity on one core (its intake, conversion, table and publish in one process, fed as fast
 as it takes poses) beside
 the relay's same work, in one process each.
@@ -62,10 +64,13 @@ HZ = 10.0
 
 def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: Any, beacons: int = 1) -> None:
     """``count`` light robots (ids s{first}..): a liveliness token and 10 Hz of poses each, robot i's
-    in beacon b{i % beacons + 1}'s frame."""
+    in beacon b{i % beacons + 1}'s frame, on the contract's key and on its beacon's (as the runtime's
+    robots publish them: robot.pose_out)."""
     with open_client(endpoint) as session:
         tokens = [session.liveliness().declare_token(KEYS.alive("robot", f"s{i}")) for i in range(first, first + count)]
         pubs = [session.declare_publisher(KEYS.robot_pose_beacon(f"s{i}")) for i in range(first, first + count)]
+        own = [session.declare_publisher(KEYS.robot_pose_in(f"s{i}", f"b{i % beacons + 1}"))
+               for i in range(first, first + count)]
         start = time.monotonic()
         n = 0
         period = 1.0 / (HZ * count)
@@ -75,8 +80,10 @@ def robots_process(endpoint: str, first: int, count: int, seconds: float, sent: 
             if wait > 0.002:
                 time.sleep(wait)  # pacing the publishers, not synchronisation
             i = n % count
-            pubs[i].put(msgpack.packb({"t": time.time_ns(), "beacon": f"b{(first + i) % beacons + 1}", "x": 0.5,
-                                       "y": 0.25, "theta": 0.1, "q": 1.0, "seq": n // count + 1, "_v": 1}))
+            payload = msgpack.packb({"t": time.time_ns(), "beacon": f"b{(first + i) % beacons + 1}", "x": 0.5,
+                                     "y": 0.25, "theta": 0.1, "q": 1.0, "seq": n // count + 1, "_v": 1})
+            pubs[i].put(payload)
+            own[i].put(payload)
             n += 1
         sent.value = n
         for t in tokens:
@@ -124,16 +131,17 @@ class Sink:
 
 
 def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds: float, which: str,
-             navigators: int = 1) -> dict[str, Any]:
+             navigators: int = 1, pose_key: str = "contract") -> dict[str, Any]:
     """One case: through the relay, or through ``navigators`` navigators (n1.., beacons b1.., each
-    at its own place in G; robot i's poses in beacon b{i % navigators + 1})."""
+    at its own place in G; robot i's poses in beacon b{i % navigators + 1}), each subscribed to
+    ``pose_key`` (every robot's poses, or its own beacon's)."""
     ctx = multiprocessing.get_context("spawn")
     stop_file = folder / f"stop-{which}-{robots}"
     procs: list[SwarmProcess] = []
     if which == "navigator":
         for k in range(1, navigators + 1):
             procs.append(SwarmProcess(["navigator", "--id", f"n{k}", "--beacon-id", f"b{k}", "--connect", endpoint,
-                                       f"max_robots={robots + 100}", "expire_after=600",
+                                       f"max_robots={robots + 100}", "expire_after=600", f"pose_key={pose_key}",
                                        f"beacon_pose=[{1.5 + 3.0 * (k - 1)},1.5,0.0]"],
                                       folder / f"navigator-{robots}-{k}.log"))
         pids = [p.pid for p in procs]
@@ -144,7 +152,9 @@ def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds
         pids = [relay.pid]  # type: ignore[list-item]
         out_key = "relay/*"
     try:
-        return measure(endpoint, robots, per_process, seconds, which, pids, out_key)
+        probe = KEYS.robot_pose_in("probe", "b1") if pose_key == "beacon" and which == "navigator" \
+            else KEYS.robot_pose_beacon("probe")
+        return measure(endpoint, robots, per_process, seconds, which, pids, out_key, probe)
     finally:
         for p in procs:
             p.stop(signal.SIGINT)
@@ -156,7 +166,7 @@ def run_case(endpoint: str, folder: Path, robots: int, per_process: int, seconds
 
 
 def measure(endpoint: str, robots: int, per_process: int, seconds: float, which: str, pids: list[int],
-            out_key: str) -> dict[str, Any]:
+            out_key: str, probe_key: str) -> dict[str, Any]:
     ctx = multiprocessing.get_context("spawn")
     with open_client(endpoint) as session:
         sink = Sink(session, out_key)
@@ -164,7 +174,7 @@ def measure(endpoint: str, robots: int, per_process: int, seconds: float, which:
             for k in range(1, len(pids) + 1):
                 wait_until(lambda k=k: get_json(session, f"{KEYS.navigator_status(f'n{k}')}?format=json"), 20.0,
                            f"navigator n{k}")
-        probe = session.declare_publisher(KEYS.robot_pose_beacon("probe"))
+        probe = session.declare_publisher(probe_key)
         wait_until(lambda: probe.matching_status.matching, 20.0, f"the {which} subscribed")
         probe.undeclare()
         warm = 2.0
@@ -252,9 +262,8 @@ def main() -> int:
         for robots in counts:
             for which in ("relay", "navigator"):
                 rows.append(run_case(endpoint, Path(tmp), robots, args.per_process, args.seconds, which))
-        if args.spread:
-            spread = run_case(endpoint, Path(tmp), args.spread, args.per_process, args.seconds, "navigator",
-                              navigators=4)
+        spread = {key: run_case(endpoint, Path(tmp), args.spread, args.per_process, args.seconds, "navigator",
+                                navigators=4, pose_key=key) for key in (("contract", "beacon") if args.spread else ())}
     print(f"scale benchmark: light robots at {HZ:.0f} Hz, {args.per_process} per publisher process, one router; "
           f"the navigator and a plain relay in turn, {args.seconds:.0f} s each")
     print(f"  {'robots':>7} {'through':<10}{'in/s':>9}{'out/s':>9}{'delivered':>10}{'p50 ms':>9}{'p99 ms':>9}"
@@ -272,15 +281,21 @@ def main() -> int:
               f"p99 {n['p99_ms'] - b['p99_ms']:+.2f} ms;"
               f" swarm/state ({n['state_robots']} robots, {n['state_bytes'] / 1e3:.0f} kB) answered in median "
               f"{n['state_ms_p50']:.1f} ms, p99 {n['state_ms_p99']:.1f} ms")
-    if args.spread:
-        each = ", ".join(f"{c:.2f}" for c in spread["cores_each"])
-        print(f"  {args.spread} robots over 4 navigators (each its own beacon): in {spread['in_per_s']:.0f}/s, out "
-              f"{spread['out_per_s']:.0f}/s ({100 * spread['delivered']:.1f} %), p50 {spread['p50_ms']:.2f} ms, p99 "
-              f"{spread['p99_ms']:.2f} ms; cores each navigator: {each}")
+    for key, sp in spread.items():
+        each = ", ".join(f"{c:.2f}" for c in sp["cores_each"])
+        print(f"  {args.spread} robots over 4 navigators (each its own beacon), pose_key {key}: in "
+              f"{sp['in_per_s']:.0f}/s, out {sp['out_per_s']:.0f}/s ({100 * sp['delivered']:.1f} %), p50 "
+              f"{sp['p50_ms']:.2f} ms, p99 {sp['p99_ms']:.2f} ms; swarm/state ({sp['state_robots']} robots) median "
+              f"{sp['state_ms_p50']:.1f} ms, p99 {sp['state_ms_p99']:.1f} ms; cores each navigator: {each} "
+              f"(sum {sum(sp['cores_each']):.2f})")
+    if len(spread) == 2:
+        ratio = sum(spread["beacon"]["cores_each"]) / max(sum(spread["contract"]["cores_each"]), 1e-9)
+        print(f"  the 4 navigators' cores with pose_key beacon / with contract: x{ratio:.2f} (the load spreads when "
+              "each takes only its own beacon's robots: x0.25 would be a perfect share)")
     print(f"  one core, in one process: navigator {nav_cap:.0f} poses/s, plain relay {relay_cap:.0f} poses/s "
           f"(x{nav_cap / relay_cap:.2f}; targets: >= 50000 poses/s, >= x0.80)")
     if args.json:
-        print(json.dumps({"cases": rows, "spread": spread if args.spread else None,
+        print(json.dumps({"cases": rows, "spread": spread,
                           "capacity": {"navigator": nav_cap, "relay": relay_cap}}))
     return 0
 

@@ -93,6 +93,13 @@ class NavigatorConfig:
     expire_after: Annotated[float, positive("s a lost robot stays in swarm/state before it is forgotten")] = 300.0
     # s a pose's stamp may be ahead of the navigator's clock (clocks differ a little)
     max_future: Annotated[float, positive("s a pose's stamp may be ahead of the navigator's clock")] = 2.0
+    # the robots' beacon-frame poses it subscribes to: "contract", robot/*/pose/beacon (every robot's:
+    # it converts its beacon's and hands the others over); "beacon", robot/*/pose/beacon/{beacon_id}
+    # (its own beacon's only, which this runtime's robots also publish: several navigators then
+    # share a large swarm's load; a robot publishing the contract's key alone is not seen)
+    pose_key: Literal["contract", "beacon"] = "contract"
+    # s a state answer waits for the other navigators' parts (navigator.state_service)
+    peer_timeout: Annotated[float, within(0.01, 10.0, "s")] = 0.5
     max_robots: Annotated[int, at_least(1, "robots kept: a new id beyond is refused and counted")] = 1024
     # a robot's poses per second taken on average (a camera's rate is 30-60): beyond, refused and counted
     max_pose_rate: Annotated[float, positive("poses/s per robot taken on average; the excess is refused")] = 120.0

@@ -1,9 +1,10 @@
 """The navigator daemon: ``beacon/{bid}`` announcements, beacon-frame -> global poses, ``state``.
 
-Beacon-frame poses (and other navigators' global poses) are taken on their subscriber's thread as
-they come, a key at most ``max_pose_rate`` per second (``navigator.pose_gate``: a flooder loses
-only its own excess; a hand-off of each pose to the loop's thread cost more than the work). Every other callback
-only posts to a mailbox with one bounded queue per key (``FairMailbox``); ``step()`` decodes,
+Beacon-frame poses (every robot's, or with ``pose_key: beacon`` only its own beacon's:
+docs/navigator.md "Scale") are taken on their subscriber's thread as they come, a key at most
+``max_pose_rate`` per second (``navigator.pose_gate``: a flooder loses only its own excess; a
+hand-off of each pose to the loop's thread cost more than the work). Every other callback only
+posts to a mailbox with one bounded queue per key (``FairMailbox``); ``step()`` decodes,
 validates and applies those on its own thread. A malformed payload is counted and dropped. A
 pose stamped over ``max_future`` s ahead of the navigator's clock is refused and counted (one
 stamped 2^63-1 froze its robot's entry); robots lost for ``expire_after`` s are forgotten.
@@ -36,7 +37,7 @@ from navigator.pose_intake import PoseIntake
 from navigator.projected_beacon import ProjectedBeacon
 from navigator.projector import Colour, NoProjector, Projector
 from navigator.relocation import Phase, Relocation, RelocationParams, Stop
-from navigator.state_query import StateQuery
+from navigator.state_service import StateService
 from navigator.swarm_state import SwarmStateTable
 from swarm.core.beacon import BeaconGeometry
 from swarm.core.beacon_epochs import Epoch
@@ -86,14 +87,13 @@ class NavigatorDaemon(Daemon):
                                      max_robots=config.max_robots)
         self._events: FairMailbox[Event] = FairMailbox(per_source=EVENTS_PER_KEY, max_sources=config.max_robots)
         self.gate = PoseGate(rate=config.max_pose_rate, burst=POSE_BURST, max_keys=config.max_robots, clock=monotonic)
-        self.foreign_gate = PoseGate(rate=config.max_pose_rate, burst=POSE_BURST, max_keys=4 * config.max_robots,
-                                     clock=monotonic)
         # its own, never full in practice: a dropped DELETE would be a robot never marked lost
         self._liveliness: Mailbox[Event] = Mailbox(1 << 20)
         self.intake = PoseIntake(config=self.config, keys=keys, beacon=self.beacon, table=self.table, bad=self.bad,
                                  log=log, clock=clock)
         self.global_out = GlobalPoses(out_session or session, keys, owned=out_session is not None)
         self.next_announce = monotonic()
+        self.answers = StateService(session, keys, config.id, self.state, self.bad, config.peer_timeout)
 
     def declare(self) -> None:
         k, c = self.keys, self.config
@@ -102,10 +102,11 @@ class NavigatorDaemon(Daemon):
         self.pub_area = self.declare_publisher(k.navigator_viz(c.id, "beacon_area"))
         self.pub_recall = self.declare_publisher(k.navigator_recall(c.id))
         self.declare_queryable(k.beacon(c.beacon_id), self._on_beacon_query)
-        self.declare_queryable(k.state(), self._on_state_query)
+        self.declare_queryable(k.state(), self.answers.on_state, complete=True)  # the whole swarm: one answer will do
+        self.declare_queryable(k.navigator_served(c.id), self.answers.on_served, rate=(50.0, 20))
         self.declare_queryable(k.navigator_beacon(c.id), self._on_reshape_query, rate=(2.0, 4))
-        self.declare_subscriber(k.pattern("robot_pose_beacon"), self._on_pose)
-        self.global_out.subscribe_foreign(self._on_global)  # the other navigators' robots
+        self.declare_subscriber(k.pattern("robot_pose_in", beacon=c.beacon_id) if c.pose_key == "beacon"
+                                else k.pattern("robot_pose_beacon"), self._on_pose)
         self.declare_liveliness_subscriber(k.pattern("alive", role="robot"), self._on_alive, history=True)
         self.declare_subscriber(k.pattern("robot_task"), self._on_task)
         self.on_close(self.beacon.projector.close)
@@ -145,29 +146,12 @@ class NavigatorDaemon(Daemon):
         else:
             reply(query, key, self.status())
 
-    def _on_global(self, sample: zenoh.Sample) -> None:
-        """Another navigator's pose in G: taken here as it comes, as the beacon-frame poses are."""
-        key = str(sample.key_expr)
-        if self.foreign_gate.admit(key):
-            self.intake.foreign(key, sample.payload.to_bytes())
-
     def _on_task(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         self._events.put(key, Event("task", key, sample.payload.to_bytes()))
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         self._liveliness.put(Event("alive", str(sample.key_expr), present=sample.kind == zenoh.SampleKind.PUT))
-
-    def _on_state_query(self, query: zenoh.Query) -> None:
-        """``state``, or ``state?robots=r1,r2`` / ``?within=x0,y0,x1,y1`` / ``?page=N`` (navigator.state_query)."""
-        params = query.parameters
-        try:
-            asked = StateQuery.parse(params.get("robots"), params.get("within"), params.get("page"))
-        except ValueError as exc:
-            self.bad.record("state query", exc)
-            query.reply_err(f"{self.keys.state()}: {exc}")
-            return
-        reply(query, self.keys.state(), asked.select(self.state()))
 
     def _on_beacon_query(self, query: zenoh.Query) -> None:
         reply(query, self.keys.beacon(self.config.beacon_id), self.beacon_message())
@@ -229,7 +213,7 @@ class NavigatorDaemon(Daemon):
                 gone = self.table.expire(self.clock())
             for rid in gone:
                 self.intake.forget(rid)
-                self.gate.forget(self.keys.robot_pose_beacon(rid))
+                self.gate.forget(self.pose_key(rid))
                 self.log.info("robot %s forgotten: lost for over %.0f s", rid, self.config.expire_after)
 
     def move(self) -> None:
@@ -371,6 +355,11 @@ class NavigatorDaemon(Daemon):
 
     # --- answers ----------------------------------------------------------------------------------
 
+    def pose_key(self, robot_id: str) -> str:
+        c = self.config
+        return self.keys.robot_pose_in(robot_id, c.beacon_id) if c.pose_key == "beacon" \
+            else self.keys.robot_pose_beacon(robot_id)
+
     def beacon_message(self, epoch: Epoch | None = None) -> Beacon:
         """The announcement of ``epoch`` (default: the latest), where its beacon lands."""
         return self.beacon.message(self.clock(), epoch)
@@ -384,7 +373,7 @@ class NavigatorDaemon(Daemon):
     def status_fields(self) -> dict[str, Any]:
         i = self.intake
         counters = {"converted": i.converted, "ignored": i.ignored, "bad_input": self.bad.total,
-                    "mailbox_dropped": self._events.dropped + self.gate.flooded + self.foreign_gate.flooded,
+                    "mailbox_dropped": self._events.dropped + self.gate.flooded,
                     "robots_refused": self._events.refused + self.gate.refused_keys + self.table.refused,
                     "ignored_epoch": i.ignored_epoch, "relocations": self.relocations, "reshaped": self.beacon.reshaped,
                     "handed_over": self.table.handed_over, "plans": self.plans, "recalled": self.recalled,

@@ -1,5 +1,5 @@
 """What a navigator takes in: its robots' beacon-frame poses (converted to G with their own epoch's
-beacon pose), the other navigators' global poses, the robots' liveliness and their task reports, each decoded,
+beacon pose), the robots' liveliness and their task reports, each decoded,
 checked and applied to the swarm's table; a bad one is counted and dropped without touching it.
 
 Pure but for the table's lock: the daemon publishes the global poses it returns.
@@ -21,7 +21,7 @@ from swarm.core.daemon import WallClock
 from swarm.core.errors import KeyExprError, SchemaError
 from swarm.core.geometry import Pose2, wrap_angle
 from swarm.core.keys import Keys
-from swarm.core.messages import PoseBeacon, PoseGlobal, TaskReport
+from swarm.core.messages import PoseBeacon, TaskReport
 from swarm.core.runtime import BadInput
 from swarm.core.schema import Schema, decode
 
@@ -119,21 +119,6 @@ class PoseIntake:
         self.converted += len(out)
         return out
 
-    def foreign(self, key: str, payload: bytes) -> None:
-        """Another navigator's global pose: its robot, listed in this navigator's answers too."""
-        got = self._decoded("global pose", PoseGlobal, key, payload)
-        if got is None:
-            return
-        robot_id, msg = got
-        if msg.navigator == self.config.id:
-            return  # its own
-        now = self.clock()
-        if self._too_new("global pose", key, msg.t, now):
-            return
-        with self.lock:
-            self.table.update_foreign(robot_id, Pose2(msg.x, msg.y, msg.theta), msg.t, msg.seq, msg.beacon,
-                                      msg.navigator, msg.age, received_ns=now)
-
     def task(self, key: str, payload: bytes) -> None:
         """A robot's task report: the newest per robot is kept (for as many robots as the table holds)."""
         got = self._decoded("task report", TaskReport, key, payload)
@@ -163,7 +148,7 @@ class PoseIntake:
             snap = self.table.snapshot(self.clock(), navigator=self.config.id, beacon=self.config.beacon_id,
                                        dropped={})
         return {rid: (r.x, r.y, r.lost) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
-                and r.alive and r.navigator in (None, "", self.config.id)}
+                and r.alive}
 
     def forget(self, robot_id: str) -> None:
         """A robot the table forgot (lost for ``expire_after``): its task and fix rate go too."""

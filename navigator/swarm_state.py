@@ -12,10 +12,9 @@ the entry for good.)
 
 With several navigators each robot is under the one whose beacon its poses are in: a robot seen
 under another beacon is handed over (``hand_over``: dropped from this table, and its liveliness
-ignored here until its poses come under this navigator's beacon again). Every navigator also
-keeps the other navigators' robots as their ``pose/global`` says (``update_foreign``), so each
-one's answer to ``state`` is the whole swarm, every robot once with the navigator it is under
-(zenoh consolidates the answers of several queryables on one key to one: each must be whole).
+ignored here until its poses come under this navigator's beacon again). The table holds this
+navigator's robots only; the whole swarm is merged from every navigator's table when ``state``
+is asked (navigator.state_merge).
 
 Bounded: at most ``max_robots`` entries (a new id beyond is refused and counted), and an entry
 lost for ``expire_after`` seconds is forgotten.
@@ -40,7 +39,6 @@ class Entry:
     fix_age: float = 0.0  # seconds since the robot's last fix, at t_ns
     received_ns: int | None = None  # our clock when the pose was taken (None: unknown)
     changed_ns: int | None = None  # our clock at the latest pose or liveliness change
-    navigator: str | None = None  # a foreign entry's navigator
 
 
 class SwarmStateTable:
@@ -52,7 +50,6 @@ class SwarmStateTable:
         self.max_robots = max_robots
         self.entries: dict[str, Entry] = {}
         self.elsewhere: set[str] = set()  # robots under another navigator's beacon
-        self.foreign: dict[str, Entry] = {}  # those robots, as their navigator's pose/global says
         self.refused = 0  # updates for a new robot while the table was full
         self.handed_over = 0
 
@@ -82,7 +79,7 @@ class SwarmStateTable:
         # a new Entry field by field: dataclasses.replace costs several times more (this runs per pose)
         self.entries[robot_id] = Entry(pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, alive=old.alive,
                                        token_seen=old.token_seen, fix_age=fix_age, received_ns=received_ns,
-                                       changed_ns=received_ns, navigator=old.navigator)
+                                       changed_ns=received_ns)
         return True
 
     def hand_over(self, robot_id: str) -> bool:
@@ -95,25 +92,8 @@ class SwarmStateTable:
         self.handed_over += held
         return held
 
-    def update_foreign(self, robot_id: str, pose: Pose2, t_ns: int, seq: int, beacon: str, navigator: str,
-                       fix_age: float = 0.0, received_ns: int | None = None) -> bool:
-        """Another navigator's global pose of a robot it converts: listed under that navigator while
-        this table does not hold the robot itself; False when ignored (older, or no room)."""
-        old = self.foreign.get(robot_id)
-        if old is None and len(self.foreign) >= self.max_robots:
-            self.refused += 1
-            return False
-        if old is not None and old.t_ns is not None and (t_ns, seq) <= (old.t_ns, old.seq or 0) \
-                and old.navigator == navigator:
-            return False
-        self.foreign[robot_id] = Entry(pose=pose, t_ns=t_ns, seq=seq, beacon=beacon, alive=True, fix_age=fix_age,
-                                       received_ns=received_ns, changed_ns=received_ns, navigator=navigator)
-        return True
-
     def set_alive(self, robot_id: str, alive: bool, now_ns: int | None = None) -> None:
         if robot_id in self.elsewhere:
-            if robot_id in self.foreign:
-                self.foreign[robot_id] = replace(self.foreign[robot_id], alive=alive, token_seen=True)
             return  # another navigator's robot
         old = self._entry(robot_id)
         if old is None:
@@ -128,9 +108,6 @@ class SwarmStateTable:
                 and (now_ns - e.changed_ns) * 1e-9 > self.expire_after]
         for rid in gone:
             del self.entries[rid]
-        for rid in [rid for rid, e in self.foreign.items()
-                    if e.t_ns is None or (now_ns - e.t_ns) * 1e-9 > self.expire_after]:
-            del self.foreign[rid]
         return gone
 
     def is_lost(self, entry: Entry, now_ns: int) -> bool:
@@ -140,9 +117,7 @@ class SwarmStateTable:
 
     def snapshot(self, now_ns: int, *, navigator: str, beacon: str, dropped: dict[str, int]) -> SwarmState:
         robots = {}
-        held = self.entries
-        theirs = {rid: e for rid, e in self.foreign.items() if rid not in held}
-        for rid, e in sorted({**held, **theirs}.items()):
+        for rid, e in sorted(self.entries.items()):
             robots[rid] = RobotState(
                 x=e.pose.x if e.pose else None,
                 y=e.pose.y if e.pose else None,
@@ -154,6 +129,6 @@ class SwarmStateTable:
                 beacon=e.beacon,
                 seq=e.seq,
                 fix_age=None if e.t_ns is None else e.fix_age + max(0.0, (now_ns - e.t_ns) * 1e-9),
-                navigator=navigator if rid in held else e.navigator,
+                navigator=navigator,
             )
         return SwarmState(t=now_ns, navigator=navigator, beacon=beacon, robots=robots, dropped=dropped)

@@ -31,6 +31,7 @@ from robot.frame_hold import FrameHold
 from robot.hardware import Camera, MotorController
 from robot.localizer import Localizer
 from robot.modes import ModeController
+from robot.pose_out import BeaconPoses
 from robot.router_link import RouterLink
 from robot.self_report import show_state
 from robot.site_route import RouteParams, SiteRoute
@@ -109,7 +110,8 @@ class RobotDaemon(Daemon):
 
     def declare(self) -> None:
         rid, k = self.config.id, self.keys
-        self.pub_pose = self.declare_publisher(k.robot_pose_beacon(rid))
+        self.poses_out = BeaconPoses(self.session, k, rid)
+        self.on_close(self.poses_out.close)
         self.pub_odom = self.declare_publisher(k.robot_odom(rid))
         self.pub_log = self.declare_publisher(k.robot_log(rid))
         self.pub_ack = self.declare_publisher(k.robot_ack(rid))
@@ -273,7 +275,7 @@ class RobotDaemon(Daemon):
             self.publish_log("info", f"beacon frame now {self.localizer.beacon_id} epoch {self.localizer.epoch}")
         self.localizer.frame_changes.clear()
         if msg is not None:
-            self.pub_pose.put(encode(msg))
+            self.poses_out.put(msg)
         return msg
 
     def apply_beacon(self, msg: Beacon, beacon_id: str | None = None) -> None:

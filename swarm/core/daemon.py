@@ -186,9 +186,11 @@ class Daemon:
         return sub
 
     def declare_queryable(self, key: str, handler: Callable[[zenoh.Query], Any], *,
-                          rate: tuple[float, int] | None = QUERY_RATE) -> zenoh.Queryable:
+                          rate: tuple[float, int] | None = QUERY_RATE, complete: bool = False) -> zenoh.Queryable:
         """A queryable undeclared at close; it answers at most ``rate`` = (queries/s, burst), the rest
-        an error reply ``busy`` at once (counted as ``queries_refused``); None: no limit."""
+        an error reply ``busy`` at once (counted as ``queries_refused``); None: no limit. ``complete``:
+        its answer is whole for every key it is declared on, so a get of zenoh's default target (best
+        matching) asks only the nearest such queryable, not every one."""
         if rate is not None:
             bucket = TokenBucket(rate=rate[0], burst=rate[1], clock=self.monotonic)
             self._buckets.append(bucket)
@@ -203,7 +205,7 @@ class Daemon:
                     return None
                 return inner(query)
 
-        queryable = self.session.declare_queryable(key, handler)
+        queryable = self.session.declare_queryable(key, handler, complete=complete)
         self.on_close(queryable.undeclare)
         return queryable
 

@@ -68,6 +68,10 @@ KEY_PATTERNS: dict[str, str] = {
     "robot_task": "robot/{robot}/task",
     # addition: the robots a navigator sends back towards its beacon's effective area
     "navigator_recall": "navigator/{navigator}/recall",
+    # addition: a robot's beacon-frame pose again, on the key of the beacon it is in (all a navigator
+    # subscribes to: docs/navigator.md, "Scale"), and a navigator's own robots for a merged state
+    "robot_pose_in": "robot/{robot}/pose/beacon/{beacon}",
+    "navigator_served": "navigator/{navigator}/served",
 }
 
 _SLOT_RE = re.compile(r"\{(\w+)\}")
@@ -162,6 +166,12 @@ class Keys:
     # Named builders, for readability at call sites.
     def robot_pose_beacon(self, robot: str) -> str:
         return self.build("robot_pose_beacon", robot=robot)
+
+    def robot_pose_in(self, robot: str, beacon: str) -> str:
+        return self.build("robot_pose_in", robot=robot, beacon=beacon)
+
+    def navigator_served(self, navigator: str) -> str:
+        return self.build("navigator_served", navigator=navigator)
 
     def robot_pose_global(self, robot: str) -> str:
         return self.build("robot_pose_global", robot=robot)

@@ -28,6 +28,7 @@ from swarm.core.site_messages import PoseSite, SiteLearned, SiteRecognition
 
 SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "robot_pose_beacon": PoseBeacon,
+    "robot_pose_in": PoseBeacon,
     "robot_pose_global": PoseGlobal,
     "robot_odom": Odom,
     "robot_viz": Viz,
@@ -49,6 +50,7 @@ SCHEMA_BY_KIND: dict[str, type[Schema]] = {
     "sim_wheels": WheelCommand,
     "sim_encoders": Encoders,
     "state": SwarmState,
+    "navigator_served": SwarmState,
     "robot_site": SiteRecognition,
     "robot_pose_site": PoseSite,
     "robot_site_learn": SiteLearned,

@@ -123,9 +123,13 @@ def open_client(endpoint: str, timeout: float = 10.0) -> zenoh.Session:
     return open_config(loopback_config(connect=[endpoint]), timeout)
 
 
-def get_json(session: zenoh.Session, selector: str, timeout: float = 2.0) -> list[Any]:
-    """The JSON replies to ``selector`` (which should ask ``format=json``)."""
-    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(selector, timeout=timeout) if r.ok is not None]
+def get_json(session: zenoh.Session, selector: str, timeout: float = 2.0, *, every: bool = False) -> list[Any]:
+    """The JSON replies to ``selector`` (which should ask ``format=json``); ``every``: from every
+    queryable, each reply (not zenoh's default: the nearest complete queryable, replies consolidated)."""
+    extra: dict[str, Any] = {"target": zenoh.QueryTarget.ALL, "consolidation": zenoh.ConsolidationMode.NONE} \
+        if every else {}
+    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(selector, timeout=timeout, **extra)
+            if r.ok is not None]
 
 
 def get_one(session: zenoh.Session, cls: type[S], key: str, timeout: float = 1.0) -> S | None:

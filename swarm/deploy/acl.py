@@ -14,7 +14,8 @@ Pure. The model is default-deny, enforced on every router for the sessions conne
 - each principal may *write* (ingress ``put``/``delete``), *serve* (``declare_queryable``/``reply``)
   and hold *tokens* (``liveliness_token``) only on its own keys (``grants``): only operators put on
   ``robot/*/cmd``; only navigators on ``robot/*/pose/global`` and each on its own ``beacon/{id}``, and serve
-  ``state``; each robot on its own ``robot/{id}/...`` and ``sim/wheels/{id}``; each observer on
+  ``state`` and their own ``navigator/{id}/served``; each robot on its own ``robot/{id}/...`` and
+  ``sim/wheels/{id}``; each observer on
   ``observer/{id}/...`` (and on ``cmd`` only when the deployment says ``command: true``); each
   host's ``swarm up`` serves ``host/{name}/status`` and holds ``alive/host/{name}``;
 - linked routers may do everything: each router enforces the rules on its own sessions.
@@ -40,7 +41,7 @@ READ = ["declare_subscriber"]
 WATCH = ["declare_liveliness_subscriber", "liveliness_query"]
 # the queryables that only answer (no state changes): anyone may ask them; the others (a robot's
 # site learning, the sim's lighting) change state, and only an operator may query them
-ANSWERS = ("state", "beacon/*", "robot/*/site", "*/*/status")
+ANSWERS = ("state", "beacon/*", "robot/*/site", "*/*/status", "navigator/*/served")
 ALL = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
        "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
 
@@ -60,8 +61,8 @@ class Grants:
 def grants(dep: Deployment, role: str, id_: str) -> Grants:
     """What principal ``role``/``id_`` may write, serve and declare (keys below the prefix)."""
     if role == "robot":  # it serves its place recognition, and site learning (which only operators ask)
-        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/pose/site", f"robot/{id_}/odom",
-                           f"robot/{id_}/log", f"robot/{id_}/ack", f"robot/{id_}/task",
+        return Grants(put=(f"robot/{id_}/pose/beacon", f"robot/{id_}/pose/beacon/*", f"robot/{id_}/pose/site",
+                           f"robot/{id_}/odom", f"robot/{id_}/log", f"robot/{id_}/ack", f"robot/{id_}/task",
                            f"robot/{id_}/viz/*", f"robot/{id_}/symbol/*", f"sim/wheels/{id_}"),
                       serve=(f"robot/{id_}/status", f"robot/{id_}/site", f"robot/{id_}/site/learn"),
                       token=(f"alive/robot/{id_}",),
@@ -73,16 +74,17 @@ def grants(dep: Deployment, role: str, id_: str) -> Grants:
         overrides = dict(nav.config)
         mobile = (f"sim/wheels/{id_}",) if overrides.get("motion.kind") == "sim" else ()
         projector = (f"sim/projector/{id_}",) if overrides.get("projector.output") == "sim" else ()
+        beacon_key = overrides.get("pose_key") == "beacon"
+        poses = f"robot/*/pose/beacon/{nav.beacon_id}" if beacon_key else "robot/*/pose/beacon"
         return Grants(put=("robot/*/pose/global", f"beacon/{nav.beacon_id}", f"navigator/{id_}/viz/*",
                            f"navigator/{id_}/recall", *mobile,
                            *projector),
                       serve=("state", f"beacon/{nav.beacon_id}", f"navigator/{id_}/status", f"navigator/{id_}/beacon",
-                             f"navigator/{id_}/plan"),
+                             f"navigator/{id_}/plan", f"navigator/{id_}/served"),
                       token=(f"alive/navigator/{id_}",),
-                      # the robots' poses (its own to convert, the other navigators' to list), its
-                      # body's encoders and external fix in the sim; which robots are alive
-                      read=("robot/*/pose/beacon", "robot/*/pose/global", "robot/*/task", f"sim/encoders/{id_}",
-                            f"sim/truth/{id_}"),
+                      # the robots' poses (every robot's, or its own beacon's: pose_key), their tasks,
+                      # its body's encoders and external fix in the sim; which robots are alive
+                      read=(poses, "robot/*/task", f"sim/encoders/{id_}", f"sim/truth/{id_}"),
                       watch=("alive/robot/*",))
     if role == "observer":
         obs = next(o for o in dep.observers if o.id == id_)

@@ -4,12 +4,10 @@ attributed to the beacon it saw, and a query on `state` (answered by both naviga
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import pytest
-import zenoh
 
 from swarm.core.geometry import Pose2
 from swarm.core.keys import Keys
@@ -71,10 +69,8 @@ def test_a_robot_driven_across_the_overlap_hands_over_without_a_jump(tmp_path: P
             print(f"handover: jump {jump * 1e3:.2f} mm, largest error {max(errors) * 1e3:.2f} mm")
 
         def answers() -> list[dict]:
-            """Every navigator's answer (zenoh would consolidate them to one by default)."""
-            return [json.loads(r.ok.payload.to_bytes()) for r in session.get(
-                f"{KEYS.state()}?format=json", timeout=2.0, consolidation=zenoh.ConsolidationMode.NONE)
-                if r.ok is not None]
+            """Every navigator's answer (zenoh's default asks only the nearest: each is complete)."""
+            return get_json(session, f"{KEYS.state()}?format=json", every=True)
 
         def under() -> list[tuple[str, str | None]]:
             return sorted((a["navigator"], a["robots"]["r1"]["navigator"]) for a in answers() if "r1" in a["robots"])

@@ -182,7 +182,7 @@ def test_keys_not_under_prefix(key: str) -> None:
         "swarm/robot/r1/speed",
         "swarm/robot/r1",
         "swarm/robot/r1/pose",
-        "swarm/robot/r1/pose/beacon/extra",
+        "swarm/robot/r1/pose/beacon/b1/extra",
         "swarm/robot/r1/pose/local",
         "swarm/",
         "swarm/unknown",
