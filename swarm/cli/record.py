@@ -36,6 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--images", choices=IMAGE_MODES, default="raw",
                    help="camera frames as foxglove.RawImage (raw, default: cheap) or foxglove.CompressedImage "
                         "(png: lossless, half the bytes, ~13 ms per 640x480 frame to encode); both replay exactly")
+    p.add_argument("--no-scenes", action="store_true",
+                   help="no foxglove.SceneUpdate of each viz sample on {key}/scene and no FrameTransform of each "
+                        "global pose on /tf (written by default, for Foxglove's 3D panel)")
     p.add_argument("--compression", choices=tuple(COMPRESSIONS), default="lz4",
                    help="chunk compression: lz4 (default: fast), zstd (smaller files, half the speed), none")
     p.add_argument("--quiet", action="store_true", help="no progress line, only the summary")
@@ -59,7 +62,7 @@ def main(args: argparse.Namespace, stop: threading.Event) -> None:
             raise ConfigError(f"cannot write {out}: {exc.strerror}") from None
         with stream:
             writer = RunWriter(stream, Keys(zopts.prefix), recorded=" ".join(keyexprs), images=args.images,
-                               compression=args.compression)
+                               compression=args.compression, scenes=not args.no_scenes)
             stats = record(session, keyexprs, writer, stop, duration_s=args.duration, max_samples=args.count,
                            progress=lambda s: status.show(s.line()))
     status.close()

@@ -25,16 +25,13 @@ import zenoh
 from swarm.core.errors import SchemaError
 from swarm.core.keys import Keys
 from swarm.core.mailbox import Mailbox
-from swarm.core.messages import MSGPACK, PoseGlobal, Viz
-from swarm.core.schema import decode
+from swarm.core.messages import MSGPACK
 from swarm.recording.channels import ChannelSpec, channel_spec
-from swarm.recording.foxglove_scene import frame_transform, scene_update, viz_entities
+from swarm.recording.foxglove_scene import DERIVED_KINDS, VIZ_KINDS, derived, derived_topic
 from swarm.recording.run_writer import Sample
 from swarm.recording.wire_json import to_json
 
 QUEUE = 20_000
-VIZ_KINDS = frozenset({"robot_viz", "navigator_viz"})
-TF_TOPIC = "/tf"
 MAX_CHANNELS = 4096  # keys beyond are not bridged (counted): a flood of keys must not grow it
 
 
@@ -60,8 +57,8 @@ class FoxgloveBridge:
         self.counts = BridgeCounts()
         self._channels: dict[str, foxglove.Channel] = {}
         self._specs: dict[str, ChannelSpec] = {}
-        self._scenes: dict[str, foxglove.channels.SceneUpdateChannel] = {}
-        self._tf: foxglove.channels.FrameTransformChannel | None = None
+        # the 3D panel's channels, by topic ({key}/scene, /tf): as many as viz keys, and one
+        self._derived: dict[str, foxglove.channels.SceneUpdateChannel | foxglove.channels.FrameTransformChannel] = {}
 
     def on_sample(self, s: zenoh.Sample) -> None:
         """zenoh's callback: post only."""
@@ -91,8 +88,8 @@ class FoxgloveBridge:
         if channel is None:
             return
         spec = self._specs[s.key]
-        if spec.kind in VIZ_KINDS or spec.kind == "robot_pose_global":
-            self._derived(s, spec)
+        if spec.kind in DERIVED_KINDS:
+            self._log_derived(s, spec)
         if not channel.has_sinks():
             return
         converted = to_json(s.payload, spec.image_field, spec.added)
@@ -105,28 +102,27 @@ class FoxgloveBridge:
         self.counts.logged += 1
         self.counts.channels[s.key] = self.counts.channels.get(s.key, 0) + 1
 
-    def _derived(self, s: Sample, spec: ChannelSpec) -> None:
-        """A viz key's scene update, or a global pose's frame transform (channels made on first use)."""
-        ids = self.keys.parse(s.key).ids
+    def _log_derived(self, s: Sample, spec: ChannelSpec) -> None:
+        """A viz key's scene update, or a global pose's frame transform (channels made on first use,
+        nothing decoded for a channel no client subscribes to)."""
+        topic = derived_topic(spec.kind, s.key)
+        if topic is None:
+            return
+        channel = self._derived.get(topic)
+        if channel is None:
+            make = foxglove.channels.SceneUpdateChannel if spec.kind in VIZ_KINDS \
+                else foxglove.channels.FrameTransformChannel
+            channel = self._derived[topic] = make(topic, context=self.context)
+        if not channel.has_sinks():
+            return
         try:
-            if spec.kind in VIZ_KINDS:
-                scene = self._scenes.get(s.key)
-                if scene is None:
-                    scene = self._scenes[s.key] = foxglove.channels.SceneUpdateChannel(f"{s.key}/scene",
-                                                                                       context=self.context)
-                if scene.has_sinks():
-                    msg = decode(Viz, s.payload, s.key)
-                    entities, bad = viz_entities(msg, ids.get("robot") or ids.get("navigator", ""), ids["layer"])
-                    self.counts.scene_items_skipped += bad
-                    scene.log(scene_update(entities, msg.t), log_time=msg.t)
-            else:
-                if self._tf is None:
-                    self._tf = foxglove.channels.FrameTransformChannel(TF_TOPIC, context=self.context)
-                if self._tf.has_sinks():
-                    pose = decode(PoseGlobal, s.payload, s.key)
-                    self._tf.log(frame_transform(ids["robot"], pose), log_time=pose.t)
+            d = derived(spec.kind, self.keys.parse(s.key).ids, s.key, s.payload)
         except SchemaError:
             self.counts.skipped += 1
+            return
+        if d is not None:
+            self.counts.scene_items_skipped += d.items_skipped
+            channel.log(d.message, log_time=d.t_ns)  # type: ignore[arg-type]
 
     def run(self, stop: threading.Event) -> None:
         while not stop.is_set():
@@ -139,9 +135,7 @@ class FoxgloveBridge:
     def close(self) -> None:
         for channel in self._channels.values():
             channel.close()
-        for scene in self._scenes.values():
-            scene.close()
-        if self._tf is not None:
-            self._tf.close()
+        for extra in self._derived.values():
+            extra.close()
         self._channels.clear()
-        self._scenes.clear()
+        self._derived.clear()

@@ -10,12 +10,15 @@ robot-frame geometry where the robot is. Items whose WKT does not parse are left
 
 The scene is built as plain data first (``viz_entities``: dicts of the SceneEntity fields, points
 as (x, y)), then as the SDK's messages (``scene_update``), which can only be encoded, not read.
+``derived`` gives a sample's message for the 3D panel and its topic, for the live bridge and the
+recorder alike.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import foxglove.messages as fm
@@ -24,10 +27,14 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from swarm.core.messages import PoseGlobal, Viz, VizItem
+from swarm.core.schema import decode
 
 WORLD_FRAME = "G"
 POINT_SIZE_M = 0.03
 DEFAULT_RGBA = (0.2, 0.8, 1.0, 1.0)
+VIZ_KINDS = frozenset({"robot_viz", "navigator_viz"})
+TF_TOPIC = "/tf"
+DERIVED_KINDS = VIZ_KINDS | {"robot_pose_global"}
 
 
 def _stamp(t_ns: int) -> fm.Timestamp:
@@ -126,3 +133,33 @@ def frame_transform(robot: str, pose: PoseGlobal) -> fm.FrameTransform:
     parent, child, (x, y, z), (qx, qy, qz, qw) = robot_transform(robot, pose)
     return fm.FrameTransform(timestamp=_stamp(pose.t), parent_frame_id=parent, child_frame_id=child,
                              translation=fm.Vector3(x=x, y=y, z=z), rotation=fm.Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A sample's message for the 3D panel, its topic and time, and the viz items left out."""
+
+    topic: str
+    message: fm.SceneUpdate | fm.FrameTransform
+    t_ns: int
+    items_skipped: int = 0
+
+
+def derived_topic(kind: str | None, key: str) -> str | None:
+    """The topic of the 3D panel's message for a sample of key ``kind`` (None: there is none)."""
+    if kind in VIZ_KINDS:
+        return f"{key}/scene"
+    return TF_TOPIC if kind == "robot_pose_global" else None
+
+
+def derived(kind: str | None, ids: dict[str, str], key: str, payload: bytes) -> Derived | None:
+    """A viz sample's scene update, or a global pose's frame transform (None for any other kind);
+    SchemaError when the payload is not its message."""
+    if kind in VIZ_KINDS:
+        msg = decode(Viz, payload, key)
+        entities, bad = viz_entities(msg, ids.get("robot") or ids.get("navigator", ""), ids["layer"])
+        return Derived(f"{key}/scene", scene_update(entities, msg.t), msg.t, bad)
+    if kind == "robot_pose_global":
+        pose = decode(PoseGlobal, payload, key)
+        return Derived(TF_TOPIC, frame_transform(ids["robot"], pose), pose.t)
+    return None

@@ -72,7 +72,8 @@ class RunReader:
             for record in StreamReader(f, record_size_limit=1 << 31).records:  # in file order
                 if isinstance(record, Channel):
                     channels[record.id] = record
-                    wanted[record.id] = want is None or want(record.topic)
+                    # a channel derived for a viewer (foxglove's 3D panel) holds no sample
+                    wanted[record.id] = "derived" not in record.metadata and (want is None or want(record.topic))
                     restores[record.id] = (Restore.from_metadata(record.metadata)
                                            if record.message_encoding == "json" else None)
                 elif isinstance(record, Metadata):

@@ -9,6 +9,11 @@ schema (``swarm.recording.channels``); any other payload (not msgpack, NaN, byte
 channel whose message encoding is the zenoh encoding, byte for byte. A deletion is a sample with
 an empty payload on a channel marked ``sample: delete``.
 
+For Foxglove's 3D panel each viz sample is also written as a ``foxglove.SceneUpdate`` on
+``{key}/scene`` and each global pose as a ``foxglove.FrameTransform`` on ``/tf`` (protobuf, the
+SDK's schemas: ``swarm.recording.foxglove_scene``), on channels marked ``derived: foxglove``,
+which are not samples: the reader (replay, eval) leaves them out. ``scenes=False`` writes none.
+
 Chunks are lz4-compressed (zstd or none on request). ``flush`` ends the chunk in progress and
 flushes the file, so what a killed recorder leaves is readable up to its last flush
 (``swarm.recording.run_reader``).
@@ -23,9 +28,11 @@ from typing import IO
 from mcap.writer import CompressionType, Writer
 
 from swarm import __version__
+from swarm.core.errors import SchemaError
 from swarm.core.keys import Keys
 from swarm.core.messages import MSGPACK
 from swarm.recording.channels import ChannelSpec, channel_spec
+from swarm.recording.foxglove_scene import DERIVED_KINDS, derived
 from swarm.recording.wire_json import Restore, to_json
 
 PROFILE = "swarm"
@@ -50,9 +57,10 @@ class RunWriter:
     """Writes samples to ``stream`` (opened for binary writing); ``close`` writes the summary."""
 
     def __init__(self, stream: IO[bytes], keys: Keys, *, recorded: str = "", images: str = "raw",
-                 compression: str = "lz4", chunk_bytes: int = CHUNK_BYTES) -> None:
+                 compression: str = "lz4", chunk_bytes: int = CHUNK_BYTES, scenes: bool = True) -> None:
         self._keys = keys
         self._images = images
+        self._scenes = scenes
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
         self._writer = Writer(stream, chunk_size=chunk_bytes, compression=COMPRESSIONS[compression])
@@ -66,6 +74,8 @@ class RunWriter:
         self.samples = 0
         self.bytes = 0  # payload bytes received
         self.verbatim = 0  # samples kept as their payload, not as JSON
+        self.derived = 0  # scene updates and frame transforms written beside the samples
+        self._derived_channels: dict[str, int] = {}  # by topic: one per viz key, and /tf
         self._closed = False
 
     def _schema_id(self, name: str, schema: str) -> int:
@@ -114,6 +124,30 @@ class RunWriter:
                                  sequence=self.samples & 0xFFFFFFFF)
         self.samples += 1
         self.bytes += len(s.payload)
+        if self._scenes and converted is not None and spec.kind in DERIVED_KINDS:
+            self._add_derived(s, spec)
+
+    def _add_derived(self, s: Sample, spec: ChannelSpec) -> None:
+        """The 3D panel's message for a viz sample or a global pose (a payload that is not its
+        message gets none: it is recorded as it came all the same)."""
+        try:
+            d = derived(spec.kind, self._keys.parse(s.key).ids, s.key, s.payload)
+        except SchemaError:
+            return
+        if d is None:
+            return
+        cid = self._derived_channels.get(d.topic)
+        if cid is None:
+            schema = type(d.message).get_schema()
+            sid = self._schemas.get(schema.name)
+            if sid is None:
+                sid = self._schemas[schema.name] = self._writer.register_schema(
+                    name=schema.name, encoding=schema.encoding, data=bytes(schema.data))
+            cid = self._derived_channels[d.topic] = self._writer.register_channel(
+                topic=d.topic, message_encoding=schema.encoding, schema_id=sid, metadata={"derived": "foxglove"})
+        self._writer.add_message(channel_id=cid, log_time=s.received_ns, publish_time=d.t_ns, data=d.message.encode(),
+                                 sequence=self.samples & 0xFFFFFFFF)
+        self.derived += 1
 
     def flush(self) -> None:
         """End the chunk in progress and flush the file: all written so far survives a kill."""

@@ -18,7 +18,7 @@ import pytest
 import zenoh
 from mcap.reader import make_reader
 
-from swarm.core.messages import MSGPACK, PoseGlobal
+from swarm.core.messages import MSGPACK, PoseGlobal, Viz, VizItem
 from swarm.core.schema import encode, pack
 from swarm.core.sim_messages import CameraFrame
 from swarm.core.testing import SwarmProcess, free_port, open_client, swarm_cli, wait_until
@@ -50,6 +50,8 @@ def samples_to_send() -> list[tuple[str, bytes | None, str]]:
     colour = rng.integers(0, 255, (8, 8, 3), dtype=np.uint8)
     out.append(("swarm/sim/overhead/o1", encode(CameraFrame(t=T0, seq=1, width=8, height=8, encoding="bgr8",
                                                              data=colour.tobytes())), MSGPACK))
+    out.append(("swarm/robot/r1/viz/path", encode(Viz(t=T0, frame="robot", items=[
+        VizItem(wkt="LINESTRING (0 0, 0.5 0.2)"), VizItem(wkt="POINT (0.3 0.1)")])), MSGPACK))
     out.append(("swarm/robot/r1/log", b"plain text, not msgpack", "text/plain"))
     out.append(("swarm/robot/r2/odom", pack({"t": T0, "x": float("nan")}), MSGPACK))
     out.append(("swarm/robot/r3/pose/global", None, MSGPACK))
@@ -92,7 +94,8 @@ def test_the_file_opens_in_the_mcap_reader_schema_by_schema(recorded: tuple[Path
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        assert summary.statistics.message_count == len(items)
+        # every sample, and beside them the 3D panel's: a frame transform per global pose, a scene per viz
+        assert summary.statistics.message_count == len(items) + 40 + 1
         schemas = {s.name: s for s in summary.schemas.values()}
         assert {"swarm.PoseGlobal", "foxglove.RawImage"} <= set(schemas)
         pose_schema = json.loads(schemas["swarm.PoseGlobal"].data)
@@ -100,10 +103,17 @@ def test_the_file_opens_in_the_mcap_reader_schema_by_schema(recorded: tuple[Path
         image_schema = json.loads(schemas["foxglove.RawImage"].data)
         assert {"timestamp", "frame_id", "width", "height", "encoding", "step", "data"} <= set(
             image_schema["properties"])
-        poses = images = verbatim = deletes = 0
+        assert schemas["foxglove.FrameTransform"].encoding == schemas["foxglove.SceneUpdate"].encoding == "protobuf"
+        poses = images = verbatim = deletes = other = 0
+        derived: dict[str, list[bytes]] = {}
         for schema, channel, message in reader.iter_messages(log_time_order=False):
             assert message.log_time >= message.publish_time or channel.message_encoding != "json"
-            if schema is not None and schema.name == "swarm.PoseGlobal":
+            if channel.metadata.get("derived") == "foxglove":
+                assert schema is not None and channel.message_encoding == "protobuf"
+                derived.setdefault(f"{channel.topic} {schema.name}", []).append(message.data)
+            elif schema is not None and schema.name == "swarm.Viz":
+                other += 1
+            elif schema is not None and schema.name == "swarm.PoseGlobal":
                 doc = json.loads(message.data)  # plain JSON that the schema describes
                 assert set(doc) <= set(pose_schema["properties"])
                 assert message.publish_time == doc["t"]  # the capture time
@@ -119,7 +129,11 @@ def test_the_file_opens_in_the_mcap_reader_schema_by_schema(recorded: tuple[Path
             else:
                 assert channel.message_encoding != "json" and schema is None
                 verbatim += 1
-    assert (poses, images, verbatim, deletes) == (40, 2, 2, 1)
+    assert (poses, images, verbatim, deletes, other) == (40, 2, 2, 1, 1)
+    assert sorted((k, len(v)) for k, v in derived.items()) == [
+        ("/tf foxglove.FrameTransform", 40), ("swarm/robot/r1/viz/path/scene foxglove.SceneUpdate", 1)]
+    assert all(b"G" in d and b"r" in d for d in derived["/tf foxglove.FrameTransform"])  # parent G, child r1..r3
+    assert b"r1/path/0" in derived["swarm/robot/r1/viz/path/scene foxglove.SceneUpdate"][0]  # the entities' ids
 
 
 @pytest.mark.system
