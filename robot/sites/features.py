@@ -35,6 +35,7 @@ DEFAULT_FEATURES: Features = "local"  # chosen by measurement on the sim: bench/
 BRIGHT = 225  # grey at or above which a pixel is taken for a light source (lamps render at 250, disks 235)
 SMOOTH_PX = 1.5  # at 320 px wide: against the sensor noise of a dark frame
 LOCAL_PX = 12.0  # at 320 px wide: the window of the local mean (and deviation)
+LAMP_LIGHT_PX = 32.0  # at 320 px wide: the scale of the light a lamp casts around it, divided out by lights_off
 
 
 def structure_image(image: U8Image, kind: Features) -> U8Image:
@@ -76,11 +77,23 @@ def _local_mean(f: np.ndarray, sigma: float) -> np.ndarray:
 
 def lights_off(image: U8Image) -> U8Image:
     """``image`` with its light sources (near-saturated pixels, and 2 px around them) filled in
-    from their surroundings: the view as it may look with its lamps off. What a template shows
-    of a lit lamp is decided by the lighting, not by the place, so a template is only told apart
-    from another site's view if it is also told apart from that view with its lamps off."""
+    from their surroundings, and the light they cast around them divided out: the view as it may
+    look with its lamps off. What a template shows of a lit lamp, and of the ceiling it lights
+    beside it (brighter towards the tube, at the scale of a template), is decided by the lighting,
+    not by the place, so a template is only told apart from another site's view if it is also
+    told apart from that view with its lamps off.
+
+    The light divided out is the image's brightness over the pixels that are not light sources,
+    a Gaussian mean of sigma ``LAMP_LIGHT_PX`` (at 320 px wide), scaled to keep the mean grey:
+    shading at that scale and above goes, edges and fixtures stay. An image without a light
+    source is returned as it is (the same object)."""
     mask = cv2.dilate((image >= BRIGHT).astype(np.uint8), np.ones((5, 5), np.uint8))
     if not mask.any():
         return image
-    out: U8Image = np.asarray(cv2.inpaint(image, mask, 3, cv2.INPAINT_TELEA), dtype=np.uint8)
+    filled = np.asarray(cv2.inpaint(image, mask, 3, cv2.INPAINT_TELEA), dtype=np.uint8).astype(np.float32)
+    sigma = LAMP_LIGHT_PX * image.shape[1] / 320.0
+    keep = (mask == 0).astype(np.float32)
+    light = _local_mean(filled * keep, sigma) / np.maximum(_local_mean(keep, sigma), 1e-3)
+    even = filled / np.maximum(light, 1.0) * float(np.mean(light))
+    out: U8Image = np.clip(even + 0.5, 0, 255).astype(np.uint8)
     return out

@@ -121,6 +121,29 @@ def test_lights_off_fills_lamps_in() -> None:
     assert lights_off(plain) is plain
 
 
+
+def test_lights_off_divides_out_the_light_a_lamp_casts_beside_it() -> None:
+    """A lit tube brightens the tiles beside it (2x at the tube, falling off over 20 px): with its
+    lamps off most of that light is gone from the tiles beside it (what is left is at a scale
+    below LAMP_LIGHT_PX), and the tile grid's lines keep their contrast."""
+    h, w = 240, 320
+    yy = np.mgrid[0:h, 0:w][0].astype(np.float32)
+    ceiling = np.full((h, w), 100.0, np.float32)
+    ceiling[(yy.astype(int) % 40) < 2] = 70.0  # the tile grid
+    ceiling[:, (np.arange(w) % 40) < 2] = 70.0
+    tube_y = 110.0
+    near = 1.0 + np.exp(-np.abs(yy - tube_y) / 20.0)
+    img = np.clip(ceiling * near, 0, 255).astype(np.uint8)
+    img[106:114, 60:260] = 250  # the lit tube, saturated
+    out = lights_off(img).astype(np.float32)
+    beside, far = (slice(124, 128), slice(165, 175)), (slice(205, 215), slice(165, 175))
+    lit = float(img[beside].mean()) / float(img[far].mean())
+    unlit = float(out[beside].mean()) / float(out[far].mean())
+    assert lit > 1.4 and 0.95 < unlit < 1.0 + 0.4 * (lit - 1.0)
+    line, tile = float(out[200:202, 165:175].mean()), float(out[far].mean())
+    assert line < 0.8 * tile  # the grid stays
+    assert out.max() < 200  # the tube is gone
+
 # ---- references learned on the way (robot.sites.adapt)
 
 
