@@ -232,7 +232,7 @@ class NavigatorDaemon(Daemon):
         r = self.relocation
         serving = r.phase is Phase.SERVING and not self.beacon.changing
         done = r.params.wait_tasks and serving and self.intake.tasks_done(self.beacon.latest.since or 0)
-        served = len(self.intake.served()) if serving and r.params.leave_empty > 0 else None
+        served = self.intake.served_count() if serving and r.params.leave_empty > 0 else None
         change = None if self.beacon.changing else r.step(self.monotonic(), self.arrived, done, served)
         if change is not None:
             if change.early:

@@ -150,6 +150,12 @@ class PoseIntake:
         return {rid: (r.x, r.y, r.lost) for rid, r in snap.robots.items() if r.x is not None and r.y is not None
                 and r.alive}
 
+    def served_count(self) -> int:
+        """How many robots ``served`` would give, without building the snapshot (a mobile navigator
+        with ``leave_empty`` asks at every control step)."""
+        with self.lock:
+            return sum(1 for e in self.table.entries.values() if e.pose is not None and e.alive)
+
     def forget(self, robot_id: str) -> None:
         """A robot the table forgot (lost for ``expire_after``): its task and fix rate go too."""
         self.tasks.pop(robot_id, None)

@@ -136,6 +136,17 @@ def test_a_pose_under_another_beacon_hands_the_robot_over() -> None:
     assert i.table.handed_over == 1
 
 
+def test_the_served_count_is_the_served_robots_own_count() -> None:
+    i, _ = intake()
+    assert i.served_count() == len(i.served()) == 0
+    for rid in ("r1", "r2", "r3"):
+        i.alive(f"swarm/alive/robot/{rid}", True)
+        assert i.pose(f"swarm/robot/{rid}/pose/beacon", pose()) is not None
+    i.alive("swarm/alive/robot/r3", False)  # its token gone: not served
+    i.pose("swarm/robot/r2/pose/beacon", pose(beacon="b2", seq=2, t=NOW))  # handed over
+    assert i.served_count() == len(i.served()) == 1
+
+
 def task(state: str, t: int) -> bytes:
     return encode(TaskReport(t=t, task="waypoint", state=state))  # type: ignore[arg-type]
 
